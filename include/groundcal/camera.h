@@ -1,0 +1,49 @@
+// Pinhole camera with OpenCV's distortion model.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace groundcal {
+
+// Intrinsics as in OpenCV: K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], pixels with the origin at
+// the centre of the top-left pixel, i to the right and j down.
+struct CameraIntrinsics {
+  int width = 0;     // image width in pixels (> 0)
+  int height = 0;    // image height in pixels (> 0)
+  double fx = 0.0;   // focal length in pixels, horizontal
+  double fy = 0.0;   // focal length in pixels, vertical
+  double cx = 0.0;   // principal point
+  double cy = 0.0;
+  // OpenCV's order (k1, k2, p1, p2[, k3[, k4, k5, k6[, s1..s4[, tau_x, tau_y]]]]): 0, 4, 5, 8,
+  // 12 or 14 numbers; empty means no distortion.
+  std::vector<double> distortion;
+
+  Eigen::Matrix3d K() const;
+  Eigen::Matrix3d KInverse() const;
+  // True when any distortion coefficient is non-zero.
+  bool HasDistortion() const;
+  // Throws InputError naming the field when something is out of range.
+  void Check() const;
+};
+
+// Raw (distorted) pixels to ideal pinhole pixels with the same K, with OpenCV's iterative
+// undistortion run to convergence (it is exact to ~1e-10 px for the distortions of real lenses).
+std::vector<Eigen::Vector2d> UndistortPixels(const CameraIntrinsics& camera,
+                                             const std::vector<Eigen::Vector2d>& raw);
+Eigen::Vector2d UndistortPixel(const CameraIntrinsics& camera, const Eigen::Vector2d& raw);
+
+// Ideal pinhole pixels to raw (distorted) pixels, with OpenCV's projectPoints (all 14
+// coefficients, including the tilted sensor).
+std::vector<Eigen::Vector2d> DistortPixels(const CameraIntrinsics& camera,
+                                           const std::vector<Eigen::Vector2d>& ideal);
+Eigen::Vector2d DistortPixel(const CameraIntrinsics& camera, const Eigen::Vector2d& ideal);
+
+// Reads OpenCV's calibration file (YAML or XML through cv::FileStorage) with the keys
+// `camera_matrix`, `distortion_coefficients`, `image_width`, `image_height`, as written by
+// OpenCV's calibration sample (opencv-doc's `left_intrinsics.yml`). Throws InputError.
+CameraIntrinsics ReadOpenCvIntrinsics(const std::string& path);
+
+}  // namespace groundcal

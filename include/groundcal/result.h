@@ -1,0 +1,50 @@
+// Result files of `groundcal solve` and `groundcal refine` (dataset-format.md, "Result").
+#pragma once
+
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "groundcal/pose.h"
+
+namespace groundcal {
+
+struct FrameResult {
+  std::string id;
+  bool ok = false;
+  std::string error;  // the reason, when !ok
+  GroundPose pose;    // valid when ok
+  // The closed-form pose that seeded a refinement (`pose_closed_form`), when there is one.
+  std::optional<GroundPose> pose_closed_form;
+  // 1 sigma of each pose number (deg, m), where the method gives it.
+  std::optional<GroundPose> sigma;
+  std::optional<double> rms_px;  // RMS of the point-to-line residuals, pixels
+  std::optional<int> inliers;    // points that the robust loss kept, where there is one
+};
+
+struct ResultSummary {
+  int frames = 0;
+  int ok = 0;
+  int failed = 0;
+  double seconds = 0.0;
+};
+
+struct Result {
+  std::string dataset;               // path or name of the dataset
+  std::string method;                // closed_form, refined, or an OpenCV baseline's name
+  std::vector<FrameResult> frames;
+  std::optional<GroundPose> mount;        // the static mount, where the method has one
+  std::optional<GroundPose> mount_sigma;  // its 1 sigma
+  ResultSummary summary;
+
+  // Recounts summary.frames, .ok and .failed from the frames.
+  void UpdateCounts();
+};
+
+Result ReadResult(std::istream& in, const std::string& source = "<stream>");
+Result ReadResultFile(const std::string& path);
+void WriteResult(const Result& result, std::ostream& out);
+void WriteResultFile(const Result& result, const std::string& path);
+
+}  // namespace groundcal
