@@ -1,1 +1,559 @@
-// placeholder
+// The closed form of geometry.md, "Closed form".
+//
+// Notation: n_k is the image line of ground line k in normalised camera coordinates (unit
+// length), d the ground direction u seen from the camera (the vanishing direction), (e1, e2) a
+// basis of the plane orthogonal to d, and m_k = (n_k . e1, n_k . e2) / |.|. With r_w (the
+// ground's w axis seen from the camera) = cos(g) e1 + sin(g) e2, every line satisfies
+//
+//     m_k ~ R(g) (-h, b - a_k) = R(g) A (a_k, 1)^T,   A = [[0, -h], [-1, b]],
+//
+// a projective map of the offset line onto the pencil of image lines through the vanishing
+// point. Three lines fix the 2x2 matrix H = R(g) A up to scale (a direct linear transform;
+// more lines give its least-squares estimate) and H gives g, h and b at once. For three lines
+// this is exactly the paper's eq. (8) (RollTangentFromThreeLines, which the tests compare), and
+// steps 4-5 of geometry.md are the decomposition of H.
+#include "groundcal/closed_form.h"
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+
+#include "groundcal/error.h"
+#include "groundcal/line_fit.h"
+#include "groundcal/projection.h"
+
+namespace groundcal {
+namespace {
+
+Eigen::Matrix2d Rot2(double angle) {
+  Eigen::Matrix2d r;
+  r << std::cos(angle), -std::sin(angle), std::sin(angle), std::cos(angle);
+  return r;
+}
+
+// One candidate of one line set: rotation, and the camera's coordinates along w and Z.
+struct SetCandidate {
+  Eigen::Matrix3d rotation;  // R_gc
+  double height = 0.0;
+  double along_w = 0.0;
+};
+
+// The result for one line set: the chosen candidate and how well it fits.
+struct SetSolution {
+  SetCandidate pose;
+  Eigen::Vector3d u, w;
+  double rms_px = 0.0;
+  int points = 0;
+  int lines = 0;
+  double offset_span = 0.0;
+  Situation situation = Situation::kAuto;
+  std::vector<Eigen::Vector3d> normals;  // n_k, normalised camera coordinates
+  std::vector<double> offsets;           // a_k
+};
+
+struct FittedLines {
+  std::vector<Eigen::Vector3d> normals;  // unit n_k in normalised camera coordinates
+  std::vector<Eigen::Vector3d> pixel_lines;
+  std::optional<Eigen::Vector3d> direction;  // K^-1 v, when a vanishing point is given
+};
+
+FittedLines FitLines(const Eigen::Matrix3d& K, const LineSetView& view) {
+  FittedLines fitted;
+  if (view.vanishing_point) {
+    fitted.direction = (K.inverse() * view.vanishing_point->homogeneous()).normalized();
+  }
+  for (size_t k = 0; k < view.points.size(); ++k) {
+    Eigen::Vector3d line;
+    try {
+      line = view.vanishing_point ? FitLineThroughPoint(view.points[k], *view.vanishing_point)
+                                  : FitLine(view.points[k]);
+    } catch (const DegenerateError& e) {
+      throw DegenerateError("line " + std::to_string(k) + " (offset " +
+                            std::to_string(view.offsets[k]) + "): " + e.what());
+    }
+    fitted.pixel_lines.push_back(line);
+    fitted.normals.push_back((K.transpose() * line).normalized());
+  }
+  return fitted;
+}
+
+void CheckOffsets(const std::vector<double>& offsets, const ClosedFormOptions& options) {
+  for (size_t i = 0; i < offsets.size(); ++i) {
+    for (size_t j = i + 1; j < offsets.size(); ++j) {
+      if (std::abs(offsets[i] - offsets[j]) < 1e-9) {
+        throw DegenerateError("two lines have equal offsets (" + std::to_string(offsets[i]) +
+                              " m)");
+      }
+    }
+  }
+  const auto [lo, hi] = std::minmax_element(offsets.begin(), offsets.end());
+  if (*hi - *lo < options.min_offset_span) {
+    throw DegenerateError("the offsets span " + std::to_string(*hi - *lo) +
+                          " m, less than min_offset_span");
+  }
+}
+
+// The vanishing direction: the common point of the image lines (least squares).
+Eigen::Vector3d VanishingDirection(const std::vector<Eigen::Vector3d>& normals,
+                                   const ClosedFormOptions& options) {
+  Eigen::MatrixXd stacked(normals.size(), 3);
+  for (size_t k = 0; k < normals.size(); ++k) stacked.row(k) = normals[k].transpose();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(stacked, Eigen::ComputeFullV);
+  const Eigen::Vector3d s = svd.singularValues();
+  if (!(s[1] > options.min_normal_condition * s[0])) {
+    throw DegenerateError(
+        "the image lines coincide: all lines of the set are seen as one line, so they have no "
+        "vanishing point");
+  }
+  return svd.matrixV().col(2);
+}
+
+// A unit e1 orthogonal to d, near the camera's x axis for a forward-looking camera
+// (geometry.md step 2: e1 ~ d x (0, 1, 0)).
+Eigen::Vector3d BasisE1(const Eigen::Vector3d& d) {
+  Eigen::Vector3d e1 = d.cross(Eigen::Vector3d::UnitY());
+  if (e1.norm() < 1e-3) e1 = d.cross(Eigen::Vector3d::UnitX());
+  return e1.normalized();
+}
+
+std::vector<Eigen::Vector2d> PencilCoordinates(const std::vector<Eigen::Vector3d>& normals,
+                                               const Eigen::Vector3d& e1,
+                                               const Eigen::Vector3d& e2) {
+  std::vector<Eigen::Vector2d> m;
+  for (const auto& n : normals) {
+    Eigen::Vector2d v(n.dot(e1), n.dot(e2));
+    const double norm = v.norm();
+    if (!(norm > 1e-12)) {
+      throw DegenerateError("an image line does not pass near the vanishing point");
+    }
+    m.push_back(v / norm);
+  }
+  return m;
+}
+
+// (g, h, b) from three or more lines: the 2x2 projective map H = R(g) [[0, -h], [-1, b]].
+// Returns the roll angle g and (h, b); g + pi is the 180-degree twin with the same h and b.
+bool SolveProjectiveMap(const std::vector<Eigen::Vector2d>& m, const std::vector<double>& a,
+                        double* gamma, double* h, double* b) {
+  const int n = static_cast<int>(a.size());
+  // Normalise the offsets (Hartley): a = mean + scale * a'.
+  double mean = 0.0;
+  for (double v : a) mean += v;
+  mean /= n;
+  double scale = 0.0;
+  for (double v : a) scale += (v - mean) * (v - mean);
+  scale = std::sqrt(scale / n);
+  Eigen::MatrixXd rows(std::max(n, 4), 4);
+  rows.setZero();
+  for (int k = 0; k < n; ++k) {
+    const double ak = (a[k] - mean) / scale;
+    // m x (H (a', 1)) = 0:  m1 (H21 a' + H22) - m2 (H11 a' + H12) = 0.
+    rows.row(k) << -m[k].y() * ak, -m[k].y(), m[k].x() * ak, m[k].x();
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(rows, Eigen::ComputeFullV);
+  const Eigen::Vector4d v = svd.matrixV().col(3);
+  Eigen::Matrix2d h_norm;
+  h_norm << v[0], v[1], v[2], v[3];
+  Eigen::Matrix2d s_inv;
+  s_inv << 1.0 / scale, -mean / scale, 0.0, 1.0;
+  const Eigen::Matrix2d hm = h_norm * s_inv;
+  // Column 0 is s R(g) (0, -1) = s (sin g, -cos g); column 1 is s R(g) (-h, b).
+  const double s = hm.col(0).norm();
+  if (!(s > 1e-12 * hm.norm())) return false;
+  *gamma = std::atan2(hm(0, 0), -hm(1, 0));
+  const Eigen::Vector2d hb = Rot2(-*gamma) * hm.col(1) / s;
+  *h = -hb.x();
+  *b = hb.y();
+  return true;
+}
+
+// (g, h) candidates for two lines with the lateral position known (situations c, d): the
+// condition that both lines give one height is a homogeneous quadratic in (cos g, sin g).
+std::vector<std::pair<double, double>> SolveTwoLines(const std::vector<Eigen::Vector2d>& m,
+                                                     const std::vector<double>& a, double b) {
+  const double b1 = b - a[0], b2 = b - a[1];
+  const Eigen::Vector2d& m1 = m[0];
+  const Eigen::Vector2d& m2 = m[1];
+  // Per line: h (my c - mx s) + (b - a_k)(mx c + my s) = 0.
+  const double qcc = b1 * m1.x() * m2.y() - b2 * m2.x() * m1.y();
+  const double qcs = (b1 - b2) * (m1.y() * m2.y() - m1.x() * m2.x());
+  const double qss = -b1 * m1.y() * m2.x() + b2 * m2.y() * m1.x();
+  std::vector<double> gammas;
+  const double disc = qcs * qcs - 4.0 * qcc * qss;
+  const double scale = std::abs(qcc) + std::abs(qcs) + std::abs(qss);
+  if (!(scale > 0.0) || disc < -1e-12 * scale * scale) return {};
+  const double root = std::sqrt(std::max(disc, 0.0));
+  // Solve in t = tan g (leading coefficient qss) or in u = cot g (leading qcc), whichever is
+  // better conditioned, with the cancellation-free form of the roots.
+  const bool in_tan = std::abs(qss) >= std::abs(qcc);
+  const double qa = in_tan ? qss : qcc, qc = in_tan ? qcc : qss;
+  const double q = -0.5 * (qcs + (qcs >= 0.0 ? root : -root));
+  std::vector<double> roots;
+  if (q != 0.0) roots.push_back(qc / q);
+  if (qa != 0.0) roots.push_back(q / qa);
+  for (double r : roots) gammas.push_back(in_tan ? std::atan(r) : std::atan2(1.0, r));
+  std::vector<std::pair<double, double>> out;
+  for (double g : gammas) {
+    const double c = std::cos(g), s = std::sin(g);
+    // Least-squares h from both lines.
+    double num = 0.0, den = 0.0;
+    for (int k = 0; k < 2; ++k) {
+      const double qk = m[k].y() * c - m[k].x() * s;
+      const double pk = m[k].x() * c + m[k].y() * s;
+      num += -(b - a[k]) * pk * qk;
+      den += qk * qk;
+    }
+    if (den > 0.0) out.emplace_back(g, num / den);
+  }
+  return out;
+}
+
+double RmsResidual(const Eigen::Matrix3d& K, const SetCandidate& c, const Eigen::Vector3d& u,
+                   const Eigen::Vector3d& w, const LineSetView& view, int* points) {
+  GroundFromCamera pose;
+  pose.rotation = c.rotation;
+  pose.translation = c.along_w * w + c.height * Eigen::Vector3d::UnitZ();
+  double sum = 0.0;
+  int count = 0;
+  for (size_t k = 0; k < view.points.size(); ++k) {
+    const Eigen::Vector3d line = ImageOfGroundLine(K, pose, u, view.offsets[k]);
+    for (const auto& p : view.points[k]) {
+      const double r = SignedDistanceToLine(line, p);
+      sum += r * r;
+      ++count;
+    }
+  }
+  if (points != nullptr) *points = count;
+  return count > 0 ? std::sqrt(sum / count) : 0.0;
+}
+
+// Fraction of the observed pixels whose rays go down to the ground (cheirality).
+double DownwardFraction(const Eigen::Matrix3d& K, const Eigen::Matrix3d& rotation,
+                        const LineSetView& view) {
+  const Eigen::Matrix3d k_inv = K.inverse();
+  int down = 0, count = 0;
+  for (const auto& line : view.points) {
+    for (const auto& p : line) {
+      if ((rotation * k_inv * p.homogeneous()).z() < 0.0) ++down;
+      ++count;
+    }
+  }
+  return count > 0 ? static_cast<double>(down) / count : 0.0;
+}
+
+SetSolution SolveOneSet(const Eigen::Matrix3d& K, const LineSetView& view,
+                        std::optional<double> known_along_w, const ClosedFormOptions& options) {
+  const int n = static_cast<int>(view.points.size());
+  if (view.offsets.size() != view.points.size()) {
+    throw Error("LineSetView: offsets and points differ in size");
+  }
+  if (n < 2) {
+    throw DegenerateError("fewer than two lines (" + std::to_string(n) + ")");
+  }
+  if (n == 2 && !known_along_w) {
+    throw DegenerateError("two lines need a known lateral position (frames[].lateral)");
+  }
+  CheckOffsets(view.offsets, options);
+  const FittedLines fitted = FitLines(K, view);
+
+  // Step 1: the vanishing direction (its sign is tried both ways below).
+  Eigen::Vector3d d;
+  if (fitted.direction) {
+    d = *fitted.direction;
+  } else if (n == 2) {
+    d = fitted.normals[0].cross(fitted.normals[1]);
+    if (!(d.norm() > options.min_normal_condition)) {
+      throw DegenerateError("the two image lines coincide: no vanishing point");
+    }
+    d.normalize();
+  } else {
+    d = VanishingDirection(fitted.normals, options);
+  }
+
+  SetSolution best;
+  best.u = Eigen::Vector3d(std::cos(view.direction_deg * kDegToRad),
+                           std::sin(view.direction_deg * kDegToRad), 0.0);
+  best.w = Eigen::Vector3d::UnitZ().cross(best.u);
+  Eigen::Matrix3d ground_axes;  // [u w Z]
+  ground_axes << best.u, best.w, Eigen::Vector3d::UnitZ();
+
+  bool found = false;
+  double best_rms = std::numeric_limits<double>::infinity();
+  double best_fraction = -1.0;
+  int candidates_with_height = 0;
+  for (double sign : {1.0, -1.0}) {
+    const Eigen::Vector3d ds = sign * d;
+    // Step 2: the basis around d.
+    const Eigen::Vector3d e1 = BasisE1(ds);
+    const Eigen::Vector3d e2 = ds.cross(e1);
+    const std::vector<Eigen::Vector2d> m = PencilCoordinates(fitted.normals, e1, e2);
+    // Steps 3-4: roll about d, height and lateral.
+    std::vector<std::pair<double, std::pair<double, double>>> solutions;  // g, (h, b)
+    if (n >= 3) {
+      double g, h, b;
+      if (SolveProjectiveMap(m, view.offsets, &g, &h, &b)) solutions.push_back({g, {h, b}});
+    } else {
+      for (const auto& [g, h] : SolveTwoLines(m, view.offsets, *known_along_w)) {
+        solutions.push_back({g, {h, *known_along_w}});
+      }
+    }
+    for (const auto& [g0, hb] : solutions) {
+      if (!(hb.first > 0.0) || !std::isfinite(hb.first) || !std::isfinite(hb.second)) continue;
+      ++candidates_with_height;
+      for (double g : {g0, g0 + kPi}) {
+        // Step 5: the rotation. R_gc^T [u w Z] = [d r_w r_Z].
+        const Eigen::Vector3d r_w = std::cos(g) * e1 + std::sin(g) * e2;
+        const Eigen::Vector3d r_z = ds.cross(r_w);
+        Eigen::Matrix3d seen;  // [d r_w r_Z]
+        seen << ds, r_w, r_z;
+        SetCandidate c;
+        c.rotation = ground_axes * seen.transpose();
+        c.height = hb.first;
+        c.along_w = hb.second;
+        // Step 6: cheirality, then the best fit.
+        const double fraction = DownwardFraction(K, c.rotation, view);
+        if (fraction < options.min_cheirality_fraction) continue;
+        int points = 0;
+        const double rms = RmsResidual(K, c, best.u, best.w, view, &points);
+        const bool better = !found || fraction > best_fraction + 0.25 ||
+                            (fraction > best_fraction - 0.25 && rms < best_rms);
+        if (better) {
+          found = true;
+          best_rms = rms;
+          best_fraction = fraction;
+          best.pose = c;
+          best.points = points;
+        }
+      }
+    }
+  }
+  if (!found) {
+    if (candidates_with_height == 0) {
+      throw DegenerateError("no candidate pose puts the camera above the ground (h > 0)");
+    }
+    throw DegenerateError(
+        "no candidate pose sees the observed points on the ground (cheirality test failed)");
+  }
+  best.rms_px = best_rms;
+  best.lines = n;
+  const auto [lo, hi] = std::minmax_element(view.offsets.begin(), view.offsets.end());
+  best.offset_span = *hi - *lo;
+  best.normals = fitted.normals;
+  best.offsets = view.offsets;
+  if (n >= 3) {
+    best.situation = view.vanishing_point ? Situation::kA : Situation::kB;
+  } else {
+    best.situation = view.vanishing_point ? Situation::kC : Situation::kD;
+  }
+  return best;
+}
+
+// The rotation nearest (Frobenius) to a weighted sum of rotations: their chordal mean.
+Eigen::Matrix3d ChordalMean(const std::vector<Eigen::Matrix3d>& rotations,
+                            const std::vector<double>& weights) {
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < rotations.size(); ++i) sum += weights[i] * rotations[i];
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  return svd.matrixU() * d * svd.matrixV().transpose();
+}
+
+bool DirectionsSpanPlane(const std::vector<SetSolution>& sets) {
+  for (size_t i = 0; i < sets.size(); ++i) {
+    for (size_t j = i + 1; j < sets.size(); ++j) {
+      if (std::abs(sets[i].u.cross(sets[j].u).z()) > 0.1) return true;
+    }
+  }
+  return false;
+}
+
+Eigen::Vector3d KnownLateralToAlongW(const Eigen::Vector3d& w, double camera_x, double lateral) {
+  return Eigen::Vector3d(w.x() * camera_x + w.y() * lateral, 0.0, 0.0);
+}
+
+}  // namespace
+
+const char* SituationName(Situation situation) {
+  switch (situation) {
+    case Situation::kAuto:
+      return "auto";
+    case Situation::kA:
+      return "a";
+    case Situation::kB:
+      return "b";
+    case Situation::kC:
+      return "c";
+    case Situation::kD:
+      return "d";
+    case Situation::kE:
+      return "e";
+  }
+  return "?";
+}
+
+Situation ParseSituation(const std::string& name) {
+  for (Situation s : {Situation::kAuto, Situation::kA, Situation::kB, Situation::kC, Situation::kD,
+                      Situation::kE}) {
+    if (name == SituationName(s)) return s;
+  }
+  throw InputError("situation: '" + name + "' is not one of auto, a, b, c, d, e");
+}
+
+const char* MultiSetModeName(MultiSetMode mode) {
+  return mode == MultiSetMode::kAll ? "all" : "best";
+}
+
+MultiSetMode ParseMultiSetMode(const std::string& name) {
+  if (name == "all") return MultiSetMode::kAll;
+  if (name == "best") return MultiSetMode::kBest;
+  throw InputError("multi-set mode: '" + name + "' is not one of all, best");
+}
+
+void ClosedFormOptions::Check() const {
+  if (!(min_offset_span >= 0.0 && std::isfinite(min_offset_span))) {
+    throw InputError("min_offset_span: must be a finite number >= 0");
+  }
+  if (!(min_normal_condition > 0.0 && min_normal_condition < 1.0)) {
+    throw InputError("min_normal_condition: must lie in (0, 1)");
+  }
+  if (!(min_cheirality_fraction > 0.0 && min_cheirality_fraction <= 1.0)) {
+    throw InputError("min_cheirality_fraction: must lie in (0, 1]");
+  }
+}
+
+double RollTangentFromThreeLines(const Eigen::Vector3d& B, const Eigen::Vector3d& a) {
+  // (B1 - B2)(a1 - a3)(1 + B3 T) = (B1 - B3)(a1 - a2)(1 + B2 T), linear in T.
+  const double p = (B[0] - B[1]) * (a[0] - a[2]);
+  const double q = (B[0] - B[2]) * (a[0] - a[1]);
+  const double den = p * B[2] - q * B[1];
+  if (!(std::abs(den) > 1e-300)) throw DegenerateError("eq. (8) is singular for these lines");
+  return (q - p) / den;
+}
+
+ClosedFormSolution SolveLineSets(const Eigen::Matrix3d& K, const std::vector<LineSetView>& views,
+                                 double camera_x, std::optional<double> known_lateral,
+                                 const ClosedFormOptions& options) {
+  options.Check();
+  if (views.empty()) throw DegenerateError("no line set is observed");
+  std::vector<SetSolution> sets;
+  std::string first_error;
+  for (const auto& view : views) {
+    std::optional<double> along_w;
+    if (known_lateral) {
+      const Eigen::Vector3d u(std::cos(view.direction_deg * kDegToRad),
+                              std::sin(view.direction_deg * kDegToRad), 0.0);
+      along_w =
+          KnownLateralToAlongW(Eigen::Vector3d::UnitZ().cross(u), camera_x, *known_lateral).x();
+    }
+    try {
+      sets.push_back(SolveOneSet(K, view, along_w, options));
+    } catch (const DegenerateError& e) {
+      if (views.size() == 1) throw;
+      if (first_error.empty()) first_error = "line set " + view.name + ": " + e.what();
+    }
+  }
+  if (sets.empty()) throw DegenerateError(first_error);
+
+  ClosedFormSolution out;
+  out.situation = sets.front().situation;
+  if (sets.size() == 1) {
+    const SetSolution& s = sets.front();
+    // The set observes the camera's coordinates along w and Z; X comes from camera_x.
+    if (std::abs(s.u.x()) < 1e-3) {
+      throw DegenerateError(
+          "a single line set across X (direction 90 deg) does not observe the lateral position; "
+          "a second set in another direction is needed");
+    }
+    const double along_u = (camera_x - s.pose.along_w * s.w.x()) / s.u.x();
+    out.pose.rotation = s.pose.rotation;
+    out.pose.translation =
+        along_u * s.u + s.pose.along_w * s.w + s.pose.height * Eigen::Vector3d::UnitZ();
+    out.rms_px = s.rms_px;
+    out.points = s.points;
+    return out;
+  }
+
+  // Several sets: one rotation (the best set's or the chordal mean of all), then the position
+  // from every line of every set by linear least squares. With R known, a line's plane normal
+  // in G, g = R n, is parallel to (along_w - a) Z - h w, so (g.w)(w.t) + (g.Z) h = (g.w) a.
+  size_t best = 0;
+  for (size_t i = 1; i < sets.size(); ++i) {
+    const auto key = [](const SetSolution& s) { return std::make_pair(s.lines, s.offset_span); };
+    if (key(sets[i]) > key(sets[best])) best = i;
+  }
+  if (options.multi_set == MultiSetMode::kBest) {
+    out.pose.rotation = sets[best].pose.rotation;
+  } else {
+    std::vector<Eigen::Matrix3d> rotations;
+    std::vector<double> weights;
+    for (const auto& s : sets) {
+      rotations.push_back(s.pose.rotation);
+      weights.push_back(s.points);
+    }
+    out.pose.rotation = ChordalMean(rotations, weights);
+  }
+  const bool x_observed = DirectionsSpanPlane(sets);
+  std::vector<Eigen::Vector4d> rows;  // coefficients of (t_x, t_y, h) and the right side
+  for (const auto& s : sets) {
+    for (size_t k = 0; k < s.normals.size(); ++k) {
+      const Eigen::Vector3d g = out.pose.rotation * s.normals[k];
+      const double gw = g.dot(s.w);
+      rows.emplace_back(gw * s.w.x(), gw * s.w.y(), g.z(), gw * s.offsets[k]);
+    }
+  }
+  Eigen::MatrixXd a(rows.size(), x_observed ? 3 : 2);
+  Eigen::VectorXd rhs(rows.size());
+  for (size_t r = 0; r < rows.size(); ++r) {
+    if (x_observed) {
+      a.row(r) << rows[r][0], rows[r][1], rows[r][2];
+      rhs[r] = rows[r][3];
+    } else {
+      a.row(r) << rows[r][1], rows[r][2];
+      rhs[r] = rows[r][3] - rows[r][0] * camera_x;
+    }
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::VectorXd s = svd.singularValues();
+  if (!(s[s.size() - 1] > 1e-9 * s[0])) {
+    throw DegenerateError(
+        "the line sets do not observe the camera position (their directions are across X)");
+  }
+  const Eigen::VectorXd t = svd.solve(rhs);
+  out.pose.translation =
+      x_observed ? Eigen::Vector3d(t[0], t[1], t[2]) : Eigen::Vector3d(camera_x, t[0], t[1]);
+  if (!(out.pose.translation.z() > 0.0)) {
+    throw DegenerateError("the line sets together put the camera below the ground");
+  }
+  out.x_observed = x_observed;
+  // Fit of every set's points with the final pose.
+  double sum = 0.0;
+  int count = 0;
+  for (size_t i = 0; i < views.size(); ++i) {
+    const LineSetView& view = views[i];
+    const Eigen::Vector3d u(std::cos(view.direction_deg * kDegToRad),
+                            std::sin(view.direction_deg * kDegToRad), 0.0);
+    for (size_t k = 0; k < view.points.size(); ++k) {
+      const Eigen::Vector3d line = ImageOfGroundLine(K, out.pose, u, view.offsets[k]);
+      for (const auto& p : view.points[k]) {
+        const double r = SignedDistanceToLine(line, p);
+        sum += r * r;
+        ++count;
+      }
+    }
+  }
+  out.points = count;
+  out.rms_px = count > 0 ? std::sqrt(sum / count) : 0.0;
+  return out;
+}
+
+ClosedFormSolution SolveLineSet(const Eigen::Matrix3d& K, const LineSetView& view, double camera_x,
+                                std::optional<double> known_lateral,
+                                const ClosedFormOptions& options) {
+  return SolveLineSets(K, {view}, camera_x, known_lateral, options);
+}
+
+}  // namespace groundcal

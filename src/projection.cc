@@ -1,1 +1,68 @@
-// placeholder
+#include "groundcal/projection.h"
+
+#include <cmath>
+
+#include "groundcal/dataset.h"
+
+namespace groundcal {
+
+Eigen::Vector3d LineSet::Direction() const {
+  const double a = direction_deg * kDegToRad;
+  return Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
+}
+
+Eigen::Vector3d LineSet::Normal() const {
+  const double a = direction_deg * kDegToRad;
+  return Eigen::Vector3d(-std::sin(a), std::cos(a), 0.0);
+}
+
+std::optional<Eigen::Vector2d> ProjectGroundPoint(const Eigen::Matrix3d& K,
+                                                  const GroundFromCamera& pose,
+                                                  const Eigen::Vector2d& ground, double* depth) {
+  const Eigen::Vector3d p_c =
+      pose.rotation.transpose() * (Eigen::Vector3d(ground.x(), ground.y(), 0.0) - pose.translation);
+  if (depth != nullptr) *depth = p_c.z();
+  if (!(p_c.z() > 0.0)) return std::nullopt;
+  const Eigen::Vector3d h = K * p_c;
+  return Eigen::Vector2d(h.x() / h.z(), h.y() / h.z());
+}
+
+Eigen::Vector3d NormalizeLine(const Eigen::Vector3d& line) {
+  const double norm = line.head<2>().norm();
+  Eigen::Vector3d l = line / norm;
+  if (l.y() < 0.0 || (l.y() == 0.0 && l.x() < 0.0)) l = -l;
+  return l;
+}
+
+Eigen::Vector3d ImageOfGroundLine(const Eigen::Matrix3d& K, const GroundFromCamera& pose,
+                                  const Eigen::Vector3d& direction, double offset) {
+  // The plane through the optical centre and the line {offset w + s u} has the normal
+  // u x (t - offset w) in G; in normalised image coordinates the line is R_gc^T of it, and in
+  // pixels K^-T of that.
+  const Eigen::Vector3d w = Eigen::Vector3d::UnitZ().cross(direction);
+  const Eigen::Vector3d n_g = direction.cross(pose.translation - offset * w);
+  const Eigen::Vector3d n_c = pose.rotation.transpose() * n_g;
+  return NormalizeLine(K.transpose().inverse() * n_c);
+}
+
+Eigen::Vector3d VanishingPoint(const Eigen::Matrix3d& K, const GroundFromCamera& pose,
+                               const Eigen::Vector3d& direction) {
+  return K * (pose.rotation.transpose() * direction);
+}
+
+std::optional<Eigen::Vector3d> BackProjectToGround(const Eigen::Matrix3d& K,
+                                                   const GroundFromCamera& pose,
+                                                   const Eigen::Vector2d& pixel) {
+  const Eigen::Vector3d ray = pose.rotation * K.inverse() * pixel.homogeneous();
+  if (!(ray.z() < 0.0)) return std::nullopt;
+  const double lambda = -pose.translation.z() / ray.z();
+  Eigen::Vector3d ground = pose.translation + lambda * ray;
+  ground.z() = 0.0;  // exactly on the plane
+  return ground;
+}
+
+double SignedDistanceToLine(const Eigen::Vector3d& line, const Eigen::Vector2d& pixel) {
+  return line.dot(pixel.homogeneous()) / line.head<2>().norm();
+}
+
+}  // namespace groundcal

@@ -2,13 +2,13 @@
 // synthetic observations.
 #pragma once
 
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
 #include <random>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <gtest/gtest.h>
 
 #include "groundcal/closed_form.h"
 #include "groundcal/pose.h"
@@ -25,9 +25,7 @@ template <typename A, typename B>
   const double diff = (a - b).cwiseAbs().maxCoeff();
   if (diff <= tol) return ::testing::AssertionSuccess();
   std::ostringstream out;
-  out << "max difference " << diff << " > " << tol << "\nactual:\n"
-      << a << "\nexpected:\n"
-      << b;
+  out << "max difference " << diff << " > " << tol << "\nactual:\n" << a << "\nexpected:\n" << b;
   return ::testing::AssertionFailure() << out.str();
 }
 
