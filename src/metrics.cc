@@ -1,8 +1,11 @@
 #include "groundcal/metrics.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 
+#include "groundcal/error.h"
 #include "groundcal/projection.h"
 
 namespace groundcal {
@@ -42,6 +45,48 @@ std::vector<GroundPointError> GroundPointErrors(const Eigen::Matrix3d& K, const 
     out.push_back(e);
   }
   return out;
+}
+
+Eigen::Matrix<double, 5, 5> CramerRaoBound(const Eigen::Matrix3d& K, const GroundPose& truth,
+                                           const std::vector<LineSetView>& views, double sigma) {
+  // The residuals as a function of the five numbers (deg, m); central differences with steps
+  // small enough that their error (~1e-10 relative) is far below anything a test compares.
+  const auto residuals = [&](const Eigen::Matrix<double, 5, 1>& q) {
+    GroundPose p = truth;
+    p.yaw = q[0];
+    p.pitch = q[1];
+    p.roll = q[2];
+    p.height = q[3];
+    p.lateral = q[4];
+    const GroundFromCamera g = GroundFromCamera::FromPose(p);
+    std::vector<double> r;
+    for (const LineSetView& view : views) {
+      const double a = view.direction_deg * kDegToRad;
+      const Eigen::Vector3d u(std::cos(a), std::sin(a), 0.0);
+      for (size_t k = 0; k < view.points.size(); ++k) {
+        const Eigen::Vector3d line = ImageOfGroundLine(K, g, u, view.offsets[k]);
+        for (const auto& pixel : view.points[k]) r.push_back(SignedDistanceToLine(line, pixel));
+      }
+    }
+    return Eigen::Map<Eigen::VectorXd>(r.data(), r.size()).eval();
+  };
+  Eigen::Matrix<double, 5, 1> q0;
+  q0 << truth.yaw, truth.pitch, truth.roll, truth.height, truth.lateral;
+  const Eigen::VectorXd r0 = residuals(q0);
+  Eigen::MatrixXd J(r0.size(), 5);
+  const double steps[5] = {1e-5, 1e-5, 1e-5, 1e-7, 1e-7};
+  for (int i = 0; i < 5; ++i) {
+    Eigen::Matrix<double, 5, 1> plus = q0, minus = q0;
+    plus[i] += steps[i];
+    minus[i] -= steps[i];
+    J.col(i) = (residuals(plus) - residuals(minus)) / (2.0 * steps[i]);
+  }
+  const Eigen::Matrix<double, 5, 5> info = J.transpose() * J;
+  Eigen::FullPivLU<Eigen::Matrix<double, 5, 5>> lu(info);
+  if (lu.rank() < 5 || lu.rcond() < 1e-14) {
+    throw DegenerateError("the pose is not observable from these points: J^T J is singular");
+  }
+  return sigma * sigma * lu.inverse();
 }
 
 ErrorStats ComputeStats(const std::vector<double>& values) {

@@ -16,7 +16,6 @@ foreach(source ${GROUNDCAL_TEST_SOURCES})
   target_link_libraries(${name} PRIVATE groundcal_test_main opencv_core opencv_imgproc
     opencv_calib3d opencv_imgcodecs nlohmann_json::nlohmann_json)
   target_compile_options(${name} PRIVATE ${GROUNDCAL_WARNINGS})
-  add_dependencies(${name} groundcal_cli)
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endforeach()
 

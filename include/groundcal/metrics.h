@@ -1,10 +1,10 @@
 // Errors against truth (geometry.md, "Ground-point error").
 #pragma once
 
+#include <Eigen/Core>
 #include <vector>
 
-#include <Eigen/Core>
-
+#include "groundcal/closed_form.h"
 #include "groundcal/pose.h"
 
 namespace groundcal {
@@ -25,16 +25,24 @@ struct GroundPointOptions {
 
 // A ground point seen through the true pose and back-projected with the estimated one.
 struct GroundPointError {
-  double x = 0.0;          // the point's X, m
-  bool ok = false;         // false when the estimated ray does not reach the ground
-  double error = 0.0;      // Euclidean distance, m
-  double paper_eq17 = 0.0; // the paper's eq. (17): sqrt(dX^2 + dY^2 + dZ^2) / 3
+  double x = 0.0;           // the point's X, m
+  bool ok = false;          // false when the estimated ray does not reach the ground
+  double error = 0.0;       // Euclidean distance, m
+  double paper_eq17 = 0.0;  // the paper's eq. (17): sqrt(dX^2 + dY^2 + dZ^2) / 3
 };
 
 // Points the true pose does not see are skipped; `camera_x` is the X of poses without x.
 std::vector<GroundPointError> GroundPointErrors(const Eigen::Matrix3d& K, const GroundPose& truth,
                                                 const GroundPose& estimate, double camera_x,
                                                 const GroundPointOptions& options = {});
+
+// The Cramer-Rao lower bound (geometry.md, "Accuracy limit") of (yaw, pitch, roll in degrees,
+// height, lateral in metres) for iid Gaussian noise of `sigma` px perpendicular to the lines:
+// sigma^2 (J^T J)^-1, with J the Jacobian of the point-to-line residuals of the views' points
+// (ideal pixels) at the true pose. Throws DegenerateError when J^T J is singular (a parameter is
+// not observable from these points).
+Eigen::Matrix<double, 5, 5> CramerRaoBound(const Eigen::Matrix3d& K, const GroundPose& truth,
+                                           const std::vector<LineSetView>& views, double sigma);
 
 struct ErrorStats {
   int count = 0;
