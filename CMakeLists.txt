@@ -45,14 +45,18 @@ add_library(groundcal
   src/simulator.cc
   src/metrics.cc
   src/solve.cc
+  problems/refine.cc
 )
 add_library(groundcal::groundcal ALIAS groundcal)
 target_include_directories(groundcal PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# The Ceres side's headers (residuals, pose models) are internal: the library and its tests.
+target_include_directories(groundcal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/problems)
 target_link_libraries(groundcal
   PUBLIC Eigen3::Eigen
-  PRIVATE opencv_core opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json)
+  PRIVATE opencv_core opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json Ceres::ceres
+    glog::glog)
 target_compile_options(groundcal PRIVATE ${GROUNDCAL_WARNINGS})
 set_target_properties(groundcal PROPERTIES EXPORT_NAME groundcal)
 

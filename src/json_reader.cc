@@ -1,1 +1,585 @@
-// placeholder
+#include "json_reader.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <istream>
+#include <iterator>
+#include <ostream>
+#include <sstream>
+#include <utility>
+
+#include "groundcal/error.h"
+
+namespace groundcal::internal {
+namespace {
+
+bool IsIdentifier(const std::string& key) {
+  if (key.empty()) return false;
+  const auto first = static_cast<unsigned char>(key[0]);
+  if (!std::isalpha(first) && key[0] != '_') return false;
+  return std::all_of(key.begin(), key.end(), [](char c) {
+    const auto u = static_cast<unsigned char>(c);
+    return std::isalnum(u) || c == '_' || c == '-';
+  });
+}
+
+// Strips nlohmann's "[json.exception.parse_error.101] " and "parse error at line 1, column 5: ".
+std::string PlainDescription(const std::string& what) {
+  std::string text = what;
+  if (!text.empty() && text[0] == '[') {
+    const std::size_t end = text.find("] ");
+    if (end != std::string::npos) text = text.substr(end + 2);
+  }
+  if (text.rfind("parse error", 0) == 0) {
+    const std::size_t column = text.find("column ");
+    const std::size_t colon = text.find(": ", column == std::string::npos ? 0 : column);
+    if (colon != std::string::npos) text = text.substr(colon + 2);
+  }
+  return text;
+}
+
+// The line and column (both from 1) of the last character that nlohmann read: `position` counts
+// the characters read, so the culprit is text[position - 1] (one past the end at end of input).
+std::pair<std::size_t, std::size_t> LineAndColumn(const std::string& text, std::size_t position) {
+  const std::size_t culprit = position == 0 ? 0 : position - 1;
+  const std::size_t end = std::min(culprit, text.size());
+  std::size_t line = 1;
+  std::size_t line_start = 0;
+  for (std::size_t i = 0; i < end; ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      line_start = i + 1;
+    }
+  }
+  return {line, culprit - line_start + 1};
+}
+
+// Builds the document from nlohmann's SAX events while keeping track of the JSON path, so that a
+// syntax error or a number overflow can say where it happened, and refusing duplicate keys
+// (which nlohmann's own parser silently overwrites).
+class DocumentBuilder {
+ public:
+  explicit DocumentBuilder(Json* root) : root_(root) {}
+
+  bool null() { return Insert(Json(nullptr)) != nullptr; }
+  bool boolean(bool value) { return Insert(Json(value)) != nullptr; }
+  bool number_integer(Json::number_integer_t value) { return Insert(Json(value)) != nullptr; }
+  bool number_unsigned(Json::number_unsigned_t value) { return Insert(Json(value)) != nullptr; }
+  bool number_float(Json::number_float_t value, const Json::string_t& /*text*/) {
+    return Insert(Json(value)) != nullptr;
+  }
+  bool string(Json::string_t& value) { return Insert(Json(std::move(value))) != nullptr; }
+  bool binary(Json::binary_t& value) { return Insert(Json::binary(std::move(value))) != nullptr; }
+
+  bool start_object(std::size_t /*elements*/) { return Open(Json::object()); }
+  bool start_array(std::size_t /*elements*/) { return Open(Json::array()); }
+  bool end_object() { return Close(); }
+  bool end_array() { return Close(); }
+
+  bool key(Json::string_t& key) {
+    Level& top = stack_.back();
+    if (!top.keys.insert(key).second) {
+      error_path_ = JsonPathKey(top.path, key);
+      error_ = "duplicate key";
+      return false;
+    }
+    top.key = key;
+    top.has_key = true;
+    return true;
+  }
+
+  bool parse_error(std::size_t position, const std::string& /*last_token*/,
+                   const nlohmann::json::exception& exception) {
+    error_path_ = CurrentPath();
+    position_ = position;
+    error_ = PlainDescription(exception.what());
+    return false;
+  }
+
+  const std::string& error() const { return error_; }
+  const std::string& error_path() const { return error_path_; }
+  std::optional<std::size_t> position() const { return position_; }
+
+ private:
+  struct Level {
+    Json* value = nullptr;
+    std::string path;
+    std::size_t count = 0;  // arrays: elements so far
+    std::string key;        // objects: the key whose value comes next
+    bool has_key = false;
+    std::set<std::string> keys;
+  };
+
+  // The path of the value that comes next.
+  std::string CurrentPath() const {
+    if (stack_.empty()) return "";
+    const Level& top = stack_.back();
+    if (top.value->is_array()) return JsonPathIndex(top.path, top.count);
+    return top.has_key ? JsonPathKey(top.path, top.key) : top.path;
+  }
+
+  Json* Insert(Json value) {
+    if (stack_.empty()) {
+      *root_ = std::move(value);
+      return root_;
+    }
+    Level& top = stack_.back();
+    if (top.value->is_array()) {
+      top.value->push_back(std::move(value));
+      ++top.count;
+      return &top.value->back();
+    }
+    Json& slot = (*top.value)[top.key];
+    slot = std::move(value);
+    if (!slot.is_structured()) top.has_key = false;
+    return &slot;
+  }
+
+  bool Open(Json empty) {
+    const std::string path = CurrentPath();
+    Json* value = Insert(std::move(empty));
+    Level level;
+    level.value = value;
+    level.path = path;
+    stack_.push_back(std::move(level));
+    return true;
+  }
+
+  bool Close() {
+    stack_.pop_back();
+    if (!stack_.empty()) stack_.back().has_key = false;
+    return true;
+  }
+
+  Json* root_;
+  std::vector<Level> stack_;
+  std::string error_;
+  std::string error_path_;
+  std::optional<std::size_t> position_;
+};
+
+std::string ElementCount(std::size_t n) {
+  return std::to_string(n) + (n == 1 ? " element" : " elements");
+}
+
+constexpr std::size_t kNoLimit = std::numeric_limits<std::size_t>::max();
+
+void EmitScalar(const Json& value, std::string* out) {
+  if (value.is_number_float() && !std::isfinite(value.get<double>())) {
+    throw Error("cannot write the non-finite number " + FormatNumber(value.get<double>()));
+  }
+  *out += value.dump();
+}
+
+// Appends `value` on one line; gives up (returns false) once `out` is longer than `limit`.
+bool EmitCompact(const Json& value, std::size_t limit, std::string* out) {
+  if (!value.is_structured()) {
+    EmitScalar(value, out);
+    return out->size() <= limit;
+  }
+  const bool object = value.is_object();
+  *out += object ? '{' : '[';
+  bool first = true;
+  for (const auto& item : value.items()) {
+    if (!first) *out += ", ";
+    first = false;
+    if (object) {
+      *out += Json(item.key()).dump();
+      *out += ": ";
+    }
+    if (!EmitCompact(item.value(), limit, out)) return false;
+  }
+  *out += object ? '}' : ']';
+  return out->size() <= limit;
+}
+
+bool HoldsOnlyScalars(const Json& value) {
+  return std::none_of(value.begin(), value.end(),
+                      [](const Json& element) { return element.is_structured(); });
+}
+
+constexpr std::size_t kLineWidth = 100;
+
+// `column` is where the value starts on its line. Scalars, and arrays and objects of scalars, go
+// on one line; other arrays and objects too when they fit in kLineWidth.
+void EmitPretty(const Json& value, std::size_t indent, std::size_t column, std::string* out) {
+  if (!value.is_structured() || value.empty() || HoldsOnlyScalars(value)) {
+    EmitCompact(value, kNoLimit, out);
+    return;
+  }
+  std::string compact;
+  if (column < kLineWidth && EmitCompact(value, kLineWidth - column, &compact)) {
+    *out += compact;
+    return;
+  }
+  const std::string pad(indent + 2, ' ');
+  const bool object = value.is_object();
+  *out += object ? "{\n" : "[\n";
+  bool first = true;
+  for (const auto& item : value.items()) {
+    if (!first) *out += ",\n";
+    first = false;
+    *out += pad;
+    std::size_t start = pad.size();
+    if (object) {
+      const std::string key = Json(item.key()).dump() + ": ";
+      *out += key;
+      start += key.size();
+    }
+    EmitPretty(item.value(), indent + 2, start, out);
+  }
+  *out += '\n';
+  *out += std::string(indent, ' ');
+  *out += object ? '}' : ']';
+}
+
+}  // namespace
+
+// ---- paths and messages ----------------------------------------------------------------------
+
+std::string JsonPathKey(const std::string& parent, const std::string& key) {
+  if (IsIdentifier(key)) return parent.empty() ? key : parent + "." + key;
+  return parent + "[" + Json(key).dump() + "]";
+}
+
+std::string JsonPathIndex(const std::string& parent, std::size_t index) {
+  return parent + "[" + std::to_string(index) + "]";
+}
+
+std::string DisplayJsonPath(const std::string& path) { return path.empty() ? "(root)" : path; }
+
+std::string JsonErrorMessage(const std::string& source, const std::string& path,
+                             const std::string& what) {
+  return source + ": " + DisplayJsonPath(path) + ": " + what;
+}
+
+std::string DescribeJson(const Json& value) {
+  switch (value.type()) {
+    case Json::value_t::null:
+      return "null";
+    case Json::value_t::boolean:
+      return value.get<bool>() ? "true" : "false";
+    case Json::value_t::number_integer:
+    case Json::value_t::number_unsigned:
+      return "integer " + value.dump();
+    case Json::value_t::number_float:
+      return "number " + FormatNumber(value.get<double>());
+    case Json::value_t::string: {
+      std::string text = value.get<std::string>();
+      if (text.size() > 40) text = text.substr(0, 37) + "...";
+      try {
+        return "string " + Json(text).dump();
+      } catch (const nlohmann::json::exception&) {
+        return "a string";  // cut in the middle of a UTF-8 sequence
+      }
+    }
+    case Json::value_t::array:
+      return "an array of " + ElementCount(value.size());
+    case Json::value_t::object:
+      return "an object";
+    default:
+      return "a binary value";
+  }
+}
+
+std::string FormatNumber(double value) {
+  if (std::isnan(value)) return "nan";
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  return Json(value).dump();
+}
+
+// ---- parsing ---------------------------------------------------------------------------------
+
+Json ParseJson(const std::string& text, const std::string& source) {
+  Json document;
+  DocumentBuilder builder(&document);
+  bool ok = false;
+  try {
+    ok = Json::sax_parse(text, &builder);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(JsonErrorMessage(source, "", std::string("invalid JSON: ") + e.what()));
+  }
+  if (ok) return document;
+  std::string what = builder.error();
+  if (builder.position()) {
+    const auto [line, column] = LineAndColumn(text, *builder.position());
+    what = "invalid JSON at line " + std::to_string(line) + ", column " + std::to_string(column) +
+           ": " + what;
+  }
+  throw InputError(JsonErrorMessage(source, builder.error_path(), what));
+}
+
+Json ParseJson(std::istream& in, const std::string& source) {
+  if (in.fail()) throw InputError(source + ": cannot read the input");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) throw InputError(source + ": cannot read the input");
+  return ParseJson(buffer.str(), source);
+}
+
+// ---- JsonCursor ------------------------------------------------------------------------------
+
+JsonCursor::JsonCursor(const Json& document, std::string source)
+    : value_(&document), source_(std::move(source)) {}
+
+JsonCursor::JsonCursor(const Json* value, std::string source, std::string path)
+    : value_(value), source_(std::move(source)), path_(std::move(path)) {}
+
+void JsonCursor::Fail(const std::string& what) const {
+  throw InputError(JsonErrorMessage(source_, path_, what));
+}
+
+double JsonCursor::AsNumber() const {
+  if (!value_->is_number()) Fail("expected a number, got " + DescribeJson(*value_));
+  const double value = value_->get<double>();
+  if (!std::isfinite(value)) Fail("expected a finite number, got " + FormatNumber(value));
+  return value;
+}
+
+double JsonCursor::AsPositiveNumber() const {
+  const double value = AsNumber();
+  if (!(value > 0.0)) Fail("must be > 0, got " + FormatNumber(value));
+  return value;
+}
+
+double JsonCursor::AsNonNegativeNumber() const {
+  const double value = AsNumber();
+  if (value < 0.0) Fail("must be >= 0, got " + FormatNumber(value));
+  return value;
+}
+
+std::int64_t JsonCursor::AsInt64() const {
+  if (value_->is_number_unsigned()) {
+    const auto value = value_->get<std::uint64_t>();
+    if (value > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) {
+      Fail("integer " + value_->dump() + " is out of range");
+    }
+    return static_cast<std::int64_t>(value);
+  }
+  if (value_->is_number_integer()) return value_->get<std::int64_t>();
+  if (value_->is_number_float()) {
+    const double value = value_->get<double>();
+    if (std::isfinite(value) && value == std::floor(value)) {
+      Fail("expected an integer (written without fraction or exponent), got " +
+           DescribeJson(*value_));
+    }
+  }
+  Fail("expected an integer, got " + DescribeJson(*value_));
+}
+
+std::uint64_t JsonCursor::AsUInt64() const {
+  if (value_->is_number_unsigned()) return value_->get<std::uint64_t>();
+  const std::int64_t value = AsInt64();  // fails on non-integers
+  if (value >= 0) return static_cast<std::uint64_t>(value);
+  Fail("must be >= 0, got " + std::to_string(value));
+}
+
+int JsonCursor::AsInt() const {
+  const std::int64_t value = AsInt64();
+  if (value < std::numeric_limits<int>::min() || value > std::numeric_limits<int>::max()) {
+    Fail("integer " + std::to_string(value) + " is out of range");
+  }
+  return static_cast<int>(value);
+}
+
+int JsonCursor::AsIntInRange(int min, int max) const {
+  const int value = AsInt();
+  if (value < min || value > max) {
+    Fail("must be in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " +
+         std::to_string(value));
+  }
+  return value;
+}
+
+bool JsonCursor::AsBool() const {
+  if (!value_->is_boolean()) Fail("expected true or false, got " + DescribeJson(*value_));
+  return value_->get<bool>();
+}
+
+std::string JsonCursor::AsString() const {
+  if (!value_->is_string()) Fail("expected a string, got " + DescribeJson(*value_));
+  return value_->get<std::string>();
+}
+
+std::string JsonCursor::AsNonEmptyString() const {
+  std::string value = AsString();
+  if (value.empty()) Fail("must not be empty");
+  return value;
+}
+
+std::vector<JsonCursor> JsonCursor::AsArray(std::size_t min_size, std::size_t max_size) const {
+  if (!value_->is_array()) Fail("expected an array, got " + DescribeJson(*value_));
+  const std::size_t size = value_->size();
+  if (size < min_size || size > max_size) {
+    std::string expected;
+    if (min_size == max_size) {
+      expected = "exactly " + ElementCount(min_size);
+    } else if (size < min_size) {
+      expected = "at least " + ElementCount(min_size);
+    } else {
+      expected = "at most " + ElementCount(max_size);
+    }
+    Fail("expected an array of " + expected + ", got " + std::to_string(size));
+  }
+  std::vector<JsonCursor> elements;
+  elements.reserve(size);
+  for (std::size_t i = 0; i < size; ++i) {
+    elements.push_back(JsonCursor(&(*value_)[i], source_, JsonPathIndex(path_, i)));
+  }
+  return elements;
+}
+
+std::vector<double> JsonCursor::AsNumbers(std::size_t min_size, std::size_t max_size) const {
+  std::vector<double> numbers;
+  for (const JsonCursor& element : AsArray(min_size, max_size)) {
+    numbers.push_back(element.AsNumber());
+  }
+  return numbers;
+}
+
+JsonCursor JsonCursor::Element(std::size_t index) const {
+  if (!value_->is_array()) Fail("expected an array, got " + DescribeJson(*value_));
+  if (index >= value_->size()) {
+    Fail("expected an array of at least " + ElementCount(index + 1) + ", got " +
+         std::to_string(value_->size()));
+  }
+  return JsonCursor(&(*value_)[index], source_, JsonPathIndex(path_, index));
+}
+
+ObjectReader JsonCursor::AsObject() const { return ObjectReader(*this); }
+
+// ---- ObjectReader ----------------------------------------------------------------------------
+
+ObjectReader::ObjectReader(const JsonCursor& object) : cursor_(object) {
+  if (!cursor_.json().is_object()) {
+    cursor_.Fail("expected an object, got " + DescribeJson(cursor_.json()));
+  }
+}
+
+bool ObjectReader::Has(const std::string& key) const { return cursor_.json().contains(key); }
+
+std::string ObjectReader::PathOf(const std::string& key) const {
+  return JsonPathKey(cursor_.path(), key);
+}
+
+void ObjectReader::FailAt(const std::string& key, const std::string& what) const {
+  throw InputError(JsonErrorMessage(cursor_.source(), PathOf(key), what));
+}
+
+std::optional<JsonCursor> ObjectReader::Optional(const std::string& key) {
+  read_.insert(key);
+  const auto it = cursor_.json().find(key);
+  if (it == cursor_.json().end()) return std::nullopt;
+  return JsonCursor(&*it, cursor_.source(), PathOf(key));
+}
+
+JsonCursor ObjectReader::Required(const std::string& key) {
+  std::optional<JsonCursor> value = Optional(key);
+  if (!value) FailAt(key, "missing required key");
+  return *value;
+}
+
+std::optional<double> ObjectReader::OptionalNumber(const std::string& key) {
+  const std::optional<JsonCursor> value = Optional(key);
+  if (!value) return std::nullopt;
+  return value->AsNumber();
+}
+
+double ObjectReader::NumberOr(const std::string& key, double default_value) {
+  return OptionalNumber(key).value_or(default_value);
+}
+
+std::optional<int> ObjectReader::OptionalInt(const std::string& key) {
+  const std::optional<JsonCursor> value = Optional(key);
+  if (!value) return std::nullopt;
+  return value->AsInt();
+}
+
+std::optional<std::string> ObjectReader::OptionalString(const std::string& key) {
+  const std::optional<JsonCursor> value = Optional(key);
+  if (!value) return std::nullopt;
+  return value->AsString();
+}
+
+std::optional<bool> ObjectReader::OptionalBool(const std::string& key) {
+  const std::optional<JsonCursor> value = Optional(key);
+  if (!value) return std::nullopt;
+  return value->AsBool();
+}
+
+void ObjectReader::Finish() const {
+  for (const auto& item : cursor_.json().items()) {
+    const std::string& key = item.key();
+    if (read_.count(key) > 0 || key.rfind("x-", 0) == 0) continue;
+    std::string known;
+    for (const std::string& name : read_) known += (known.empty() ? "" : ", ") + name;
+    FailAt(key,
+           "unknown key (known keys here: " + known + "; keys of your own must start with \"x-\")");
+  }
+}
+
+// ---- writing ---------------------------------------------------------------------------------
+
+double FiniteForWriting(double value, const std::string& path) {
+  if (!std::isfinite(value)) {
+    throw Error("cannot write " + DisplayJsonPath(path) + ": the number is " + FormatNumber(value) +
+                " (JSON has no NaN or infinity)");
+  }
+  return value;
+}
+
+void WriteJson(const Json& document, std::ostream& out) {
+  std::string text;
+  try {
+    EmitPretty(document, 0, 0, &text);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(std::string("cannot write JSON: ") + e.what());
+  }
+  text += '\n';
+  out << text;
+  out.flush();
+  if (!out) throw Error("cannot write JSON: the output stream failed");
+}
+
+// ---- poses -----------------------------------------------------------------------------------
+
+void ReadFormatAndVersion(ObjectReader& root, const std::string& format, int version) {
+  const JsonCursor format_cursor = root.Required("format");
+  const std::string actual_format = format_cursor.AsString();
+  if (actual_format != format) {
+    format_cursor.Fail("expected " + Json(format).dump() + ", got " +
+                       DescribeJson(format_cursor.json()));
+  }
+  const JsonCursor version_cursor = root.Required("version");
+  const int actual_version = version_cursor.AsInt();
+  if (actual_version != version) {
+    version_cursor.Fail("unsupported version " + std::to_string(actual_version) +
+                        " (this reader knows version " + std::to_string(version) + ")");
+  }
+}
+
+GroundPose ReadGroundPose(ObjectReader& object, bool positive_height) {
+  GroundPose pose;
+  pose.yaw = object.Required("yaw").AsNumber();
+  pose.pitch = object.Required("pitch").AsNumber();
+  pose.roll = object.Required("roll").AsNumber();
+  const JsonCursor height = object.Required("height");
+  pose.height = positive_height ? height.AsPositiveNumber() : height.AsNumber();
+  pose.lateral = object.Required("lateral").AsNumber();
+  pose.x = object.OptionalNumber("x");
+  return pose;
+}
+
+Json GroundPoseToJson(const GroundPose& pose, const std::string& path) {
+  Json json = Json::object();
+  json["yaw"] = FiniteForWriting(pose.yaw, JsonPathKey(path, "yaw"));
+  json["pitch"] = FiniteForWriting(pose.pitch, JsonPathKey(path, "pitch"));
+  json["roll"] = FiniteForWriting(pose.roll, JsonPathKey(path, "roll"));
+  json["height"] = FiniteForWriting(pose.height, JsonPathKey(path, "height"));
+  json["lateral"] = FiniteForWriting(pose.lateral, JsonPathKey(path, "lateral"));
+  if (pose.x) json["x"] = FiniteForWriting(*pose.x, JsonPathKey(path, "x"));
+  return json;
+}
+
+}  // namespace groundcal::internal

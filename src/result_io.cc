@@ -1,1 +1,204 @@
-// placeholder
+// Reading and writing result files (dataset-format.md, "Result").
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <utility>
+
+#include "groundcal/error.h"
+#include "groundcal/result.h"
+#include "json_reader.h"
+
+namespace groundcal {
+namespace {
+
+using internal::FiniteForWriting;
+using internal::Json;
+using internal::JsonCursor;
+using internal::JsonPathIndex;
+using internal::JsonPathKey;
+using internal::ObjectReader;
+
+constexpr char kResultFormat[] = "groundcal-result";
+constexpr int kResultVersion = 1;
+
+GroundPose ReadPose(const JsonCursor& cursor) {
+  ObjectReader object(cursor);
+  GroundPose pose = internal::ReadGroundPose(object, /*positive_height=*/false);
+  object.Finish();
+  return pose;
+}
+
+// A pose-shaped object of 1 sigma values (deg, m): all >= 0.
+GroundPose ReadSigma(const JsonCursor& cursor) {
+  ObjectReader object(cursor);
+  GroundPose sigma;
+  sigma.yaw = object.Required("yaw").AsNonNegativeNumber();
+  sigma.pitch = object.Required("pitch").AsNonNegativeNumber();
+  sigma.roll = object.Required("roll").AsNonNegativeNumber();
+  sigma.height = object.Required("height").AsNonNegativeNumber();
+  sigma.lateral = object.Required("lateral").AsNonNegativeNumber();
+  if (const auto x = object.Optional("x")) sigma.x = x->AsNonNegativeNumber();
+  object.Finish();
+  return sigma;
+}
+
+int ReadCount(const JsonCursor& cursor) {
+  const int value = cursor.AsInt();
+  if (value < 0) cursor.Fail("must be >= 0, got " + std::to_string(value));
+  return value;
+}
+
+FrameResult ReadFrameResult(const JsonCursor& cursor) {
+  ObjectReader object(cursor);
+  FrameResult frame;
+  frame.id = object.Required("id").AsNonEmptyString();
+  const JsonCursor status = object.Required("status");
+  const std::string status_text = status.AsString();
+  if (status_text == "ok") {
+    frame.ok = true;
+    frame.pose = ReadPose(object.Required("pose"));
+    if (object.Has("error")) object.FailAt("error", "allowed only when status is \"error\"");
+  } else if (status_text == "error") {
+    frame.ok = false;
+    frame.error = object.Required("error").AsString();
+    if (object.Has("pose")) object.FailAt("pose", "allowed only when status is \"ok\"");
+  } else {
+    status.Fail("expected \"ok\" or \"error\", got " + internal::DescribeJson(status.json()));
+  }
+  if (const auto pose = object.Optional("pose_closed_form"))
+    frame.pose_closed_form = ReadPose(*pose);
+  if (const auto sigma = object.Optional("sigma")) frame.sigma = ReadSigma(*sigma);
+  if (const auto rms = object.Optional("rms_px")) frame.rms_px = rms->AsNonNegativeNumber();
+  if (const auto inliers = object.Optional("inliers")) frame.inliers = ReadCount(*inliers);
+  object.Finish();
+  return frame;
+}
+
+ResultSummary ReadSummary(const JsonCursor& cursor) {
+  ObjectReader object(cursor);
+  ResultSummary summary;
+  summary.frames = ReadCount(object.Required("frames"));
+  summary.ok = ReadCount(object.Required("ok"));
+  summary.failed = ReadCount(object.Required("failed"));
+  summary.seconds = object.Required("seconds").AsNonNegativeNumber();
+  object.Finish();
+  return summary;
+}
+
+Json NumberJson(double value, const std::string& path) {
+  return Json(FiniteForWriting(value, path));
+}
+
+Json FrameResultJson(const FrameResult& frame, const std::string& path) {
+  Json json = Json::object();
+  json["id"] = frame.id;
+  json["status"] = frame.ok ? "ok" : "error";
+  if (frame.ok) {
+    json["pose"] = internal::GroundPoseToJson(frame.pose, JsonPathKey(path, "pose"));
+  } else {
+    json["error"] = frame.error;
+  }
+  if (frame.pose_closed_form) {
+    json["pose_closed_form"] =
+        internal::GroundPoseToJson(*frame.pose_closed_form, JsonPathKey(path, "pose_closed_form"));
+  }
+  if (frame.sigma) {
+    json["sigma"] = internal::GroundPoseToJson(*frame.sigma, JsonPathKey(path, "sigma"));
+  }
+  if (frame.rms_px) json["rms_px"] = NumberJson(*frame.rms_px, JsonPathKey(path, "rms_px"));
+  if (frame.inliers) json["inliers"] = *frame.inliers;
+  return json;
+}
+
+}  // namespace
+
+void Result::UpdateCounts() {
+  summary.frames = static_cast<int>(frames.size());
+  summary.ok = 0;
+  for (const FrameResult& frame : frames) summary.ok += frame.ok ? 1 : 0;
+  summary.failed = summary.frames - summary.ok;
+}
+
+Result ReadResult(std::istream& in, const std::string& source) {
+  const Json document = internal::ParseJson(in, source);
+  ObjectReader root{JsonCursor(document, source)};
+  internal::ReadFormatAndVersion(root, kResultFormat, kResultVersion);
+
+  Result result;
+  result.dataset = root.Required("dataset").AsString();
+  result.method = root.Required("method").AsNonEmptyString();
+  const std::vector<JsonCursor> frames = root.Required("frames").AsArray();
+  std::map<std::string, std::size_t> frame_of_id;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    result.frames.push_back(ReadFrameResult(frames[k]));
+    const auto [it, inserted] = frame_of_id.emplace(result.frames.back().id, k);
+    if (!inserted) {
+      ObjectReader(frames[k]).FailAt("id", "frame id " + Json(it->first).dump() +
+                                               " is also frames[" + std::to_string(it->second) +
+                                               "]: ids must be unique");
+    }
+  }
+  if (const auto mount = root.Optional("mount")) {
+    ObjectReader mount_object(*mount);
+    result.mount = internal::ReadGroundPose(mount_object, /*positive_height=*/false);
+    if (const auto sigma = mount_object.Optional("sigma")) result.mount_sigma = ReadSigma(*sigma);
+    mount_object.Finish();
+  }
+  result.summary = ReadSummary(root.Required("summary"));
+  root.Finish();
+  return result;
+}
+
+Result ReadResultFile(const std::string& path) {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) {
+    throw InputError(path + ": cannot read a result: this is a directory");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open the result: " + std::strerror(errno));
+  return ReadResult(in, path);
+}
+
+void WriteResult(const Result& result, std::ostream& out) {
+  Json root = Json::object();
+  root["format"] = kResultFormat;
+  root["version"] = kResultVersion;
+  root["dataset"] = result.dataset;
+  root["method"] = result.method;
+  Json frames = Json::array();
+  for (std::size_t k = 0; k < result.frames.size(); ++k) {
+    frames.push_back(FrameResultJson(result.frames[k], JsonPathIndex("frames", k)));
+  }
+  root["frames"] = std::move(frames);
+  if (result.mount) {
+    Json mount = internal::GroundPoseToJson(*result.mount, "mount");
+    if (result.mount_sigma) {
+      mount["sigma"] = internal::GroundPoseToJson(*result.mount_sigma, "mount.sigma");
+    }
+    root["mount"] = std::move(mount);
+  } else if (result.mount_sigma) {
+    throw Error("cannot write mount.sigma: the result has a mount_sigma but no mount");
+  }
+  Json summary = Json::object();
+  summary["frames"] = result.summary.frames;
+  summary["ok"] = result.summary.ok;
+  summary["failed"] = result.summary.failed;
+  summary["seconds"] = NumberJson(result.summary.seconds, "summary.seconds");
+  root["summary"] = std::move(summary);
+  internal::WriteJson(root, out);
+}
+
+void WriteResultFile(const Result& result, const std::string& path) {
+  std::ostringstream text;
+  WriteResult(result, text);  // throws before the file is touched
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw Error(path + ": cannot open for writing: " + std::strerror(errno));
+  out << text.str();
+  out.close();
+  if (!out) throw Error(path + ": cannot write: " + std::strerror(errno));
+}
+
+}  // namespace groundcal

@@ -1,1 +1,395 @@
-int main() { return 0; }
+// The groundcal command line: simulate, solve, evaluate.
+//
+//   groundcal simulate --scenario S --out D
+//   groundcal solve    --dataset D --out R [--situation auto|a|b|c|d|e] [--multi_set all|best]
+//   groundcal evaluate --dataset D --result R [--csv]
+//
+// Exit codes: 0 success, 1 some frames could not be solved, 2 bad input or usage.
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "groundcal/closed_form.h"
+#include "groundcal/dataset.h"
+#include "groundcal/error.h"
+#include "groundcal/metrics.h"
+#include "groundcal/result.h"
+#include "groundcal/simulator.h"
+
+DEFINE_string(scenario, "", "simulate: the scenario file (JSON, see datasets/README.md)");
+DEFINE_string(dataset, "", "the dataset file (JSON, dataset-format.md)");
+DEFINE_string(out, "", "the file to write (a dataset for simulate, a result for solve)");
+DEFINE_string(result, "", "evaluate: the result file to compare with the dataset's truth");
+DEFINE_string(situation, "auto",
+              "solve: the paper's situation: auto, a (3 lines + vanishing point), b (3 lines), "
+              "c (2 lines + vanishing point, known lateral), d (2 lines, known lateral), "
+              "e (six ground points)");
+DEFINE_string(multi_set, "all",
+              "solve: several line sets in one frame: all (together) or best (the "
+              "best-conditioned set's rotation)");
+DEFINE_bool(csv, false, "evaluate: print CSV instead of a table");
+DEFINE_bool(poses, false,
+            "evaluate: print each frame's estimate next to its truth, then the error summary");
+DEFINE_double(ground_near, 2.0, "evaluate: nearest ground point ahead of the camera, m");
+DEFINE_double(ground_far, 20.0, "evaluate: farthest ground point ahead of the camera, m");
+
+namespace groundcal {
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitFramesFailed = 1;
+constexpr int kExitBadInput = 2;
+
+struct Verb {
+  const char* name;
+  const char* usage;
+  const char* example;
+  std::vector<const char*> flags;
+  int (*run)();
+};
+
+void RequireFlag(const std::string& value, const char* flag) {
+  if (value.empty()) throw InputError(std::string("--") + flag + " is required");
+}
+
+int RunSimulate() {
+  RequireFlag(FLAGS_scenario, "scenario");
+  RequireFlag(FLAGS_out, "out");
+  const Scenario scenario = ReadScenarioFile(FLAGS_scenario);
+  const Dataset dataset = Simulate(scenario);
+  WriteDatasetFile(dataset, FLAGS_out);
+  LOG(INFO) << "simulated " << dataset.frames.size() << " frames from " << FLAGS_scenario << " -> "
+            << FLAGS_out;
+  return kExitOk;
+}
+
+int RunSolve() {
+  RequireFlag(FLAGS_dataset, "dataset");
+  RequireFlag(FLAGS_out, "out");
+  ClosedFormOptions options;
+  options.situation = ParseSituation(FLAGS_situation);
+  options.multi_set = ParseMultiSetMode(FLAGS_multi_set);
+  const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
+  const Result result = SolveDataset(dataset, options, FLAGS_dataset);
+  WriteResultFile(result, FLAGS_out);
+  int shown = 0;
+  for (const FrameResult& f : result.frames) {
+    if (!f.ok && shown++ < 10) LOG(WARNING) << f.error;
+  }
+  LOG(INFO) << "solved " << result.summary.ok << " of " << result.summary.frames
+            << " frames in closed form (" << result.summary.failed << " failed) in "
+            << result.summary.seconds << " s -> " << FLAGS_out;
+  return result.summary.failed > 0 ? kExitFramesFailed : kExitOk;
+}
+
+std::string Fixed(double v, int digits) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << v;
+  return s.str();
+}
+
+int RunEvaluate() {
+  RequireFlag(FLAGS_dataset, "dataset");
+  RequireFlag(FLAGS_result, "result");
+  if (!(FLAGS_ground_near > 0.0 && FLAGS_ground_far > FLAGS_ground_near)) {
+    throw InputError("--ground_near and --ground_far must satisfy 0 < near < far");
+  }
+  const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
+  const Result result = ReadResultFile(FLAGS_result);
+  std::map<std::string, const Frame*> by_id;
+  for (const Frame& f : dataset.frames) by_id[f.id] = &f;
+  GroundPointOptions gp;
+  gp.x_near = FLAGS_ground_near;
+  gp.x_far = FLAGS_ground_far;
+
+  // Rows: one per frame and estimate (the refined pose, and its closed-form seed if present).
+  struct Row {
+    std::string id, method, status;
+    GroundPose estimate, truth;
+    PoseError e;
+    double ground_rms = 0.0, ground_far = 0.0;
+  };
+  std::vector<Row> rows;
+  std::map<std::string, std::vector<Row>> by_method;
+  int without_truth = 0;
+  for (const FrameResult& fr : result.frames) {
+    const auto it = by_id.find(fr.id);
+    if (it == by_id.end()) {
+      throw InputError(FLAGS_result + ": frame " + fr.id + " is not in " + FLAGS_dataset);
+    }
+    if (!it->second->truth) {
+      ++without_truth;
+      continue;
+    }
+    const GroundPose& truth = *it->second->truth;
+    std::vector<std::pair<std::string, const GroundPose*>> estimates;
+    if (fr.ok) {
+      if (fr.pose_closed_form) estimates.push_back({"closed_form", &*fr.pose_closed_form});
+      estimates.push_back({result.method, &fr.pose});
+    }
+    if (!fr.ok) {
+      Row row;
+      row.id = fr.id;
+      row.method = result.method;
+      row.status = "error";
+      rows.push_back(row);
+      continue;
+    }
+    for (const auto& [method, pose] : estimates) {
+      Row row;
+      row.id = fr.id;
+      row.method = method;
+      row.status = "ok";
+      row.estimate = *pose;
+      row.truth = truth;
+      row.e = PoseDifference(*pose, truth);
+      const auto points = GroundPointErrors(dataset.camera.K(), truth, *pose, dataset.camera_x, gp);
+      double sum = 0.0;
+      int n = 0;
+      for (const auto& p : points) {
+        if (!p.ok) continue;
+        sum += p.error * p.error;
+        ++n;
+        row.ground_far = p.error;
+      }
+      row.ground_rms = n > 0 ? std::sqrt(sum / n) : 0.0;
+      rows.push_back(row);
+      by_method[method].push_back(row);
+    }
+  }
+  if (rows.empty()) {
+    throw InputError(FLAGS_dataset + ": no frame of the result has a truth pose to compare with");
+  }
+  std::ostream& out = std::cout;
+  if (FLAGS_csv) {
+    out << "id,method,status,yaw_deg,pitch_deg,roll_deg,height_m,lateral_m,ground_rms_m,"
+           "ground_far_m\n";
+    out << std::setprecision(10);
+    for (const Row& r : rows) {
+      out << r.id << ',' << r.method << ',' << r.status;
+      if (r.status == "ok") {
+        out << ',' << r.e.yaw << ',' << r.e.pitch << ',' << r.e.roll << ',' << r.e.height << ','
+            << r.e.lateral << ',' << r.ground_rms << ',' << r.ground_far << '\n';
+      } else {
+        out << ",,,,,,,\n";
+      }
+    }
+    return result.summary.failed > 0 ? kExitFramesFailed : kExitOk;
+  }
+  if (FLAGS_poses) {
+    out << "Estimates next to the truth (estimate / truth): angles in degrees, lengths in "
+           "metres.\n\n";
+    out << std::left << std::setw(10) << "frame" << std::setw(13) << "method" << std::right;
+    for (const char* name : {"yaw", "pitch", "roll", "height", "lateral"}) {
+      out << std::setw(20) << name;
+    }
+    out << '\n';
+    for (const Row& r : rows) {
+      out << std::left << std::setw(10) << r.id << std::setw(13) << r.method << std::right;
+      if (r.status != "ok") {
+        out << "  (not solved)\n";
+        continue;
+      }
+      const auto pair = [&](double e, double t, int digits) {
+        out << std::setw(20) << (Fixed(e, digits) + " / " + Fixed(t, digits));
+      };
+      pair(r.estimate.yaw, r.truth.yaw, 3);
+      pair(r.estimate.pitch, r.truth.pitch, 3);
+      pair(r.estimate.roll, r.truth.roll, 3);
+      pair(r.estimate.height, r.truth.height, 4);
+      pair(r.estimate.lateral, r.truth.lateral, 4);
+      out << '\n';
+    }
+    out << '\n';
+  }
+  if (!FLAGS_poses) {
+    out << "Errors against truth (estimate - truth): angles in degrees, lengths in metres.\n"
+        << "ground: back-projection error of " << gp.count << " points from " << gp.x_near << " to "
+        << gp.x_far << " m ahead (RMS, and at the farthest visible point).\n\n";
+    out << std::left << std::setw(10) << "frame" << std::setw(13) << "method" << std::right
+        << std::setw(10) << "yaw" << std::setw(10) << "pitch" << std::setw(10) << "roll"
+        << std::setw(11) << "height" << std::setw(11) << "lateral" << std::setw(11) << "ground"
+        << std::setw(11) << "ground@far" << '\n';
+    for (const Row& r : rows) {
+      out << std::left << std::setw(10) << r.id << std::setw(13) << r.method << std::right;
+      if (r.status != "ok") {
+        out << "  (not solved)\n";
+        continue;
+      }
+      out << std::setw(10) << Fixed(r.e.yaw, 4) << std::setw(10) << Fixed(r.e.pitch, 4)
+          << std::setw(10) << Fixed(r.e.roll, 4) << std::setw(11) << Fixed(r.e.height, 5)
+          << std::setw(11) << Fixed(r.e.lateral, 5) << std::setw(11) << Fixed(r.ground_rms, 4)
+          << std::setw(11) << Fixed(r.ground_far, 4) << '\n';
+    }
+  }
+  out << "\nSummary over " << result.summary.ok << " solved frames of " << result.summary.frames
+      << " (" << result.summary.failed << " failed";
+  if (without_truth > 0) out << ", " << without_truth << " without truth";
+  out << ")\n";
+  out << std::left << std::setw(13) << "method" << std::setw(10) << "parameter" << std::right
+      << std::setw(12) << "mean" << std::setw(12) << "rms" << std::setw(12) << "median"
+      << std::setw(12) << "p95" << std::setw(12) << "max" << '\n';
+  for (const auto& [method, method_rows] : by_method) {
+    const std::pair<const char*, double PoseError::*> params[] = {{"yaw", &PoseError::yaw},
+                                                                  {"pitch", &PoseError::pitch},
+                                                                  {"roll", &PoseError::roll},
+                                                                  {"height", &PoseError::height},
+                                                                  {"lateral", &PoseError::lateral}};
+    auto print = [&](const char* name, const std::vector<double>& v, int digits) {
+      const ErrorStats s = ComputeStats(v);
+      out << std::left << std::setw(13) << method << std::setw(10) << name << std::right
+          << std::setw(12) << Fixed(s.mean, digits) << std::setw(12) << Fixed(s.rms, digits)
+          << std::setw(12) << Fixed(s.median, digits) << std::setw(12) << Fixed(s.p95, digits)
+          << std::setw(12) << Fixed(s.max, digits) << '\n';
+    };
+    for (const auto& [name, member] : params) {
+      std::vector<double> v;
+      for (const Row& r : method_rows) v.push_back(r.e.*member);
+      const bool angle =
+          member == &PoseError::yaw || member == &PoseError::pitch || member == &PoseError::roll;
+      print(name, v, angle ? 4 : 5);
+    }
+    std::vector<double> g;
+    for (const Row& r : method_rows) g.push_back(r.ground_rms);
+    print("ground", g, 4);
+  }
+  return result.summary.failed > 0 ? kExitFramesFailed : kExitOk;
+}
+
+const std::vector<Verb>& Verbs() {
+  static const std::vector<Verb> verbs = {
+      {"simulate",
+       "groundcal simulate --scenario S --out D",
+       "groundcal simulate --scenario datasets/scenarios/paper_track.json --out track.json",
+       {"scenario", "out"},
+       &RunSimulate},
+      {"solve",
+       "groundcal solve --dataset D --out R [--situation auto|a|b|c|d|e] [--multi_set all|best]",
+       "groundcal solve --dataset track.json --out track-result.json",
+       {"dataset", "out", "situation", "multi_set"},
+       &RunSolve},
+      {"evaluate",
+       "groundcal evaluate --dataset D --result R [--csv] [--poses]",
+       "groundcal evaluate --dataset track.json --result track-result.json",
+       {"dataset", "result", "csv", "poses", "ground_near", "ground_far"},
+       &RunEvaluate},
+  };
+  return verbs;
+}
+
+void PrintUsage(std::ostream& out) {
+  out << "groundcal: calibrate a camera against parallel ground lines.\n\nUsage:\n";
+  for (const Verb& v : Verbs()) out << "  " << v.usage << '\n';
+  out << "\nRun `groundcal VERB --help` for a verb's flags. Exit codes: 0 ok, 1 some frames "
+         "failed, 2 bad input or usage.\n";
+}
+
+void PrintVerbHelp(const Verb& verb, std::ostream& out) {
+  out << "Usage: " << verb.usage << "\nExample: " << verb.example << "\n\nFlags:\n";
+  for (const char* name : verb.flags) {
+    gflags::CommandLineFlagInfo info;
+    if (!gflags::GetCommandLineFlagInfo(name, &info)) continue;
+    out << "  --" << info.name;
+    if (info.type != "bool") out << "=" << (info.type == "string" ? "VALUE" : info.type);
+    out << "\n      " << info.description;
+    if (!info.default_value.empty()) out << " (default: " << info.default_value << ")";
+    out << '\n';
+  }
+}
+
+// gflags names use underscores; accept dashes too (--multi-set), as users will type them.
+void DashesToUnderscores(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    char* a = argv[i];
+    if (a[0] != '-' || a[1] != '-') continue;
+    for (char* c = a + 2; *c != '\0' && *c != '='; ++c) {
+      if (*c == '-') *c = '_';
+    }
+  }
+}
+
+}  // namespace
+}  // namespace groundcal
+
+int main(int argc, char** argv) {
+  using namespace groundcal;
+  google::InitGoogleLogging(argv[0]);
+  FLAGS_logtostderr = true;
+  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h" ||
+      std::string(argv[1]) == "help") {
+    PrintUsage(argc < 2 ? std::cerr : std::cout);
+    return argc < 2 ? kExitBadInput : kExitOk;
+  }
+  const std::string verb_name = argv[1];
+  const Verb* verb = nullptr;
+  for (const Verb& v : Verbs()) {
+    if (verb_name == v.name) verb = &v;
+  }
+  if (verb == nullptr) {
+    std::cerr << "groundcal: unknown verb '" << verb_name << "'\n\n";
+    PrintUsage(std::cerr);
+    return kExitBadInput;
+  }
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h" || a == "--helpfull") {
+      PrintVerbHelp(*verb, std::cout);
+      return kExitOk;
+    }
+  }
+  // Parse the verb's flags (argv[1] is the verb).
+  DashesToUnderscores(argc, argv);
+  int flag_argc = argc - 1;
+  char** flag_argv = argv + 1;
+  gflags::SetUsageMessage(verb->usage);
+  // Unknown flags are an error (gflags exits with status 1 on them; check ourselves first).
+  for (int i = 1; i < flag_argc; ++i) {
+    std::string a = flag_argv[i];
+    if (a.rfind("--", 0) != 0) {
+      std::cerr << "groundcal " << verb->name << ": unexpected argument '" << a << "'\n";
+      return kExitBadInput;
+    }
+    std::string name =
+        a.substr(2, a.find('=') == std::string::npos ? std::string::npos : a.find('=') - 2);
+    if (name.rfind("no", 0) == 0 &&
+        std::find_if(verb->flags.begin(), verb->flags.end(),
+                     [&](const char* f) { return name == f; }) == verb->flags.end()) {
+      name = name.substr(2);
+    }
+    const bool known = std::find_if(verb->flags.begin(), verb->flags.end(),
+                                    [&](const char* f) { return name == f; }) != verb->flags.end();
+    if (!known) {
+      std::cerr << "groundcal " << verb->name << ": unknown flag --" << name << " (see groundcal "
+                << verb->name << " --help)\n";
+      return kExitBadInput;
+    }
+    gflags::CommandLineFlagInfo info;
+    if (gflags::GetCommandLineFlagInfo(name.c_str(), &info) && info.type != "bool" &&
+        a.find('=') == std::string::npos) {
+      if (i + 1 >= flag_argc) {
+        std::cerr << "groundcal " << verb->name << ": --" << name << " needs a value\n";
+        return kExitBadInput;
+      }
+      ++i;
+    }
+  }
+  gflags::ParseCommandLineFlags(&flag_argc, &flag_argv, /*remove_flags=*/true);
+  try {
+    return verb->run();
+  } catch (const InputError& e) {
+    std::cerr << "groundcal " << verb->name << ": " << e.what() << '\n';
+    return kExitBadInput;
+  } catch (const Error& e) {
+    std::cerr << "groundcal " << verb->name << ": " << e.what() << '\n';
+    return kExitBadInput;
+  }
+}

@@ -1,0 +1,191 @@
+// Strict, path-aware reading (and careful writing) of JSON files. Internal to the library.
+//
+// Every reader of a groundcal file (datasets, results, the simulator's scenarios) uses this
+// helper so that all of them refuse bad input the same way: every error is an InputError with
+// the message
+//
+//   <source>: <json path>: <what is wrong>
+//
+// where the JSON path is written as `frames[3].lines[1].points[7]` (keys that are not plain
+// identifiers are quoted: `frames[0]["my key"]`; the document itself is `(root)`).
+//
+// Typical use:
+//
+//   const internal::Json document = internal::ParseJson(in, source);  // syntax, duplicate keys
+//   internal::ObjectReader root(internal::JsonCursor(document, source));
+//   const int seed = root.Required("seed").AsInt();                 // "seed: missing ..."
+//   const double speed = root.NumberOr("speed", 10.0);              // optional with default
+//   for (const internal::JsonCursor& item : root.Required("items").AsArray(1)) {
+//     internal::ObjectReader object(item);                          // "items[2]: expected ..."
+//     const std::string name = object.Required("name").AsNonEmptyString();
+//     if (name == "bad") object.Required("name").Fail("must not be \"bad\"");
+//     object.Finish();  // refuses keys that were not read, unless they start with "x-"
+//   }
+//   root.Finish();
+//
+// Values are never converted silently: an integer field refuses 1.5 and 1.0 (write 1), a
+// number field takes integers and floats but refuses strings such as "NaN", and null is not
+// "absent". JSON cannot hold NaN or infinity, and numbers that overflow a double (1e400) are
+// refused while parsing, so every number that reaches the caller is finite.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <iosfwd>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "groundcal/pose.h"
+
+namespace groundcal::internal {
+
+// Objects keep the order of their keys, so that files are written in a readable order and
+// errors about unknown keys come in the order of the file.
+using Json = nlohmann::ordered_json;
+
+// ---- paths and messages ----------------------------------------------------------------------
+
+// `parent.key` (or `parent["key"]` for keys that are not identifiers); `key` for the root "".
+std::string JsonPathKey(const std::string& parent, const std::string& key);
+// `parent[index]`.
+std::string JsonPathIndex(const std::string& parent, std::size_t index);
+// "(root)" for the root's empty path, otherwise the path itself.
+std::string DisplayJsonPath(const std::string& path);
+// "<source>: <path>: <what>".
+std::string JsonErrorMessage(const std::string& source, const std::string& path,
+                             const std::string& what);
+// A short description of a value for messages: `string "NaN"`, `number 1.5`, `an array`, ...
+std::string DescribeJson(const Json& value);
+// The shortest decimal form of a double that reads back exactly ("0.1", "1e-300", "nan").
+std::string FormatNumber(double value);
+
+// ---- parsing ---------------------------------------------------------------------------------
+
+// Parses one JSON document (RFC 8259: no comments, nothing after the document). Throws
+// InputError on invalid syntax, truncated input, invalid UTF-8, numbers that overflow a double,
+// and duplicate keys in an object; the message gives the path where it happened and the line and
+// column: `<source>: frames[2].lines: invalid JSON at line 40, column 1: unexpected end of input`.
+Json ParseJson(const std::string& text, const std::string& source);
+// The same for a whole stream (read to its end).
+Json ParseJson(std::istream& in, const std::string& source);
+
+// ---- reading ---------------------------------------------------------------------------------
+
+class ObjectReader;
+
+// One value of a parsed document together with its source and path. It refers to the document,
+// which must outlive it. Cheap enough to copy.
+class JsonCursor {
+ public:
+  // The root of `document`; `source` names the input in messages (usually a file name).
+  JsonCursor(const Json& document, std::string source);
+
+  const Json& json() const { return *value_; }
+  const std::string& source() const { return source_; }
+  const std::string& path() const { return path_; }  // "" for the root
+
+  // Throws InputError "<source>: <path>: <what>".
+  [[noreturn]] void Fail(const std::string& what) const;
+
+  // Scalars. Each fails with "expected ..., got ..." on a wrong type.
+  double AsNumber() const;             // any JSON number (always finite)
+  double AsPositiveNumber() const;     // > 0
+  double AsNonNegativeNumber() const;  // >= 0
+  int AsInt() const;                   // an integer written without fraction or exponent
+  int AsIntInRange(int min, int max) const;
+  std::int64_t AsInt64() const;
+  std::uint64_t AsUInt64() const;  // e.g. random seeds
+  bool AsBool() const;
+  std::string AsString() const;
+  std::string AsNonEmptyString() const;
+
+  // Arrays: the elements, after checking that there are between `min_size` and `max_size`.
+  std::vector<JsonCursor> AsArray(
+      std::size_t min_size = 0,
+      std::size_t max_size = std::numeric_limits<std::size_t>::max()) const;
+  // An array of numbers, with the same size check.
+  std::vector<double> AsNumbers(
+      std::size_t min_size = 0,
+      std::size_t max_size = std::numeric_limits<std::size_t>::max()) const;
+  // The element `index` of an array (unchecked beyond the array type and the bounds).
+  JsonCursor Element(std::size_t index) const;
+
+  // An object, to read field by field.
+  ObjectReader AsObject() const;
+
+ private:
+  friend class ObjectReader;
+  JsonCursor(const Json* value, std::string source, std::string path);
+
+  const Json* value_;
+  std::string source_;
+  std::string path_;
+};
+
+// Reads the fields of one JSON object and remembers which keys were read, so that Finish() can
+// refuse the others. Keys that start with "x-" are the users' own annotations and always allowed.
+class ObjectReader {
+ public:
+  // Fails unless the cursor holds an object.
+  explicit ObjectReader(const JsonCursor& object);
+
+  const JsonCursor& cursor() const { return cursor_; }
+  [[noreturn]] void Fail(const std::string& what) const { cursor_.Fail(what); }
+
+  // Whether the key is present (does not count as reading it).
+  bool Has(const std::string& key) const;
+  // The value at `key`; fails with "<path>.<key>: missing required key" when absent.
+  JsonCursor Required(const std::string& key);
+  // The value at `key`, or nullopt when the key is absent. (null is a value, not absence.)
+  std::optional<JsonCursor> Optional(const std::string& key);
+  // The path that `key` has or would have, for messages about a missing or inconsistent key.
+  std::string PathOf(const std::string& key) const;
+  // Fails at `key` (present or not).
+  [[noreturn]] void FailAt(const std::string& key, const std::string& what) const;
+
+  // Shortcuts for the common optional scalars.
+  std::optional<double> OptionalNumber(const std::string& key);
+  double NumberOr(const std::string& key, double default_value);
+  std::optional<int> OptionalInt(const std::string& key);
+  std::optional<std::string> OptionalString(const std::string& key);
+  std::optional<bool> OptionalBool(const std::string& key);
+
+  // Fails at the first key (in file order) that was neither read nor starts with "x-".
+  void Finish() const;
+
+ private:
+  JsonCursor cursor_;
+  std::set<std::string> read_;
+};
+
+// ---- writing ---------------------------------------------------------------------------------
+
+// Returns `value` when it is finite; otherwise throws groundcal::Error
+// "cannot write <path>: the number is nan" (JSON has no NaN or infinity).
+double FiniteForWriting(double value, const std::string& path);
+
+// Writes `document` as indented JSON (2 spaces) followed by a newline. Arrays and objects that
+// hold only scalars go on one line (`[101.5, 470.25]`, a pose), and so does any other array or
+// object that fits in 100 columns; numbers are nlohmann's shortest form that reads back bit for
+// bit ("0.1", "-0.0", "1e-300"). Throws groundcal::Error on a non-finite number, a string that
+// is not UTF-8, or a failing stream.
+void WriteJson(const Json& document, std::ostream& out);
+
+// ---- groundcal's own objects, shared by the dataset, result and scenario files ---------------
+
+// Reads the keys "format" and "version" of a groundcal file and fails unless they are exactly
+// `format` and `version` ("format: expected \"groundcal-dataset\", got \"groundcal-result\"").
+void ReadFormatAndVersion(ObjectReader& root, const std::string& format, int version);
+
+// Reads the keys yaw, pitch, roll (deg), height, lateral (m), all required, and the optional x
+// of a GroundPose from `object` (other keys are left to the caller, who calls Finish()). With
+// `positive_height`, a height <= 0 is an error.
+GroundPose ReadGroundPose(ObjectReader& object, bool positive_height);
+// The same keys as a JSON object (x only when present); non-finite numbers throw Error.
+Json GroundPoseToJson(const GroundPose& pose, const std::string& path);
+
+}  // namespace groundcal::internal

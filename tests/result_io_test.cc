@@ -1,0 +1,342 @@
+// Tests of the result reader and writer (dataset-format.md, "Result").
+#include <gtest/gtest.h>
+
+#include <cfloat>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "groundcal/error.h"
+#include "groundcal/result.h"
+
+namespace groundcal {
+namespace {
+
+std::uint64_t Bits(double value) {
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &value, sizeof(bits));
+  return bits;
+}
+
+// The example of dataset-format.md, as printed there.
+const char kDocumentationExample[] = R"({
+  "format": "groundcal-result",
+  "version": 1,
+  "dataset": "path/or/name",
+  "method": "closed_form",
+  "frames": [
+    {"id": "000000", "status": "ok",
+     "pose": {"yaw": 1.0, "pitch": -10.0, "roll": 0.5, "height": 0.6, "lateral": 0.3},
+     "sigma": {"yaw": 0.02, "pitch": 0.02, "roll": 0.07, "height": 0.002, "lateral": 0.0025},
+     "rms_px": 0.49},
+    {"id": "000001", "status": "error", "error": "lines are parallel in the image: vanishing point at infinity"}
+  ],
+  "mount": {"yaw": 1.0, "pitch": -10.0, "roll": 0.5, "height": 0.6, "lateral": 0.3},
+  "summary": {"frames": 2, "ok": 1, "failed": 1, "seconds": 0.001}
+})";
+
+std::string Replace(const std::string& text, const std::string& from, const std::string& to) {
+  const std::size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << "\"" << from << "\" is not in the text";
+  if (at == std::string::npos) return text;
+  return text.substr(0, at) + to + text.substr(at + from.size());
+}
+
+Result ReadText(const std::string& text) {
+  std::istringstream in(text);
+  return ReadResult(in, "r.json");
+}
+
+std::string WriteText(const Result& result) {
+  std::ostringstream out;
+  WriteResult(result, out);
+  return out.str();
+}
+
+TEST(ResultIo, DocumentationExampleParses) {
+  const Result result = ReadText(kDocumentationExample);
+  EXPECT_EQ(result.dataset, "path/or/name");
+  EXPECT_EQ(result.method, "closed_form");
+  ASSERT_EQ(result.frames.size(), 2u);
+  const FrameResult& ok = result.frames[0];
+  EXPECT_EQ(ok.id, "000000");
+  EXPECT_TRUE(ok.ok);
+  EXPECT_EQ(ok.pose.pitch, -10.0);
+  EXPECT_EQ(ok.pose.lateral, 0.3);
+  EXPECT_FALSE(ok.pose.x.has_value());
+  ASSERT_TRUE(ok.sigma.has_value());
+  EXPECT_EQ(ok.sigma->roll, 0.07);
+  EXPECT_EQ(ok.rms_px, 0.49);
+  EXPECT_FALSE(ok.inliers.has_value());
+  EXPECT_FALSE(ok.pose_closed_form.has_value());
+  const FrameResult& failed = result.frames[1];
+  EXPECT_FALSE(failed.ok);
+  EXPECT_EQ(failed.error, "lines are parallel in the image: vanishing point at infinity");
+  ASSERT_TRUE(result.mount.has_value());
+  EXPECT_EQ(result.mount->height, 0.6);
+  EXPECT_FALSE(result.mount_sigma.has_value());
+  EXPECT_EQ(result.summary.frames, 2);
+  EXPECT_EQ(result.summary.ok, 1);
+  EXPECT_EQ(result.summary.failed, 1);
+  EXPECT_EQ(result.summary.seconds, 0.001);
+}
+
+TEST(ResultIo, UpdateCounts) {
+  Result result;
+  result.frames.resize(5);
+  result.frames[1].ok = true;
+  result.frames[3].ok = true;
+  result.summary.seconds = 2.5;
+  result.UpdateCounts();
+  EXPECT_EQ(result.summary.frames, 5);
+  EXPECT_EQ(result.summary.ok, 2);
+  EXPECT_EQ(result.summary.failed, 3);
+  EXPECT_EQ(result.summary.seconds, 2.5);  // left alone
+}
+
+GroundPose Pose(double yaw, double pitch, double roll, double height, double lateral) {
+  GroundPose pose;
+  pose.yaw = yaw;
+  pose.pitch = pitch;
+  pose.roll = roll;
+  pose.height = height;
+  pose.lateral = lateral;
+  return pose;
+}
+
+Result AwkwardResult() {
+  Result result;
+  result.dataset = "datasets/examples/\"quoted\" \xc3\xa9t\xc3\xa9.json";  // UTF-8 and quotes
+  result.method = "refined";
+  FrameResult a;
+  a.id = "000000";
+  a.ok = true;
+  a.pose = Pose(1.0 / 3.0, -0.0, 1e-300, 5e-324, -2.0 / 3.0);
+  a.pose.x = 0.1;
+  a.pose_closed_form = Pose(0.30000000000000004, 1e23, -DBL_MAX, DBL_MIN, 4.35);
+  a.sigma = Pose(0.0, 1e-17, 0.07, 0.002, std::nextafter(0.0025, 1.0));
+  a.sigma->x = 5e-324;
+  a.rms_px = 1.0 / 7.0;
+  a.inliers = 57;
+  FrameResult b;
+  b.id = "000001";
+  b.ok = false;
+  b.error = "lines are parallel in the image:\n\tvanishing point at infinity";
+  FrameResult c;
+  c.id = "000002";
+  c.ok = false;
+  c.error = "refinement diverged";
+  c.pose_closed_form = Pose(1, 2, 3, 4, 5);  // the seed is still reported
+  c.rms_px = 0.0;
+  result.frames = {a, b, c};
+  result.mount = Pose(1.0 / 3.0, -10.0, 0.5, 0.6, -0.0);
+  result.mount->x = -1e-300;
+  result.mount_sigma = Pose(0.1, 0.2, 0.3, 0.4, 0.5);
+  result.UpdateCounts();
+  result.summary.seconds = 1e-9 / 3.0;
+  return result;
+}
+
+void ExpectSamePose(const GroundPose& a, const GroundPose& b, const std::string& what) {
+  EXPECT_EQ(Bits(a.yaw), Bits(b.yaw)) << what;
+  EXPECT_EQ(Bits(a.pitch), Bits(b.pitch)) << what;
+  EXPECT_EQ(Bits(a.roll), Bits(b.roll)) << what;
+  EXPECT_EQ(Bits(a.height), Bits(b.height)) << what;
+  EXPECT_EQ(Bits(a.lateral), Bits(b.lateral)) << what;
+  ASSERT_EQ(a.x.has_value(), b.x.has_value()) << what;
+  if (a.x) {
+    EXPECT_EQ(Bits(*a.x), Bits(*b.x)) << what;
+  }
+}
+
+TEST(ResultIo, RoundTripIsBitForBit) {
+  const Result original = AwkwardResult();
+  const std::string text = WriteText(original);
+  const Result read = ReadText(text);
+  EXPECT_EQ(read.dataset, original.dataset);
+  EXPECT_EQ(read.method, original.method);
+  ASSERT_EQ(read.frames.size(), original.frames.size());
+  for (std::size_t k = 0; k < read.frames.size(); ++k) {
+    const FrameResult& a = original.frames[k];
+    const FrameResult& b = read.frames[k];
+    const std::string what = "frame " + std::to_string(k);
+    EXPECT_EQ(a.id, b.id);
+    EXPECT_EQ(a.ok, b.ok);
+    EXPECT_EQ(a.error, b.error);
+    if (a.ok) ExpectSamePose(a.pose, b.pose, what + " pose");
+    ASSERT_EQ(a.pose_closed_form.has_value(), b.pose_closed_form.has_value()) << what;
+    if (a.pose_closed_form) ExpectSamePose(*a.pose_closed_form, *b.pose_closed_form, what);
+    ASSERT_EQ(a.sigma.has_value(), b.sigma.has_value()) << what;
+    if (a.sigma) ExpectSamePose(*a.sigma, *b.sigma, what + " sigma");
+    ASSERT_EQ(a.rms_px.has_value(), b.rms_px.has_value()) << what;
+    if (a.rms_px) {
+      EXPECT_EQ(Bits(*a.rms_px), Bits(*b.rms_px)) << what;
+    }
+    EXPECT_EQ(a.inliers, b.inliers) << what;
+  }
+  ASSERT_TRUE(read.mount.has_value());
+  ExpectSamePose(*original.mount, *read.mount, "mount");
+  ASSERT_TRUE(read.mount_sigma.has_value());
+  ExpectSamePose(*original.mount_sigma, *read.mount_sigma, "mount sigma");
+  EXPECT_EQ(read.summary.frames, 3);
+  EXPECT_EQ(read.summary.ok, 1);
+  EXPECT_EQ(read.summary.failed, 2);
+  EXPECT_EQ(Bits(read.summary.seconds), Bits(original.summary.seconds));
+  EXPECT_EQ(WriteText(read), text);
+  EXPECT_EQ(text.rfind("{\n  \"format\": \"groundcal-result\",\n  \"version\": 1,\n", 0), 0u)
+      << text;
+}
+
+TEST(ResultIo, DocumentationExampleRoundTrips) {
+  const Result original = ReadText(kDocumentationExample);
+  const std::string text = WriteText(original);
+  EXPECT_EQ(WriteText(ReadText(text)), text);
+  // Failed frames carry no pose; absent optional fields are not written.
+  EXPECT_EQ(text.find("pose_closed_form"), std::string::npos) << text;
+  EXPECT_EQ(text.find("inliers"), std::string::npos) << text;
+  EXPECT_EQ(text.find("\"x\""), std::string::npos) << text;
+  EXPECT_EQ(text.find("\"pose\""), text.rfind("\"pose\"")) << text;
+}
+
+TEST(ResultIo, WriterRefusesWhatItCannotWrite) {
+  struct Case {
+    void (*edit)(Result*);
+    const char* path;
+  };
+  const Case cases[] = {
+      {[](Result* r) { r->frames[0].pose.yaw = NAN; }, "frames[0].pose.yaw"},
+      {[](Result* r) { r->frames[0].pose.x = INFINITY; }, "frames[0].pose.x"},
+      {[](Result* r) { r->frames[0].sigma->height = NAN; }, "frames[0].sigma.height"},
+      {[](Result* r) { r->frames[2].pose_closed_form->roll = -INFINITY; },
+       "frames[2].pose_closed_form.roll"},
+      {[](Result* r) { r->frames[0].rms_px = NAN; }, "frames[0].rms_px"},
+      {[](Result* r) { r->mount->lateral = NAN; }, "mount.lateral"},
+      {[](Result* r) { r->mount_sigma->pitch = NAN; }, "mount.sigma.pitch"},
+      {[](Result* r) { r->summary.seconds = NAN; }, "summary.seconds"},
+      {[](Result* r) { r->mount.reset(); }, "mount.sigma"},
+  };
+  for (const Case& c : cases) {
+    Result result = AwkwardResult();
+    c.edit(&result);
+    std::ostringstream out;
+    try {
+      WriteResult(result, out);
+      ADD_FAILURE() << c.path << ": expected Error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(c.path), std::string::npos) << e.what();
+    }
+    EXPECT_TRUE(out.str().empty()) << c.path;
+  }
+}
+
+TEST(ResultIo, FileRoundTrip) {
+  const Result original = AwkwardResult();
+  const std::string path = ::testing::TempDir() + "/result_io_test.json";
+  WriteResultFile(original, path);
+  std::ostringstream again;
+  WriteResult(ReadResultFile(path), again);
+  EXPECT_EQ(again.str(), WriteText(original));
+  EXPECT_THROW(ReadResultFile("/nonexistent/groundcal/r.json"), InputError);
+  EXPECT_THROW(WriteResultFile(original, "/nonexistent/groundcal/r.json"), Error);
+}
+
+TEST(ResultIo, MountMayCarryItsSigma) {
+  const Result result =
+      ReadText(Replace(kDocumentationExample, "\"lateral\": 0.3},\n  \"summary\"",
+                       "\"lateral\": 0.3, \"x\": 2.0,\n    \"sigma\": {\"yaw\": 0.01, \"pitch\": "
+                       "0.01, \"roll\": 0.02, "
+                       "\"height\": 0.001, \"lateral\": 0.001}},\n  \"summary\""));
+  ASSERT_TRUE(result.mount_sigma.has_value());
+  EXPECT_EQ(result.mount_sigma->roll, 0.02);
+  EXPECT_EQ(result.mount->x, 2.0);
+}
+
+struct Malformed {
+  const char* name;
+  std::string text;
+  const char* expected;
+};
+
+TEST(ResultIo, MalformedResultsAreRefusedWithTheirPath) {
+  const std::string base = kDocumentationExample;
+  auto edit = [&base](const std::string& from, const std::string& to) {
+    return Replace(base, from, to);
+  };
+  const std::vector<Malformed> cases = {
+      {"truncated", base.substr(0, base.find("\"mount\"")), "r.json: (root): invalid JSON at line"},
+      {"a dataset", edit("groundcal-result", "groundcal-dataset"),
+       "format: expected \"groundcal-result\", got string \"groundcal-dataset\""},
+      {"wrong version", edit("\"version\": 1", "\"version\": 3"), "version: unsupported version 3"},
+      {"missing dataset", edit("\"dataset\": \"path/or/name\",", ""),
+       "dataset: missing required key"},
+      {"empty method", edit("\"closed_form\"", "\"\""), "method: must not be empty"},
+      {"unknown status", edit("\"status\": \"ok\"", "\"status\": \"fine\""),
+       "frames[0].status: expected \"ok\" or \"error\", got string \"fine\""},
+      {"ok without pose", edit("\"pose\": {", "\"x-pose\": {"),
+       "frames[0].pose: missing required key"},
+      {"error without reason", edit("\"error\": \"lines", "\"x-error\": \"lines"),
+       "frames[1].error: missing required key"},
+      {"pose on a failed frame",
+       edit("\"status\": \"error\",", "\"status\": \"error\", \"pose\": {\"yaw\": 0},"),
+       "frames[1].pose: allowed only when status is \"ok\""},
+      {"error on a good frame",
+       edit("\"status\": \"ok\",", "\"status\": \"ok\", \"error\": \"no\","),
+       "frames[0].error: allowed only when status is \"error\""},
+      {"pose without lateral",
+       edit("\"height\": 0.6, \"lateral\": 0.3},\n     \"sigma\"",
+            "\"height\": 0.6},\n     \"sigma\""),
+       "frames[0].pose.lateral: missing required key"},
+      {"pose NaN string", edit("\"yaw\": 1.0", "\"yaw\": \"NaN\""),
+       "frames[0].pose.yaw: expected a number"},
+      {"negative sigma", edit("\"roll\": 0.07", "\"roll\": -0.07"),
+       "frames[0].sigma.roll: must be >= 0"},
+      {"rms as string", edit("\"rms_px\": 0.49", "\"rms_px\": \"0.49\""),
+       "frames[0].rms_px: expected a number"},
+      {"fractional inliers", edit("\"rms_px\": 0.49", "\"rms_px\": 0.49, \"inliers\": 1.5"),
+       "frames[0].inliers: expected an integer"},
+      {"negative inliers", edit("\"rms_px\": 0.49", "\"rms_px\": 0.49, \"inliers\": -1"),
+       "frames[0].inliers: must be >= 0"},
+      {"duplicate frame id", edit("\"id\": \"000001\"", "\"id\": \"000000\""),
+       "frames[1].id: frame id \"000000\" is also frames[0]"},
+      {"unknown frame key", edit("\"rms_px\": 0.49", "\"rms_px\": 0.49, \"rms\": 1"),
+       "frames[0].rms: unknown key"},
+      {"unknown mount key",
+       edit("\"lateral\": 0.3},\n  \"summary\"",
+            "\"lateral\": 0.3, \"sigmas\": {}},\n  \"summary\""),
+       "mount.sigmas: unknown key"},
+      {"mount sigma incomplete",
+       edit("\"lateral\": 0.3},\n  \"summary\"",
+            "\"lateral\": 0.3, \"sigma\": {\"yaw\": 1}},\n  \"summary\""),
+       "mount.sigma.pitch: missing required key"},
+      {"missing summary", edit("\"summary\"", "\"x-summary\""), "summary: missing required key"},
+      {"negative seconds", edit("\"seconds\": 0.001", "\"seconds\": -0.001"),
+       "summary.seconds: must be >= 0"},
+      {"summary count as float", edit("\"ok\": 1,", "\"ok\": 1.0,"),
+       "summary.ok: expected an integer"},
+      {"overflow", edit("\"seconds\": 0.001", "\"seconds\": 1e999"),
+       "summary.seconds: invalid JSON at line"},
+      {"unknown top-level key", edit("\"method\"", "\"comment\": 1, \"method\""),
+       "r.json: comment: unknown key"},
+      {"frames not an array", edit("\"frames\": [", "\"frames\": {\"a\": 1}, \"x-f\": ["),
+       "frames: expected an array, got an object"},
+  };
+  for (const Malformed& c : cases) {
+    try {
+      ReadText(c.text);
+      ADD_FAILURE() << c.name << ": expected InputError containing \"" << c.expected << "\"";
+    } catch (const InputError& e) {
+      const std::string message = e.what();
+      EXPECT_EQ(message.rfind("r.json: ", 0), 0u) << c.name << ": " << message;
+      EXPECT_NE(message.find(c.expected), std::string::npos)
+          << c.name << ": expected \"" << c.expected << "\" in\n  " << message;
+    }
+  }
+  // Keys of the users' own are accepted.
+  EXPECT_NO_THROW(ReadText(edit("\"rms_px\": 0.49", "\"rms_px\": 0.49, \"x-gpu\": \"none\"")));
+}
+
+}  // namespace
+}  // namespace groundcal
