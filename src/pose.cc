@@ -59,11 +59,7 @@ GroundPose GroundFromCamera::ToPose(bool with_x) const {
 }
 
 Eigen::Vector3d YawPitchRollFromRotation(const Eigen::Matrix3d& ground_from_camera) {
-  const Eigen::Matrix3d m = ground_from_camera * CameraAxesInGround().transpose();
-  const double pitch = std::asin(std::clamp(m(2, 0), -1.0, 1.0));
-  const double yaw = std::atan2(m(1, 0), m(0, 0));
-  const double roll = std::atan2(m(2, 1), m(2, 2));
-  return Eigen::Vector3d(yaw, pitch, roll);
+  return YawPitchRoll<double>(ground_from_camera);
 }
 
 OpenCvExtrinsics ToOpenCv(const GroundFromCamera& ground_from_camera) {

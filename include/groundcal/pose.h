@@ -46,24 +46,45 @@ struct GroundFromCamera {
   GroundPose ToPose(bool with_x = false) const;
 };
 
-// R_gc from yaw, pitch, roll in radians; templated so that Ceres residuals use the same code.
+// Rz(yaw) * Ry(-pitch) * Rx(roll): the rotation of a vehicle (or of anything whose forward axis
+// is X) with these angles, radians. Templated so that the Ceres residuals use the same code.
 template <typename T>
-Eigen::Matrix<T, 3, 3> GroundFromCameraRotation(const T& yaw, const T& pitch, const T& roll) {
+Eigen::Matrix<T, 3, 3> VehicleRotation(const T& yaw, const T& pitch, const T& roll) {
   using std::cos;
   using std::sin;
   const T cy = cos(yaw), sy = sin(yaw);
   const T cp = cos(pitch), sp = sin(pitch);
   const T cr = cos(roll), sr = sin(roll);
-  Eigen::Matrix<T, 3, 3> rz, ry, rx, n;
+  Eigen::Matrix<T, 3, 3> rz, ry, rx;
   rz << cy, -sy, T(0), sy, cy, T(0), T(0), T(0), T(1);
   // Ry(-pitch): an upward (positive) pitch lifts the forward axis towards +Z.
   ry << cp, T(0), -sp, T(0), T(1), T(0), sp, T(0), cp;
   rx << T(1), T(0), T(0), T(0), cr, -sr, T(0), sr, cr;
-  n << T(0), T(0), T(1), T(-1), T(0), T(0), T(0), T(-1), T(0);
-  return rz * ry * rx * n;
+  return rz * ry * rx;
 }
 
-// Yaw, pitch, roll (radians) of a rotation R_gc, read from M = R_gc * N^T (geometry.md).
+// R_gc = VehicleRotation(yaw, pitch, roll) * N from yaw, pitch, roll in radians.
+template <typename T>
+Eigen::Matrix<T, 3, 3> GroundFromCameraRotation(const T& yaw, const T& pitch, const T& roll) {
+  Eigen::Matrix<T, 3, 3> n;
+  n << T(0), T(0), T(1), T(-1), T(0), T(0), T(0), T(-1), T(0);
+  return VehicleRotation(yaw, pitch, roll) * n;
+}
+// Yaw, pitch, roll (radians) of a rotation R_gc, read from M = R_gc * N^T (geometry.md);
+// templated for the Ceres residuals.
+template <typename T>
+Eigen::Matrix<T, 3, 1> YawPitchRoll(const Eigen::Matrix<T, 3, 3>& ground_from_camera) {
+  using std::asin;
+  using std::atan2;
+  // M = R N^T; N^T has rows (0, -1, 0), (0, 0, -1), (1, 0, 0) as columns: M(:, 0) = R(:, 2),
+  // M(:, 1) = -R(:, 0), M(:, 2) = -R(:, 1).
+  const T m00 = ground_from_camera(0, 2), m10 = ground_from_camera(1, 2);
+  T m20 = ground_from_camera(2, 2);
+  const T m21 = -ground_from_camera(2, 0), m22 = -ground_from_camera(2, 1);
+  if (m20 > T(1)) m20 = T(1);
+  if (m20 < T(-1)) m20 = T(-1);
+  return Eigen::Matrix<T, 3, 1>(atan2(m10, m00), asin(m20), atan2(m21, m22));
+}
 Eigen::Vector3d YawPitchRollFromRotation(const Eigen::Matrix3d& ground_from_camera);
 
 // OpenCV's camera-from-ground transform: what cv::solvePnP returns for points given in G.

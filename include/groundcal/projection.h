@@ -39,4 +39,52 @@ double SignedDistanceToLine(const Eigen::Vector3d& line, const Eigen::Vector2d& 
 // Scales a homogeneous line as ImageOfGroundLine does.
 Eigen::Vector3d NormalizeLine(const Eigen::Vector3d& line);
 
+// ---- templated forms, shared by the Ceres residuals (problems/) -------------------------------
+//
+// `intrinsics` is (fx, fy, cx, cy); `rotation` is R_gc and `centre` the optical centre in G.
+
+// Normal, in normalised camera coordinates, of the plane through the optical centre and the
+// ground line {offset w + s u}: R_gc^T (u x (t - offset w)) (geometry.md).
+template <typename T>
+Eigen::Matrix<T, 3, 1> GroundLinePlaneNormal(const Eigen::Matrix<T, 3, 3>& rotation,
+                                             const Eigen::Matrix<T, 3, 1>& centre,
+                                             const Eigen::Vector3d& direction, const T& offset) {
+  const Eigen::Matrix<T, 3, 1> u = direction.cast<T>();
+  const Eigen::Matrix<T, 3, 1> w = Eigen::Vector3d::UnitZ().cross(direction).cast<T>();
+  return rotation.transpose() * u.cross(centre - offset * w);
+}
+
+// Homogeneous pixel line K^-T n of a plane normal n, unnormalised.
+template <typename T>
+Eigen::Matrix<T, 3, 1> PixelLineOfNormal(const Eigen::Matrix<T, 3, 1>& n, const T* intrinsics) {
+  const T& fx = intrinsics[0];
+  const T& fy = intrinsics[1];
+  const T& cx = intrinsics[2];
+  const T& cy = intrinsics[3];
+  return Eigen::Matrix<T, 3, 1>(n[0] / fx, n[1] / fy, n[2] - cx * n[0] / fx - cy * n[1] / fy);
+}
+
+// Signed pixel distance from an ideal pixel to a homogeneous pixel line. A line whose (l0, l1)
+// vanish (the image of a plane parallel to the image plane) gives a large, finite distance so
+// that a solver passing through such a pose can go on.
+template <typename T>
+T SignedPixelDistance(const Eigen::Matrix<T, 3, 1>& line, const Eigen::Vector2d& pixel) {
+  using std::sqrt;
+  const T norm_sq = line[0] * line[0] + line[1] * line[1];
+  const T num = line[0] * pixel.x() + line[1] * pixel.y() + line[2];
+  return num / sqrt(norm_sq + T(1e-300));
+}
+
+// The pixel of a ground direction's vanishing point. A vanishing point at (or behind) infinity
+// is pushed to a large finite distance (depth floor 1e-9) rather than divided by zero.
+template <typename T>
+Eigen::Matrix<T, 2, 1> VanishingPixel(const Eigen::Matrix<T, 3, 3>& rotation,
+                                      const Eigen::Vector3d& direction, const T* intrinsics) {
+  const Eigen::Matrix<T, 3, 1> d = rotation.transpose() * direction.cast<T>();
+  T z = d[2];
+  if (z < T(1e-9) && z > T(-1e-9)) z = z < T(0) ? T(-1e-9) : T(1e-9);
+  return Eigen::Matrix<T, 2, 1>(intrinsics[0] * d[0] / z + intrinsics[2],
+                                intrinsics[1] * d[1] / z + intrinsics[3]);
+}
+
 }  // namespace groundcal

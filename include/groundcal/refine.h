@@ -1,0 +1,119 @@
+// Ceres refinement of the closed form over all frames and line sets of a dataset (problems/).
+//
+// Parameter models:
+//  - per_frame: every frame has its own pose (a rotation on ceres::QuaternionManifold and the
+//    optical centre). A frame observes its yaw, pitch, roll, height and lateral from three
+//    lines of a set (or two with a known lateral, which is then held); its X only with line
+//    sets in two directions, and is otherwise held at camera_position.x.
+//  - mount: one static mount (yaw, pitch, roll, lateral, height of the camera on the vehicle
+//    standing level) shared by all frames, and per frame the body's motion (pitch, roll, heave,
+//    heading, lateral). Each body component duplicates a mount component (body pitch + mount
+//    pitch is what a frame sees, and so on), so the split is fixed by the gauge:
+//      * a body component with a prior sigma > 0 has a zero-mean prior: the mount is the pose
+//        about which the body moves, observable from many frames;
+//      * a body component with sigma 0 is held at 0 (a rigid body: the static mount alone);
+//      * a body component with sigma = infinity has no prior: it is free per frame, and the
+//        matching mount component is held at its seed (the mean closed-form value) and
+//        reported as not observable.
+//    By default heading and lateral wander have no prior (mount yaw and lateral not observable:
+//    a straight drive cannot tell a yawed camera from a vehicle crabbing along the lane).
+// Shared blocks that can be freed: the line offsets (line 0 of each set is held: the lateral
+// position of the camera fixes where the lines are, so one offset must be the gauge; the others
+// move with a prior on each neighbouring difference of sigma offset_sigma), and the intrinsics
+// fx, fy, cx, cy (with ceres::SubsetManifold holding the others). Freed intrinsics act on
+// pixels undistorted once with the dataset's intrinsics: exact without lens distortion,
+// first-order with it.
+#pragma once
+
+#include <array>
+#include <limits>
+#include <string>
+
+#include "groundcal/dataset.h"
+#include "groundcal/result.h"
+
+namespace groundcal {
+
+enum class RefineModel { kPerFrame, kMount };
+const char* RefineModelName(RefineModel model);      // "per_frame", "mount"
+RefineModel ParseRefineModel(const std::string& name);  // throws InputError
+
+enum class LossType { kTrivial, kHuber, kCauchy, kSoftL1 };
+const char* LossTypeName(LossType loss);          // "trivial", "huber", "cauchy", "soft_l1"
+LossType ParseLossType(const std::string& name);  // throws InputError ("soft-l1" also taken)
+
+enum class LinearSolver {
+  kAuto,                   // Schur (dense) when frames share blocks and are not chained by
+                           // temporal priors; sparse normal Cholesky otherwise
+  kDenseSchur,             // frames eliminated, dense reduced system
+  kSparseSchur,            // frames eliminated, sparse reduced system
+  kIterativeSchur,         // conjugate gradients on the reduced system
+  kSparseNormalCholesky,   // the whole normal equations, sparse
+  kDenseQr,                // small problems only
+};
+const char* LinearSolverName(LinearSolver solver);
+LinearSolver ParseLinearSolver(const std::string& name);  // throws InputError
+
+constexpr double kNoPrior = std::numeric_limits<double>::infinity();
+
+struct RefineOptions {
+  // Parameter model (see above).
+  RefineModel model = RefineModel::kPerFrame;
+
+  // Robust loss on the pixel residuals, and its scale in pixels (residuals beyond it are
+  // down-weighted). Trivial: plain least squares.
+  LossType loss = LossType::kTrivial;
+  double loss_scale = 1.0;
+
+  // Pixel noise sigma (px) that whitens the pixel residuals and scales the reported sigma.
+  // 0: estimated from the data (the closed-form residuals seed it, the refined residuals give
+  // the a-posteriori value the covariance is scaled with).
+  double pixel_sigma = 0.0;
+  // Sigma of a measured vanishing point (px); 0: the pixel sigma.
+  double vanishing_point_sigma = 0.0;
+
+  // Shared blocks.
+  bool estimate_offsets = false;  // line offsets free, with the spacing prior (see above)
+  bool free_fx = false;           // intrinsics free, each on its own
+  bool free_fy = false;
+  bool free_cx = false;
+  bool free_cy = false;
+
+  // Temporal smoothness between consecutive frames, as a random walk: sigma per sqrt(second)
+  // of yaw, pitch, roll (deg) and height, lateral (m); 0 switches a component off. Acts on the
+  // per-frame poses (per_frame) or on the body motion (mount). Needs the frames' `time`.
+  std::array<double, 5> temporal_sigma = {0.0, 0.0, 0.0, 0.0, 0.0};
+
+  // Mount model: prior sigma of the body's motion (0: held at 0; kNoPrior: free, gauge on the
+  // mount). Suspension travel of a car: ~1 deg pitch and roll, a few cm of heave.
+  double body_pitch_sigma = 1.0;     // deg
+  double body_roll_sigma = 1.0;      // deg
+  double body_heave_sigma = 0.03;    // m
+  double heading_sigma = kNoPrior;   // deg
+  double lateral_sigma = kNoPrior;   // m
+
+  // Solver.
+  LinearSolver linear_solver = LinearSolver::kAuto;
+  int threads = 1;
+  int max_iterations = 100;
+  double function_tolerance = 1e-12;
+  double gradient_tolerance = 1e-12;
+  double parameter_tolerance = 1e-12;
+
+  // 1-sigma uncertainties from ceres::Covariance.
+  bool covariance = true;
+
+  // Throws InputError naming the option when something is out of range.
+  void Check() const;
+};
+
+// Solves every frame in closed form, then refines all of them together. The result has
+// method "refined", the refined `pose` and the closed-form `pose_closed_form` of every frame,
+// `sigma`, `rms_px`, `inliers` (points within 3 pixel sigma), and with the mount model the
+// `mount` with its sigma. Frames the closed form cannot seed are seeded from their neighbours
+// (temporal prior) or from the mount (mount model), or else reported with their error.
+// Throws InputError for bad options, DegenerateError when no frame can be seeded at all.
+Result Refine(const Dataset& dataset, const RefineOptions& options = {},
+              const std::string& dataset_name = "");
+
+}  // namespace groundcal

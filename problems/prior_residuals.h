@@ -1,0 +1,127 @@
+// Priors: the spacing of a line set's offsets, temporal smoothness between consecutive frames,
+// and the zero-mean motion prior of the mount model. Whitened by 1/sigma stored in the functor;
+// a weight of 0 switches a component off.
+#pragma once
+
+#include <array>
+#include <cmath>
+
+#include <ceres/autodiff_cost_function.h>
+
+#include <Eigen/Core>
+
+#include "groundcal/pose.h"
+#include "pose_models.h"
+
+namespace groundcal::problems {
+
+// The difference of two neighbouring offsets of a line set held to its measured value:
+// (o_next - o_prev - measured) / sigma.
+class LineSpacingPrior {
+ public:
+  LineSpacingPrior(double measured, double sigma) : measured_(measured), inv_sigma_(1.0 / sigma) {}
+
+  template <typename T>
+  bool operator()(const T* prev, const T* next, T* residual) const {
+    residual[0] = T(inv_sigma_) * (next[0] - prev[0] - T(measured_));
+    return true;
+  }
+
+  static ceres::CostFunction* Create(double measured, double sigma) {
+    return new ceres::AutoDiffCostFunction<LineSpacingPrior, 1, 1, 1>(
+        new LineSpacingPrior(measured, sigma));
+  }
+
+ private:
+  double measured_;
+  double inv_sigma_;
+};
+
+// Weights 1 / (sigma sqrt(dt)) of a random-walk prior between two frames dt apart, for five
+// components; a sigma of 0 gives a weight of 0 (that component is not smoothed).
+inline std::array<double, 5> RandomWalkWeights(const std::array<double, 5>& sigma_per_sqrt_s,
+                                               double dt) {
+  std::array<double, 5> w{};
+  for (int i = 0; i < 5; ++i) {
+    w[i] = sigma_per_sqrt_s[i] > 0.0 ? 1.0 / (sigma_per_sqrt_s[i] * std::sqrt(dt)) : 0.0;
+  }
+  return w;
+}
+
+// Temporal smoothness of per-frame poses: the change of yaw, pitch, roll (radians), height and
+// lateral between consecutive frames, each times its weight (RandomWalkWeights).
+class PoseTemporalResidual {
+ public:
+  explicit PoseTemporalResidual(const std::array<double, 5>& weights) : weights_(weights) {}
+
+  template <typename T>
+  bool operator()(const T* q0, const T* t0, const T* q1, const T* t1, T* residual) const {
+    using std::atan2;
+    using std::cos;
+    using std::sin;
+    PerFramePose model;
+    Eigen::Matrix<T, 3, 3> r0, r1;
+    Eigen::Matrix<T, 3, 1> c0, c1;
+    model(q0, t0, &r0, &c0);
+    model(q1, t1, &r1, &c1);
+    const Eigen::Matrix<T, 3, 1> a0 = YawPitchRoll(r0), a1 = YawPitchRoll(r1);
+    for (int i = 0; i < 3; ++i) {
+      const T d = a1[i] - a0[i];
+      residual[i] = T(weights_[i]) * atan2(sin(d), cos(d));  // wrapped
+    }
+    residual[3] = T(weights_[3]) * (c1[2] - c0[2]);
+    residual[4] = T(weights_[4]) * (c1[1] - c0[1]);
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const std::array<double, 5>& weights) {
+    return new ceres::AutoDiffCostFunction<PoseTemporalResidual, 5, 4, 3, 4, 3>(
+        new PoseTemporalResidual(weights));
+  }
+
+ private:
+  std::array<double, 5> weights_;
+};
+
+// Temporal smoothness of the body motion of the mount model (pitch, roll, heave, heading,
+// lateral), each times its weight.
+class BodyTemporalResidual {
+ public:
+  explicit BodyTemporalResidual(const std::array<double, 5>& weights) : weights_(weights) {}
+
+  template <typename T>
+  bool operator()(const T* b0, const T* b1, T* residual) const {
+    for (int i = 0; i < 5; ++i) residual[i] = T(weights_[i]) * (b1[i] - b0[i]);
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const std::array<double, 5>& weights) {
+    return new ceres::AutoDiffCostFunction<BodyTemporalResidual, 5, 5, 5>(
+        new BodyTemporalResidual(weights));
+  }
+
+ private:
+  std::array<double, 5> weights_;
+};
+
+// The mount model's zero-mean prior on a frame's body motion (suspension travel, and optionally
+// heading and lateral wander): body[i] * weight[i], weight = 1 / sigma or 0 (no prior).
+class MotionPrior {
+ public:
+  explicit MotionPrior(const std::array<double, 5>& weights) : weights_(weights) {}
+
+  template <typename T>
+  bool operator()(const T* body, T* residual) const {
+    for (int i = 0; i < 5; ++i) residual[i] = T(weights_[i]) * body[i];
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const std::array<double, 5>& weights) {
+    return new ceres::AutoDiffCostFunction<MotionPrior, 5, 5>(new MotionPrior(weights));
+  }
+
+ private:
+  std::array<double, 5> weights_;
+};
+
+}  // namespace groundcal::problems

@@ -1,0 +1,852 @@
+// The refinement: seeds from the closed form, builds the ceres::Problem (like BuildProblem() in
+// Ceres' bundle adjuster), solves it, and reads the covariance.
+#include "groundcal/refine.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <memory>
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+#include <glog/logging.h>
+
+#include <Eigen/Geometry>
+
+#include "groundcal/closed_form.h"
+#include "groundcal/error.h"
+#include "line_residuals.h"
+#include "pose_models.h"
+#include "prior_residuals.h"
+
+namespace groundcal {
+namespace {
+
+using problems::BodyTemporalResidual;
+using problems::LinePointResidual;
+using problems::LineSpacingPrior;
+using problems::MotionPrior;
+using problems::MountPose;
+using problems::PerFramePose;
+using problems::PoseTemporalResidual;
+using problems::SlopeResidual;
+using problems::VanishingPointResidual;
+
+Eigen::Vector3d DirectionOf(double direction_deg) {
+  const double a = direction_deg * kDegToRad;
+  return Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
+}
+
+// Everything the problem holds for one frame. Its parameter blocks live here, at stable
+// addresses: the vector of frames is sized once, before any block is added.
+struct FrameState {
+  const Frame* frame = nullptr;
+  std::vector<LineSetView> views;           // ideal pixels
+  std::vector<std::vector<double*>> lines;  // offset block of each line of each view
+  std::optional<ClosedFormSolution> seed;   // the closed form
+  std::string error;                        // why the frame is not refined
+  bool two_directions = false;              // X observable
+  bool in_problem = false;
+  double quaternion[4] = {1, 0, 0, 0};  // per_frame: R_gc (w, x, y, z)
+  double centre[3] = {0, 0, 0};         // per_frame: optical centre in G
+  double body[5] = {0, 0, 0, 0, 0};     // mount: body motion
+  std::vector<ceres::ResidualBlockId> pixel_residuals;
+  std::vector<int> pixel_residual_size;
+};
+
+bool SpansTwoDirections(const std::vector<LineSetView>& views) {
+  for (size_t i = 0; i < views.size(); ++i) {
+    for (size_t j = i + 1; j < views.size(); ++j) {
+      const double d = (views[i].direction_deg - views[j].direction_deg) * kDegToRad;
+      if (std::abs(std::sin(d)) > 0.1) return true;
+    }
+  }
+  return false;
+}
+
+ceres::LinearSolverType CeresSolver(LinearSolver s) {
+  switch (s) {
+    case LinearSolver::kDenseSchur: return ceres::DENSE_SCHUR;
+    case LinearSolver::kSparseSchur: return ceres::SPARSE_SCHUR;
+    case LinearSolver::kIterativeSchur: return ceres::ITERATIVE_SCHUR;
+    case LinearSolver::kSparseNormalCholesky: return ceres::SPARSE_NORMAL_CHOLESKY;
+    case LinearSolver::kDenseQr: return ceres::DENSE_QR;
+    case LinearSolver::kAuto: break;
+  }
+  return ceres::SPARSE_NORMAL_CHOLESKY;
+}
+
+std::unique_ptr<ceres::LossFunction> MakeLoss(LossType type, double scale) {
+  switch (type) {
+    case LossType::kTrivial: return nullptr;
+    case LossType::kHuber: return std::make_unique<ceres::HuberLoss>(scale);
+    case LossType::kCauchy: return std::make_unique<ceres::CauchyLoss>(scale);
+    case LossType::kSoftL1: return std::make_unique<ceres::SoftLOneLoss>(scale);
+  }
+  return nullptr;
+}
+
+// Quaternion (w, x, y, z) of a rotation matrix, and back.
+void ToQuaternion(const Eigen::Matrix3d& r, double* q) {
+  const Eigen::Quaterniond e(r);
+  q[0] = e.w();
+  q[1] = e.x();
+  q[2] = e.y();
+  q[3] = e.z();
+}
+
+// The five pose numbers (radians, m) and X of a rotation and centre.
+Eigen::Matrix<double, 6, 1> PoseNumbers(const Eigen::Matrix3d& r, const Eigen::Vector3d& t) {
+  const Eigen::Vector3d ypr = YawPitchRollFromRotation(r);
+  Eigen::Matrix<double, 6, 1> v;
+  v << ypr, t.z(), t.y(), t.x();
+  return v;
+}
+
+GroundPose ToGroundPose(const Eigen::Matrix3d& r, const Eigen::Vector3d& t, bool with_x) {
+  GroundFromCamera g;
+  g.rotation = r;
+  g.translation = t;
+  return g.ToPose(with_x);
+}
+
+// 1-sigma of the five pose numbers (deg, m) from a covariance of the numbers in radians / m.
+GroundPose SigmaOf(const Eigen::Matrix<double, 5, 5>& cov) {
+  GroundPose s;
+  const auto sd = [&](int i) { return std::sqrt(std::max(cov(i, i), 0.0)); };
+  s.yaw = sd(0) * kRadToDeg;
+  s.pitch = sd(1) * kRadToDeg;
+  s.roll = sd(2) * kRadToDeg;
+  s.height = sd(3);
+  s.lateral = sd(4);
+  return s;
+}
+
+class Refinement {
+ public:
+  Refinement(const Dataset& dataset, const RefineOptions& options)
+      : dataset_(dataset), options_(options) {}
+
+  Result Run(const std::string& name);
+
+ private:
+  void SeedFrames();
+  void AddParameterBlocks();
+  void AddObservations(FrameState& f);
+  void AddPriors();
+  void Solve();
+  void EstimateNoise();
+  void ComputeCovariance();
+  Result MakeResult(const std::string& name) const;
+
+  // Pose blocks of a frame, for the residuals.
+  double* BlockA(FrameState& f) { return per_frame() ? f.quaternion : mount_; }
+  double* BlockB(FrameState& f) { return per_frame() ? f.centre : f.body; }
+  bool per_frame() const { return options_.model == RefineModel::kPerFrame; }
+  std::pair<Eigen::Matrix3d, Eigen::Vector3d> CameraPose(const FrameState& f) const;
+
+  template <typename Model>
+  void AddObservationsWith(const Model& model, FrameState& f);
+
+  const Dataset& dataset_;
+  const RefineOptions& options_;
+  std::vector<FrameState> frames_;
+  std::vector<std::vector<double>> set_offsets_;  // per dataset line set
+  std::deque<double> fixed_offsets_;              // lines of ground points (situation e)
+  double intrinsics_[4] = {0, 0, 0, 0};
+  double mount_[5] = {0, 0, 0, 0, 0};
+  std::array<bool, 5> mount_held_{};  // gauge
+  double sigma_px_ = 1.0;             // whitening of the pixel residuals
+  double sigma_vp_ = 1.0;
+  double covariance_scale_ = 1.0;     // (a-posteriori sigma / sigma_px)^2
+  double a_posteriori_sigma_ = 0.0;
+  std::unique_ptr<ceres::LossFunction> loss_;
+  std::vector<std::unique_ptr<ceres::Manifold>> manifolds_;
+  std::unique_ptr<ceres::Problem> problem_;
+  ceres::Solver::Summary summary_;
+  bool covariance_ok_ = false;
+  std::string covariance_error_;
+  std::vector<std::optional<GroundPose>> frame_sigma_;
+  std::optional<GroundPose> mount_sigma_;
+};
+
+std::pair<Eigen::Matrix3d, Eigen::Vector3d> Refinement::CameraPose(const FrameState& f) const {
+  Eigen::Matrix3d r;
+  Eigen::Vector3d t;
+  if (per_frame()) {
+    PerFramePose()(f.quaternion, f.centre, &r, &t);
+  } else {
+    MountPose{dataset_.camera_x}(mount_, f.body, &r, &t);
+  }
+  return {r, t};
+}
+
+void Refinement::SeedFrames() {
+  frames_.resize(dataset_.frames.size());
+  set_offsets_.clear();
+  for (const LineSet& set : dataset_.line_sets) set_offsets_.push_back(set.offsets);
+  for (size_t i = 0; i < frames_.size(); ++i) {
+    FrameState& f = frames_[i];
+    f.frame = &dataset_.frames[i];
+    f.views = FrameLineSetViews(dataset_, *f.frame);
+    for (const LineSetView& view : f.views) {
+      // Which dataset set is this view?
+      size_t s = 0;
+      while (dataset_.line_sets[s].name != view.name) ++s;
+      std::vector<double*> blocks;
+      for (const LineObservation& obs : f.frame->lines) {
+        if (obs.set == view.name) blocks.push_back(&set_offsets_[s][obs.index]);
+      }
+      f.lines.push_back(blocks);
+    }
+    if (f.views.empty() && f.frame->ground_points.size() >= 6) {
+      try {
+        LineSetView view = GroundPointLineView(dataset_, *f.frame);
+        std::vector<double*> blocks;
+        for (double offset : view.offsets) {
+          fixed_offsets_.push_back(offset);
+          blocks.push_back(&fixed_offsets_.back());
+        }
+        f.views.push_back(std::move(view));
+        f.lines.push_back(blocks);
+      } catch (const DegenerateError&) {
+        // Reported below through the closed form's error.
+      }
+    }
+    f.two_directions = SpansTwoDirections(f.views);
+    try {
+      f.seed = SolveFrame(dataset_, *f.frame);
+    } catch (const DegenerateError& e) {
+      f.error = e.what();
+    }
+    if (f.views.empty()) f.error = "frame " + f.frame->id + ": no line observations to refine";
+  }
+}
+
+void Refinement::AddParameterBlocks() {
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_ = std::make_unique<ceres::Problem>(problem_options);
+  loss_ = MakeLoss(options_.loss, options_.loss_scale);
+
+  const CameraIntrinsics& c = dataset_.camera;
+  intrinsics_[0] = c.fx;
+  intrinsics_[1] = c.fy;
+  intrinsics_[2] = c.cx;
+  intrinsics_[3] = c.cy;
+
+  // Which frames go in, and their seeds.
+  const bool temporal = std::any_of(options_.temporal_sigma.begin(), options_.temporal_sigma.end(),
+                                    [](double s) { return s > 0.0; });
+  std::vector<int> seeded;
+  for (size_t i = 0; i < frames_.size(); ++i) {
+    if (frames_[i].seed) seeded.push_back(static_cast<int>(i));
+  }
+  if (seeded.empty()) {
+    throw DegenerateError("no frame can be solved in closed form, so nothing seeds the "
+                          "refinement; first frame: " +
+                          (frames_.empty() ? std::string("none") : frames_.front().error));
+  }
+  if (per_frame()) {
+    for (size_t i = 0; i < frames_.size(); ++i) {
+      FrameState& f = frames_[i];
+      if (f.views.empty()) continue;
+      const ClosedFormSolution* seed = f.seed ? &*f.seed : nullptr;
+      if (seed == nullptr && temporal) {
+        // The nearest frame that the closed form solved.
+        int best = seeded.front();
+        for (int s : seeded) {
+          if (std::abs(s - static_cast<int>(i)) < std::abs(best - static_cast<int>(i))) best = s;
+        }
+        seed = &*frames_[best].seed;
+      }
+      if (seed == nullptr) {
+        f.error += "; not refined: the closed form cannot seed it (a temporal prior or the "
+                   "mount model would seed it from other frames)";
+        continue;
+      }
+      ToQuaternion(seed->pose.rotation, f.quaternion);
+      Eigen::Map<Eigen::Vector3d>(f.centre) = seed->pose.translation;
+      if (!seed->x_observed || !f.two_directions) f.centre[0] = dataset_.camera_x;
+      if (f.frame->lateral) f.centre[1] = *f.frame->lateral;
+      manifolds_.push_back(std::make_unique<ceres::QuaternionManifold>());
+      problem_->AddParameterBlock(f.quaternion, 4, manifolds_.back().get());
+      std::vector<int> held;
+      if (!f.two_directions) held.push_back(0);  // X is not observed
+      if (f.frame->lateral) held.push_back(1);    // lateral is known
+      problem_->AddParameterBlock(f.centre, 3);
+      if (!held.empty()) {
+        manifolds_.push_back(std::make_unique<ceres::SubsetManifold>(3, held));
+        problem_->SetManifold(f.centre, manifolds_.back().get());
+      }
+      f.in_problem = true;
+    }
+  } else {
+    // The mount's seed: the mean closed-form pose. Body seeds: each frame's deviation from it.
+    Eigen::Matrix<double, 5, 1> mean = Eigen::Matrix<double, 5, 1>::Zero();
+    for (int s : seeded) {
+      const GroundPose p = frames_[s].seed->Pose();
+      mean += Eigen::Matrix<double, 5, 1>(p.yaw * kDegToRad, p.pitch * kDegToRad,
+                                          p.roll * kDegToRad, p.lateral, p.height);
+    }
+    mean /= static_cast<double>(seeded.size());
+    for (int k = 0; k < 5; ++k) mount_[k] = mean[k];
+    const double sigmas[5] = {options_.body_pitch_sigma, options_.body_roll_sigma,
+                              options_.body_heave_sigma, options_.heading_sigma,
+                              options_.lateral_sigma};
+    // Body component -> the mount component it duplicates.
+    const int twin[5] = {problems::kMountPitch, problems::kMountRoll, problems::kMountHeight,
+                         problems::kMountYaw, problems::kMountLateral};
+    std::vector<int> body_held, mount_held;
+    for (int k = 0; k < 5; ++k) {
+      if (sigmas[k] == 0.0) body_held.push_back(k);
+      if (std::isinf(sigmas[k])) {
+        mount_held.push_back(twin[k]);
+        mount_held_[twin[k]] = true;
+      }
+    }
+    problem_->AddParameterBlock(mount_, 5);
+    if (mount_held.size() == 5) {
+      problem_->SetParameterBlockConstant(mount_);
+    } else if (!mount_held.empty()) {
+      manifolds_.push_back(std::make_unique<ceres::SubsetManifold>(5, mount_held));
+      problem_->SetManifold(mount_, manifolds_.back().get());
+    }
+    ceres::Manifold* body_manifold = nullptr;
+    if (!body_held.empty() && body_held.size() < 5) {
+      manifolds_.push_back(std::make_unique<ceres::SubsetManifold>(5, body_held));
+      body_manifold = manifolds_.back().get();
+    }
+    for (FrameState& f : frames_) {
+      if (f.views.empty()) continue;
+      if (f.seed) {
+        const GroundPose p = f.seed->Pose();
+        f.body[problems::kBodyPitch] = p.pitch * kDegToRad - mount_[problems::kMountPitch];
+        f.body[problems::kBodyRoll] = p.roll * kDegToRad - mount_[problems::kMountRoll];
+        f.body[problems::kBodyHeave] = p.height - mount_[problems::kMountHeight];
+        f.body[problems::kBodyHeading] = p.yaw * kDegToRad - mount_[problems::kMountYaw];
+        f.body[problems::kBodyLateral] = p.lateral - mount_[problems::kMountLateral];
+      }
+      for (int k : body_held) f.body[k] = 0.0;
+      problem_->AddParameterBlock(f.body, 5, body_manifold);
+      if (body_held.size() == 5) problem_->SetParameterBlockConstant(f.body);
+      f.in_problem = true;
+    }
+  }
+
+  // Shared blocks: offsets and intrinsics.
+  for (FrameState& f : frames_) {
+    if (!f.in_problem) continue;
+    for (const auto& blocks : f.lines) {
+      for (double* b : blocks) {
+        if (!problem_->HasParameterBlock(b)) problem_->AddParameterBlock(b, 1);
+      }
+    }
+  }
+  for (size_t s = 0; s < set_offsets_.size(); ++s) {
+    const double sigma = dataset_.line_sets[s].offset_sigma;
+    for (size_t k = 0; k < set_offsets_[s].size(); ++k) {
+      double* b = &set_offsets_[s][k];
+      if (!problem_->HasParameterBlock(b)) continue;
+      // Line 0 of each set is the gauge; offsets given as exact stay exact.
+      if (!options_.estimate_offsets || sigma == 0.0 || k == 0) {
+        problem_->SetParameterBlockConstant(b);
+      }
+    }
+  }
+  for (double& b : fixed_offsets_) {
+    if (problem_->HasParameterBlock(&b)) problem_->SetParameterBlockConstant(&b);
+  }
+  problem_->AddParameterBlock(intrinsics_, 4);
+  std::vector<int> held;
+  const bool free[4] = {options_.free_fx, options_.free_fy, options_.free_cx, options_.free_cy};
+  for (int k = 0; k < 4; ++k) {
+    if (!free[k]) held.push_back(k);
+  }
+  if (held.size() == 4) {
+    problem_->SetParameterBlockConstant(intrinsics_);
+  } else if (!held.empty()) {
+    manifolds_.push_back(std::make_unique<ceres::SubsetManifold>(4, held));
+    problem_->SetManifold(intrinsics_, manifolds_.back().get());
+  }
+}
+
+template <typename Model>
+void Refinement::AddObservationsWith(const Model& model, FrameState& f) {
+  for (size_t v = 0; v < f.views.size(); ++v) {
+    const LineSetView& view = f.views[v];
+    const Eigen::Vector3d u = DirectionOf(view.direction_deg);
+    for (size_t k = 0; k < view.points.size(); ++k) {
+      double* offset = f.lines[v][k];
+      const bool slope = view.vanishing_point && view.points[k].size() == 1;
+      for (const Eigen::Vector2d& p : view.points[k]) {
+        ceres::CostFunction* cost =
+            slope ? SlopeResidual<Model>::Create(model, u, p, *view.vanishing_point, sigma_px_)
+                  : LinePointResidual<Model>::Create(model, u, p, sigma_px_);
+        f.pixel_residuals.push_back(problem_->AddResidualBlock(cost, loss_.get(), BlockA(f),
+                                                               BlockB(f), offset, intrinsics_));
+      }
+    }
+    if (view.vanishing_point) {
+      problem_->AddResidualBlock(
+          VanishingPointResidual<Model>::Create(model, u, *view.vanishing_point, sigma_vp_),
+          loss_.get(), BlockA(f), BlockB(f), intrinsics_);
+    }
+  }
+}
+
+void Refinement::AddObservations(FrameState& f) {
+  if (per_frame()) {
+    AddObservationsWith(PerFramePose(), f);
+  } else {
+    AddObservationsWith(MountPose{dataset_.camera_x}, f);
+  }
+}
+
+void Refinement::AddPriors() {
+  // Line spacing.
+  if (options_.estimate_offsets) {
+    for (size_t s = 0; s < set_offsets_.size(); ++s) {
+      const LineSet& set = dataset_.line_sets[s];
+      if (set.offset_sigma == 0.0) continue;
+      // Neighbours in the order of the offsets.
+      std::vector<size_t> order(set.offsets.size());
+      for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+      std::sort(order.begin(), order.end(),
+                [&](size_t a, size_t b) { return set.offsets[a] < set.offsets[b]; });
+      for (size_t k = 0; k + 1 < order.size(); ++k) {
+        double* prev = &set_offsets_[s][order[k]];
+        double* next = &set_offsets_[s][order[k + 1]];
+        if (!problem_->HasParameterBlock(prev) || !problem_->HasParameterBlock(next)) continue;
+        problem_->AddResidualBlock(
+            LineSpacingPrior::Create(set.offsets[order[k + 1]] - set.offsets[order[k]],
+                                     set.offset_sigma),
+            nullptr, prev, next);
+      }
+    }
+  }
+  // Motion prior of the mount model.
+  if (!per_frame()) {
+    const double sigmas[5] = {options_.body_pitch_sigma * kDegToRad,
+                              options_.body_roll_sigma * kDegToRad, options_.body_heave_sigma,
+                              options_.heading_sigma * kDegToRad, options_.lateral_sigma};
+    std::array<double, 5> w{};
+    bool any = false;
+    for (int k = 0; k < 5; ++k) {
+      w[k] = (sigmas[k] > 0.0 && std::isfinite(sigmas[k])) ? 1.0 / sigmas[k] : 0.0;
+      any = any || w[k] > 0.0;
+    }
+    if (any) {
+      for (FrameState& f : frames_) {
+        if (f.in_problem) problem_->AddResidualBlock(MotionPrior::Create(w), nullptr, f.body);
+      }
+    }
+  }
+  // Temporal smoothness between consecutive frames in the problem.
+  std::array<double, 5> per_sqrt_s = options_.temporal_sigma;
+  if (std::all_of(per_sqrt_s.begin(), per_sqrt_s.end(), [](double s) { return s == 0.0; })) {
+    return;
+  }
+  for (int k = 0; k < 3; ++k) per_sqrt_s[k] *= kDegToRad;
+  if (!per_frame()) {
+    // Body order: pitch, roll, heave, heading, lateral.
+    per_sqrt_s = {per_sqrt_s[1], per_sqrt_s[2], per_sqrt_s[3], per_sqrt_s[0], per_sqrt_s[4]};
+  }
+  FrameState* prev = nullptr;
+  for (FrameState& f : frames_) {
+    if (!f.in_problem) continue;
+    if (prev != nullptr) {
+      const double dt = std::max(*f.frame->time - *prev->frame->time, 1e-6);
+      const std::array<double, 5> w = problems::RandomWalkWeights(per_sqrt_s, dt);
+      if (per_frame()) {
+        problem_->AddResidualBlock(PoseTemporalResidual::Create(w), nullptr, prev->quaternion,
+                                   prev->centre, f.quaternion, f.centre);
+      } else {
+        problem_->AddResidualBlock(BodyTemporalResidual::Create(w), nullptr, prev->body, f.body);
+      }
+    }
+    prev = &f;
+  }
+}
+
+void Refinement::Solve() {
+  ceres::Solver::Options o;
+  o.max_num_iterations = options_.max_iterations;
+  o.function_tolerance = options_.function_tolerance;
+  o.gradient_tolerance = options_.gradient_tolerance;
+  o.parameter_tolerance = options_.parameter_tolerance;
+  o.num_threads = options_.threads;
+  o.logging_type = ceres::SILENT;
+  o.minimizer_progress_to_stdout = false;
+  const bool temporal = std::any_of(options_.temporal_sigma.begin(), options_.temporal_sigma.end(),
+                                    [](double s) { return s > 0.0; });
+  if (options_.linear_solver == LinearSolver::kAuto) {
+    // Frames share the mount (or freed intrinsics / offsets) and, without temporal priors, are
+    // otherwise independent: eliminate them (Schur). Otherwise the sparse normal equations.
+    const bool shared = !per_frame() || options_.free_fx || options_.free_fy ||
+                        options_.free_cx || options_.free_cy || options_.estimate_offsets;
+    o.linear_solver_type = shared && !temporal ? ceres::DENSE_SCHUR
+                                               : ceres::SPARSE_NORMAL_CHOLESKY;
+  } else {
+    o.linear_solver_type = CeresSolver(options_.linear_solver);
+  }
+  if (o.linear_solver_type == ceres::DENSE_SCHUR || o.linear_solver_type == ceres::SPARSE_SCHUR ||
+      o.linear_solver_type == ceres::ITERATIVE_SCHUR) {
+    if (!per_frame() && !temporal) {
+      // Eliminate the body blocks, keep the shared ones.
+      auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+      for (FrameState& f : frames_) {
+        if (f.in_problem) ordering->AddElementToGroup(f.body, 0);
+      }
+      ordering->AddElementToGroup(mount_, 1);
+      ordering->AddElementToGroup(intrinsics_, 1);
+      for (auto& offsets : set_offsets_) {
+        for (double& b : offsets) {
+          if (problem_->HasParameterBlock(&b)) ordering->AddElementToGroup(&b, 1);
+        }
+      }
+      for (double& b : fixed_offsets_) {
+        if (problem_->HasParameterBlock(&b)) ordering->AddElementToGroup(&b, 1);
+      }
+      o.linear_solver_ordering = ordering;
+    }
+  }
+  std::string why;
+  if (!o.IsValid(&why)) throw InputError("solver options: " + why);
+  ceres::Solve(o, problem_.get(), &summary_);
+  if (!summary_.IsSolutionUsable()) {
+    throw DegenerateError("the refinement failed: " + summary_.message);
+  }
+}
+
+void Refinement::EstimateNoise() {
+  // Pixel residuals in pixels.
+  std::vector<double> r;
+  for (FrameState& f : frames_) {
+    for (ceres::ResidualBlockId id : f.pixel_residuals) {
+      double value = 0.0;
+      problem_->EvaluateResidualBlock(id, /*apply_loss_function=*/false, nullptr, &value,
+                                      nullptr);
+      r.push_back(value * sigma_px_);
+    }
+  }
+  if (r.empty()) return;
+  double sigma = 0.0;
+  if (options_.loss == LossType::kTrivial) {
+    double sum = 0.0;
+    for (double v : r) sum += v * v;
+    const double dof = std::max<double>(
+        1.0, static_cast<double>(r.size()) - summary_.num_effective_parameters_reduced);
+    sigma = std::sqrt(sum / dof);
+  } else {
+    // Robust: the median absolute residual of a Gaussian is 0.6745 sigma.
+    std::vector<double> a;
+    for (double v : r) a.push_back(std::abs(v));
+    std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
+    sigma = a[a.size() / 2] / 0.6745;
+  }
+  a_posteriori_sigma_ = sigma;
+  if (options_.pixel_sigma == 0.0 && sigma_px_ > 0.0) {
+    covariance_scale_ = (sigma / sigma_px_) * (sigma / sigma_px_);
+  }
+}
+
+void Refinement::ComputeCovariance() {
+  frame_sigma_.assign(frames_.size(), std::nullopt);
+  if (!options_.covariance) return;
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::SPARSE_QR;
+  co.num_threads = options_.threads;
+  co.apply_loss_function = true;
+  ceres::Covariance covariance(co);
+  std::vector<std::pair<const double*, const double*>> blocks;
+  for (FrameState& f : frames_) {
+    if (!f.in_problem) continue;
+    if (per_frame()) {
+      blocks.emplace_back(f.quaternion, f.quaternion);
+      blocks.emplace_back(f.quaternion, f.centre);
+      blocks.emplace_back(f.centre, f.centre);
+    } else {
+      blocks.emplace_back(mount_, f.body);
+      blocks.emplace_back(f.body, f.body);
+    }
+  }
+  if (!per_frame()) blocks.emplace_back(mount_, mount_);
+  if (!covariance.Compute(blocks, problem_.get())) {
+    covariance_error_ =
+        "the covariance is not available: the Jacobian is rank deficient, so some parameter is "
+        "not observable from these data";
+    LOG(WARNING) << covariance_error_;
+    return;
+  }
+  covariance_ok_ = true;
+  const double scale = covariance_scale_;
+  const double eps = 1e-7;
+  if (per_frame()) {
+    const ceres::QuaternionManifold manifold;
+    for (size_t i = 0; i < frames_.size(); ++i) {
+      FrameState& f = frames_[i];
+      if (!f.in_problem) continue;
+      // Joint covariance of (rotation tangent 3, centre 3).
+      Eigen::Matrix<double, 3, 3, Eigen::RowMajor> qq, qt, tt;
+      covariance.GetCovarianceBlockInTangentSpace(f.quaternion, f.quaternion, qq.data());
+      covariance.GetCovarianceBlockInTangentSpace(f.quaternion, f.centre, qt.data());
+      covariance.GetCovarianceBlock(f.centre, f.centre, tt.data());
+      Eigen::Matrix<double, 6, 6> joint;
+      joint << qq, qt, qt.transpose(), tt;
+      // Jacobian of (yaw, pitch, roll, height, lateral) by numeric differences.
+      Eigen::Matrix<double, 5, 6> J = Eigen::Matrix<double, 5, 6>::Zero();
+      for (int k = 0; k < 3; ++k) {
+        double delta[3] = {0, 0, 0}, plus[4], minus[4];
+        delta[k] = eps;
+        manifold.Plus(f.quaternion, delta, plus);
+        delta[k] = -eps;
+        manifold.Plus(f.quaternion, delta, minus);
+        const Eigen::Vector3d t = Eigen::Map<const Eigen::Vector3d>(f.centre);
+        Eigen::Matrix3d rp, rm;
+        Eigen::Vector3d unused;
+        PerFramePose()(plus, f.centre, &rp, &unused);
+        PerFramePose()(minus, f.centre, &rm, &unused);
+        const Eigen::Matrix<double, 6, 1> d = PoseNumbers(rp, t) - PoseNumbers(rm, t);
+        J.col(k) = d.head<5>() / (2 * eps);
+      }
+      J(3, 5) = 1.0;  // height = centre z
+      J(4, 4) = 1.0;  // lateral = centre y
+      frame_sigma_[i] = SigmaOf(scale * J * joint * J.transpose());
+    }
+    return;
+  }
+  Eigen::Matrix<double, 5, 5, Eigen::RowMajor> mm;
+  covariance.GetCovarianceBlock(mount_, mount_, mm.data());
+  // Mount numbers are (yaw, pitch, roll, lateral, height); sigma wants height before lateral.
+  Eigen::Matrix<double, 5, 5> p = Eigen::Matrix<double, 5, 5>::Zero();
+  p(0, 0) = p(1, 1) = p(2, 2) = 1.0;
+  p(3, 4) = p(4, 3) = 1.0;
+  mount_sigma_ = SigmaOf(scale * p * mm * p.transpose());
+  const MountPose model{dataset_.camera_x};
+  for (size_t i = 0; i < frames_.size(); ++i) {
+    FrameState& f = frames_[i];
+    if (!f.in_problem) continue;
+    Eigen::Matrix<double, 5, 5, Eigen::RowMajor> mb, bb;
+    covariance.GetCovarianceBlock(mount_, f.body, mb.data());
+    covariance.GetCovarianceBlock(f.body, f.body, bb.data());
+    Eigen::Matrix<double, 10, 10> joint;
+    joint << mm, mb, mb.transpose(), bb;
+    Eigen::Matrix<double, 5, 10> J;
+    for (int k = 0; k < 10; ++k) {
+      double m_plus[5], m_minus[5], b_plus[5], b_minus[5];
+      std::copy(mount_, mount_ + 5, m_plus);
+      std::copy(mount_, mount_ + 5, m_minus);
+      std::copy(f.body, f.body + 5, b_plus);
+      std::copy(f.body, f.body + 5, b_minus);
+      (k < 5 ? m_plus[k] : b_plus[k - 5]) += eps;
+      (k < 5 ? m_minus[k] : b_minus[k - 5]) -= eps;
+      Eigen::Matrix3d rp, rm;
+      Eigen::Vector3d tp, tm;
+      model(m_plus, b_plus, &rp, &tp);
+      model(m_minus, b_minus, &rm, &tm);
+      J.col(k) = (PoseNumbers(rp, tp) - PoseNumbers(rm, tm)).head<5>() / (2 * eps);
+    }
+    frame_sigma_[i] = SigmaOf(scale * J * joint * J.transpose());
+  }
+}
+
+Result Refinement::MakeResult(const std::string& name) const {
+  Result result;
+  result.dataset = name;
+  result.method = "refined";
+  for (size_t i = 0; i < frames_.size(); ++i) {
+    const FrameState& f = frames_[i];
+    FrameResult fr;
+    fr.id = f.frame->id;
+    if (f.seed) fr.pose_closed_form = f.seed->Pose();
+    if (!f.in_problem) {
+      fr.ok = false;
+      fr.error = f.error.empty() ? "frame " + fr.id + ": not refined" : f.error;
+      fr.pose_closed_form.reset();
+      result.frames.push_back(fr);
+      continue;
+    }
+    const auto [r, t] = CameraPose(f);
+    fr.pose = ToGroundPose(r, t, f.two_directions && per_frame());
+    // Pixel residuals of this frame.
+    double sum = 0.0;
+    int inliers = 0;
+    for (ceres::ResidualBlockId id : f.pixel_residuals) {
+      double value = 0.0;
+      problem_->EvaluateResidualBlock(id, false, nullptr, &value, nullptr);
+      const double px = value * sigma_px_;
+      sum += px * px;
+      if (std::abs(px) <= 3.0 * std::max(a_posteriori_sigma_, 1e-12)) ++inliers;
+    }
+    fr.rms_px = f.pixel_residuals.empty() ? 0.0 : std::sqrt(sum / f.pixel_residuals.size());
+    fr.inliers = inliers;
+    if (frame_sigma_[i]) fr.sigma = frame_sigma_[i];
+    const GroundPose& p = fr.pose;
+    const bool finite = std::isfinite(p.yaw) && std::isfinite(p.pitch) && std::isfinite(p.roll) &&
+                        std::isfinite(p.height) && std::isfinite(p.lateral);
+    if (!finite || !(p.height > 0.0)) {
+      fr = FrameResult();
+      fr.id = f.frame->id;
+      fr.error = "frame " + fr.id + ": the refinement diverged for this frame";
+    } else {
+      fr.ok = true;
+    }
+    result.frames.push_back(fr);
+  }
+  if (!per_frame()) {
+    const Eigen::Matrix3d r =
+        GroundFromCameraRotation(mount_[problems::kMountYaw], mount_[problems::kMountPitch],
+                                 mount_[problems::kMountRoll]);
+    result.mount = ToGroundPose(
+        r, Eigen::Vector3d(dataset_.camera_x, mount_[problems::kMountLateral],
+                           mount_[problems::kMountHeight]),
+        false);
+    if (mount_sigma_) result.mount_sigma = mount_sigma_;
+  }
+  result.UpdateCounts();
+  return result;
+}
+
+Result Refinement::Run(const std::string& name) {
+  options_.Check();
+  dataset_.camera.Check();
+  const auto start = std::chrono::steady_clock::now();
+  SeedFrames();
+  // Whitening: the given pixel sigma, or the closed form's residuals.
+  if (options_.pixel_sigma > 0.0) {
+    sigma_px_ = options_.pixel_sigma;
+  } else {
+    double sum = 0.0;
+    int n = 0;
+    for (const FrameState& f : frames_) {
+      if (!f.seed) continue;
+      sum += f.seed->rms_px * f.seed->rms_px * f.seed->points;
+      n += f.seed->points;
+    }
+    sigma_px_ = n > 0 ? std::max(std::sqrt(sum / n), 1e-6) : 1.0;
+  }
+  sigma_vp_ = options_.vanishing_point_sigma > 0.0 ? options_.vanishing_point_sigma : sigma_px_;
+  AddParameterBlocks();
+  for (FrameState& f : frames_) {
+    if (f.in_problem) AddObservations(f);
+  }
+  AddPriors();
+  Solve();
+  EstimateNoise();
+  ComputeCovariance();
+  Result result = MakeResult(name);
+  result.summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace
+
+const char* RefineModelName(RefineModel model) {
+  return model == RefineModel::kPerFrame ? "per_frame" : "mount";
+}
+
+RefineModel ParseRefineModel(const std::string& name) {
+  if (name == "per_frame" || name == "per-frame") return RefineModel::kPerFrame;
+  if (name == "mount") return RefineModel::kMount;
+  throw InputError("model: '" + name + "' is not one of per_frame, mount");
+}
+
+const char* LossTypeName(LossType loss) {
+  switch (loss) {
+    case LossType::kTrivial: return "trivial";
+    case LossType::kHuber: return "huber";
+    case LossType::kCauchy: return "cauchy";
+    case LossType::kSoftL1: return "soft_l1";
+  }
+  return "?";
+}
+
+LossType ParseLossType(const std::string& name) {
+  for (LossType t : {LossType::kTrivial, LossType::kHuber, LossType::kCauchy, LossType::kSoftL1}) {
+    if (name == LossTypeName(t)) return t;
+  }
+  if (name == "soft-l1" || name == "soft_l_one") return LossType::kSoftL1;
+  throw InputError("loss: '" + name + "' is not one of trivial, huber, cauchy, soft_l1");
+}
+
+const char* LinearSolverName(LinearSolver solver) {
+  switch (solver) {
+    case LinearSolver::kAuto: return "auto";
+    case LinearSolver::kDenseSchur: return "dense_schur";
+    case LinearSolver::kSparseSchur: return "sparse_schur";
+    case LinearSolver::kIterativeSchur: return "iterative_schur";
+    case LinearSolver::kSparseNormalCholesky: return "sparse_normal_cholesky";
+    case LinearSolver::kDenseQr: return "dense_qr";
+  }
+  return "?";
+}
+
+LinearSolver ParseLinearSolver(const std::string& name) {
+  for (LinearSolver s : {LinearSolver::kAuto, LinearSolver::kDenseSchur, LinearSolver::kSparseSchur,
+                         LinearSolver::kIterativeSchur, LinearSolver::kSparseNormalCholesky,
+                         LinearSolver::kDenseQr}) {
+    if (name == LinearSolverName(s)) return s;
+  }
+  throw InputError("linear solver: '" + name +
+                   "' is not one of auto, dense_schur, sparse_schur, iterative_schur, "
+                   "sparse_normal_cholesky, dense_qr");
+}
+
+void RefineOptions::Check() const {
+  const auto fail = [](const std::string& what) { throw InputError(what); };
+  if (!(loss_scale > 0.0 && std::isfinite(loss_scale))) {
+    fail("loss_scale: must be a positive number of pixels");
+  }
+  if (!(pixel_sigma >= 0.0 && std::isfinite(pixel_sigma))) {
+    fail("pixel_sigma: must be >= 0 (0: estimate from the data)");
+  }
+  if (!(vanishing_point_sigma >= 0.0 && std::isfinite(vanishing_point_sigma))) {
+    fail("vanishing_point_sigma: must be >= 0 (0: the pixel sigma)");
+  }
+  const char* temporal_names[5] = {"yaw", "pitch", "roll", "height", "lateral"};
+  for (int k = 0; k < 5; ++k) {
+    if (!(temporal_sigma[k] >= 0.0 && std::isfinite(temporal_sigma[k]))) {
+      fail(std::string("temporal_sigma.") + temporal_names[k] + ": must be >= 0 (0: off)");
+    }
+  }
+  const std::pair<const char*, double> body[5] = {{"body_pitch_sigma", body_pitch_sigma},
+                                                  {"body_roll_sigma", body_roll_sigma},
+                                                  {"body_heave_sigma", body_heave_sigma},
+                                                  {"heading_sigma", heading_sigma},
+                                                  {"lateral_sigma", lateral_sigma}};
+  for (const auto& [name, value] : body) {
+    if (!(value >= 0.0) || std::isnan(value)) {
+      fail(std::string(name) + ": must be >= 0 (0: held at zero; infinity: no prior)");
+    }
+  }
+  if (threads < 1) fail("threads: must be at least 1");
+  if (max_iterations < 1) fail("max_iterations: must be at least 1");
+  for (const auto& [name, value] : {std::pair<const char*, double>{"function_tolerance",
+                                                                   function_tolerance},
+                                    {"gradient_tolerance", gradient_tolerance},
+                                    {"parameter_tolerance", parameter_tolerance}}) {
+    if (!(value >= 0.0 && value < 1.0)) fail(std::string(name) + ": must lie in [0, 1)");
+  }
+}
+
+Result Refine(const Dataset& dataset, const RefineOptions& options,
+              const std::string& dataset_name) {
+  // Temporal priors need times.
+  const bool temporal = std::any_of(options.temporal_sigma.begin(), options.temporal_sigma.end(),
+                                    [](double s) { return s > 0.0; });
+  if (temporal) {
+    for (const Frame& f : dataset.frames) {
+      if (!f.time) {
+        throw InputError("temporal_sigma needs frames[].time, and frame " + f.id + " has none");
+      }
+    }
+  }
+  Refinement refinement(dataset, options);
+  return refinement.Run(dataset_name);
+}
+
+}  // namespace groundcal
