@@ -81,8 +81,8 @@ class SlopeResidual {
   static ceres::CostFunction* Create(const PoseModel& model, const Eigen::Vector3d& direction,
                                      const Eigen::Vector2d& pixel,
                                      const Eigen::Vector2d& vanishing_point, double sigma) {
-    return new ceres::AutoDiffCostFunction<SlopeResidual, 1, PoseModel::kBlockA,
-                                           PoseModel::kBlockB, 1, 4>(
+    return new ceres::AutoDiffCostFunction<SlopeResidual, 1, PoseModel::kBlockA, PoseModel::kBlockB,
+                                           1, 4>(
         new SlopeResidual(model, direction, pixel, vanishing_point, sigma));
   }
 

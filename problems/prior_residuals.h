@@ -3,12 +3,11 @@
 // a weight of 0 switches a component off.
 #pragma once
 
-#include <array>
-#include <cmath>
-
 #include <ceres/autodiff_cost_function.h>
 
 #include <Eigen/Core>
+#include <array>
+#include <cmath>
 
 #include "groundcal/pose.h"
 #include "pose_models.h"

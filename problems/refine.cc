@@ -2,20 +2,20 @@
 // Ceres' bundle adjuster), solves it, and reads the covariance.
 #include "groundcal/refine.h"
 
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+#include <glog/logging.h>
+
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <deque>
 #include <memory>
 
-#include <ceres/ceres.h>
-#include <ceres/rotation.h>
-#include <glog/logging.h>
-
-#include <Eigen/Geometry>
-
 #include "groundcal/closed_form.h"
 #include "groundcal/error.h"
+#include "groundcal/projection.h"
 #include "line_residuals.h"
 #include "pose_models.h"
 #include "prior_residuals.h"
@@ -42,11 +42,13 @@ Eigen::Vector3d DirectionOf(double direction_deg) {
 // addresses: the vector of frames is sized once, before any block is added.
 struct FrameState {
   const Frame* frame = nullptr;
-  std::vector<LineSetView> views;           // ideal pixels
-  std::vector<std::vector<double*>> lines;  // offset block of each line of each view
-  std::optional<ClosedFormSolution> seed;   // the closed form
-  std::string error;                        // why the frame is not refined
-  bool two_directions = false;              // X observable
+  std::vector<LineSetView> views;                 // ideal pixels
+  std::vector<std::vector<double*>> lines;        // offset block of each line of each view
+  std::optional<ClosedFormSolution> closed_form;  // the frame's closed form
+  std::optional<ClosedFormSolution> seed;  // what starts the refinement: the closed form or the
+                                           // given initial pose
+  std::string error;                       // why the frame is not refined
+  bool two_directions = false;             // X observable
   bool in_problem = false;
   double quaternion[4] = {1, 0, 0, 0};  // per_frame: R_gc (w, x, y, z)
   double centre[3] = {0, 0, 0};         // per_frame: optical centre in G
@@ -67,22 +69,32 @@ bool SpansTwoDirections(const std::vector<LineSetView>& views) {
 
 ceres::LinearSolverType CeresSolver(LinearSolver s) {
   switch (s) {
-    case LinearSolver::kDenseSchur: return ceres::DENSE_SCHUR;
-    case LinearSolver::kSparseSchur: return ceres::SPARSE_SCHUR;
-    case LinearSolver::kIterativeSchur: return ceres::ITERATIVE_SCHUR;
-    case LinearSolver::kSparseNormalCholesky: return ceres::SPARSE_NORMAL_CHOLESKY;
-    case LinearSolver::kDenseQr: return ceres::DENSE_QR;
-    case LinearSolver::kAuto: break;
+    case LinearSolver::kDenseSchur:
+      return ceres::DENSE_SCHUR;
+    case LinearSolver::kSparseSchur:
+      return ceres::SPARSE_SCHUR;
+    case LinearSolver::kIterativeSchur:
+      return ceres::ITERATIVE_SCHUR;
+    case LinearSolver::kSparseNormalCholesky:
+      return ceres::SPARSE_NORMAL_CHOLESKY;
+    case LinearSolver::kDenseQr:
+      return ceres::DENSE_QR;
+    case LinearSolver::kAuto:
+      break;
   }
   return ceres::SPARSE_NORMAL_CHOLESKY;
 }
 
 std::unique_ptr<ceres::LossFunction> MakeLoss(LossType type, double scale) {
   switch (type) {
-    case LossType::kTrivial: return nullptr;
-    case LossType::kHuber: return std::make_unique<ceres::HuberLoss>(scale);
-    case LossType::kCauchy: return std::make_unique<ceres::CauchyLoss>(scale);
-    case LossType::kSoftL1: return std::make_unique<ceres::SoftLOneLoss>(scale);
+    case LossType::kTrivial:
+      return nullptr;
+    case LossType::kHuber:
+      return std::make_unique<ceres::HuberLoss>(scale);
+    case LossType::kCauchy:
+      return std::make_unique<ceres::CauchyLoss>(scale);
+    case LossType::kSoftL1:
+      return std::make_unique<ceres::SoftLOneLoss>(scale);
   }
   return nullptr;
 }
@@ -125,8 +137,9 @@ GroundPose SigmaOf(const Eigen::Matrix<double, 5, 5>& cov) {
 
 class Refinement {
  public:
-  Refinement(const Dataset& dataset, const RefineOptions& options)
-      : dataset_(dataset), options_(options) {}
+  Refinement(const Dataset& dataset, const RefineOptions& options,
+             const std::vector<std::optional<GroundPose>>* initial)
+      : dataset_(dataset), options_(options), initial_(initial) {}
 
   Result Run(const std::string& name);
 
@@ -137,6 +150,7 @@ class Refinement {
   void AddPriors();
   void Solve();
   void EstimateNoise();
+  double SeedPixelSigma() const;
   void ComputeCovariance();
   Result MakeResult(const std::string& name) const;
 
@@ -151,6 +165,7 @@ class Refinement {
 
   const Dataset& dataset_;
   const RefineOptions& options_;
+  const std::vector<std::optional<GroundPose>>* initial_;
   std::vector<FrameState> frames_;
   std::vector<std::vector<double>> set_offsets_;  // per dataset line set
   std::deque<double> fixed_offsets_;              // lines of ground points (situation e)
@@ -159,7 +174,7 @@ class Refinement {
   std::array<bool, 5> mount_held_{};  // gauge
   double sigma_px_ = 1.0;             // whitening of the pixel residuals
   double sigma_vp_ = 1.0;
-  double covariance_scale_ = 1.0;     // (a-posteriori sigma / sigma_px)^2
+  double covariance_scale_ = 1.0;  // (a-posteriori sigma / sigma_px)^2
   double a_posteriori_sigma_ = 0.0;
   std::unique_ptr<ceres::LossFunction> loss_;
   std::vector<std::unique_ptr<ceres::Manifold>> manifolds_;
@@ -216,9 +231,20 @@ void Refinement::SeedFrames() {
     }
     f.two_directions = SpansTwoDirections(f.views);
     try {
-      f.seed = SolveFrame(dataset_, *f.frame);
+      // With a robust loss the data may hold gross outliers: keep them out of the seed.
+      ClosedFormOptions closed_form;
+      closed_form.reject_outliers = options_.loss != LossType::kTrivial;
+      closed_form.outlier_threshold = 3.0 * options_.loss_scale;
+      f.closed_form = SolveFrame(dataset_, *f.frame, closed_form);
+      f.seed = f.closed_form;
     } catch (const DegenerateError& e) {
       f.error = e.what();
+    }
+    if (initial_ != nullptr && (*initial_)[i]) {
+      ClosedFormSolution given;
+      given.pose = GroundFromCamera::FromPose(*(*initial_)[i], dataset_.camera_x);
+      given.x_observed = (*initial_)[i]->x.has_value();
+      f.seed = given;
     }
     if (f.views.empty()) f.error = "frame " + f.frame->id + ": no line observations to refine";
   }
@@ -229,7 +255,8 @@ void Refinement::AddParameterBlocks() {
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_ = std::make_unique<ceres::Problem>(problem_options);
-  loss_ = MakeLoss(options_.loss, options_.loss_scale);
+  // The loss acts on whitened residuals: its scale in pixels becomes loss_scale / sigma.
+  loss_ = MakeLoss(options_.loss, options_.loss_scale / sigma_px_);
 
   const CameraIntrinsics& c = dataset_.camera;
   intrinsics_[0] = c.fx;
@@ -245,9 +272,10 @@ void Refinement::AddParameterBlocks() {
     if (frames_[i].seed) seeded.push_back(static_cast<int>(i));
   }
   if (seeded.empty()) {
-    throw DegenerateError("no frame can be solved in closed form, so nothing seeds the "
-                          "refinement; first frame: " +
-                          (frames_.empty() ? std::string("none") : frames_.front().error));
+    throw DegenerateError(
+        "no frame can be solved in closed form, so nothing seeds the "
+        "refinement; first frame: " +
+        (frames_.empty() ? std::string("none") : frames_.front().error));
   }
   if (per_frame()) {
     for (size_t i = 0; i < frames_.size(); ++i) {
@@ -263,8 +291,9 @@ void Refinement::AddParameterBlocks() {
         seed = &*frames_[best].seed;
       }
       if (seed == nullptr) {
-        f.error += "; not refined: the closed form cannot seed it (a temporal prior or the "
-                   "mount model would seed it from other frames)";
+        f.error +=
+            "; not refined: the closed form cannot seed it (a temporal prior or the "
+            "mount model would seed it from other frames)";
         continue;
       }
       ToQuaternion(seed->pose.rotation, f.quaternion);
@@ -275,7 +304,7 @@ void Refinement::AddParameterBlocks() {
       problem_->AddParameterBlock(f.quaternion, 4, manifolds_.back().get());
       std::vector<int> held;
       if (!f.two_directions) held.push_back(0);  // X is not observed
-      if (f.frame->lateral) held.push_back(1);    // lateral is known
+      if (f.frame->lateral) held.push_back(1);   // lateral is known
       problem_->AddParameterBlock(f.centre, 3);
       if (!held.empty()) {
         manifolds_.push_back(std::make_unique<ceres::SubsetManifold>(3, held));
@@ -485,10 +514,9 @@ void Refinement::Solve() {
   if (options_.linear_solver == LinearSolver::kAuto) {
     // Frames share the mount (or freed intrinsics / offsets) and, without temporal priors, are
     // otherwise independent: eliminate them (Schur). Otherwise the sparse normal equations.
-    const bool shared = !per_frame() || options_.free_fx || options_.free_fy ||
-                        options_.free_cx || options_.free_cy || options_.estimate_offsets;
-    o.linear_solver_type = shared && !temporal ? ceres::DENSE_SCHUR
-                                               : ceres::SPARSE_NORMAL_CHOLESKY;
+    const bool shared = !per_frame() || options_.free_fx || options_.free_fy || options_.free_cx ||
+                        options_.free_cy || options_.estimate_offsets;
+    o.linear_solver_type = shared && !temporal ? ceres::DENSE_SCHUR : ceres::SPARSE_NORMAL_CHOLESKY;
   } else {
     o.linear_solver_type = CeresSolver(options_.linear_solver);
   }
@@ -521,14 +549,40 @@ void Refinement::Solve() {
   }
 }
 
+// The pixel noise seen in the closed-form solutions: the RMS of the point-to-line distances, or
+// with a robust loss their median absolute value / 0.6745 (outliers would inflate the RMS).
+double Refinement::SeedPixelSigma() const {
+  std::vector<double> r;
+  for (const FrameState& f : frames_) {
+    if (!f.closed_form) continue;
+    for (const LineSetView& view : f.views) {
+      const Eigen::Vector3d u = DirectionOf(view.direction_deg);
+      for (size_t k = 0; k < view.points.size(); ++k) {
+        const Eigen::Vector3d line =
+            ImageOfGroundLine(dataset_.camera.K(), f.closed_form->pose, u, view.offsets[k]);
+        for (const auto& p : view.points[k]) r.push_back(std::abs(SignedDistanceToLine(line, p)));
+      }
+    }
+  }
+  if (r.empty()) return 1.0;
+  double sigma = 0.0;
+  if (options_.loss == LossType::kTrivial) {
+    for (double v : r) sigma += v * v;
+    sigma = std::sqrt(sigma / r.size());
+  } else {
+    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+    sigma = r[r.size() / 2] / 0.6745;
+  }
+  return std::max(sigma, 1e-6);
+}
+
 void Refinement::EstimateNoise() {
   // Pixel residuals in pixels.
   std::vector<double> r;
   for (FrameState& f : frames_) {
     for (ceres::ResidualBlockId id : f.pixel_residuals) {
       double value = 0.0;
-      problem_->EvaluateResidualBlock(id, /*apply_loss_function=*/false, nullptr, &value,
-                                      nullptr);
+      problem_->EvaluateResidualBlock(id, /*apply_loss_function=*/false, nullptr, &value, nullptr);
       r.push_back(value * sigma_px_);
     }
   }
@@ -661,7 +715,7 @@ Result Refinement::MakeResult(const std::string& name) const {
     const FrameState& f = frames_[i];
     FrameResult fr;
     fr.id = f.frame->id;
-    if (f.seed) fr.pose_closed_form = f.seed->Pose();
+    if (f.closed_form) fr.pose_closed_form = f.closed_form->Pose();
     if (!f.in_problem) {
       fr.ok = false;
       fr.error = f.error.empty() ? "frame " + fr.id + ": not refined" : f.error;
@@ -697,13 +751,12 @@ Result Refinement::MakeResult(const std::string& name) const {
     result.frames.push_back(fr);
   }
   if (!per_frame()) {
-    const Eigen::Matrix3d r =
-        GroundFromCameraRotation(mount_[problems::kMountYaw], mount_[problems::kMountPitch],
-                                 mount_[problems::kMountRoll]);
-    result.mount = ToGroundPose(
-        r, Eigen::Vector3d(dataset_.camera_x, mount_[problems::kMountLateral],
-                           mount_[problems::kMountHeight]),
-        false);
+    const Eigen::Matrix3d r = GroundFromCameraRotation(
+        mount_[problems::kMountYaw], mount_[problems::kMountPitch], mount_[problems::kMountRoll]);
+    result.mount = ToGroundPose(r,
+                                Eigen::Vector3d(dataset_.camera_x, mount_[problems::kMountLateral],
+                                                mount_[problems::kMountHeight]),
+                                false);
     if (mount_sigma_) result.mount_sigma = mount_sigma_;
   }
   result.UpdateCounts();
@@ -713,20 +766,22 @@ Result Refinement::MakeResult(const std::string& name) const {
 Result Refinement::Run(const std::string& name) {
   options_.Check();
   dataset_.camera.Check();
+  const bool temporal = std::any_of(options_.temporal_sigma.begin(), options_.temporal_sigma.end(),
+                                    [](double s) { return s > 0.0; });
+  if (temporal) {
+    for (const Frame& f : dataset_.frames) {
+      if (!f.time) {
+        throw InputError("temporal_sigma needs frames[].time, and frame " + f.id + " has none");
+      }
+    }
+  }
   const auto start = std::chrono::steady_clock::now();
   SeedFrames();
   // Whitening: the given pixel sigma, or the closed form's residuals.
   if (options_.pixel_sigma > 0.0) {
     sigma_px_ = options_.pixel_sigma;
   } else {
-    double sum = 0.0;
-    int n = 0;
-    for (const FrameState& f : frames_) {
-      if (!f.seed) continue;
-      sum += f.seed->rms_px * f.seed->rms_px * f.seed->points;
-      n += f.seed->points;
-    }
-    sigma_px_ = n > 0 ? std::max(std::sqrt(sum / n), 1e-6) : 1.0;
+    sigma_px_ = SeedPixelSigma();
   }
   sigma_vp_ = options_.vanishing_point_sigma > 0.0 ? options_.vanishing_point_sigma : sigma_px_;
   AddParameterBlocks();
@@ -757,10 +812,14 @@ RefineModel ParseRefineModel(const std::string& name) {
 
 const char* LossTypeName(LossType loss) {
   switch (loss) {
-    case LossType::kTrivial: return "trivial";
-    case LossType::kHuber: return "huber";
-    case LossType::kCauchy: return "cauchy";
-    case LossType::kSoftL1: return "soft_l1";
+    case LossType::kTrivial:
+      return "trivial";
+    case LossType::kHuber:
+      return "huber";
+    case LossType::kCauchy:
+      return "cauchy";
+    case LossType::kSoftL1:
+      return "soft_l1";
   }
   return "?";
 }
@@ -775,12 +834,18 @@ LossType ParseLossType(const std::string& name) {
 
 const char* LinearSolverName(LinearSolver solver) {
   switch (solver) {
-    case LinearSolver::kAuto: return "auto";
-    case LinearSolver::kDenseSchur: return "dense_schur";
-    case LinearSolver::kSparseSchur: return "sparse_schur";
-    case LinearSolver::kIterativeSchur: return "iterative_schur";
-    case LinearSolver::kSparseNormalCholesky: return "sparse_normal_cholesky";
-    case LinearSolver::kDenseQr: return "dense_qr";
+    case LinearSolver::kAuto:
+      return "auto";
+    case LinearSolver::kDenseSchur:
+      return "dense_schur";
+    case LinearSolver::kSparseSchur:
+      return "sparse_schur";
+    case LinearSolver::kIterativeSchur:
+      return "iterative_schur";
+    case LinearSolver::kSparseNormalCholesky:
+      return "sparse_normal_cholesky";
+    case LinearSolver::kDenseQr:
+      return "dense_qr";
   }
   return "?";
 }
@@ -825,27 +890,27 @@ void RefineOptions::Check() const {
   }
   if (threads < 1) fail("threads: must be at least 1");
   if (max_iterations < 1) fail("max_iterations: must be at least 1");
-  for (const auto& [name, value] : {std::pair<const char*, double>{"function_tolerance",
-                                                                   function_tolerance},
-                                    {"gradient_tolerance", gradient_tolerance},
-                                    {"parameter_tolerance", parameter_tolerance}}) {
+  for (const auto& [name, value] :
+       {std::pair<const char*, double>{"function_tolerance", function_tolerance},
+        {"gradient_tolerance", gradient_tolerance},
+        {"parameter_tolerance", parameter_tolerance}}) {
     if (!(value >= 0.0 && value < 1.0)) fail(std::string(name) + ": must lie in [0, 1)");
   }
 }
 
 Result Refine(const Dataset& dataset, const RefineOptions& options,
               const std::string& dataset_name) {
-  // Temporal priors need times.
-  const bool temporal = std::any_of(options.temporal_sigma.begin(), options.temporal_sigma.end(),
-                                    [](double s) { return s > 0.0; });
-  if (temporal) {
-    for (const Frame& f : dataset.frames) {
-      if (!f.time) {
-        throw InputError("temporal_sigma needs frames[].time, and frame " + f.id + " has none");
-      }
-    }
+  Refinement refinement(dataset, options, nullptr);
+  return refinement.Run(dataset_name);
+}
+
+Result Refine(const Dataset& dataset, const std::vector<std::optional<GroundPose>>& initial,
+              const RefineOptions& options, const std::string& dataset_name) {
+  if (initial.size() != dataset.frames.size()) {
+    throw InputError("initial poses: " + std::to_string(initial.size()) + " given for " +
+                     std::to_string(dataset.frames.size()) + " frames");
   }
-  Refinement refinement(dataset, options);
+  Refinement refinement(dataset, options, &initial);
   return refinement.Run(dataset_name);
 }
 

@@ -60,7 +60,8 @@ struct FittedLines {
   std::optional<Eigen::Vector3d> direction;  // K^-1 v, when a vanishing point is given
 };
 
-FittedLines FitLines(const Eigen::Matrix3d& K, const LineSetView& view) {
+FittedLines FitLines(const Eigen::Matrix3d& K, const LineSetView& view,
+                     const ClosedFormOptions& options) {
   FittedLines fitted;
   if (view.vanishing_point) {
     fitted.direction = (K.inverse() * view.vanishing_point->homogeneous()).normalized();
@@ -68,8 +69,13 @@ FittedLines FitLines(const Eigen::Matrix3d& K, const LineSetView& view) {
   for (size_t k = 0; k < view.points.size(); ++k) {
     Eigen::Vector3d line;
     try {
-      line = view.vanishing_point ? FitLineThroughPoint(view.points[k], *view.vanishing_point)
-                                  : FitLine(view.points[k]);
+      const Eigen::Vector2d* anchor = view.vanishing_point ? &*view.vanishing_point : nullptr;
+      if (options.reject_outliers) {
+        line = FitLineRejectingOutliers(view.points[k], anchor, options.outlier_threshold);
+      } else {
+        line = anchor != nullptr ? FitLineThroughPoint(view.points[k], *anchor)
+                                 : FitLine(view.points[k]);
+      }
     } catch (const DegenerateError& e) {
       throw DegenerateError("line " + std::to_string(k) + " (offset " +
                             std::to_string(view.offsets[k]) + "): " + e.what());
@@ -257,7 +263,7 @@ SetSolution SolveOneSet(const Eigen::Matrix3d& K, const LineSetView& view,
     throw DegenerateError("two lines need a known lateral position (frames[].lateral)");
   }
   CheckOffsets(view.offsets, options);
-  const FittedLines fitted = FitLines(K, view);
+  const FittedLines fitted = FitLines(K, view, options);
 
   // Step 1: the vanishing direction (its sign is tried both ways below).
   Eigen::Vector3d d;
@@ -422,6 +428,9 @@ void ClosedFormOptions::Check() const {
   }
   if (!(min_cheirality_fraction > 0.0 && min_cheirality_fraction <= 1.0)) {
     throw InputError("min_cheirality_fraction: must lie in (0, 1]");
+  }
+  if (!(outlier_threshold > 0.0 && std::isfinite(outlier_threshold))) {
+    throw InputError("outlier_threshold: must be a positive number of pixels");
   }
 }
 

@@ -1,6 +1,9 @@
 #include "groundcal/line_fit.h"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 
 #include "groundcal/error.h"
 #include "groundcal/projection.h"
@@ -54,6 +57,66 @@ Eigen::Vector3d FitLineThroughPoint(const std::vector<Eigen::Vector2d>& points,
   }
   const Eigen::Vector2d normal(-direction.y(), direction.x());
   return NormalizeLine(Eigen::Vector3d(normal.x(), normal.y(), -normal.dot(anchor)));
+}
+
+Eigen::Vector3d FitLineRejectingOutliers(const std::vector<Eigen::Vector2d>& points,
+                                         const Eigen::Vector2d* anchor, double threshold,
+                                         int* kept) {
+  const auto fit = [&](const std::vector<Eigen::Vector2d>& p) {
+    return anchor != nullptr ? FitLineThroughPoint(p, *anchor) : FitLine(p);
+  };
+  const auto within = [&](const Eigen::Vector3d& line) {
+    std::vector<Eigen::Vector2d> in;
+    for (const auto& p : points) {
+      if (std::abs(SignedDistanceToLine(line, p)) <= threshold) in.push_back(p);
+    }
+    return in;
+  };
+  const size_t minimal = anchor != nullptr ? 1 : 2;
+  if (points.size() <= minimal + 1) {
+    if (kept != nullptr) *kept = static_cast<int>(points.size());
+    return fit(points);
+  }
+  // Consensus over every minimal line.
+  int best_count = 0;
+  double best_sum = 0.0;
+  Eigen::Vector3d best = Eigen::Vector3d::Zero();
+  const auto consider = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    if ((a - b).norm() < 1e-9) return;
+    const Eigen::Vector3d line = NormalizeLine(a.homogeneous().cross(b.homogeneous()));
+    int count = 0;
+    double sum = 0.0;
+    for (const auto& p : points) {
+      const double d = std::abs(SignedDistanceToLine(line, p));
+      if (d <= threshold) {
+        ++count;
+        sum += d;
+      }
+    }
+    if (count > best_count || (count == best_count && sum < best_sum)) {
+      best_count = count;
+      best_sum = sum;
+      best = line;
+    }
+  };
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (anchor != nullptr) {
+      consider(*anchor, points[i]);
+      continue;
+    }
+    for (size_t j = i + 1; j < points.size(); ++j) consider(points[i], points[j]);
+  }
+  std::vector<Eigen::Vector2d> inliers =
+      best_count >= static_cast<int>(minimal) ? within(best) : points;
+  Eigen::Vector3d line = fit(inliers);
+  for (int round = 0; round < 2; ++round) {
+    std::vector<Eigen::Vector2d> next = within(line);
+    if (next.size() < minimal || next.size() == inliers.size()) break;
+    inliers = std::move(next);
+    line = fit(inliers);
+  }
+  if (kept != nullptr) *kept = static_cast<int>(inliers.size());
+  return line;
 }
 
 }  // namespace groundcal

@@ -1,21 +1,20 @@
 // Pinhole camera with OpenCV's distortion model.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace groundcal {
 
 // Intrinsics as in OpenCV: K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], pixels with the origin at
 // the centre of the top-left pixel, i to the right and j down.
 struct CameraIntrinsics {
-  int width = 0;     // image width in pixels (> 0)
-  int height = 0;    // image height in pixels (> 0)
-  double fx = 0.0;   // focal length in pixels, horizontal
-  double fy = 0.0;   // focal length in pixels, vertical
-  double cx = 0.0;   // principal point
+  int width = 0;    // image width in pixels (> 0)
+  int height = 0;   // image height in pixels (> 0)
+  double fx = 0.0;  // focal length in pixels, horizontal
+  double fy = 0.0;  // focal length in pixels, vertical
+  double cx = 0.0;  // principal point
   double cy = 0.0;
   // OpenCV's order (k1, k2, p1, p2[, k3[, k4, k5, k6[, s1..s4[, tau_x, tau_y]]]]): 0, 4, 5, 8,
   // 12 or 14 numbers; empty means no distortion.

@@ -5,11 +5,10 @@
 // lines, line sets in any ground direction, and several sets in one frame.
 #pragma once
 
+#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "groundcal/dataset.h"
 #include "groundcal/pose.h"
@@ -26,7 +25,7 @@ enum class Situation {
   kD,     // 2 lines, >= 2 points each, known lateral
   kE,     // >= 6 ground points forming >= 3 lines parallel to X (the double rectangle)
 };
-const char* SituationName(Situation situation);  // "auto", "a", ... "e"
+const char* SituationName(Situation situation);     // "auto", "a", ... "e"
 Situation ParseSituation(const std::string& name);  // throws InputError
 
 // What to do with several line sets (of different directions) in one frame.
@@ -51,6 +50,11 @@ struct ClosedFormOptions {
   // A candidate pose must send at least this fraction of the observed pixels down to the
   // ground (cheirality).
   double min_cheirality_fraction = 0.5;
+  // Fit each image line with outlier rejection (FitLineRejectingOutliers): for detections with
+  // gross errors. Off by default: with Gaussian noise alone it only costs a little efficiency.
+  bool reject_outliers = false;
+  // Distance (px) within which a point supports a line in that fit: a few times the pixel noise.
+  double outlier_threshold = 2.0;
 
   void Check() const;  // throws InputError
 };
@@ -72,12 +76,13 @@ struct ClosedFormSolution {
   Situation situation = Situation::kAuto;  // the situation solved
 
   GroundPose Pose() const { return pose.ToPose(x_observed); }
+  // RMS above is over every point given, outliers included.
 };
 
 // One line set. With `known_lateral`, two lines suffice (situations c, d); with three or more
 // lines a known lateral is not used. Throws DegenerateError with the reason.
-ClosedFormSolution SolveLineSet(const Eigen::Matrix3d& K, const LineSetView& view,
-                                double camera_x, std::optional<double> known_lateral,
+ClosedFormSolution SolveLineSet(const Eigen::Matrix3d& K, const LineSetView& view, double camera_x,
+                                std::optional<double> known_lateral,
                                 const ClosedFormOptions& options = {});
 
 // Several line sets seen in one frame (any directions).

@@ -1,12 +1,11 @@
 // The dataset: camera, line sets, frames of observations (dataset-format.md).
 #pragma once
 
+#include <Eigen/Core>
 #include <iosfwd>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "groundcal/camera.h"
 #include "groundcal/pose.h"
@@ -55,9 +54,9 @@ struct Frame {
 
 // Views of a checkerboard lying on the ground, for the OpenCV static-calibration baseline.
 struct Checkerboard {
-  int columns = 0;       // inner corners per row
-  int rows = 0;          // inner corners per column
-  double square = 0.0;   // m
+  int columns = 0;      // inner corners per row
+  int rows = 0;         // inner corners per column
+  double square = 0.0;  // m
   int reference_view = 0;
   Eigen::Vector2d board_origin_on_ground = Eigen::Vector2d::Zero();
   std::vector<std::vector<Eigen::Vector2d>> views;  // raw corners, OpenCV's row-major order

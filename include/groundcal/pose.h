@@ -7,11 +7,10 @@
 //   p_g  = R_gc * p_c + t,                         t = (x, lateral, height)
 #pragma once
 
-#include <cmath>
-#include <optional>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
+#include <optional>
 
 namespace groundcal {
 

@@ -3,9 +3,8 @@
 // pixels: undistort raw pixels first (camera.h).
 #pragma once
 
-#include <optional>
-
 #include <Eigen/Core>
+#include <optional>
 
 #include "groundcal/pose.h"
 

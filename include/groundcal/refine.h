@@ -27,7 +27,9 @@
 
 #include <array>
 #include <limits>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "groundcal/dataset.h"
 #include "groundcal/result.h"
@@ -35,7 +37,7 @@
 namespace groundcal {
 
 enum class RefineModel { kPerFrame, kMount };
-const char* RefineModelName(RefineModel model);      // "per_frame", "mount"
+const char* RefineModelName(RefineModel model);         // "per_frame", "mount"
 RefineModel ParseRefineModel(const std::string& name);  // throws InputError
 
 enum class LossType { kTrivial, kHuber, kCauchy, kSoftL1 };
@@ -43,13 +45,13 @@ const char* LossTypeName(LossType loss);          // "trivial", "huber", "cauchy
 LossType ParseLossType(const std::string& name);  // throws InputError ("soft-l1" also taken)
 
 enum class LinearSolver {
-  kAuto,                   // Schur (dense) when frames share blocks and are not chained by
-                           // temporal priors; sparse normal Cholesky otherwise
-  kDenseSchur,             // frames eliminated, dense reduced system
-  kSparseSchur,            // frames eliminated, sparse reduced system
-  kIterativeSchur,         // conjugate gradients on the reduced system
-  kSparseNormalCholesky,   // the whole normal equations, sparse
-  kDenseQr,                // small problems only
+  kAuto,                  // Schur (dense) when frames share blocks and are not chained by
+                          // temporal priors; sparse normal Cholesky otherwise
+  kDenseSchur,            // frames eliminated, dense reduced system
+  kSparseSchur,           // frames eliminated, sparse reduced system
+  kIterativeSchur,        // conjugate gradients on the reduced system
+  kSparseNormalCholesky,  // the whole normal equations, sparse
+  kDenseQr,               // small problems only
 };
 const char* LinearSolverName(LinearSolver solver);
 LinearSolver ParseLinearSolver(const std::string& name);  // throws InputError
@@ -86,11 +88,11 @@ struct RefineOptions {
 
   // Mount model: prior sigma of the body's motion (0: held at 0; kNoPrior: free, gauge on the
   // mount). Suspension travel of a car: ~1 deg pitch and roll, a few cm of heave.
-  double body_pitch_sigma = 1.0;     // deg
-  double body_roll_sigma = 1.0;      // deg
-  double body_heave_sigma = 0.03;    // m
-  double heading_sigma = kNoPrior;   // deg
-  double lateral_sigma = kNoPrior;   // m
+  double body_pitch_sigma = 1.0;    // deg
+  double body_roll_sigma = 1.0;     // deg
+  double body_heave_sigma = 0.03;   // m
+  double heading_sigma = kNoPrior;  // deg
+  double lateral_sigma = kNoPrior;  // m
 
   // Solver.
   LinearSolver linear_solver = LinearSolver::kAuto;
@@ -115,5 +117,11 @@ struct RefineOptions {
 // Throws InputError for bad options, DegenerateError when no frame can be seeded at all.
 Result Refine(const Dataset& dataset, const RefineOptions& options = {},
               const std::string& dataset_name = "");
+
+// The same, started from given poses instead of the closed form (a previous calibration, or a
+// test's perturbed truth): `initial[i]`, where set, seeds frame i (and, with the mount model,
+// the mean of the given poses seeds the mount). `initial` has one entry per frame.
+Result Refine(const Dataset& dataset, const std::vector<std::optional<GroundPose>>& initial,
+              const RefineOptions& options = {}, const std::string& dataset_name = "");
 
 }  // namespace groundcal

@@ -31,8 +31,8 @@ struct ResultSummary {
 };
 
 struct Result {
-  std::string dataset;               // path or name of the dataset
-  std::string method;                // closed_form, refined, or an OpenCV baseline's name
+  std::string dataset;  // path or name of the dataset
+  std::string method;   // closed_form, refined, or an OpenCV baseline's name
   std::vector<FrameResult> frames;
   std::optional<GroundPose> mount;        // the static mount, where the method has one
   std::optional<GroundPose> mount_sigma;  // its 1 sigma

@@ -1,0 +1,206 @@
+// The simulator: a camera on a vehicle driving over a road along painted ground lines, and the
+// dataset (dataset-format.md) it would record, with the true pose in every frame. The scenario
+// format, key by key, is documented in datasets/README.md.
+//
+// The model, in the road frame (X along the road, Y left, Z up; the vehicle's nominal centre line
+// at Y = 0):
+//  - the vehicle's reference point is the centre of its rear axle, at (x, y) with heading psi;
+//    the front axle is `wheelbase` ahead, the wheels at +-track/2 across. The four wheels sit on
+//    the road surface (SurfaceElevation in road.h);
+//  - the body is the plane through the four contacts (least squares; exact for a planar
+//    quadrilateral): heave = the mean contact elevation, body pitch = atan of the slope along
+//    the heading (front higher = nose up = positive), body roll = atan(slope across * cos pitch)
+//    (left higher = positive, geometry.md's roll sign), so that the body's X-Y plane is the
+//    fitted plane exactly. Body rotation R_gb = Rz(psi) Ry(-pitch) Rx(roll); the body's centre
+//    (mid-wheelbase) lies at the contacts' centroid and height `heave`;
+//  - the camera is mounted on the body: its pose in the body frame is `mount` (the pose it has
+//    in G when the vehicle stands level on flat ground, with its X `mount.x` ahead of the rear
+//    axle), and its pose in G is the body pose composed with the mount.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <iosfwd>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "groundcal/camera.h"
+#include "groundcal/closed_form.h"
+#include "groundcal/dataset.h"
+#include "groundcal/pose.h"
+#include "groundcal/road.h"
+
+namespace groundcal {
+
+// The camera's pose on the vehicle when the vehicle stands level on flat ground.
+struct MountOptions {
+  double yaw = 0.0;      // deg, as GroundPose
+  double pitch = 0.0;    // deg
+  double roll = 0.0;     // deg
+  double height = 1.0;   // m, of the optical centre above the ground (> 0)
+  double lateral = 0.0;  // m, of the optical centre left of the vehicle's centre line
+  double x = 0.0;        // m, of the optical centre ahead of the rear axle
+
+  // The five numbers as a GroundPose (with x).
+  GroundPose Pose() const;
+};
+
+struct VehicleOptions {
+  double wheelbase = 2.7;  // m, rear axle to front axle (> 0)
+  double track = 1.6;      // m, between the left and right wheels (> 0)
+};
+
+// Where the dataset's ground frame G has its X origin.
+enum class GroundFrame {
+  // G moves with the vehicle so that the camera's X is camera_position.x (= mount.x) in every
+  // frame. Only for line sets parallel to X (which do not change under an X shift).
+  kVehicle,
+  // G is the road frame: the vehicle drives along X; truth.x grows with the drive.
+  kRoad,
+};
+
+// A sinusoidal wander as a function of the distance s travelled (m):
+// amplitude * sin(2 pi s / wavelength + phase).
+struct Wander {
+  double amplitude = 0.0;    // m (lateral) or deg (heading), >= 0
+  double wavelength = 50.0;  // m, > 0
+  double phase_deg = 0.0;    // deg
+};
+
+struct DriveOptions {
+  double speed = 10.0;   // m/s along X (>= 0); the rear axle is at start_x + speed * t
+  double fps = 30.0;     // frames per second (> 0); frame i is at t = i / fps
+  int frames = 100;      // number of frames (>= 1)
+  double start_x = 0.0;  // m, X of the rear axle in the road frame at frame 0
+  GroundFrame ground_frame = GroundFrame::kVehicle;
+  // The rear axle's Y (m); the heading follows the path, atan(dy/ds), plus `heading_wander`.
+  Wander lateral_wander;
+  Wander heading_wander;  // amplitude in deg
+};
+
+// How points are laid along a line inside the observed region.
+enum class PointSpacing {
+  kRange,    // evenly over the part of the line inside the region; those not in the image dropped
+  kVisible,  // evenly over the part of that segment that is visible in the image
+};
+
+struct ObservationOptions {
+  // The paper's situation: a = lines + vanishing point, b = lines (>= 2 points each), c = two
+  // lines + vanishing point + lateral, d = two lines + lateral, e = no lines, six ground points
+  // as a double rectangle. kAuto is not allowed.
+  Situation situation = Situation::kB;
+  int points_per_line = 20;  // points laid on each observed line (>= 1; >= 2 without a VP)
+  // The observed region of the ground: from `range_near` to `range_far` m ahead of the camera
+  // (along X) and within `half_width` m of it across (along Y).
+  double range_near = 2.0;
+  double range_far = 20.0;
+  double half_width = 10.0;
+  PointSpacing spacing = PointSpacing::kRange;
+  double sigma_px = 0.5;  // Gaussian pixel noise (per coordinate) on every observed pixel
+  // Line points turned into outliers: displaced perpendicular to their line by a size drawn
+  // uniformly from [outlier_min_px, outlier_max_px] with a random sign (before distortion).
+  double outlier_fraction = 0.0;
+  double outlier_min_px = 20.0;
+  double outlier_max_px = 50.0;
+  // Vanishing point of each observed line set: default on in situations a and c only.
+  std::optional<bool> vanishing_point;
+  std::optional<double> vanishing_point_sigma_px;  // default: sigma_px
+  // Known lateral position written to the frames: default on in situations c and d only.
+  std::optional<bool> lateral_known;
+  double lateral_sigma = 0.0;  // m, Gaussian error of the written lateral
+  // The lines observed, by set name: indices into the set's offsets. A set that is not listed
+  // is observed with all its lines (situations a, b) or with the two lines nearest the camera
+  // (c, d).
+  std::map<std::string, std::vector<int>> lines;
+  // Situation e: ground points at rectangle_ahead[i] m ahead of the camera on each of the lines
+  // Y = rectangle_y[j] (3 values; default: the first three offsets of the first line set).
+  std::array<double, 2> rectangle_ahead = {3.0, 6.0};
+  std::vector<double> rectangle_y;
+  // Markers added to every frame's ground_points: (m ahead of the camera, Y).
+  std::vector<Eigen::Vector2d> markers;
+  // Round every raw pixel (frames and checkerboard corners) to this many decimals (0..12), for
+  // shorter files; default full precision.
+  std::optional<int> pixel_decimals;
+};
+
+// A checkerboard session at rest: the vehicle stands level on flat ground with its rear axle
+// at (drive.start_x, 0), so the camera has the mount pose; the board lies on the ground.
+struct CheckerboardOptions {
+  int columns = 9;        // inner corners per row (>= 2)
+  int rows = 6;           // inner corners per column (>= 2)
+  double square = 0.025;  // m (> 0)
+  int views = 20;         // views (>= 1); view 0 is the reference
+  double sigma_px = 0.1;  // Gaussian noise of the corners, px
+  // Where the reference board's origin (corner (0, 0)) lies in G. Default: the board centred
+  // on the camera's Y, at 1.25 times the nearest distance at which it is entirely in view.
+  std::optional<Eigen::Vector2d> board_origin_on_ground;
+  // The other views: the board's centre moved by up to these (m, uniformly) from the
+  // reference's, and turned about Z by up to max_rotation_deg, until it is entirely in view.
+  double max_shift_x = 0.5;
+  double max_shift_y = 0.5;
+  double max_rotation_deg = 30.0;
+  double margin_px = 5.0;  // every corner at least this far inside the image
+};
+
+struct Scenario {
+  std::string name;        // a label, not used by the simulation
+  std::uint64_t seed = 1;  // every random number of the simulation derives from it
+  CameraIntrinsics camera;
+  MountOptions mount;
+  VehicleOptions vehicle;
+  RoadOptions road;               // default flat
+  bool lines_on_profile = false;  // lay the lines (and markers) on the road surface, not Z = 0
+  DriveOptions drive;
+  // The ground lines. Their true offsets are the listed ones plus a Gaussian error of
+  // offset_sigma drawn once per scenario; the dataset lists the nominal ones.
+  std::vector<LineSet> line_sets;
+  ObservationOptions observation;
+  std::optional<CheckerboardOptions> checkerboard;
+
+  // Throws InputError naming the scenario key (`drive.fps: must be > 0, got 0`).
+  void Check() const;
+};
+
+// Strict reader of the scenario JSON (datasets/README.md): unknown keys are refused unless they
+// start with "x-"; every error is an InputError "<source>: <json path>: <what>".
+Scenario ReadScenario(std::istream& in, const std::string& source = "<stream>");
+Scenario ReadScenarioFile(const std::string& path);
+
+// The vehicle's state in one frame, in the road frame.
+struct FrameMotion {
+  double x = 0.0;            // m, X of the rear axle centre
+  double y = 0.0;            // m, Y of the rear axle centre (the lateral wander)
+  double heading_deg = 0.0;  // deg, the body's yaw
+  double heave = 0.0;        // m, mean elevation of the four wheel contacts
+  double pitch_deg = 0.0;    // deg, body pitch, nose up positive
+  double roll_deg = 0.0;     // deg, body roll, left side up positive
+  // Elevations of the contacts: rear-left, rear-right, front-left, front-right, m.
+  std::array<double, 4> contacts{};
+  // The road X of the dataset's ground-frame origin in this frame (0 with GroundFrame::kRoad).
+  double ground_origin_x = 0.0;
+};
+
+// The body on the road with its rear axle centre at (x, y) and heading `heading_deg`.
+FrameMotion VehicleOnRoad(const RoadProfile& road, const VehicleOptions& vehicle, double x,
+                          double y, double heading_deg);
+// The camera's pose in the road frame for that body (ground_origin_x is not used).
+GroundFromCamera CameraInRoadFrame(const MountOptions& mount, const VehicleOptions& vehicle,
+                                   const FrameMotion& motion);
+
+struct Simulation {
+  Dataset dataset;
+  std::vector<FrameMotion> motion;  // per frame
+  RoadProfile road;
+  // Per line set: the offsets the simulated lines really have (listed + offset error).
+  std::vector<std::vector<double>> true_offsets;
+};
+
+// Throws InputError for a bad scenario (Scenario::Check) or a checkerboard that cannot be placed.
+Simulation SimulateWithMotion(const Scenario& scenario);
+// The dataset alone.
+Dataset Simulate(const Scenario& scenario);
+
+}  // namespace groundcal
