@@ -1,1 +1,192 @@
-// placeholder
+#include "groundcal/road.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "groundcal/error.h"
+#include "groundcal/pose.h"
+#include "json_reader.h"
+
+namespace groundcal {
+namespace {
+
+constexpr double kIsoN0 = 0.1;  // cycles/m, ISO 8608's reference spatial frequency
+// A profile with more terms than this is surely a typo (and would be slow to evaluate).
+constexpr double kMaxHarmonics = 1e6;
+
+std::string Number(double value) { return internal::FormatNumber(value); }
+
+[[noreturn]] void Fail(const std::string& path, const std::string& what) {
+  throw InputError(path + ": " + what);
+}
+
+// splitmix64: decorrelates the streams derived from one seed.
+std::uint64_t Mix(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+// Uniform in [0, 1) from the top 53 bits: the same numbers on every platform.
+double Uniform(std::mt19937_64& rng) {
+  return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
+}
+
+// The integral of Gd(n) = Gd0 n0^2 n^-2 from lo to hi.
+double IsoIntegral(char iso_class, double lo, double hi) {
+  return Iso8608Gd0(iso_class) * kIsoN0 * kIsoN0 * (1.0 / lo - 1.0 / hi);
+}
+
+double SinusoidValue(const Sinusoid& s, double x) {
+  return s.amplitude * std::sin(2.0 * kPi * x / s.wavelength + s.phase_deg * kDegToRad);
+}
+
+}  // namespace
+
+void RoadOptions::Check() const {
+  switch (type) {
+    case RoadType::kFlat:
+      return;
+    case RoadType::kSinusoids:
+      if (sinusoids.empty()) Fail("road.sinusoids", "needs at least one sinusoid");
+      for (size_t i = 0; i < sinusoids.size(); ++i) {
+        const Sinusoid& s = sinusoids[i];
+        const std::string path = "road.sinusoids[" + std::to_string(i) + "]";
+        if (!(std::isfinite(s.amplitude) && s.amplitude >= 0.0)) {
+          Fail(path + ".amplitude", "must be a finite number >= 0, got " + Number(s.amplitude));
+        }
+        if (!(std::isfinite(s.wavelength) && s.wavelength > 0.0)) {
+          Fail(path + ".wavelength", "must be a finite number > 0, got " + Number(s.wavelength));
+        }
+        if (!std::isfinite(s.phase_deg)) Fail(path + ".phase_deg", "must be finite");
+      }
+      return;
+    case RoadType::kIso8608: {
+      if (iso_class < 'A' || iso_class > 'H') {
+        Fail("road.class",
+             std::string("must be one of A, B, C, D, E, F, G, H, got \"") + iso_class + "\"");
+      }
+      if (!(std::isfinite(band_min) && std::isfinite(band_max) && band_min > 0.0 &&
+            band_max > band_min)) {
+        Fail("road.band", "must be [min, max] cycles/m with 0 < min < max, got [" +
+                              Number(band_min) + ", " + Number(band_max) + "]");
+      }
+      if (!(std::isfinite(length) && length * band_min >= 1.0)) {
+        Fail("road.length", "must be at least 1 / band min = " + Number(1.0 / band_min) +
+                                " m (the frequency grid has the spacing 1 / length), got " +
+                                Number(length));
+      }
+      if ((band_max - band_min) * length > kMaxHarmonics) {
+        Fail("road.length", "gives " + Number((band_max - band_min) * length) +
+                                " harmonics in the band; at most 1e6 are allowed");
+      }
+      return;
+    }
+  }
+}
+
+double Iso8608Gd0(char iso_class) {
+  if (iso_class < 'A' || iso_class > 'H') {
+    throw InputError(std::string("ISO 8608 class must be A..H, got '") + iso_class + "'");
+  }
+  return 16e-6 * std::pow(4.0, iso_class - 'A');
+}
+
+double Iso8608Psd(char iso_class, double n) {
+  const double ratio = n / kIsoN0;
+  return Iso8608Gd0(iso_class) / (ratio * ratio);
+}
+
+double Iso8608Rms(char iso_class, double n_min, double n_max) {
+  return std::sqrt(IsoIntegral(iso_class, n_min, n_max));
+}
+
+RoadProfile RoadProfile::Make(const RoadOptions& options, std::uint64_t seed) {
+  options.Check();
+  RoadProfile road;
+  switch (options.type) {
+    case RoadType::kFlat:
+      break;
+    case RoadType::kSinusoids:
+      for (const Sinusoid& s : options.sinusoids) {
+        if (s.track != TrackSelection::kRight) road.left_.sinusoids.push_back(s);
+        if (s.track != TrackSelection::kLeft) road.right_.sinusoids.push_back(s);
+      }
+      break;
+    case RoadType::kIso8608: {
+      road.period_ = options.length;
+      const double dn = 1.0 / options.length;
+      const long long first = std::max(1LL, std::llround(options.band_min / dn));
+      const long long last = std::llround(options.band_max / dn);
+      // Independent phases under the two tracks: one stream each.
+      std::mt19937_64 left_rng(Mix(seed ^ 0x6C656674ull));     // "left"
+      std::mt19937_64 right_rng(Mix(seed ^ 0x7269676874ull));  // "right"
+      for (TrackTerms* terms : {&road.left_, &road.right_}) {
+        terms->first_harmonic = static_cast<int>(first);
+        terms->harmonics.reserve(static_cast<size_t>(last - first + 1));
+      }
+      for (long long k = first; k <= last; ++k) {
+        const double lo = std::max(options.band_min, (static_cast<double>(k) - 0.5) * dn);
+        const double hi = std::min(options.band_max, (static_cast<double>(k) + 0.5) * dn);
+        const double amplitude =
+            hi > lo ? std::sqrt(2.0 * IsoIntegral(options.iso_class, lo, hi)) : 0.0;
+        road.left_.harmonics.push_back(std::polar(amplitude, 2.0 * kPi * Uniform(left_rng)));
+        road.right_.harmonics.push_back(std::polar(amplitude, 2.0 * kPi * Uniform(right_rng)));
+      }
+      break;
+    }
+  }
+  return road;
+}
+
+double RoadProfile::Elevation(Track track, double x) const {
+  const TrackTerms& terms = TermsOf(track);
+  double z = 0.0;
+  for (const Sinusoid& s : terms.sinusoids) z += SinusoidValue(s, x);
+  if (!terms.harmonics.empty()) {
+    // Im(sum_j c_j w^(first + j)) with w = e^{i 2 pi x / L}, by Horner's rule (|w| = 1, so the
+    // rounding errors stay at the level of the sum's own).
+    const double cycles = x / period_;
+    const double turn = 2.0 * kPi * (cycles - std::floor(cycles));
+    const std::complex<double> w = std::polar(1.0, turn);
+    std::complex<double> sum = terms.harmonics.back();
+    for (size_t j = terms.harmonics.size() - 1; j-- > 0;) sum = sum * w + terms.harmonics[j];
+    const double first_cycles = static_cast<double>(terms.first_harmonic) * cycles;
+    sum *= std::polar(1.0, 2.0 * kPi * (first_cycles - std::floor(first_cycles)));
+    z += sum.imag();
+  }
+  return z;
+}
+
+double RoadProfile::Covariance(Track track, double lag) const {
+  const TrackTerms& terms = TermsOf(track);
+  double c = 0.0;
+  for (const Sinusoid& s : terms.sinusoids) {
+    c += 0.5 * s.amplitude * s.amplitude * std::cos(2.0 * kPi * lag / s.wavelength);
+  }
+  for (size_t j = 0; j < terms.harmonics.size(); ++j) {
+    const double n = static_cast<double>(terms.first_harmonic + static_cast<int>(j)) / period_;
+    c += 0.5 * std::norm(terms.harmonics[j]) * std::cos(2.0 * kPi * n * lag);
+  }
+  return c;
+}
+
+double RoadProfile::TheoreticalRms(Track track) const { return std::sqrt(Covariance(track, 0.0)); }
+
+int RoadProfile::Terms(Track track) const {
+  const TrackTerms& terms = TermsOf(track);
+  return static_cast<int>(terms.sinusoids.size() + terms.harmonics.size());
+}
+
+double SurfaceElevation(const RoadProfile& road, double track, double x, double y) {
+  const double t = std::clamp((y + 0.5 * track) / track, 0.0, 1.0);
+  const double right = road.Elevation(Track::kRight, x);
+  if (t == 0.0) return right;
+  const double left = road.Elevation(Track::kLeft, x);
+  return right + t * (left - right);
+}
+
+}  // namespace groundcal
