@@ -313,15 +313,21 @@ void Refinement::AddParameterBlocks() {
       f.in_problem = true;
     }
   } else {
-    // The mount's seed: the mean closed-form pose. Body seeds: each frame's deviation from it.
-    Eigen::Matrix<double, 5, 1> mean = Eigen::Matrix<double, 5, 1>::Zero();
+    // The mount's seed: the component-wise median of the seeds, which a few bad frames cannot
+    // move. Every body starts at rest: the body moves little, so the mount is a better start
+    // for a frame than its own closed form when that one is spoiled by outliers.
+    std::array<std::vector<double>, 5> values;
     for (int s : seeded) {
       const GroundPose p = frames_[s].seed->Pose();
-      mean += Eigen::Matrix<double, 5, 1>(p.yaw * kDegToRad, p.pitch * kDegToRad,
-                                          p.roll * kDegToRad, p.lateral, p.height);
+      const double v[5] = {p.yaw * kDegToRad, p.pitch * kDegToRad, p.roll * kDegToRad, p.lateral,
+                           p.height};
+      for (int k = 0; k < 5; ++k) values[k].push_back(v[k]);
     }
-    mean /= static_cast<double>(seeded.size());
-    for (int k = 0; k < 5; ++k) mount_[k] = mean[k];
+    for (int k = 0; k < 5; ++k) {
+      std::vector<double>& v = values[k];
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      mount_[k] = v[v.size() / 2];
+    }
     const double sigmas[5] = {options_.body_pitch_sigma, options_.body_roll_sigma,
                               options_.body_heave_sigma, options_.heading_sigma,
                               options_.lateral_sigma};
@@ -350,14 +356,6 @@ void Refinement::AddParameterBlocks() {
     }
     for (FrameState& f : frames_) {
       if (f.views.empty()) continue;
-      if (f.seed) {
-        const GroundPose p = f.seed->Pose();
-        f.body[problems::kBodyPitch] = p.pitch * kDegToRad - mount_[problems::kMountPitch];
-        f.body[problems::kBodyRoll] = p.roll * kDegToRad - mount_[problems::kMountRoll];
-        f.body[problems::kBodyHeave] = p.height - mount_[problems::kMountHeight];
-        f.body[problems::kBodyHeading] = p.yaw * kDegToRad - mount_[problems::kMountYaw];
-        f.body[problems::kBodyLateral] = p.lateral - mount_[problems::kMountLateral];
-      }
       for (int k : body_held) f.body[k] = 0.0;
       problem_->AddParameterBlock(f.body, 5, body_manifold);
       if (body_held.size() == 5) problem_->SetParameterBlockConstant(f.body);
@@ -544,6 +542,12 @@ void Refinement::Solve() {
   std::string why;
   if (!o.IsValid(&why)) throw InputError("solver options: " + why);
   ceres::Solve(o, problem_.get(), &summary_);
+  VLOG(1) << summary_.FullReport();
+  if (VLOG_IS_ON(2)) {
+    for (const auto& it : summary_.iterations)
+      VLOG(2) << it.iteration << " " << it.cost << " " << it.step_norm << " "
+              << it.trust_region_radius << " " << it.step_is_successful;
+  }
   if (!summary_.IsSolutionUsable()) {
     throw DegenerateError("the refinement failed: " + summary_.message);
   }
@@ -758,6 +762,13 @@ Result Refinement::MakeResult(const std::string& name) const {
                                                 mount_[problems::kMountHeight]),
                                 false);
     if (mount_sigma_) result.mount_sigma = mount_sigma_;
+    const char* names[5] = {"yaw", "pitch", "roll", "lateral", "height"};  // mount block order
+    for (const char* key : {"yaw", "pitch", "roll", "height", "lateral"}) {
+      for (int k = 0; k < 5; ++k) {
+        if (mount_held_[k] && std::string(names[k]) == key)
+          result.mount_unobservable.push_back(key);
+      }
+    }
   }
   result.UpdateCounts();
   return result;

@@ -215,6 +215,34 @@ void EmitPretty(const Json& value, std::size_t indent, std::size_t column, std::
   }
   const std::string pad(indent + 2, ' ');
   const bool object = value.is_object();
+  // An array of small arrays (a list of points) is filled, several to a line.
+  if (!object && std::all_of(value.begin(), value.end(), [](const Json& item) {
+        return item.is_array() && HoldsOnlyScalars(item);
+      })) {
+    *out += "[\n" + pad;
+    std::size_t col = pad.size();
+    bool first_item = true;
+    for (const Json& item : value) {
+      std::string piece;
+      EmitCompact(item, kNoLimit, &piece);
+      if (!first_item) {
+        if (col + 2 + piece.size() + 1 > kLineWidth) {
+          *out += ",\n" + pad;
+          col = pad.size();
+        } else {
+          *out += ", ";
+          col += 2;
+        }
+      }
+      first_item = false;
+      *out += piece;
+      col += piece.size();
+    }
+    *out += '\n';
+    *out += std::string(indent, ' ');
+    *out += ']';
+    return;
+  }
   *out += object ? "{\n" : "[\n";
   bool first = true;
   for (const auto& item : value.items()) {

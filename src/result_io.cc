@@ -1,8 +1,10 @@
 // Reading and writing result files (dataset-format.md, "Result").
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <sstream>
 #include <utility>
@@ -32,14 +34,24 @@ GroundPose ReadPose(const JsonCursor& cursor) {
 }
 
 // A pose-shaped object of 1 sigma values (deg, m): all >= 0.
-GroundPose ReadSigma(const JsonCursor& cursor) {
+const char* const kPoseKeys[] = {"yaw", "pitch", "roll", "height", "lateral"};
+
+// A sigma object; the keys in `unobservable` are absent (and read as 0).
+GroundPose ReadSigma(const JsonCursor& cursor, const std::vector<std::string>& unobservable = {}) {
   ObjectReader object(cursor);
   GroundPose sigma;
-  sigma.yaw = object.Required("yaw").AsNonNegativeNumber();
-  sigma.pitch = object.Required("pitch").AsNonNegativeNumber();
-  sigma.roll = object.Required("roll").AsNonNegativeNumber();
-  sigma.height = object.Required("height").AsNonNegativeNumber();
-  sigma.lateral = object.Required("lateral").AsNonNegativeNumber();
+  double* fields[] = {&sigma.yaw, &sigma.pitch, &sigma.roll, &sigma.height, &sigma.lateral};
+  for (int k = 0; k < 5; ++k) {
+    const bool absent =
+        std::find(unobservable.begin(), unobservable.end(), kPoseKeys[k]) != unobservable.end();
+    if (absent) {
+      if (object.Has(kPoseKeys[k])) {
+        object.FailAt(kPoseKeys[k], "is listed as unobservable, so it has no sigma");
+      }
+      continue;
+    }
+    *fields[k] = object.Required(kPoseKeys[k]).AsNonNegativeNumber();
+  }
   if (const auto x = object.Optional("x")) sigma.x = x->AsNonNegativeNumber();
   object.Finish();
   return sigma;
@@ -144,7 +156,22 @@ Result ReadResult(std::istream& in, const std::string& source) {
   if (const auto mount = root.Optional("mount")) {
     ObjectReader mount_object(*mount);
     result.mount = internal::ReadGroundPose(mount_object, /*positive_height=*/false);
-    if (const auto sigma = mount_object.Optional("sigma")) result.mount_sigma = ReadSigma(*sigma);
+    if (const auto list = mount_object.Optional("unobservable")) {
+      for (const JsonCursor& item : list->AsArray(1, 5)) {
+        const std::string key = item.AsString();
+        if (std::find(std::begin(kPoseKeys), std::end(kPoseKeys), key) == std::end(kPoseKeys)) {
+          item.Fail("expected one of yaw, pitch, roll, height, lateral, got \"" + key + "\"");
+        }
+        if (std::find(result.mount_unobservable.begin(), result.mount_unobservable.end(), key) !=
+            result.mount_unobservable.end()) {
+          item.Fail("\"" + key + "\" is listed twice");
+        }
+        result.mount_unobservable.push_back(key);
+      }
+    }
+    if (const auto sigma = mount_object.Optional("sigma")) {
+      result.mount_sigma = ReadSigma(*sigma, result.mount_unobservable);
+    }
     mount_object.Finish();
   }
   result.summary = ReadSummary(root.Required("summary"));
@@ -175,8 +202,15 @@ void WriteResult(const Result& result, std::ostream& out) {
   root["frames"] = std::move(frames);
   if (result.mount) {
     Json mount = internal::GroundPoseToJson(*result.mount, "mount");
+    if (!result.mount_unobservable.empty()) {
+      Json list = Json::array();
+      for (const std::string& key : result.mount_unobservable) list.push_back(key);
+      mount["unobservable"] = std::move(list);
+    }
     if (result.mount_sigma) {
-      mount["sigma"] = internal::GroundPoseToJson(*result.mount_sigma, "mount.sigma");
+      Json sigma = internal::GroundPoseToJson(*result.mount_sigma, "mount.sigma");
+      for (const std::string& key : result.mount_unobservable) sigma.erase(key);
+      mount["sigma"] = std::move(sigma);
     }
     root["mount"] = std::move(mount);
   } else if (result.mount_sigma) {

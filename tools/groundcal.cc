@@ -1,8 +1,9 @@
-// The groundcal command line: simulate, solve, evaluate.
+// The groundcal command line: simulate, solve, refine, evaluate.
 //
 //   groundcal simulate --scenario S --out D
-//   groundcal solve    --dataset D --out R [--situation auto|a|b|c|d|e] [--multi_set all|best]
-//   groundcal evaluate --dataset D --result R [--csv]
+//   groundcal solve    --dataset D --out R [--situation auto|a|b|c|d|e] [--multi-set all|best]
+//   groundcal refine   --dataset D --out R [--model per_frame|mount] [--loss cauchy ...]
+//   groundcal evaluate --dataset D --result R [--csv] [--poses]
 //
 // Exit codes: 0 success, 1 some frames could not be solved, 2 bad input or usage.
 #include <gflags/gflags.h>
@@ -22,12 +23,13 @@
 #include "groundcal/dataset.h"
 #include "groundcal/error.h"
 #include "groundcal/metrics.h"
+#include "groundcal/refine.h"
 #include "groundcal/result.h"
 #include "groundcal/simulator.h"
 
 DEFINE_string(scenario, "", "simulate: the scenario file (JSON, see datasets/README.md)");
 DEFINE_string(dataset, "", "the dataset file (JSON, dataset-format.md)");
-DEFINE_string(out, "", "the file to write (a dataset for simulate, a result for solve)");
+DEFINE_string(out, "", "the file to write (a dataset for simulate, a result for solve and refine)");
 DEFINE_string(result, "", "evaluate: the result file to compare with the dataset's truth");
 DEFINE_string(situation, "auto",
               "solve: the paper's situation: auto, a (3 lines + vanishing point), b (3 lines), "
@@ -36,6 +38,43 @@ DEFINE_string(situation, "auto",
 DEFINE_string(multi_set, "all",
               "solve: several line sets in one frame: all (together) or best (the "
               "best-conditioned set's rotation)");
+DEFINE_bool(reject_outliers, false,
+            "solve: fit each image line by consensus, leaving gross outliers out");
+DEFINE_double(outlier_threshold, 2.0,
+              "solve: distance (px) within which a point supports a line when rejecting "
+              "outliers");
+DEFINE_string(model, "per_frame",
+              "refine: parameter model: per_frame (a pose per frame) or mount (one static "
+              "mount + per-frame body motion)");
+DEFINE_string(loss, "trivial", "refine: robust loss: trivial, huber, cauchy, soft_l1");
+DEFINE_double(loss_scale, 1.0, "refine: scale of the robust loss, px");
+DEFINE_double(pixel_sigma, 0.0,
+              "refine: pixel noise sigma, px (0: estimated from the data); scales the sigma");
+DEFINE_bool(estimate_offsets, false,
+            "refine: free the line offsets (line 0 of each set held), with a prior of "
+            "offset_sigma on each neighbouring difference");
+DEFINE_string(free_intrinsics, "", "refine: intrinsics to refine, e.g. fx,fy or fx,fy,cx,cy");
+DEFINE_string(temporal_sigma, "",
+              "refine: random-walk smoothness between frames, five numbers per sqrt(s): "
+              "yaw,pitch,roll (deg),height,lateral (m); 0 switches one off; empty: none");
+DEFINE_double(body_pitch_sigma, 1.0,
+              "refine --model mount: prior sigma of body pitch, deg (0: held at 0)");
+DEFINE_double(body_roll_sigma, 1.0,
+              "refine --model mount: prior sigma of body roll, deg (0: held at 0)");
+DEFINE_double(body_heave_sigma, 0.03,
+              "refine --model mount: prior sigma of body heave, m (0: held at 0)");
+DEFINE_string(heading_sigma, "none",
+              "refine --model mount: prior sigma of heading wander, deg, or none (no prior: "
+              "the mount yaw is then held at its seed, not observable)");
+DEFINE_string(lateral_sigma, "none",
+              "refine --model mount: prior sigma of lateral wander, m, or none (no prior: the "
+              "mount lateral is then held at its seed, not observable)");
+DEFINE_string(linear_solver, "auto",
+              "refine: auto, dense_schur, sparse_schur, iterative_schur, "
+              "sparse_normal_cholesky, dense_qr");
+DEFINE_int32(threads, 1, "refine: threads for Ceres");
+DEFINE_int32(max_iterations, 100, "refine: solver iterations at most");
+DEFINE_bool(covariance, true, "refine: compute the 1-sigma uncertainties");
 DEFINE_bool(csv, false, "evaluate: print CSV instead of a table");
 DEFINE_bool(poses, false,
             "evaluate: print each frame's estimate next to its truth, then the error summary");
@@ -78,6 +117,9 @@ int RunSolve() {
   ClosedFormOptions options;
   options.situation = ParseSituation(FLAGS_situation);
   options.multi_set = ParseMultiSetMode(FLAGS_multi_set);
+  options.reject_outliers = FLAGS_reject_outliers;
+  options.outlier_threshold = FLAGS_outlier_threshold;
+  options.Check();
   const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
   const Result result = SolveDataset(dataset, options, FLAGS_dataset);
   WriteResultFile(result, FLAGS_out);
@@ -88,6 +130,78 @@ int RunSolve() {
   LOG(INFO) << "solved " << result.summary.ok << " of " << result.summary.frames
             << " frames in closed form (" << result.summary.failed << " failed) in "
             << result.summary.seconds << " s -> " << FLAGS_out;
+  return result.summary.failed > 0 ? kExitFramesFailed : kExitOk;
+}
+
+// A sigma given as a number or as "none" (no prior).
+double ParseSigma(const std::string& value, const char* flag) {
+  if (value == "none" || value == "inf") return kNoPrior;
+  try {
+    size_t used = 0;
+    const double v = std::stod(value, &used);
+    if (used == value.size()) return v;
+  } catch (const std::exception&) {
+  }
+  throw InputError(std::string("--") + flag + ": '" + value + "' is not a number or none");
+}
+
+int RunRefine() {
+  RequireFlag(FLAGS_dataset, "dataset");
+  RequireFlag(FLAGS_out, "out");
+  RefineOptions options;
+  options.model = ParseRefineModel(FLAGS_model);
+  options.loss = ParseLossType(FLAGS_loss);
+  options.loss_scale = FLAGS_loss_scale;
+  options.pixel_sigma = FLAGS_pixel_sigma;
+  options.estimate_offsets = FLAGS_estimate_offsets;
+  std::stringstream intrinsics(FLAGS_free_intrinsics);
+  for (std::string name; std::getline(intrinsics, name, ',');) {
+    if (name == "fx")
+      options.free_fx = true;
+    else if (name == "fy")
+      options.free_fy = true;
+    else if (name == "cx")
+      options.free_cx = true;
+    else if (name == "cy")
+      options.free_cy = true;
+    else if (!name.empty()) {
+      throw InputError("--free_intrinsics: '" + name + "' is not one of fx, fy, cx, cy");
+    }
+  }
+  if (!FLAGS_temporal_sigma.empty()) {
+    std::stringstream in(FLAGS_temporal_sigma);
+    int k = 0;
+    for (std::string v; std::getline(in, v, ',');) {
+      if (k == 5) throw InputError("--temporal_sigma: give five numbers");
+      options.temporal_sigma[k++] = ParseSigma(v, "temporal_sigma");
+    }
+    if (k != 5) throw InputError("--temporal_sigma: give five numbers");
+  }
+  options.body_pitch_sigma = FLAGS_body_pitch_sigma;
+  options.body_roll_sigma = FLAGS_body_roll_sigma;
+  options.body_heave_sigma = FLAGS_body_heave_sigma;
+  options.heading_sigma = ParseSigma(FLAGS_heading_sigma, "heading_sigma");
+  options.lateral_sigma = ParseSigma(FLAGS_lateral_sigma, "lateral_sigma");
+  options.linear_solver = ParseLinearSolver(FLAGS_linear_solver);
+  options.threads = FLAGS_threads;
+  options.max_iterations = FLAGS_max_iterations;
+  options.covariance = FLAGS_covariance;
+  options.Check();
+  const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
+  const Result result = Refine(dataset, options, FLAGS_dataset);
+  WriteResultFile(result, FLAGS_out);
+  int shown = 0;
+  for (const FrameResult& f : result.frames) {
+    if (!f.ok && shown++ < 10) LOG(WARNING) << f.error;
+  }
+  LOG(INFO) << "refined " << result.summary.ok << " of " << result.summary.frames << " frames ("
+            << RefineModelName(options.model) << " model, " << result.summary.failed
+            << " failed) in " << result.summary.seconds << " s -> " << FLAGS_out;
+  if (result.mount) {
+    const GroundPose& m = *result.mount;
+    LOG(INFO) << "mount: yaw " << m.yaw << " pitch " << m.pitch << " roll " << m.roll
+              << " deg, height " << m.height << " lateral " << m.lateral << " m";
+  }
   return result.summary.failed > 0 ? kExitFramesFailed : kExitOk;
 }
 
@@ -273,10 +387,20 @@ const std::vector<Verb>& Verbs() {
        {"scenario", "out"},
        &RunSimulate},
       {"solve",
-       "groundcal solve --dataset D --out R [--situation auto|a|b|c|d|e] [--multi_set all|best]",
+       "groundcal solve --dataset D --out R [--situation auto|a|b|c|d|e] [--multi-set all|best] "
+       "[--reject-outliers]",
        "groundcal solve --dataset track.json --out track-result.json",
-       {"dataset", "out", "situation", "multi_set"},
+       {"dataset", "out", "situation", "multi_set", "reject_outliers", "outlier_threshold"},
        &RunSolve},
+      {"refine",
+       "groundcal refine --dataset D --out R [--model per_frame|mount] [--loss cauchy "
+       "--loss-scale 1.0] ...",
+       "groundcal refine --dataset road.json --out road-refined.json --model mount --loss cauchy",
+       {"dataset", "out", "model", "loss", "loss_scale", "pixel_sigma", "estimate_offsets",
+        "free_intrinsics", "temporal_sigma", "body_pitch_sigma", "body_roll_sigma",
+        "body_heave_sigma", "heading_sigma", "lateral_sigma", "linear_solver", "threads",
+        "max_iterations", "covariance"},
+       &RunRefine},
       {"evaluate",
        "groundcal evaluate --dataset D --result R [--csv] [--poses]",
        "groundcal evaluate --dataset track.json --result track-result.json",

@@ -98,9 +98,9 @@ struct RefineOptions {
   LinearSolver linear_solver = LinearSolver::kAuto;
   int threads = 1;
   int max_iterations = 100;
-  double function_tolerance = 1e-12;
+  double function_tolerance = 1e-8;  // relative change of the cost
   double gradient_tolerance = 1e-12;
-  double parameter_tolerance = 1e-12;
+  double parameter_tolerance = 1e-10;
 
   // 1-sigma uncertainties from ceres::Covariance.
   bool covariance = true;

@@ -36,6 +36,9 @@ struct Result {
   std::vector<FrameResult> frames;
   std::optional<GroundPose> mount;        // the static mount, where the method has one
   std::optional<GroundPose> mount_sigma;  // its 1 sigma
+  // Mount numbers ("yaw", "pitch", "roll", "height", "lateral") that the data do not observe:
+  // held by the gauge at their seed. Written as mount.unobservable, and left out of its sigma.
+  std::vector<std::string> mount_unobservable;
   ResultSummary summary;
 
   // Recounts summary.frames, .ok and .failed from the frames.
