@@ -72,7 +72,7 @@ class SlopeResidual {
     model_(pose_a, pose_b, &rotation, &centre);
     const Eigen::Matrix<T, 3, 1> line = PixelLineOfNormal(
         GroundLinePlaneNormal(rotation, centre, direction_, offset[0]), intrinsics);
-    const T norm = sqrt(line[0] * line[0] + line[1] * line[1] + T(1e-300));
+    const T norm = sqrt(line[0] * line[0] + line[1] * line[1] + T(1e-24));
     const Eigen::Vector2d d = pixel_ - vanishing_point_;
     residual[0] = T(inv_sigma_) * (line[0] * d.x() + line[1] * d.y()) / norm;
     return true;

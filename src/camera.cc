@@ -1,5 +1,6 @@
 #include "groundcal/camera.h"
 
+#include <Eigen/LU>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -16,13 +17,6 @@ bool ValidDistortionCount(size_t n) {
 
 cv::Matx33d CvK(const CameraIntrinsics& camera) {
   return cv::Matx33d(camera.fx, 0.0, camera.cx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 1.0);
-}
-
-std::vector<cv::Point2d> ToCv(const std::vector<Eigen::Vector2d>& points) {
-  std::vector<cv::Point2d> out;
-  out.reserve(points.size());
-  for (const auto& p : points) out.emplace_back(p.x(), p.y());
-  return out;
 }
 
 std::vector<Eigen::Vector2d> FromCv(const std::vector<cv::Point2d>& points) {
@@ -70,17 +64,100 @@ void CameraIntrinsics::Check() const {
   }
 }
 
+// OpenCV's distortion model without the tilted sensor (coefficients k1 k2 p1 p2 k3 k4 k5 k6
+// s1 s2 s3 s4, missing ones zero) in normalised coordinates, with its 2x2 Jacobian.
+struct Distortion {
+  double k[12] = {0};
+
+  explicit Distortion(const std::vector<double>& c) {
+    for (size_t i = 0; i < c.size() && i < 12; ++i) k[i] = c[i];
+  }
+
+  Eigen::Vector2d Apply(const Eigen::Vector2d& p, Eigen::Matrix2d* jacobian) const {
+    const double k1 = k[0], k2 = k[1], p1 = k[2], p2 = k[3], k3 = k[4], k4 = k[5], k5 = k[6],
+                 k6 = k[7], s1 = k[8], s2 = k[9], s3 = k[10], s4 = k[11];
+    const double x = p.x(), y = p.y();
+    const double r2 = x * x + y * y;
+    const double a = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    const double b = 1.0 + r2 * (k4 + r2 * (k5 + r2 * k6));
+    const double radial = a / b;
+    const Eigen::Vector2d out(
+        x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x) + r2 * (s1 + s2 * r2),
+        y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y + r2 * (s3 + s4 * r2));
+    if (jacobian != nullptr) {
+      const double da = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2);
+      const double db = k4 + r2 * (2.0 * k5 + 3.0 * k6 * r2);
+      const double dradial = (da * b - a * db) / (b * b);  // d radial / d r2
+      const double dsx = s1 + 2.0 * s2 * r2, dsy = s3 + 2.0 * s4 * r2;
+      (*jacobian)(0, 0) =
+          radial + 2.0 * x * x * dradial + 2.0 * p1 * y + 6.0 * p2 * x + 2.0 * x * dsx;
+      (*jacobian)(0, 1) = 2.0 * x * y * dradial + 2.0 * p1 * x + 2.0 * p2 * y + 2.0 * y * dsx;
+      (*jacobian)(1, 0) = 2.0 * x * y * dradial + 2.0 * p1 * x + 2.0 * p2 * y + 2.0 * x * dsy;
+      (*jacobian)(1, 1) =
+          radial + 2.0 * y * y * dradial + 6.0 * p1 * y + 2.0 * p2 * x + 2.0 * y * dsy;
+    }
+    return out;
+  }
+};
+
+// Newton's method on the distortion model from the distorted point: quadratic convergence,
+// a few steps to machine precision. Returns false when it does not converge (far outside the
+// lens's valid region), so that the caller falls back to OpenCV.
+bool UndistortNormalised(const Distortion& model, const Eigen::Vector2d& distorted,
+                         Eigen::Vector2d* undistorted) {
+  Eigen::Vector2d p = distorted;
+  for (int iteration = 0; iteration < 20; ++iteration) {
+    Eigen::Matrix2d jacobian;
+    const Eigen::Vector2d f = model.Apply(p, &jacobian) - distorted;
+    const double det = jacobian.determinant();
+    if (!(std::abs(det) > 1e-12)) return false;
+    const Eigen::Vector2d step = jacobian.inverse() * f;
+    p -= step;
+    if (step.norm() <= 1e-15 * (1.0 + p.norm())) break;
+  }
+  // Accept only a point that the model sends back onto the observation.
+  if (!((model.Apply(p, nullptr) - distorted).norm() <= 1e-13 * (1.0 + distorted.norm()))) {
+    return false;
+  }
+  *undistorted = p;
+  return true;
+}
+
 std::vector<Eigen::Vector2d> UndistortPixels(const CameraIntrinsics& camera,
                                              const std::vector<Eigen::Vector2d>& raw) {
   if (raw.empty() || !camera.HasDistortion()) return raw;
-  std::vector<cv::Point2d> src = ToCv(raw), dst;
+  std::vector<Eigen::Vector2d> out(raw.size());
+  std::vector<size_t> fallback;
+  const bool tilted = camera.distortion.size() == 14 &&
+                      (camera.distortion[12] != 0.0 || camera.distortion[13] != 0.0);
+  if (!tilted) {
+    const Distortion model(camera.distortion);
+    for (size_t i = 0; i < raw.size(); ++i) {
+      const Eigen::Vector2d d((raw[i].x() - camera.cx) / camera.fx,
+                              (raw[i].y() - camera.cy) / camera.fy);
+      Eigen::Vector2d u;
+      if (UndistortNormalised(model, d, &u)) {
+        out[i] = Eigen::Vector2d(camera.fx * u.x() + camera.cx, camera.fy * u.y() + camera.cy);
+      } else {
+        fallback.push_back(i);
+      }
+    }
+  } else {
+    for (size_t i = 0; i < raw.size(); ++i) fallback.push_back(i);
+  }
+  if (fallback.empty()) return out;
+  // The tilted sensor, or points where Newton did not converge: OpenCV's fixed-point iteration,
+  // run for 40 steps rather than its default 5 (a COUNT criterion alone: OpenCV's EPS test
+  // reprojects every point at every step).
+  std::vector<cv::Point2d> src, dst;
+  for (size_t i : fallback) src.emplace_back(raw[i].x(), raw[i].y());
   const cv::Mat dist(camera.distortion, /*copyData=*/true);
   const cv::Matx33d k = CvK(camera);
-  // OpenCV's fixed-point iteration, run until it stops moving rather than its default 5 steps.
-  cv::undistortPoints(
-      src, dst, k, dist, cv::noArray(), k,
-      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-15));
-  return FromCv(dst);
+  cv::undistortPoints(src, dst, k, dist, cv::noArray(), k,
+                      cv::TermCriteria(cv::TermCriteria::COUNT, 40, 0.0));
+  for (size_t j = 0; j < fallback.size(); ++j)
+    out[fallback[j]] = Eigen::Vector2d(dst[j].x, dst[j].y);
+  return out;
 }
 
 Eigen::Vector2d UndistortPixel(const CameraIntrinsics& camera, const Eigen::Vector2d& raw) {

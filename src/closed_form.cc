@@ -14,6 +14,8 @@
 // steps 4-5 of geometry.md are the decomposition of H.
 #include "groundcal/closed_form.h"
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
@@ -102,19 +104,22 @@ void CheckOffsets(const std::vector<double>& offsets, const ClosedFormOptions& o
   }
 }
 
-// The vanishing direction: the common point of the image lines (least squares).
+// The vanishing direction: the common point of the image lines (least squares), the
+// eigenvector of sum n n^T with the smallest eigenvalue.
 Eigen::Vector3d VanishingDirection(const std::vector<Eigen::Vector3d>& normals,
                                    const ClosedFormOptions& options) {
-  Eigen::MatrixXd stacked(normals.size(), 3);
-  for (size_t k = 0; k < normals.size(); ++k) stacked.row(k) = normals[k].transpose();
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(stacked, Eigen::ComputeFullV);
-  const Eigen::Vector3d s = svd.singularValues();
-  if (!(s[1] > options.min_normal_condition * s[0])) {
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const auto& n : normals) scatter += n * n.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
+  const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
+  // Singular values of the stacked normals: s0 = sqrt(lambda2) >= s1 = sqrt(lambda1).
+  if (!(std::sqrt(std::max(lambda[1], 0.0)) >
+        options.min_normal_condition * std::sqrt(lambda[2]))) {
     throw DegenerateError(
         "the image lines coincide: all lines of the set are seen as one line, so they have no "
         "vanishing point");
   }
-  return svd.matrixV().col(2);
+  return eig.eigenvectors().col(0);
 }
 
 // A unit e1 orthogonal to d, near the camera's x axis for a forward-looking camera
@@ -140,33 +145,64 @@ std::vector<Eigen::Vector2d> PencilCoordinates(const std::vector<Eigen::Vector3d
   return m;
 }
 
-// (g, h, b) from three or more lines: the 2x2 projective map H = R(g) [[0, -h], [-1, b]].
-// Returns the roll angle g and (h, b); g + pi is the 180-degree twin with the same h and b.
-bool SolveProjectiveMap(const std::vector<Eigen::Vector2d>& m, const std::vector<double>& a,
-                        double* gamma, double* h, double* b) {
-  const int n = static_cast<int>(a.size());
-  // Normalise the offsets (Hartley): a = mean + scale * a'.
+// Offsets normalised (Hartley) for the projective map: a = mean + scale * a'.
+struct OffsetFrame {
   double mean = 0.0;
-  for (double v : a) mean += v;
-  mean /= n;
-  double scale = 0.0;
-  for (double v : a) scale += (v - mean) * (v - mean);
-  scale = std::sqrt(scale / n);
-  Eigen::MatrixXd rows(std::max(n, 4), 4);
-  rows.setZero();
-  for (int k = 0; k < n; ++k) {
-    const double ak = (a[k] - mean) / scale;
-    // m x (H (a', 1)) = 0:  m1 (H21 a' + H22) - m2 (H11 a' + H12) = 0.
-    rows.row(k) << -m[k].y() * ak, -m[k].y(), m[k].x() * ak, m[k].x();
+  double scale = 1.0;
+};
+
+OffsetFrame NormaliseOffsets(const std::vector<double>& a) {
+  OffsetFrame f;
+  for (double v : a) f.mean += v;
+  f.mean /= a.size();
+  double ss = 0.0;
+  for (double v : a) ss += (v - f.mean) * (v - f.mean);
+  f.scale = std::sqrt(ss / a.size());
+  return f;
+}
+
+// The 2x2 projective map H = R(g) [[0, -h], [-1, b]] (in normalised offsets) as the null
+// vector (H11, H12, H21, H22) of the lines' conditions m x (H (a', 1)) = 0, one row each:
+// m1 (H21 a' + H22) - m2 (H11 a' + H12) = 0. Three lines: the exact null vector from the 3x3
+// minors; more: the least-squares one.
+Eigen::Vector4d ProjectiveMapNullVector(const std::vector<Eigen::Vector2d>& m,
+                                        const std::vector<double>& a, const OffsetFrame& frame) {
+  const auto row = [&](size_t k) {
+    const double ak = (a[k] - frame.mean) / frame.scale;
+    return Eigen::RowVector4d(-m[k].y() * ak, -m[k].y(), m[k].x() * ak, m[k].x());
+  };
+  if (a.size() == 3) {
+    Eigen::Matrix<double, 3, 4> rows;
+    for (int k = 0; k < 3; ++k) rows.row(k) = row(k);
+    Eigen::Vector4d v;
+    for (int j = 0; j < 4; ++j) {
+      Eigen::Matrix3d minor;
+      for (int c = 0, cc = 0; c < 4; ++c) {
+        if (c != j) minor.col(cc++) = rows.col(c);
+      }
+      v[j] = (j % 2 == 0 ? 1.0 : -1.0) * minor.determinant();
+    }
+    if (v.norm() > 0.0) return v.normalized();
   }
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(rows, Eigen::ComputeFullV);
-  const Eigen::Vector4d v = svd.matrixV().col(3);
+  Eigen::Matrix4d normal = Eigen::Matrix4d::Zero();
+  for (size_t k = 0; k < a.size(); ++k) {
+    const Eigen::RowVector4d r = row(k);
+    normal += r.transpose() * r;
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(normal);
+  return eig.eigenvectors().col(0);
+}
+
+// (g, h, b) from the projective map's null vector: column 0 of H is s R(g) (0, -1) =
+// s (sin g, -cos g), column 1 is s R(g) (-h, b). g + pi is the 180-degree twin with the same
+// h and b.
+bool DecomposeProjectiveMap(const Eigen::Vector4d& v, const OffsetFrame& frame, double* gamma,
+                            double* h, double* b) {
   Eigen::Matrix2d h_norm;
   h_norm << v[0], v[1], v[2], v[3];
   Eigen::Matrix2d s_inv;
-  s_inv << 1.0 / scale, -mean / scale, 0.0, 1.0;
+  s_inv << 1.0 / frame.scale, -frame.mean / frame.scale, 0.0, 1.0;
   const Eigen::Matrix2d hm = h_norm * s_inv;
-  // Column 0 is s R(g) (0, -1) = s (sin g, -cos g); column 1 is s R(g) (-h, b).
   const double s = hm.col(0).norm();
   if (!(s > 1e-12 * hm.norm())) return false;
   *gamma = std::atan2(hm(0, 0), -hm(1, 0));
@@ -219,15 +255,17 @@ std::vector<std::pair<double, double>> SolveTwoLines(const std::vector<Eigen::Ve
 
 double RmsResidual(const Eigen::Matrix3d& K, const SetCandidate& c, const Eigen::Vector3d& u,
                    const Eigen::Vector3d& w, const LineSetView& view, int* points) {
-  GroundFromCamera pose;
-  pose.rotation = c.rotation;
-  pose.translation = c.along_w * w + c.height * Eigen::Vector3d::UnitZ();
+  const Eigen::Matrix3d k_inv_t = K.inverse().transpose();
+  const Eigen::Vector3d t = c.along_w * w + c.height * Eigen::Vector3d::UnitZ();
   double sum = 0.0;
   int count = 0;
   for (size_t k = 0; k < view.points.size(); ++k) {
-    const Eigen::Vector3d line = ImageOfGroundLine(K, pose, u, view.offsets[k]);
+    // The image line K^-T R^T (u x (t - a w)), as ImageOfGroundLine has it.
+    const Eigen::Vector3d line =
+        k_inv_t * (c.rotation.transpose() * u.cross(t - view.offsets[k] * w));
+    const double norm = line.head<2>().norm();
     for (const auto& p : view.points[k]) {
-      const double r = SignedDistanceToLine(line, p);
+      const double r = line.dot(p.homogeneous()) / norm;
       sum += r * r;
       ++count;
     }
@@ -237,9 +275,8 @@ double RmsResidual(const Eigen::Matrix3d& K, const SetCandidate& c, const Eigen:
 }
 
 // Fraction of the observed pixels whose rays go down to the ground (cheirality).
-double DownwardFraction(const Eigen::Matrix3d& K, const Eigen::Matrix3d& rotation,
+double DownwardFraction(const Eigen::Matrix3d& k_inv, const Eigen::Matrix3d& rotation,
                         const LineSetView& view) {
-  const Eigen::Matrix3d k_inv = K.inverse();
   int down = 0, count = 0;
   for (const auto& line : view.points) {
     for (const auto& p : line) {
@@ -290,17 +327,35 @@ SetSolution SolveOneSet(const Eigen::Matrix3d& K, const LineSetView& view,
   double best_rms = std::numeric_limits<double>::infinity();
   double best_fraction = -1.0;
   int candidates_with_height = 0;
+  // Step 2: the basis around d. For -d the basis is (-e1, e2), which negates the first
+  // pencil coordinate and, in the projective map, the H21 and H22 entries of its null vector.
+  const Eigen::Vector3d e1_plus = BasisE1(d);
+  const Eigen::Vector3d e2 = d.cross(e1_plus);
+  const std::vector<Eigen::Vector2d> m_plus = PencilCoordinates(fitted.normals, e1_plus, e2);
+  OffsetFrame offset_frame;
+  Eigen::Vector4d null_plus = Eigen::Vector4d::Zero();
+  if (n >= 3) {
+    offset_frame = NormaliseOffsets(view.offsets);
+    null_plus = ProjectiveMapNullVector(m_plus, view.offsets, offset_frame);
+  }
+  const Eigen::Matrix3d k_inv = K.inverse();
   for (double sign : {1.0, -1.0}) {
     const Eigen::Vector3d ds = sign * d;
-    // Step 2: the basis around d.
-    const Eigen::Vector3d e1 = BasisE1(ds);
-    const Eigen::Vector3d e2 = ds.cross(e1);
-    const std::vector<Eigen::Vector2d> m = PencilCoordinates(fitted.normals, e1, e2);
+    const Eigen::Vector3d e1 = sign * e1_plus;
+    std::vector<Eigen::Vector2d> m = m_plus;
+    if (sign < 0) {
+      for (auto& v : m) v.x() = -v.x();
+    }
     // Steps 3-4: roll about d, height and lateral.
     std::vector<std::pair<double, std::pair<double, double>>> solutions;  // g, (h, b)
     if (n >= 3) {
       double g, h, b;
-      if (SolveProjectiveMap(m, view.offsets, &g, &h, &b)) solutions.push_back({g, {h, b}});
+      const Eigen::Vector4d null =
+          sign > 0 ? null_plus
+                   : Eigen::Vector4d(null_plus[0], null_plus[1], -null_plus[2], -null_plus[3]);
+      if (DecomposeProjectiveMap(null, offset_frame, &g, &h, &b)) {
+        solutions.push_back({g, {h, b}});
+      }
     } else {
       for (const auto& [g, h] : SolveTwoLines(m, view.offsets, *known_along_w)) {
         solutions.push_back({g, {h, *known_along_w}});
@@ -320,7 +375,7 @@ SetSolution SolveOneSet(const Eigen::Matrix3d& K, const LineSetView& view,
         c.height = hb.first;
         c.along_w = hb.second;
         // Step 6: cheirality, then the best fit.
-        const double fraction = DownwardFraction(K, c.rotation, view);
+        const double fraction = DownwardFraction(k_inv, c.rotation, view);
         if (fraction < options.min_cheirality_fraction) continue;
         int points = 0;
         const double rms = RmsResidual(K, c, best.u, best.w, view, &points);

@@ -25,8 +25,9 @@ bool PrincipalDirection(const std::vector<Eigen::Vector2d>& points, const Eigen:
   // Points that coincide to ~1e-9 of their distance from the image origin are one point.
   const double tiny = 1e-9 * std::max(1.0, centre.cwiseAbs().maxCoeff());
   if (scale <= tiny) return false;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(scatter);
-  *direction = eig.eigenvectors().col(1);
+  // The major axis of a 2x2 scatter matrix, in closed form.
+  const double angle = 0.5 * std::atan2(2.0 * scatter(0, 1), scatter(0, 0) - scatter(1, 1));
+  *direction = Eigen::Vector2d(std::cos(angle), std::sin(angle));
   return true;
 }
 

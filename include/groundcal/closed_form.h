@@ -46,7 +46,7 @@ struct ClosedFormOptions {
   double min_offset_span = 0.005;
   // Line normals whose stacked matrix has singular values s2 / s1 below this are one line
   // seen several times (no vanishing direction can be found).
-  double min_normal_condition = 1e-9;
+  double min_normal_condition = 1e-6;
   // A candidate pose must send at least this fraction of the observed pixels down to the
   // ground (cheirality).
   double min_cheirality_fraction = 0.5;

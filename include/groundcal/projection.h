@@ -71,7 +71,7 @@ T SignedPixelDistance(const Eigen::Matrix<T, 3, 1>& line, const Eigen::Vector2d&
   using std::sqrt;
   const T norm_sq = line[0] * line[0] + line[1] * line[1];
   const T num = line[0] * pixel.x() + line[1] * pixel.y() + line[2];
-  return num / sqrt(norm_sq + T(1e-300));
+  return num / sqrt(norm_sq + T(1e-24));
 }
 
 // The pixel of a ground direction's vanishing point. A vanishing point at (or behind) infinity
