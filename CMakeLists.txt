@@ -45,6 +45,7 @@ add_library(groundcal
   src/simulator.cc
   src/metrics.cc
   src/solve.cc
+  src/baselines.cc
   problems/refine.cc
 )
 add_library(groundcal::groundcal ALIAS groundcal)

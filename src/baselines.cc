@@ -1,0 +1,1 @@
+// OpenCV baselines: in progress.
