@@ -450,12 +450,7 @@ Dataset ReadDataset(std::istream& in, const std::string& source) {
 }
 
 Dataset ReadDatasetFile(const std::string& path) {
-  std::error_code error;
-  if (std::filesystem::is_directory(path, error)) {
-    throw InputError(path + ": cannot read a dataset: this is a directory");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open the dataset: " + std::strerror(errno));
+  std::ifstream in = internal::OpenInputFile(path, "dataset");
   return ReadDataset(in, path);
 }
 

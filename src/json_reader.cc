@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <istream>
 #include <iterator>
 #include <ostream>
@@ -545,6 +548,16 @@ void ObjectReader::Finish() const {
     FailAt(key,
            "unknown key (known keys here: " + known + "; keys of your own must start with \"x-\")");
   }
+}
+
+std::ifstream OpenInputFile(const std::string& path, const std::string& what) {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) {
+    throw InputError(path + ": cannot read a " + what + ": this is a directory");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open the " + what + ": " + std::strerror(errno));
+  return in;
 }
 
 // ---- writing ---------------------------------------------------------------------------------

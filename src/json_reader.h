@@ -31,6 +31,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <fstream>
 #include <iosfwd>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -72,6 +73,10 @@ std::string FormatNumber(double value);
 Json ParseJson(const std::string& text, const std::string& source);
 // The same for a whole stream (read to its end).
 Json ParseJson(std::istream& in, const std::string& source);
+
+// Opens `path` for reading a `what` ("dataset", "result", "scenario"); InputError naming the
+// path when it is a directory or cannot be opened.
+std::ifstream OpenInputFile(const std::string& path, const std::string& what);
 
 // ---- reading ---------------------------------------------------------------------------------
 

@@ -180,12 +180,7 @@ Result ReadResult(std::istream& in, const std::string& source) {
 }
 
 Result ReadResultFile(const std::string& path) {
-  std::error_code error;
-  if (std::filesystem::is_directory(path, error)) {
-    throw InputError(path + ": cannot read a result: this is a directory");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open the result: " + std::strerror(errno));
+  std::ifstream in = internal::OpenInputFile(path, "result");
   return ReadResult(in, path);
 }
 

@@ -635,8 +635,7 @@ Scenario ReadScenario(std::istream& in, const std::string& source) {
 }
 
 Scenario ReadScenarioFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open the scenario file");
+  std::ifstream in = internal::OpenInputFile(path, "scenario");
   return ReadScenario(in, path);
 }
 

@@ -96,6 +96,15 @@ struct Verb {
   int (*run)();
 };
 
+// The reasons of the first failed frames, on stderr.
+void WarnAboutFailedFrames(const Result& result) {
+  int shown = 0;
+  for (const FrameResult& f : result.frames) {
+    if (!f.ok && shown++ < 10) LOG(WARNING) << f.error;
+  }
+  if (shown > 10) LOG(WARNING) << "... and " << shown - 10 << " more frames failed";
+}
+
 void RequireFlag(const std::string& value, const char* flag) {
   if (value.empty()) throw InputError(std::string("--") + flag + " is required");
 }
@@ -123,10 +132,7 @@ int RunSolve() {
   const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
   const Result result = SolveDataset(dataset, options, FLAGS_dataset);
   WriteResultFile(result, FLAGS_out);
-  int shown = 0;
-  for (const FrameResult& f : result.frames) {
-    if (!f.ok && shown++ < 10) LOG(WARNING) << f.error;
-  }
+  WarnAboutFailedFrames(result);
   LOG(INFO) << "solved " << result.summary.ok << " of " << result.summary.frames
             << " frames in closed form (" << result.summary.failed << " failed) in "
             << result.summary.seconds << " s -> " << FLAGS_out;
@@ -190,10 +196,7 @@ int RunRefine() {
   const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
   const Result result = Refine(dataset, options, FLAGS_dataset);
   WriteResultFile(result, FLAGS_out);
-  int shown = 0;
-  for (const FrameResult& f : result.frames) {
-    if (!f.ok && shown++ < 10) LOG(WARNING) << f.error;
-  }
+  WarnAboutFailedFrames(result);
   LOG(INFO) << "refined " << result.summary.ok << " of " << result.summary.frames << " frames ("
             << RefineModelName(options.model) << " model, " << result.summary.failed
             << " failed) in " << result.summary.seconds << " s -> " << FLAGS_out;
