@@ -770,6 +770,15 @@ Result Refinement::MakeResult(const std::string& name) const {
       }
     }
   }
+  if (options_.free_fx || options_.free_fy || options_.free_cx || options_.free_cy) {
+    result.intrinsics =
+        Result::Intrinsics{intrinsics_[0], intrinsics_[1], intrinsics_[2], intrinsics_[3]};
+  }
+  if (options_.estimate_offsets) {
+    for (size_t s = 0; s < set_offsets_.size(); ++s) {
+      result.line_offsets.emplace_back(dataset_.line_sets[s].name, set_offsets_[s]);
+    }
+  }
   result.UpdateCounts();
   return result;
 }

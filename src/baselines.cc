@@ -217,10 +217,10 @@ OpenCvStaticCalibration CalibrateOpenCvStatic(const Dataset& dataset,
       cv::Mat sigma_intrinsics, sigma_extrinsics, view_errors;
       const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS,
                                       options.max_iterations, options.epsilon);
-      out.rms_px = cv::calibrateCamera(
-          objects, images, cv::Size(dataset.camera.width, dataset.camera.height), k, distortion,
-          rvecs, tvecs, sigma_intrinsics, sigma_extrinsics, view_errors,
-          CalibrationFlags(options, n), criteria);
+      out.rms_px = cv::calibrateCamera(objects, images,
+                                       cv::Size(dataset.camera.width, dataset.camera.height), k,
+                                       distortion, rvecs, tvecs, sigma_intrinsics, sigma_extrinsics,
+                                       view_errors, CalibrationFlags(options, n), criteria);
       out.camera.fx = k.at<double>(0, 0);
       out.camera.fy = k.at<double>(1, 1);
       out.camera.cx = k.at<double>(0, 2);
@@ -242,8 +242,21 @@ OpenCvStaticCalibration CalibrateOpenCvStatic(const Dataset& dataset,
       view_errors.convertTo(e, CV_64F);
       e = e.reshape(1, 1);
       for (int i = 0; i < e.cols; ++i) out.view_rms_px.push_back(e.at<double>(0, i));
-      rvec = rvecs[reference];
-      tvec = tvecs[reference];
+      cv::Mat ex;
+      sigma_extrinsics.convertTo(ex, CV_64F);
+      ex = ex.reshape(1, 1);
+      for (int i = 0; i < 6 && 6 * static_cast<int>(reference) + i < ex.cols; ++i) {
+        out.reference_extrinsics_sigma.push_back(
+            ex.at<double>(0, 6 * static_cast<int>(reference) + i));
+      }
+      rvecs[reference].convertTo(rvec, CV_64F);
+      tvecs[reference].convertTo(tvec, CV_64F);
+      if (options.refine_reference_view) {
+        const std::vector<cv::Point3d> object_d = BoardObjectPoints<cv::Point3d>(board);
+        std::vector<cv::Point2d> image_d;
+        for (const Eigen::Vector2d& p : board.views[reference]) image_d.emplace_back(p.x(), p.y());
+        cv::solvePnPRefineLM(object_d, image_d, k, distortion, rvec, tvec, criteria);
+      }
     }
   } catch (const cv::Exception& e) {
     throw DegenerateError(std::string("checkerboard: ") +
@@ -342,8 +355,8 @@ OpenCvPnpSolution SolveFrameOpenCvPnp(const Dataset& dataset, const Frame& frame
   const size_t n = frame.ground_points.size();
   const size_t need = static_cast<size_t>(PnpMinimumPoints(options.method));
   if (n < need) {
-    throw DegenerateError(where + std::to_string(n) + " ground point" + (n == 1 ? "" : "s") +
-                          ", " + name + " needs " + std::to_string(need));
+    throw DegenerateError(where + std::to_string(n) + " ground point" + (n == 1 ? "" : "s") + ", " +
+                          name + " needs " + std::to_string(need));
   }
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;
@@ -362,9 +375,9 @@ OpenCvPnpSolution SolveFrameOpenCvPnp(const Dataset& dataset, const Frame& frame
     scatter += (g.ground - centroid) * (g.ground - centroid).transpose();
   }
   scatter /= static_cast<double>(n);
-  const double spread = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(
-                                                    scatter, Eigen::EigenvaluesOnly)
-                                                    .eigenvalues()(0)));
+  const double spread = std::sqrt(
+      std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(scatter, Eigen::EigenvaluesOnly)
+                        .eigenvalues()(0)));
   if (spread < options.min_spread) {
     throw DegenerateError(where + "the ground points are collinear (spread " + Number(spread) +
                           " m across their line), " + name + " needs them spread in the plane");
@@ -383,16 +396,16 @@ OpenCvPnpSolution SolveFrameOpenCvPnp(const Dataset& dataset, const Frame& frame
   } catch (const cv::Exception& e) {
     throw DegenerateError(where + "cv::solvePnP failed: " + e.what());
   }
-  if (rvec.total() != 3 || tvec.total() != 3) throw DegenerateError(where + name + " found no pose");
+  if (rvec.total() != 3 || tvec.total() != 3)
+    throw DegenerateError(where + name + " found no pose");
 
   OpenCvPnpSolution solution;
   OpenCvExtrinsics camera_from_ground;
   camera_from_ground.rvec = ToEigen(rvec);
   camera_from_ground.tvec = ToEigen(tvec);
   solution.pose = FromOpenCv(camera_from_ground).ToPose(/*with_x=*/true);
-  solution.rms_px =
-      ReprojectionRms(object, image, ToCv(camera_from_ground.rvec), ToCv(camera_from_ground.tvec),
-                      k, distortion);
+  solution.rms_px = ReprojectionRms(object, image, ToCv(camera_from_ground.rvec),
+                                    ToCv(camera_from_ground.tvec), k, distortion);
   if (!Finite(solution.pose) || !std::isfinite(solution.rms_px)) {
     throw DegenerateError(where + name + ": the pose is not finite");
   }

@@ -174,6 +174,23 @@ Result ReadResult(std::istream& in, const std::string& source) {
     }
     mount_object.Finish();
   }
+  if (const auto intrinsics = root.Optional("intrinsics")) {
+    ObjectReader object(*intrinsics);
+    Result::Intrinsics k;
+    k.fx = object.Required("fx").AsPositiveNumber();
+    k.fy = object.Required("fy").AsPositiveNumber();
+    k.cx = object.Required("cx").AsNumber();
+    k.cy = object.Required("cy").AsNumber();
+    object.Finish();
+    result.intrinsics = k;
+  }
+  if (const auto offsets = root.Optional("line_offsets")) {
+    ObjectReader sets(*offsets);
+    for (const auto& item : offsets->json().items()) {
+      result.line_offsets.emplace_back(item.key(), sets.Required(item.key()).AsNumbers(2));
+    }
+    sets.Finish();
+  }
   result.summary = ReadSummary(root.Required("summary"));
   root.Finish();
   return result;
@@ -210,6 +227,25 @@ void WriteResult(const Result& result, std::ostream& out) {
     root["mount"] = std::move(mount);
   } else if (result.mount_sigma) {
     throw Error("cannot write mount.sigma: the result has a mount_sigma but no mount");
+  }
+  if (result.intrinsics) {
+    const Result::Intrinsics& k = *result.intrinsics;
+    root["intrinsics"] = {{"fx", NumberJson(k.fx, "intrinsics.fx")},
+                          {"fy", NumberJson(k.fy, "intrinsics.fy")},
+                          {"cx", NumberJson(k.cx, "intrinsics.cx")},
+                          {"cy", NumberJson(k.cy, "intrinsics.cy")}};
+  }
+  if (!result.line_offsets.empty()) {
+    Json offsets = Json::object();
+    for (const auto& [name, values] : result.line_offsets) {
+      Json list = Json::array();
+      for (size_t k = 0; k < values.size(); ++k) {
+        list.push_back(
+            NumberJson(values[k], "line_offsets." + name + "[" + std::to_string(k) + "]"));
+      }
+      offsets[name] = std::move(list);
+    }
+    root["line_offsets"] = std::move(offsets);
   }
   Json summary = Json::object();
   summary["frames"] = result.summary.frames;

@@ -1,8 +1,9 @@
 // The closed form on real photographs: opencv-doc's chessboard views (left01.jpg ... left14.jpg,
 // no left10) with their calibration (left_intrinsics.yml). The board lies on "the ground" (board
 // x along X, board y along -Y, geometry.md), so each row of 9 inner corners is a ground line
-// parallel to X at Y = -r * square. The closed form on a few rows is compared with
-// cv::solvePnP on all 54 corners, converted with FromBoardOnGround.
+// parallel to X at Y = -r * square. The closed form on a few rows, and the per-frame refinement
+// of all six rows, are compared with cv::solvePnP on all 54 corners, converted with
+// FromBoardOnGround.
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
@@ -19,7 +20,11 @@
 
 #include "groundcal/camera.h"
 #include "groundcal/closed_form.h"
+#include "groundcal/dataset.h"
 #include "groundcal/pose.h"
+#include "groundcal/projection.h"
+#include "groundcal/refine.h"
+#include "groundcal/result.h"
 #include "test_util.h"
 
 namespace groundcal {
@@ -37,6 +42,11 @@ constexpr double kMaxMedianRotationDeg = 0.6;
 constexpr double kMaxRotationDeg = 1.5;
 constexpr double kMaxMedianHeightRel = 0.006;
 constexpr double kMaxHeightRel = 0.025;
+// The same for the refinement (per_frame model, all six rows).
+constexpr double kRefinedMaxMedianRotationDeg = 0.6;
+constexpr double kRefinedMaxRotationDeg = 1.2;
+constexpr double kRefinedMaxMedianHeightRel = 0.005;
+constexpr double kRefinedMaxHeightRel = 0.02;
 
 struct Measurement {
   std::string image;
@@ -210,6 +220,122 @@ TEST(ChessboardPhotos, CornersReprojectedFromSolvePnPGiveItsPoseExactly) {
     // The lateral position (Y of the optical centre) is observed by the rows too.
     EXPECT_NEAR(cf.pose.translation.y(), pnp.translation.y(), 1e-12) << name;
   }
+}
+
+// solvePnP (iterative, with the lens distortion) on all 54 raw corners, as a ground pose.
+std::optional<GroundFromCamera> SolvePnPOnGround(const CameraIntrinsics& camera, double square,
+                                                 const std::vector<cv::Point2f>& corners) {
+  std::vector<cv::Point3d> board;
+  for (int r = 0; r < kRows; ++r) {
+    for (int c = 0; c < kCols; ++c) board.emplace_back(c * square, r * square, 0.0);
+  }
+  const cv::Matx33d cv_k(camera.fx, 0.0, camera.cx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 1.0);
+  const cv::Mat cv_dist(camera.distortion, /*copyData=*/true);
+  const std::vector<cv::Point2d> raw(corners.begin(), corners.end());
+  cv::Vec3d rvec, tvec;
+  if (!cv::solvePnP(board, raw, cv_k, cv_dist, rvec, tvec, false, cv::SOLVEPNP_ITERATIVE)) {
+    return std::nullopt;
+  }
+  OpenCvExtrinsics camera_from_board;
+  camera_from_board.rvec = Eigen::Vector3d(rvec[0], rvec[1], rvec[2]);
+  camera_from_board.tvec = Eigen::Vector3d(tvec[0], tvec[1], tvec[2]);
+  return FromBoardOnGround(camera_from_board, Eigen::Vector2d(0.0, 0.0));
+}
+
+TEST(ChessboardPhotos, RefinedPerFrameOnAllSixRowsMatchesSolvePnP) {
+  // One dataset with one frame per photograph: the six rows are the lines of one set (direction
+  // 0, offsets 0, -0.025, ..., -0.125 m), observed as the raw (distorted) corner pixels; the
+  // library undistorts them, seeds every frame from the closed form and refines them together
+  // with the per_frame model and default options.
+  const CameraIntrinsics camera = ReadOpenCvIntrinsics(kDataDir + "left_intrinsics.yml");
+  const double square = 0.025;  // m, the yml's square_size
+  Dataset dataset;
+  dataset.camera = camera;
+  dataset.camera_x = 0.0;
+  LineSet rows;
+  rows.name = "rows";
+  rows.direction_deg = 0.0;
+  for (int r = 0; r < kRows; ++r) rows.offsets.push_back(-r * square);
+  dataset.line_sets.push_back(rows);
+  std::vector<GroundFromCamera> pnp;
+  for (const std::string& name : kImages) {
+    const auto corners = DetectCorners(kDataDir + name + ".jpg");
+    ASSERT_TRUE(corners.has_value()) << name << ".jpg: chessboard (9x6 inner corners) not detected";
+    const auto reference = SolvePnPOnGround(camera, square, *corners);
+    ASSERT_TRUE(reference.has_value()) << name << ".jpg: solvePnP failed";
+    pnp.push_back(*reference);
+    Frame frame;
+    frame.id = name;
+    for (int r = 0; r < kRows; ++r) {
+      LineObservation line;
+      line.set = rows.name;
+      line.index = r;
+      for (int c = 0; c < kCols; ++c) {
+        const cv::Point2f& p = (*corners)[r * kCols + c];
+        line.points.emplace_back(p.x, p.y);
+      }
+      frame.lines.push_back(line);
+    }
+    dataset.frames.push_back(frame);
+  }
+
+  const Result result = Refine(dataset, RefineOptions{}, "opencv-doc left*.jpg");
+  ASSERT_EQ(result.frames.size(), kImages.size());
+  EXPECT_EQ(result.summary.ok, static_cast<int>(kImages.size()));
+
+  std::printf(
+      "per_frame refinement of all six rows (one dataset, %zu frames) vs solvePnP on all 54 "
+      "corners\n",
+      kImages.size());
+  std::printf("%-8s %9s %9s %9s %9s %9s %9s %9s %9s %7s %7s\n", "image", "rot cf", "rot ref",
+              "h cf", "h ref", "sd h ref", "h_cf m", "h_ref m", "h_pnp m", "rms cf", "rms ref");
+  std::vector<double> rotation_cf, rotation, height_cf, height;
+  for (size_t i = 0; i < result.frames.size(); ++i) {
+    const FrameResult& f = result.frames[i];
+    if (!f.ok || !f.pose_closed_form) {
+      ADD_FAILURE() << kImages[i] << ".jpg: not refined: " << f.error;
+      continue;
+    }
+    const GroundFromCamera refined = GroundFromCamera::FromPose(f.pose);
+    const GroundFromCamera cf = GroundFromCamera::FromPose(*f.pose_closed_form);
+    const double h_pnp = pnp[i].translation.z();
+    rotation_cf.push_back(RotationDifferenceDeg(cf.rotation, pnp[i].rotation));
+    rotation.push_back(RotationDifferenceDeg(refined.rotation, pnp[i].rotation));
+    height_cf.push_back(std::abs(f.pose_closed_form->height - h_pnp) / h_pnp);
+    height.push_back(std::abs(f.pose.height - h_pnp) / h_pnp);
+    // The closed form's RMS over the same (undistorted) points, for comparison.
+    const std::vector<LineSetView> views = FrameLineSetViews(dataset, dataset.frames[i]);
+    double sum = 0.0;
+    int count = 0;
+    for (size_t k = 0; k < views[0].points.size(); ++k) {
+      const Eigen::Vector3d line =
+          ImageOfGroundLine(camera.K(), cf, Eigen::Vector3d::UnitX(), views[0].offsets[k]);
+      for (const Eigen::Vector2d& p : views[0].points[k]) {
+        const double d = SignedDistanceToLine(line, p);
+        sum += d * d;
+        ++count;
+      }
+    }
+    // The refinement's own 1 sigma of the height, relative, for scale.
+    const double sd_h = f.sigma ? f.sigma->height / f.pose.height : 0.0;
+    std::printf("%-8s %9.3f %9.3f %8.2f%% %8.2f%% %8.2f%% %9.4f %9.4f %9.4f %7.3f %7.3f\n",
+                kImages[i].c_str(), rotation_cf.back(), rotation.back(), 100.0 * height_cf.back(),
+                100.0 * height.back(), 100.0 * sd_h, f.pose_closed_form->height, f.pose.height,
+                h_pnp, std::sqrt(sum / count), f.rms_px.value_or(0.0));
+  }
+  ASSERT_FALSE(rotation.empty());
+  std::printf("median   %9.3f %9.3f %8.2f%% %8.2f%%\nmax      %9.3f %9.3f %8.2f%% %8.2f%%\n",
+              Median(rotation_cf), Median(rotation), 100.0 * Median(height_cf),
+              100.0 * Median(height), Max(rotation_cf), Max(rotation), 100.0 * Max(height_cf),
+              100.0 * Max(height));
+  std::printf(
+      "(rot: angle between rotations, deg; h: |h - h_pnp| / h_pnp; sd h: the refinement's 1 "
+      "sigma / h; rms: px)\n\n");
+  std::fflush(stdout);
+  EXPECT_LE(Median(rotation), kRefinedMaxMedianRotationDeg);
+  EXPECT_LE(Max(rotation), kRefinedMaxRotationDeg);
+  EXPECT_LE(Median(height), kRefinedMaxMedianHeightRel);
+  EXPECT_LE(Max(height), kRefinedMaxHeightRel);
 }
 
 }  // namespace

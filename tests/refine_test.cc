@@ -253,3 +253,127 @@ TEST(Refine, BadOptionsAreRefused) {
 
 }  // namespace
 }  // namespace groundcal
+
+namespace groundcal {
+namespace {
+
+// Many frames of varied poses seen without noise, for the shared blocks: a set along X with
+// the given true offsets and, with `grid`, a second set across X (direction 90 deg).
+Dataset VariedFrames(int count, const std::vector<double>& true_offsets, bool grid, uint64_t seed) {
+  Dataset dataset = PaperDataset();
+  dataset.line_sets[0].offsets = true_offsets;
+  std::vector<double> across;
+  for (double x = 1.0; x <= 12.0; x += 1.0) across.push_back(-x);  // the lines X = 1 .. 12 m
+  if (grid) {
+    LineSet cross;
+    cross.name = "across";
+    cross.direction_deg = 90.0;
+    cross.offsets = across;
+    dataset.line_sets.push_back(cross);
+  }
+  std::vector<double> along;
+  for (double d = -4.0; d <= 4.0; d += 0.5) along.push_back(d);
+  std::mt19937_64 rng(seed);
+  while (static_cast<int>(dataset.frames.size()) < count) {
+    GroundPose pose = testing::RandomPose(rng);
+    pose.x = 0.0;
+    const LineSetView view =
+        testing::SyntheticView(WorkedExampleK(), 640, 480, pose, "lanes", 0.0, true_offsets,
+                               WorkedExampleDistances(), 0.0, &rng, false, 2, 300.0);
+    if (view.points.size() < true_offsets.size()) continue;
+    Frame f;
+    f.id = std::to_string(dataset.frames.size());
+    for (size_t k = 0; k < view.points.size(); ++k) {
+      f.lines.push_back({"lanes", static_cast<int>(k), view.points[k]});
+    }
+    if (grid) {
+      const LineSetView cross =
+          testing::SyntheticView(WorkedExampleK(), 640, 480, pose, "across", 90.0, across, along,
+                                 0.0, &rng, false, 2, 300.0);
+      if (cross.points.size() < 3) continue;
+      for (size_t k = 0; k < cross.points.size(); ++k) {
+        const int index = static_cast<int>(
+            std::find(across.begin(), across.end(), cross.offsets[k]) - across.begin());
+        f.lines.push_back({"across", index, cross.points[k]});
+      }
+    }
+    f.truth = pose;
+    dataset.frames.push_back(f);
+  }
+  return dataset;
+}
+
+TEST(RefineSharedBlocks, IntrinsicsFromAFloorGrid) {
+  // Lines in two ground directions at right angles: their vanishing directions must be
+  // orthogonal, which fixes the intrinsics over many frames. The dataset's are 1-2 % off.
+  Dataset dataset = VariedFrames(30, kOffsets, /*grid=*/true, 21);
+  dataset.camera.fx = 480 * 1.02;
+  dataset.camera.fy = 480 * 0.99;
+  dataset.camera.cx = 320 + 3.0;
+  dataset.camera.cy = 240 - 2.0;
+  RefineOptions options;
+  options.free_fx = options.free_fy = options.free_cx = options.free_cy = true;
+  options.pixel_sigma = 0.5;
+  const Result result = Refine(dataset, options);
+  ASSERT_TRUE(result.intrinsics.has_value());
+  EXPECT_NEAR(result.intrinsics->fx, 480.0, 1e-6);
+  EXPECT_NEAR(result.intrinsics->fy, 480.0, 1e-6);
+  EXPECT_NEAR(result.intrinsics->cx, 320.0, 1e-6);
+  EXPECT_NEAR(result.intrinsics->cy, 240.0, 1e-6);
+  for (size_t i = 0; i < result.frames.size(); ++i) {
+    ASSERT_TRUE(result.frames[i].ok) << result.frames[i].error;
+    const auto diff = testing::MaxDifference(result.frames[i].pose, *dataset.frames[i].truth);
+    EXPECT_LT(diff.angle_deg, 1e-7);
+    EXPECT_LT(diff.length_m, 1e-8);
+    ASSERT_TRUE(result.frames[i].pose.x.has_value());
+    EXPECT_NEAR(*result.frames[i].pose.x, 0.0, 1e-8);
+  }
+  // Held intrinsics are not reported.
+  EXPECT_FALSE(Refine(dataset).intrinsics.has_value());
+}
+
+TEST(RefineSharedBlocks, OneDirectionDoesNotObserveTheIntrinsics) {
+  // Three concurrent image lines have five degrees of freedom, exactly a pose's: with one line
+  // set a frame's pose absorbs any change of the intrinsics. The covariance says so (no sigma)
+  // instead of printing a number.
+  Dataset dataset = VariedFrames(20, kOffsets, /*grid=*/false, 23);
+  RefineOptions options;
+  options.free_fx = true;
+  const Result result = Refine(dataset, options);
+  for (const FrameResult& f : result.frames) {
+    EXPECT_TRUE(f.ok);
+    EXPECT_FALSE(f.sigma.has_value());
+  }
+}
+
+double CrossRatio(const std::vector<double>& a) {
+  return ((a[2] - a[0]) * (a[3] - a[1])) / ((a[2] - a[1]) * (a[3] - a[0]));
+}
+
+TEST(RefineSharedBlocks, FourLinesFixTheCrossRatioOfTheOffsets) {
+  // The lines are really at -1.22, 0, 1.30, 2.50, measured as -1.22, 0, 1.22, 2.44 with 10 cm of
+  // uncertainty. The images of four lines fix one number of the offsets, their cross-ratio (a
+  // projective invariant: the pencil of image lines has it too); the spacing prior fixes the
+  // rest. Line 0 is the gauge.
+  const std::vector<double> truth = {-1.22, 0.0, 1.30, 2.50};
+  Dataset dataset = VariedFrames(30, truth, /*grid=*/false, 22);
+  dataset.line_sets[0].offsets = {-1.22, 0.0, 1.22, 2.44};
+  dataset.line_sets[0].offset_sigma = 0.1;
+  RefineOptions options;
+  options.estimate_offsets = true;
+  options.pixel_sigma = 0.5;
+  const Result result = Refine(dataset, options);
+  ASSERT_EQ(result.line_offsets.size(), 1u);
+  const std::vector<double>& o = result.line_offsets[0].second;
+  ASSERT_EQ(o.size(), 4u);
+  EXPECT_EQ(o[0], -1.22);  // the gauge
+  // The soft prior (10 cm) still pulls a little against the pixels (sigma 0.5 px): the
+  // measured offsets' cross-ratio is 0.03 away, the refined one within 1e-5.
+  EXPECT_GT(std::abs(CrossRatio({-1.22, 0.0, 1.22, 2.44}) - CrossRatio(truth)), 1e-3);
+  EXPECT_NEAR(CrossRatio(o), CrossRatio(truth), 1e-5);
+  // Without the flag the offsets are held and not reported.
+  EXPECT_TRUE(Refine(dataset).line_offsets.empty());
+}
+
+}  // namespace
+}  // namespace groundcal

@@ -340,3 +340,48 @@ TEST(ResultIo, MalformedResultsAreRefusedWithTheirPath) {
 
 }  // namespace
 }  // namespace groundcal
+
+namespace groundcal {
+namespace {
+
+TEST(ResultIo, RefinedSharedBlocksAndUnobservableMountRoundTrip) {
+  Result r;
+  r.dataset = "d.json";
+  r.method = "refined";
+  FrameResult f;
+  f.id = "0";
+  f.ok = true;
+  f.pose = GroundPose{1.0, -10.0, 0.5, 0.6, 0.3, {}};
+  r.frames.push_back(f);
+  r.mount = f.pose;
+  r.mount_sigma = GroundPose{0.0, 0.05, 0.06, 0.002, 0.0, {}};
+  r.mount_unobservable = {"yaw", "lateral"};
+  r.intrinsics = Result::Intrinsics{481.5, 479.25, 320.125, 239.0625};
+  r.line_offsets = {{"lanes", {-1.22, 0.0, 1.2987654321}}};
+  r.UpdateCounts();
+  std::stringstream text;
+  WriteResult(r, text);
+  EXPECT_NE(text.str().find("\"unobservable\": [\"yaw\", \"lateral\"]"), std::string::npos);
+  const Result back = ReadResult(text, "r.json");
+  EXPECT_EQ(back.mount_unobservable, r.mount_unobservable);
+  ASSERT_TRUE(back.intrinsics.has_value());
+  EXPECT_EQ(back.intrinsics->fy, 479.25);
+  ASSERT_EQ(back.line_offsets.size(), 1u);
+  EXPECT_EQ(back.line_offsets[0].second[2], 1.2987654321);
+  std::stringstream again;
+  WriteResult(back, again);
+  EXPECT_EQ(again.str(), text.str());
+  // A sigma for a number listed as unobservable is refused.
+  std::string bad = text.str();
+  bad.replace(bad.find("\"sigma\": {"), 10, "\"sigma\": {\"yaw\": 0.1, ");
+  std::stringstream in(bad);
+  try {
+    ReadResult(in, "r.json");
+    ADD_FAILURE() << "accepted a sigma for an unobservable number";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("mount.sigma.yaw"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace groundcal

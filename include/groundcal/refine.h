@@ -23,6 +23,13 @@
 // fx, fy, cx, cy (with ceres::SubsetManifold holding the others). Freed intrinsics act on
 // pixels undistorted once with the dataset's intrinsics: exact without lens distortion,
 // first-order with it.
+// What the images observe: three concurrent image lines have five degrees of freedom, exactly
+// a pose's, so one line set seen in a frame fixes that frame's pose and nothing more. A fourth
+// line of the set adds one number, the cross-ratio of the offsets (projectively invariant, so
+// it says nothing of the intrinsics); the spacing prior fixes the rest of the offsets. The
+// intrinsics need line sets in two directions (their vanishing directions are orthogonal in
+// the ground, which ties K down over frames); with one direction they are not observable and
+// the covariance reports no sigma.
 #pragma once
 
 #include <array>

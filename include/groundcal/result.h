@@ -39,6 +39,13 @@ struct Result {
   // Mount numbers ("yaw", "pitch", "roll", "height", "lateral") that the data do not observe:
   // held by the gauge at their seed. Written as mount.unobservable, and left out of its sigma.
   std::vector<std::string> mount_unobservable;
+  // Shared blocks that the method refined, where it freed them: the intrinsics (fx, fy, cx, cy,
+  // pixels; the dataset's where they were held) and each line set's offsets (m).
+  struct Intrinsics {
+    double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
+  };
+  std::optional<Intrinsics> intrinsics;
+  std::vector<std::pair<std::string, std::vector<double>>> line_offsets;
   ResultSummary summary;
 
   // Recounts summary.frames, .ok and .failed from the frames.
