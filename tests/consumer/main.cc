@@ -1,9 +1,9 @@
 // Solves the worked example through the installed library and checks the answer.
-#include <cmath>
-#include <iostream>
-
 #include <groundcal/closed_form.h>
 #include <groundcal/projection.h>
+
+#include <cmath>
+#include <iostream>
 
 int main() {
   using namespace groundcal;
