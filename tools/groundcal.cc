@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -19,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "groundcal/baselines.h"
 #include "groundcal/closed_form.h"
 #include "groundcal/dataset.h"
 #include "groundcal/error.h"
@@ -75,6 +77,9 @@ DEFINE_string(linear_solver, "auto",
 DEFINE_int32(threads, 1, "refine: threads for Ceres");
 DEFINE_int32(max_iterations, 100, "refine: solver iterations at most");
 DEFINE_bool(covariance, true, "refine: compute the 1-sigma uncertainties");
+DEFINE_string(methods, "closed_form,refined,opencv_static,opencv_pnp",
+              "compare: the methods, comma-separated: closed_form, refined, opencv_static, "
+              "opencv_pnp (= opencv_pnp_ippe, opencv_pnp_iterative, opencv_pnp_sqpnp)");
 DEFINE_bool(csv, false, "evaluate: print CSV instead of a table");
 DEFINE_bool(poses, false,
             "evaluate: print each frame's estimate next to its truth, then the error summary");
@@ -151,9 +156,7 @@ double ParseSigma(const std::string& value, const char* flag) {
   throw InputError(std::string("--") + flag + ": '" + value + "' is not a number or none");
 }
 
-int RunRefine() {
-  RequireFlag(FLAGS_dataset, "dataset");
-  RequireFlag(FLAGS_out, "out");
+RefineOptions RefineOptionsFromFlags() {
   RefineOptions options;
   options.model = ParseRefineModel(FLAGS_model);
   options.loss = ParseLossType(FLAGS_loss);
@@ -193,6 +196,13 @@ int RunRefine() {
   options.max_iterations = FLAGS_max_iterations;
   options.covariance = FLAGS_covariance;
   options.Check();
+  return options;
+}
+
+int RunRefine() {
+  RequireFlag(FLAGS_dataset, "dataset");
+  RequireFlag(FLAGS_out, "out");
+  const RefineOptions options = RefineOptionsFromFlags();
   const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
   const Result result = Refine(dataset, options, FLAGS_dataset);
   WriteResultFile(result, FLAGS_out);
@@ -214,55 +224,45 @@ std::string Fixed(double v, int digits) {
   return s.str();
 }
 
-int RunEvaluate() {
-  RequireFlag(FLAGS_dataset, "dataset");
-  RequireFlag(FLAGS_result, "result");
-  if (!(FLAGS_ground_near > 0.0 && FLAGS_ground_far > FLAGS_ground_near)) {
-    throw InputError("--ground_near and --ground_far must satisfy 0 < near < far");
-  }
-  const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
-  const Result result = ReadResultFile(FLAGS_result);
+// One frame's estimate against its truth.
+struct EvalRow {
+  std::string id, method, status;
+  GroundPose estimate, truth;
+  PoseError e;
+  double ground_rms = 0.0, ground_far = 0.0;
+};
+
+// Rows: one per frame and estimate (the method's pose, and a refinement's closed-form seed).
+// Frames without truth are counted in `without_truth`.
+std::vector<EvalRow> EvaluateRows(const Dataset& dataset, const Result& result,
+                                  const GroundPointOptions& gp, const std::string& result_name,
+                                  int* without_truth) {
   std::map<std::string, const Frame*> by_id;
   for (const Frame& f : dataset.frames) by_id[f.id] = &f;
-  GroundPointOptions gp;
-  gp.x_near = FLAGS_ground_near;
-  gp.x_far = FLAGS_ground_far;
-
-  // Rows: one per frame and estimate (the refined pose, and its closed-form seed if present).
-  struct Row {
-    std::string id, method, status;
-    GroundPose estimate, truth;
-    PoseError e;
-    double ground_rms = 0.0, ground_far = 0.0;
-  };
-  std::vector<Row> rows;
-  std::map<std::string, std::vector<Row>> by_method;
-  int without_truth = 0;
+  std::vector<EvalRow> rows;
   for (const FrameResult& fr : result.frames) {
     const auto it = by_id.find(fr.id);
     if (it == by_id.end()) {
-      throw InputError(FLAGS_result + ": frame " + fr.id + " is not in " + FLAGS_dataset);
+      throw InputError(result_name + ": frame " + fr.id + " is not in the dataset");
     }
     if (!it->second->truth) {
-      ++without_truth;
+      ++*without_truth;
       continue;
     }
     const GroundPose& truth = *it->second->truth;
-    std::vector<std::pair<std::string, const GroundPose*>> estimates;
-    if (fr.ok) {
-      if (fr.pose_closed_form) estimates.push_back({"closed_form", &*fr.pose_closed_form});
-      estimates.push_back({result.method, &fr.pose});
-    }
     if (!fr.ok) {
-      Row row;
+      EvalRow row;
       row.id = fr.id;
       row.method = result.method;
       row.status = "error";
       rows.push_back(row);
       continue;
     }
+    std::vector<std::pair<std::string, const GroundPose*>> estimates;
+    if (fr.pose_closed_form) estimates.push_back({"closed_form", &*fr.pose_closed_form});
+    estimates.push_back({result.method, &fr.pose});
     for (const auto& [method, pose] : estimates) {
-      Row row;
+      EvalRow row;
       row.id = fr.id;
       row.method = method;
       row.status = "ok";
@@ -280,9 +280,86 @@ int RunEvaluate() {
       }
       row.ground_rms = n > 0 ? std::sqrt(sum / n) : 0.0;
       rows.push_back(row);
-      by_method[method].push_back(row);
     }
   }
+  return rows;
+}
+
+// Error statistics of one parameter of one method.
+struct SummaryLine {
+  std::string method, parameter;
+  int digits = 4;
+  ErrorStats stats;
+};
+
+// Per method (in the order they first appear) and parameter: yaw, pitch, roll (deg), height,
+// lateral (m), and the ground-point errors (RMS over the points of a frame, and at the farthest
+// point), over the frames that were solved.
+std::vector<SummaryLine> Summarize(const std::vector<EvalRow>& rows) {
+  std::vector<std::string> methods;
+  for (const EvalRow& r : rows) {
+    if (r.status == "ok" && std::find(methods.begin(), methods.end(), r.method) == methods.end()) {
+      methods.push_back(r.method);
+    }
+  }
+  struct Parameter {
+    const char* name;
+    int digits;
+    double (*get)(const EvalRow&);
+  };
+  const Parameter parameters[] = {
+      {"yaw", 4, [](const EvalRow& r) { return r.e.yaw; }},
+      {"pitch", 4, [](const EvalRow& r) { return r.e.pitch; }},
+      {"roll", 4, [](const EvalRow& r) { return r.e.roll; }},
+      {"height", 5, [](const EvalRow& r) { return r.e.height; }},
+      {"lateral", 5, [](const EvalRow& r) { return r.e.lateral; }},
+      {"ground", 4, [](const EvalRow& r) { return r.ground_rms; }},
+      {"ground@far", 4, [](const EvalRow& r) { return r.ground_far; }},
+  };
+  std::vector<SummaryLine> lines;
+  for (const std::string& method : methods) {
+    for (const Parameter& p : parameters) {
+      std::vector<double> v;
+      for (const EvalRow& r : rows) {
+        if (r.status == "ok" && r.method == method) v.push_back(p.get(r));
+      }
+      lines.push_back({method, p.name, p.digits, ComputeStats(v)});
+    }
+  }
+  return lines;
+}
+
+void PrintSummaryTable(const std::vector<SummaryLine>& lines, std::ostream& out) {
+  out << std::left << std::setw(15) << "method" << std::setw(11) << "parameter" << std::right
+      << std::setw(7) << "frames" << std::setw(12) << "mean" << std::setw(12) << "rms"
+      << std::setw(12) << "median" << std::setw(12) << "p95" << std::setw(12) << "max" << '\n';
+  for (const SummaryLine& l : lines) {
+    const ErrorStats& s = l.stats;
+    out << std::left << std::setw(15) << l.method << std::setw(11) << l.parameter << std::right
+        << std::setw(7) << s.count << std::setw(12) << Fixed(s.mean, l.digits) << std::setw(12)
+        << Fixed(s.rms, l.digits) << std::setw(12) << Fixed(s.median, l.digits) << std::setw(12)
+        << Fixed(s.p95, l.digits) << std::setw(12) << Fixed(s.max, l.digits) << '\n';
+  }
+}
+
+GroundPointOptions GroundPointsFromFlags() {
+  if (!(FLAGS_ground_near > 0.0 && FLAGS_ground_far > FLAGS_ground_near)) {
+    throw InputError("--ground_near and --ground_far must satisfy 0 < near < far");
+  }
+  GroundPointOptions gp;
+  gp.x_near = FLAGS_ground_near;
+  gp.x_far = FLAGS_ground_far;
+  return gp;
+}
+
+int RunEvaluate() {
+  RequireFlag(FLAGS_dataset, "dataset");
+  RequireFlag(FLAGS_result, "result");
+  const GroundPointOptions gp = GroundPointsFromFlags();
+  const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
+  const Result result = ReadResultFile(FLAGS_result);
+  int without_truth = 0;
+  const std::vector<EvalRow> rows = EvaluateRows(dataset, result, gp, FLAGS_result, &without_truth);
   if (rows.empty()) {
     throw InputError(FLAGS_dataset + ": no frame of the result has a truth pose to compare with");
   }
@@ -291,7 +368,7 @@ int RunEvaluate() {
     out << "id,method,status,yaw_deg,pitch_deg,roll_deg,height_m,lateral_m,ground_rms_m,"
            "ground_far_m\n";
     out << std::setprecision(10);
-    for (const Row& r : rows) {
+    for (const EvalRow& r : rows) {
       out << r.id << ',' << r.method << ',' << r.status;
       if (r.status == "ok") {
         out << ',' << r.e.yaw << ',' << r.e.pitch << ',' << r.e.roll << ',' << r.e.height << ','
@@ -310,7 +387,7 @@ int RunEvaluate() {
       out << std::setw(20) << name;
     }
     out << '\n';
-    for (const Row& r : rows) {
+    for (const EvalRow& r : rows) {
       out << std::left << std::setw(10) << r.id << std::setw(13) << r.method << std::right;
       if (r.status != "ok") {
         out << "  (not solved)\n";
@@ -327,8 +404,7 @@ int RunEvaluate() {
       out << '\n';
     }
     out << '\n';
-  }
-  if (!FLAGS_poses) {
+  } else {
     out << "Errors against truth (estimate - truth): angles in degrees, lengths in metres.\n"
         << "ground: back-projection error of " << gp.count << " points from " << gp.x_near << " to "
         << gp.x_far << " m ahead (RMS, and at the farthest visible point).\n\n";
@@ -336,7 +412,7 @@ int RunEvaluate() {
         << std::setw(10) << "yaw" << std::setw(10) << "pitch" << std::setw(10) << "roll"
         << std::setw(11) << "height" << std::setw(11) << "lateral" << std::setw(11) << "ground"
         << std::setw(11) << "ground@far" << '\n';
-    for (const Row& r : rows) {
+    for (const EvalRow& r : rows) {
       out << std::left << std::setw(10) << r.id << std::setw(13) << r.method << std::right;
       if (r.status != "ok") {
         out << "  (not solved)\n";
@@ -352,34 +428,124 @@ int RunEvaluate() {
       << " (" << result.summary.failed << " failed";
   if (without_truth > 0) out << ", " << without_truth << " without truth";
   out << ")\n";
-  out << std::left << std::setw(13) << "method" << std::setw(10) << "parameter" << std::right
-      << std::setw(12) << "mean" << std::setw(12) << "rms" << std::setw(12) << "median"
-      << std::setw(12) << "p95" << std::setw(12) << "max" << '\n';
-  for (const auto& [method, method_rows] : by_method) {
-    const std::pair<const char*, double PoseError::*> params[] = {{"yaw", &PoseError::yaw},
-                                                                  {"pitch", &PoseError::pitch},
-                                                                  {"roll", &PoseError::roll},
-                                                                  {"height", &PoseError::height},
-                                                                  {"lateral", &PoseError::lateral}};
-    auto print = [&](const char* name, const std::vector<double>& v, int digits) {
-      const ErrorStats s = ComputeStats(v);
-      out << std::left << std::setw(13) << method << std::setw(10) << name << std::right
-          << std::setw(12) << Fixed(s.mean, digits) << std::setw(12) << Fixed(s.rms, digits)
-          << std::setw(12) << Fixed(s.median, digits) << std::setw(12) << Fixed(s.p95, digits)
-          << std::setw(12) << Fixed(s.max, digits) << '\n';
-    };
-    for (const auto& [name, member] : params) {
-      std::vector<double> v;
-      for (const Row& r : method_rows) v.push_back(r.e.*member);
-      const bool angle =
-          member == &PoseError::yaw || member == &PoseError::pitch || member == &PoseError::roll;
-      print(name, v, angle ? 4 : 5);
-    }
-    std::vector<double> g;
-    for (const Row& r : method_rows) g.push_back(r.ground_rms);
-    print("ground", g, 4);
-  }
+  PrintSummaryTable(Summarize(rows), out);
   return result.summary.failed > 0 ? kExitFramesFailed : kExitOk;
+}
+
+// The methods `compare` knows, in the order of its default list.
+const char* const kCompareMethods[] = {"closed_form",     "refined",         "opencv_static",
+                                       "opencv_pnp",      "opencv_pnp_ippe", "opencv_pnp_iterative",
+                                       "opencv_pnp_sqpnp"};
+
+int RunCompare() {
+  RequireFlag(FLAGS_dataset, "dataset");
+  RequireFlag(FLAGS_out, "out");
+  const GroundPointOptions gp = GroundPointsFromFlags();
+  std::vector<std::string> methods;
+  std::stringstream list(FLAGS_methods);
+  for (std::string m; std::getline(list, m, ',');) {
+    if (m.empty()) continue;
+    if (std::find(std::begin(kCompareMethods), std::end(kCompareMethods), m) ==
+        std::end(kCompareMethods)) {
+      throw InputError("--methods: '" + m +
+                       "' is not one of closed_form, refined, opencv_static, opencv_pnp, "
+                       "opencv_pnp_ippe, opencv_pnp_iterative, opencv_pnp_sqpnp");
+    }
+    if (m == "opencv_pnp") {
+      for (const char* p : {"opencv_pnp_ippe", "opencv_pnp_iterative", "opencv_pnp_sqpnp"}) {
+        methods.push_back(p);
+      }
+    } else {
+      methods.push_back(m);
+    }
+  }
+  if (methods.empty()) throw InputError("--methods: name at least one method");
+  const bool explicit_methods = !gflags::GetCommandLineFlagInfoOrDie("methods").is_default;
+  const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
+  const RefineOptions refine = RefineOptionsFromFlags();
+  std::error_code error;
+  std::filesystem::create_directories(FLAGS_out, error);
+  if (error) throw InputError("--out: cannot create " + FLAGS_out + ": " + error.message());
+
+  std::vector<EvalRow> rows;
+  std::vector<std::string> notes;
+  bool any_failed = false;
+  for (const std::string& method : methods) {
+    Result result;
+    if (method == "closed_form") {
+      result = SolveDataset(dataset, ClosedFormOptions(), FLAGS_dataset);
+    } else if (method == "refined") {
+      result = Refine(dataset, refine, FLAGS_dataset);
+    } else if (method == "opencv_static") {
+      if (!dataset.checkerboard) {
+        if (explicit_methods) {
+          throw InputError(FLAGS_dataset +
+                           ": checkerboard: the dataset has no checkerboard session, which "
+                           "opencv_static needs");
+        }
+        notes.push_back("opencv_static: skipped, the dataset has no checkerboard session");
+        continue;
+      }
+      result = SolveOpenCvStatic(dataset, OpenCvStaticOptions(), FLAGS_dataset);
+    } else {
+      const bool any_points = std::any_of(dataset.frames.begin(), dataset.frames.end(),
+                                          [](const Frame& f) { return !f.ground_points.empty(); });
+      if (!any_points && !explicit_methods) {
+        notes.push_back(method + ": skipped, no frame has ground points");
+        continue;
+      }
+      OpenCvPnpOptions pnp;
+      pnp.method = ParsePnpMethod(method.substr(std::string("opencv_pnp_").size()));
+      result = SolveOpenCvPnp(dataset, pnp, FLAGS_dataset);
+    }
+    const std::string path = FLAGS_out + "/" + method + ".json";
+    WriteResultFile(result, path);
+    WarnAboutFailedFrames(result);
+    any_failed = any_failed || result.summary.failed > 0;
+    LOG(INFO) << method << ": " << result.summary.ok << " of " << result.summary.frames
+              << " frames in " << result.summary.seconds << " s -> " << path;
+    int without_truth = 0;
+    std::vector<EvalRow> method_rows = EvaluateRows(dataset, result, gp, path, &without_truth);
+    // A refinement's closed-form seed is the closed_form method's business.
+    for (EvalRow& r : method_rows) {
+      if (r.method == result.method) rows.push_back(r);
+    }
+  }
+  const std::vector<SummaryLine> lines = Summarize(rows);
+  if (lines.empty()) {
+    throw InputError(FLAGS_dataset + ": no frame has a truth pose, so nothing can be compared");
+  }
+  // CSV: one line per method and parameter.
+  std::ofstream csv(FLAGS_out + "/comparison.csv");
+  csv << "method,parameter,unit,frames,mean,rms,median,p95,max\n" << std::setprecision(10);
+  for (const SummaryLine& l : lines) {
+    const bool angle = l.parameter == "yaw" || l.parameter == "pitch" || l.parameter == "roll";
+    csv << l.method << ',' << l.parameter << ',' << (angle ? "deg" : "m") << ',' << l.stats.count
+        << ',' << l.stats.mean << ',' << l.stats.rms << ',' << l.stats.median << ',' << l.stats.p95
+        << ',' << l.stats.max << '\n';
+  }
+  // Markdown: the same table.
+  std::ofstream md(FLAGS_out + "/comparison.md");
+  md << "# Comparison on " << FLAGS_dataset << "\n\n"
+     << "Errors against truth (estimate - truth): angles in degrees, lengths in metres; mean of "
+        "the signed errors, RMS, median, 95th percentile and maximum of their absolute values. "
+        "ground: back-projection error of "
+     << gp.count << " ground points from " << gp.x_near << " to " << gp.x_far
+     << " m ahead of the camera (RMS per frame; ground@far: the farthest visible point).\n\n"
+     << "| method | parameter | frames | mean | RMS | median | p95 | max |\n"
+     << "|---|---|---|---|---|---|---|---|\n";
+  for (const SummaryLine& l : lines) {
+    md << "| " << l.method << " | " << l.parameter << " | " << l.stats.count << " | "
+       << Fixed(l.stats.mean, l.digits) << " | " << Fixed(l.stats.rms, l.digits) << " | "
+       << Fixed(l.stats.median, l.digits) << " | " << Fixed(l.stats.p95, l.digits) << " | "
+       << Fixed(l.stats.max, l.digits) << " |\n";
+  }
+  for (const std::string& n : notes) md << "\n- " << n;
+  if (!notes.empty()) md << '\n';
+  if (!csv || !md) throw Error("cannot write the comparison into " + FLAGS_out);
+  PrintSummaryTable(lines, std::cout);
+  for (const std::string& n : notes) std::cout << n << '\n';
+  return any_failed ? kExitFramesFailed : kExitOk;
 }
 
 const std::vector<Verb>& Verbs() {
@@ -404,6 +570,32 @@ const std::vector<Verb>& Verbs() {
         "body_heave_sigma", "heading_sigma", "lateral_sigma", "linear_solver", "threads",
         "max_iterations", "covariance"},
        &RunRefine},
+      {"compare",
+       "groundcal compare --dataset D [--methods closed_form,refined,opencv_static,opencv_pnp] "
+       "--out DIR",
+       "groundcal compare --dataset road.json --out road-comparison",
+       {"dataset",
+        "out",
+        "methods",
+        "ground_near",
+        "ground_far",
+        "model",
+        "loss",
+        "loss_scale",
+        "pixel_sigma",
+        "estimate_offsets",
+        "free_intrinsics",
+        "temporal_sigma",
+        "body_pitch_sigma",
+        "body_roll_sigma",
+        "body_heave_sigma",
+        "heading_sigma",
+        "lateral_sigma",
+        "linear_solver",
+        "threads",
+        "max_iterations",
+        "covariance"},
+       &RunCompare},
       {"evaluate",
        "groundcal evaluate --dataset D --result R [--csv] [--poses]",
        "groundcal evaluate --dataset track.json --result track-result.json",
