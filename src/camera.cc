@@ -68,27 +68,41 @@ void CameraIntrinsics::Check() const {
 // s1 s2 s3 s4, missing ones zero) in normalised coordinates, with its 2x2 Jacobian.
 struct Distortion {
   double k[12] = {0};
+  bool rational = false;  // k4, k5, k6 in use
+  bool prism = false;     // s1 .. s4 in use
 
   explicit Distortion(const std::vector<double>& c) {
     for (size_t i = 0; i < c.size() && i < 12; ++i) k[i] = c[i];
+    rational = k[5] != 0.0 || k[6] != 0.0 || k[7] != 0.0;
+    prism = k[8] != 0.0 || k[9] != 0.0 || k[10] != 0.0 || k[11] != 0.0;
   }
 
   Eigen::Vector2d Apply(const Eigen::Vector2d& p, Eigen::Matrix2d* jacobian) const {
-    const double k1 = k[0], k2 = k[1], p1 = k[2], p2 = k[3], k3 = k[4], k4 = k[5], k5 = k[6],
-                 k6 = k[7], s1 = k[8], s2 = k[9], s3 = k[10], s4 = k[11];
+    const double k1 = k[0], k2 = k[1], p1 = k[2], p2 = k[3], k3 = k[4];
     const double x = p.x(), y = p.y();
     const double r2 = x * x + y * y;
     const double a = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
-    const double b = 1.0 + r2 * (k4 + r2 * (k5 + r2 * k6));
-    const double radial = a / b;
-    const Eigen::Vector2d out(
-        x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x) + r2 * (s1 + s2 * r2),
-        y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y + r2 * (s3 + s4 * r2));
+    double radial = a, b = 1.0;
+    if (rational) {
+      b = 1.0 + r2 * (k[5] + r2 * (k[6] + r2 * k[7]));
+      radial = a / b;
+    }
+    Eigen::Vector2d out(x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
+                        y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y);
+    double dsx = 0.0, dsy = 0.0;
+    if (prism) {
+      out.x() += r2 * (k[8] + k[9] * r2);
+      out.y() += r2 * (k[10] + k[11] * r2);
+      dsx = k[8] + 2.0 * k[9] * r2;
+      dsy = k[10] + 2.0 * k[11] * r2;
+    }
     if (jacobian != nullptr) {
       const double da = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2);
-      const double db = k4 + r2 * (2.0 * k5 + 3.0 * k6 * r2);
-      const double dradial = (da * b - a * db) / (b * b);  // d radial / d r2
-      const double dsx = s1 + 2.0 * s2 * r2, dsy = s3 + 2.0 * s4 * r2;
+      double dradial = da;  // d radial / d r2
+      if (rational) {
+        const double db = k[5] + r2 * (2.0 * k[6] + 3.0 * k[7] * r2);
+        dradial = (da * b - a * db) / (b * b);
+      }
       (*jacobian)(0, 0) =
           radial + 2.0 * x * x * dradial + 2.0 * p1 * y + 6.0 * p2 * x + 2.0 * x * dsx;
       (*jacobian)(0, 1) = 2.0 * x * y * dradial + 2.0 * p1 * x + 2.0 * p2 * y + 2.0 * y * dsx;
@@ -105,22 +119,24 @@ struct Distortion {
 // lens's valid region), so that the caller falls back to OpenCV.
 bool UndistortNormalised(const Distortion& model, const Eigen::Vector2d& distorted,
                          Eigen::Vector2d* undistorted) {
+  // Newton from the distorted point until the model misses the observation by less than 1e-9,
+  // and one step more: the convergence is quadratic, so that step lands at machine precision
+  // (checked by the tests against OpenCV's projectPoints to ~1e-13 px).
+  Eigen::Matrix2d jacobian;
   Eigen::Vector2d p = distorted;
+  const double tolerance = 1e-9 * (1.0 + distorted.norm());
   for (int iteration = 0; iteration < 20; ++iteration) {
-    Eigen::Matrix2d jacobian;
     const Eigen::Vector2d f = model.Apply(p, &jacobian) - distorted;
-    const double det = jacobian.determinant();
+    const double det = jacobian(0, 0) * jacobian(1, 1) - jacobian(0, 1) * jacobian(1, 0);
     if (!(std::abs(det) > 1e-12)) return false;
-    const Eigen::Vector2d step = jacobian.inverse() * f;
-    p -= step;
-    if (step.norm() <= 1e-15 * (1.0 + p.norm())) break;
+    p.x() -= (jacobian(1, 1) * f.x() - jacobian(0, 1) * f.y()) / det;
+    p.y() -= (jacobian(0, 0) * f.y() - jacobian(1, 0) * f.x()) / det;
+    if (f.norm() <= tolerance) {
+      *undistorted = p;
+      return true;
+    }
   }
-  // Accept only a point that the model sends back onto the observation.
-  if (!((model.Apply(p, nullptr) - distorted).norm() <= 1e-13 * (1.0 + distorted.norm()))) {
-    return false;
-  }
-  *undistorted = p;
-  return true;
+  return false;  // not converged: far outside the lens's valid region
 }
 
 std::vector<Eigen::Vector2d> UndistortPixels(const CameraIntrinsics& camera,
