@@ -479,11 +479,7 @@ void WriteDataset(const Dataset& dataset, std::ostream& out) {
 void WriteDatasetFile(const Dataset& dataset, const std::string& path) {
   std::ostringstream text;
   WriteDataset(dataset, text);  // throws before the file is touched
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw Error(path + ": cannot open for writing: " + std::strerror(errno));
-  out << text.str();
-  out.close();
-  if (!out) throw Error(path + ": cannot write: " + std::strerror(errno));
+  internal::WriteTextFile(path, text.str());
 }
 
 }  // namespace groundcal

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <istream>
 #include <iterator>
 #include <ostream>
@@ -558,6 +559,14 @@ std::ifstream OpenInputFile(const std::string& path, const std::string& what) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open the " + what + ": " + std::strerror(errno));
   return in;
+}
+
+void WriteTextFile(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw Error(path + ": cannot open for writing: " + std::strerror(errno));
+  out << text;
+  out.close();
+  if (!out) throw Error(path + ": cannot write: " + std::strerror(errno));
 }
 
 // ---- writing ---------------------------------------------------------------------------------

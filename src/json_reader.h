@@ -78,6 +78,9 @@ Json ParseJson(std::istream& in, const std::string& source);
 // path when it is a directory or cannot be opened.
 std::ifstream OpenInputFile(const std::string& path, const std::string& what);
 
+// Writes `text` to `path` (replacing it); Error naming the path when that fails.
+void WriteTextFile(const std::string& path, const std::string& text);
+
 // ---- reading ---------------------------------------------------------------------------------
 
 class ObjectReader;

@@ -259,11 +259,7 @@ void WriteResult(const Result& result, std::ostream& out) {
 void WriteResultFile(const Result& result, const std::string& path) {
   std::ostringstream text;
   WriteResult(result, text);  // throws before the file is touched
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw Error(path + ": cannot open for writing: " + std::strerror(errno));
-  out << text.str();
-  out.close();
-  if (!out) throw Error(path + ": cannot write: " + std::strerror(errno));
+  internal::WriteTextFile(path, text.str());
 }
 
 }  // namespace groundcal
