@@ -31,7 +31,9 @@
 
 DEFINE_string(scenario, "", "simulate: the scenario file (JSON, see datasets/README.md)");
 DEFINE_string(dataset, "", "the dataset file (JSON, dataset-format.md)");
-DEFINE_string(out, "", "the file to write (a dataset for simulate, a result for solve and refine)");
+DEFINE_string(out, "",
+              "where to write: a dataset (simulate), a result (solve, refine), a directory "
+              "(compare)");
 DEFINE_string(result, "", "evaluate: the result file to compare with the dataset's truth");
 DEFINE_string(situation, "auto",
               "solve: the paper's situation: auto, a (3 lines + vanishing point), b (3 lines), "
@@ -614,10 +616,12 @@ void PrintUsage(std::ostream& out) {
 
 void PrintVerbHelp(const Verb& verb, std::ostream& out) {
   out << "Usage: " << verb.usage << "\nExample: " << verb.example << "\n\nFlags:\n";
-  for (const char* name : verb.flags) {
+  for (const char* flag : verb.flags) {
     gflags::CommandLineFlagInfo info;
-    if (!gflags::GetCommandLineFlagInfo(name, &info)) continue;
-    out << "  --" << info.name;
+    if (!gflags::GetCommandLineFlagInfo(flag, &info)) continue;
+    std::string name = info.name;
+    std::replace(name.begin(), name.end(), '_', '-');  // both spellings are accepted
+    out << "  --" << name;
     if (info.type != "bool") out << "=" << (info.type == "string" ? "VALUE" : info.type);
     out << "\n      " << info.description;
     if (!info.default_value.empty()) out << " (default: " << info.default_value << ")";
