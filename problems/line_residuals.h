@@ -5,8 +5,10 @@
 #pragma once
 
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/dynamic_autodiff_cost_function.h>
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "groundcal/projection.h"
 
@@ -44,6 +46,56 @@ class LinePointResidual {
   PoseModel model_;
   Eigen::Vector3d direction_;
   Eigen::Vector2d pixel_;
+  double inv_sigma_;
+};
+
+// The same residual for all the points of one line in one block: the pose, the plane normal
+// and the image line are computed once for the line instead of once per point, which is most
+// of the cost. For the trivial loss only: a robust loss acts on a block's squared norm, so it
+// needs one block per point. Same parameter blocks as LinePointResidual; one residual per
+// point, in the order given.
+template <typename PoseModel>
+class LinePointsResidual {
+ public:
+  // All 15 parameters of a block in one pass of the dynamic autodiff.
+  static constexpr int kStride = PoseModel::kBlockA + PoseModel::kBlockB + 1 + 4;
+
+  LinePointsResidual(const PoseModel& model, const Eigen::Vector3d& direction,
+                     std::vector<Eigen::Vector2d> pixels, double sigma)
+      : model_(model), direction_(direction), pixels_(std::move(pixels)), inv_sigma_(1.0 / sigma) {}
+
+  template <typename T>
+  bool operator()(T const* const* parameters, T* residuals) const {
+    Eigen::Matrix<T, 3, 3> rotation;
+    Eigen::Matrix<T, 3, 1> centre;
+    model_(parameters[0], parameters[1], &rotation, &centre);
+    const Eigen::Matrix<T, 3, 1> line = PixelLineOfNormal(
+        GroundLinePlaneNormal(rotation, centre, direction_, parameters[2][0]), parameters[3]);
+    using std::sqrt;
+    const T scale = T(inv_sigma_) / sqrt(line[0] * line[0] + line[1] * line[1] + T(1e-24));
+    for (size_t k = 0; k < pixels_.size(); ++k) {
+      residuals[k] = scale * (line[0] * pixels_[k].x() + line[1] * pixels_[k].y() + line[2]);
+    }
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const PoseModel& model, const Eigen::Vector3d& direction,
+                                     std::vector<Eigen::Vector2d> pixels, double sigma) {
+    const int n = static_cast<int>(pixels.size());
+    auto* cost = new ceres::DynamicAutoDiffCostFunction<LinePointsResidual, kStride>(
+        new LinePointsResidual(model, direction, std::move(pixels), sigma));
+    cost->AddParameterBlock(PoseModel::kBlockA);
+    cost->AddParameterBlock(PoseModel::kBlockB);
+    cost->AddParameterBlock(1);
+    cost->AddParameterBlock(4);
+    cost->SetNumResiduals(n);
+    return cost;
+  }
+
+ private:
+  PoseModel model_;
+  Eigen::Vector3d direction_;
+  std::vector<Eigen::Vector2d> pixels_;
   double inv_sigma_;
 };
 

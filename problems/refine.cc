@@ -25,6 +25,7 @@ namespace {
 
 using problems::BodyTemporalResidual;
 using problems::LinePointResidual;
+using problems::LinePointsResidual;
 using problems::LineSpacingPrior;
 using problems::MotionPrior;
 using problems::MountPose;
@@ -50,11 +51,10 @@ struct FrameState {
   std::string error;                       // why the frame is not refined
   bool two_directions = false;             // X observable
   bool in_problem = false;
-  double quaternion[4] = {1, 0, 0, 0};  // per_frame: R_gc (w, x, y, z)
-  double centre[3] = {0, 0, 0};         // per_frame: optical centre in G
-  double body[5] = {0, 0, 0, 0, 0};     // mount: body motion
-  std::vector<ceres::ResidualBlockId> pixel_residuals;
-  std::vector<int> pixel_residual_size;
+  double quaternion[4] = {1, 0, 0, 0};                  // per_frame: R_gc (w, x, y, z)
+  double centre[3] = {0, 0, 0};                         // per_frame: optical centre in G
+  double body[5] = {0, 0, 0, 0, 0};                     // mount: body motion
+  std::vector<ceres::ResidualBlockId> pixel_residuals;  // point-to-line blocks (1 or n points)
 };
 
 bool SpansTwoDirections(const std::vector<LineSetView>& views) {
@@ -151,6 +151,8 @@ class Refinement {
   void Solve();
   void EstimateNoise();
   double SeedPixelSigma() const;
+  // A frame's point-to-line residuals in pixels (without the loss).
+  std::vector<double> PixelResiduals(const FrameState& f) const;
   void ComputeCovariance();
   Result MakeResult(const std::string& name) const;
 
@@ -408,6 +410,13 @@ void Refinement::AddObservationsWith(const Model& model, FrameState& f) {
     for (size_t k = 0; k < view.points.size(); ++k) {
       double* offset = f.lines[v][k];
       const bool slope = view.vanishing_point && view.points[k].size() == 1;
+      if (!slope && !loss_) {
+        // Plain least squares: one block for the whole line (the same sum of squares).
+        f.pixel_residuals.push_back(problem_->AddResidualBlock(
+            LinePointsResidual<Model>::Create(model, u, view.points[k], sigma_px_), nullptr,
+            BlockA(f), BlockB(f), offset, intrinsics_));
+        continue;
+      }
       for (const Eigen::Vector2d& p : view.points[k]) {
         ceres::CostFunction* cost =
             slope ? SlopeResidual<Model>::Create(model, u, p, *view.vanishing_point, sigma_px_)
@@ -553,6 +562,18 @@ void Refinement::Solve() {
   }
 }
 
+std::vector<double> Refinement::PixelResiduals(const FrameState& f) const {
+  std::vector<double> out;
+  for (ceres::ResidualBlockId id : f.pixel_residuals) {
+    const int n = problem_->GetCostFunctionForResidualBlock(id)->num_residuals();
+    std::vector<double> values(n);
+    problem_->EvaluateResidualBlock(id, /*apply_loss_function=*/false, nullptr, values.data(),
+                                    nullptr);
+    for (double v : values) out.push_back(v * sigma_px_);
+  }
+  return out;
+}
+
 // The pixel noise seen in the closed-form solutions: the RMS of the point-to-line distances, or
 // with a robust loss their median absolute value / 0.6745 (outliers would inflate the RMS).
 double Refinement::SeedPixelSigma() const {
@@ -583,12 +604,8 @@ double Refinement::SeedPixelSigma() const {
 void Refinement::EstimateNoise() {
   // Pixel residuals in pixels.
   std::vector<double> r;
-  for (FrameState& f : frames_) {
-    for (ceres::ResidualBlockId id : f.pixel_residuals) {
-      double value = 0.0;
-      problem_->EvaluateResidualBlock(id, /*apply_loss_function=*/false, nullptr, &value, nullptr);
-      r.push_back(value * sigma_px_);
-    }
+  for (const FrameState& f : frames_) {
+    for (double v : PixelResiduals(f)) r.push_back(v);
   }
   if (r.empty()) return;
   double sigma = 0.0;
@@ -732,14 +749,12 @@ Result Refinement::MakeResult(const std::string& name) const {
     // Pixel residuals of this frame.
     double sum = 0.0;
     int inliers = 0;
-    for (ceres::ResidualBlockId id : f.pixel_residuals) {
-      double value = 0.0;
-      problem_->EvaluateResidualBlock(id, false, nullptr, &value, nullptr);
-      const double px = value * sigma_px_;
+    const std::vector<double> residuals = PixelResiduals(f);
+    for (double px : residuals) {
       sum += px * px;
       if (std::abs(px) <= 3.0 * std::max(a_posteriori_sigma_, 1e-12)) ++inliers;
     }
-    fr.rms_px = f.pixel_residuals.empty() ? 0.0 : std::sqrt(sum / f.pixel_residuals.size());
+    fr.rms_px = residuals.empty() ? 0.0 : std::sqrt(sum / residuals.size());
     fr.inliers = inliers;
     if (frame_sigma_[i]) fr.sigma = frame_sigma_[i];
     const GroundPose& p = fr.pose;
