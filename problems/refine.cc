@@ -6,7 +6,9 @@
 #include <ceres/rotation.h>
 #include <glog/logging.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -154,6 +156,8 @@ class Refinement {
   // A frame's point-to-line residuals in pixels (without the loss).
   std::vector<double> PixelResiduals(const FrameState& f) const;
   void ComputeCovariance();
+  bool SchurCovariance(std::vector<Eigen::MatrixXd>* frame_joint, Eigen::MatrixXd* mount_cov);
+  Eigen::MatrixXd AmbientFromTangent(double* block, int size) const;
   Result MakeResult(const std::string& name) const;
 
   // Pose blocks of a frame, for the residuals.
@@ -628,35 +632,249 @@ void Refinement::EstimateNoise() {
   }
 }
 
+// The ambient-by-tangent Jacobian of a parameter block's manifold at its value (identity for
+// a block without one): it maps a tangent-space covariance to the block's own numbers.
+Eigen::MatrixXd Refinement::AmbientFromTangent(double* block, int size) const {
+  const ceres::Manifold* manifold = problem_->GetManifold(block);
+  if (manifold == nullptr) return Eigen::MatrixXd::Identity(size, size);
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> j(manifold->AmbientSize(),
+                                                                           manifold->TangentSize());
+  manifold->PlusJacobian(block, j.data());
+  return j;
+}
+
+// Covariance by the Schur complement, in time linear in the frames: the frames' blocks (the
+// e-blocks) share residuals only with the shared blocks (the f-blocks: mount, freed
+// intrinsics and offsets), never with each other, so with H = J^T J
+//   S = H_ff - sum_i H_fe_i H_ee_i^-1 H_ef_i,   C_ff = S^-1,
+//   C_ee_i = H_ee_i^-1 + H_ee_i^-1 H_ef_i C_ff H_fe_i H_ee_i^-1,   C_ef_i = -H_ee_i^-1 H_ef_i C_ff.
+// Returns false when the problem does not have that shape (temporal priors chain the frames);
+// sets covariance_error_ when a block is singular (not observable).
+bool Refinement::SchurCovariance(std::vector<Eigen::MatrixXd>* frame_joint,
+                                 Eigen::MatrixXd* mount_cov) {
+  // Columns: the free shared blocks first, then each frame's free blocks.
+  std::vector<double*> shared;
+  std::vector<int> shared_size;
+  const auto add_shared = [&](double* b, int size) {
+    if (problem_->HasParameterBlock(b) && !problem_->IsParameterBlockConstant(b)) {
+      shared.push_back(b);
+      shared_size.push_back(size);
+    }
+  };
+  if (!per_frame()) add_shared(mount_, 5);
+  add_shared(intrinsics_, 4);
+  for (auto& offsets : set_offsets_) {
+    for (double& b : offsets) add_shared(&b, 1);
+  }
+  std::vector<double*> blocks = shared;
+  std::vector<int> column_owner;  // -1: shared, else frame index
+  std::vector<int> column_local;  // index within the shared columns or the frame's columns
+  int shared_columns = 0;
+  for (double* b : shared) {
+    for (int k = 0; k < problem_->ParameterBlockTangentSize(b); ++k) {
+      column_owner.push_back(-1);
+      column_local.push_back(shared_columns++);
+    }
+  }
+  std::vector<int> frame_columns(frames_.size(), 0);
+  for (size_t i = 0; i < frames_.size(); ++i) {
+    FrameState& f = frames_[i];
+    if (!f.in_problem) continue;
+    std::vector<double*> own =
+        per_frame() ? std::vector<double*>{f.quaternion, f.centre} : std::vector<double*>{f.body};
+    for (double* b : own) {
+      if (problem_->IsParameterBlockConstant(b)) continue;
+      blocks.push_back(b);
+      for (int k = 0; k < problem_->ParameterBlockTangentSize(b); ++k) {
+        column_owner.push_back(static_cast<int>(i));
+        column_local.push_back(frame_columns[i]++);
+      }
+    }
+  }
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = blocks;
+  eo.apply_loss_function = true;
+  eo.num_threads = options_.threads;
+  ceres::CRSMatrix jacobian;
+  if (!problem_->Evaluate(eo, nullptr, nullptr, nullptr, &jacobian)) return false;
+  // Normal-equation blocks.
+  const int F = shared_columns;
+  Eigen::MatrixXd h_ff = Eigen::MatrixXd::Zero(F, F);
+  std::vector<Eigen::MatrixXd> h_ee(frames_.size()), h_ef(frames_.size());
+  for (size_t i = 0; i < frames_.size(); ++i) {
+    h_ee[i] = Eigen::MatrixXd::Zero(frame_columns[i], frame_columns[i]);
+    h_ef[i] = Eigen::MatrixXd::Zero(frame_columns[i], F);
+  }
+  for (int r = 0; r < jacobian.num_rows; ++r) {
+    const int begin = jacobian.rows[r], end = jacobian.rows[r + 1];
+    int frame = -1;
+    for (int a = begin; a < end; ++a) {
+      const int owner = column_owner[jacobian.cols[a]];
+      if (owner < 0) continue;
+      if (frame >= 0 && owner != frame) return false;  // a residual links two frames
+      frame = owner;
+    }
+    for (int a = begin; a < end; ++a) {
+      const int ca = jacobian.cols[a];
+      const double va = jacobian.values[a];
+      for (int b = begin; b < end; ++b) {
+        const int cb = jacobian.cols[b];
+        const double v = va * jacobian.values[b];
+        const int oa = column_owner[ca], ob = column_owner[cb];
+        if (oa < 0 && ob < 0) {
+          h_ff(column_local[ca], column_local[cb]) += v;
+        } else if (oa >= 0 && ob >= 0) {
+          h_ee[oa](column_local[ca], column_local[cb]) += v;
+        } else if (oa >= 0) {
+          h_ef[oa](column_local[ca], column_local[cb]) += v;
+        }
+      }
+    }
+  }
+  const auto singular = [this]() {
+    covariance_error_ =
+        "the covariance is not available: the normal equations are singular, so some parameter "
+        "is not observable from these data";
+    LOG(WARNING) << covariance_error_;
+    return true;
+  };
+  // A symmetric block is invertible when, scaled to a unit diagonal by the diagonal of the
+  // information it came from (`reference`), its smallest eigenvalue is clear of rounding: a
+  // parameter that the others can imitate (intrinsics seen through one line set) leaves ~1e-12.
+  const auto invert = [](const Eigen::MatrixXd& m, const Eigen::VectorXd& reference,
+                         Eigen::MatrixXd* inverse) {
+    const Eigen::VectorXd d = reference.cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    const Eigen::MatrixXd scaled = d.asDiagonal() * m * d.asDiagonal();
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(scaled);
+    if (!(eig.eigenvalues().minCoeff() > 1e-9)) return false;
+    *inverse = d.asDiagonal() * eig.eigenvectors() * eig.eigenvalues().cwiseInverse().asDiagonal() *
+               eig.eigenvectors().transpose() * d.asDiagonal();
+    return true;
+  };
+  std::vector<Eigen::MatrixXd> h_ee_inv(frames_.size());
+  Eigen::MatrixXd schur = h_ff;
+  for (size_t i = 0; i < frames_.size(); ++i) {
+    if (frame_columns[i] == 0) continue;
+    if (!invert(h_ee[i], h_ee[i].diagonal(), &h_ee_inv[i])) return singular();
+    schur -= h_ef[i].transpose() * h_ee_inv[i] * h_ef[i];
+  }
+  Eigen::MatrixXd c_ff = Eigen::MatrixXd::Zero(F, F);
+  if (F > 0 && !invert(schur, h_ff.diagonal(), &c_ff)) return singular();
+  // Back to each block's own numbers.
+  Eigen::MatrixXd mount_from_tangent;
+  int mount_offset = 0;
+  if (!per_frame()) {
+    mount_from_tangent = Eigen::MatrixXd::Zero(5, 0);
+    if (!shared.empty() && shared.front() == mount_) {
+      mount_from_tangent = AmbientFromTangent(mount_, 5);
+    }
+    const int m = static_cast<int>(mount_from_tangent.cols());
+    *mount_cov = mount_from_tangent * c_ff.block(mount_offset, mount_offset, m, m) *
+                 mount_from_tangent.transpose();
+  }
+  frame_joint->assign(frames_.size(), Eigen::MatrixXd());
+  for (size_t i = 0; i < frames_.size(); ++i) {
+    FrameState& f = frames_[i];
+    if (!f.in_problem) continue;
+    const Eigen::MatrixXd c_ee =
+        h_ee_inv[i].size() > 0
+            ? Eigen::MatrixXd(h_ee_inv[i] +
+                              h_ee_inv[i] * h_ef[i] * c_ff * h_ef[i].transpose() * h_ee_inv[i])
+            : Eigen::MatrixXd(0, 0);
+    if (per_frame()) {
+      // (rotation tangent 3, centre 3): the quaternion stays in its tangent space.
+      Eigen::MatrixXd map = Eigen::MatrixXd::Zero(6, frame_columns[i]);
+      map.topLeftCorner(3, 3).setIdentity();
+      const Eigen::MatrixXd centre = AmbientFromTangent(f.centre, 3);
+      map.bottomRightCorner(3, centre.cols()) = centre;
+      (*frame_joint)[i] = map * c_ee * map.transpose();
+    } else {
+      const Eigen::MatrixXd body = AmbientFromTangent(f.body, 5);
+      const int m = static_cast<int>(mount_from_tangent.cols());
+      Eigen::MatrixXd joint = Eigen::MatrixXd::Zero(10, 10);
+      joint.topLeftCorner(5, 5) = *mount_cov;
+      if (body.cols() > 0) {
+        joint.bottomRightCorner(5, 5) = body * c_ee * body.transpose();
+        if (m > 0) {
+          const Eigen::MatrixXd c_ef = -h_ee_inv[i] * h_ef[i] * c_ff;  // body x shared
+          const Eigen::MatrixXd cross = mount_from_tangent *
+                                        c_ef.block(0, mount_offset, c_ef.rows(), m).transpose() *
+                                        body.transpose();
+          joint.topRightCorner(5, 5) = cross;
+          joint.bottomLeftCorner(5, 5) = cross.transpose();
+        }
+      }
+      (*frame_joint)[i] = joint;
+    }
+  }
+  covariance_ok_ = true;
+  return true;
+}
+
 void Refinement::ComputeCovariance() {
   frame_sigma_.assign(frames_.size(), std::nullopt);
   if (!options_.covariance) return;
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::SPARSE_QR;
-  co.num_threads = options_.threads;
-  co.apply_loss_function = true;
-  ceres::Covariance covariance(co);
-  std::vector<std::pair<const double*, const double*>> blocks;
-  for (FrameState& f : frames_) {
-    if (!f.in_problem) continue;
-    if (per_frame()) {
-      blocks.emplace_back(f.quaternion, f.quaternion);
-      blocks.emplace_back(f.quaternion, f.centre);
-      blocks.emplace_back(f.centre, f.centre);
-    } else {
-      blocks.emplace_back(mount_, f.body);
-      blocks.emplace_back(f.body, f.body);
+  // frame_joint: per_frame (rotation tangent 3, centre 3); mount (mount 5, body 5), each block
+  // in its own numbers. mount_cov: the mount's 5 x 5.
+  std::vector<Eigen::MatrixXd> frame_joint;
+  Eigen::MatrixXd mount_cov;
+  if (!SchurCovariance(&frame_joint, &mount_cov)) {
+    // Frames chained by temporal priors: Ceres' covariance of the whole problem.
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::SPARSE_QR;
+    co.num_threads = options_.threads;
+    co.apply_loss_function = true;
+    ceres::Covariance covariance(co);
+    std::vector<std::pair<const double*, const double*>> blocks;
+    for (FrameState& f : frames_) {
+      if (!f.in_problem) continue;
+      if (per_frame()) {
+        blocks.emplace_back(f.quaternion, f.quaternion);
+        blocks.emplace_back(f.centre, f.centre);
+      } else {
+        blocks.emplace_back(mount_, f.body);
+        blocks.emplace_back(f.body, f.body);
+      }
+    }
+    if (!per_frame()) blocks.emplace_back(mount_, mount_);
+    if (!covariance.Compute(blocks, problem_.get())) {
+      covariance_error_ =
+          "the covariance is not available: the Jacobian is rank deficient, so some parameter "
+          "is not observable from these data";
+      LOG(WARNING) << covariance_error_;
+      return;
+    }
+    covariance_ok_ = true;
+    frame_joint.assign(frames_.size(), Eigen::MatrixXd());
+    Eigen::Matrix<double, 5, 5, Eigen::RowMajor> mm = Eigen::Matrix<double, 5, 5>::Zero();
+    if (!per_frame()) {
+      covariance.GetCovarianceBlock(mount_, mount_, mm.data());
+      mount_cov = mm;
+    }
+    for (size_t i = 0; i < frames_.size(); ++i) {
+      FrameState& f = frames_[i];
+      if (!f.in_problem) continue;
+      if (per_frame()) {
+        // The rotation-centre cross terms do not enter any sigma: left at zero.
+        Eigen::Matrix<double, 3, 3, Eigen::RowMajor> qq, tt;
+        covariance.GetCovarianceBlockInTangentSpace(f.quaternion, f.quaternion, qq.data());
+        covariance.GetCovarianceBlock(f.centre, f.centre, tt.data());
+        Eigen::MatrixXd joint = Eigen::MatrixXd::Zero(6, 6);
+        joint.topLeftCorner(3, 3) = qq;
+        joint.bottomRightCorner(3, 3) = tt;
+        frame_joint[i] = joint;
+      } else {
+        Eigen::Matrix<double, 5, 5, Eigen::RowMajor> mb, bb;
+        covariance.GetCovarianceBlock(mount_, f.body, mb.data());
+        covariance.GetCovarianceBlock(f.body, f.body, bb.data());
+        Eigen::MatrixXd joint(10, 10);
+        joint << Eigen::MatrixXd(mm), Eigen::MatrixXd(mb), Eigen::MatrixXd(mb).transpose(),
+            Eigen::MatrixXd(bb);
+        frame_joint[i] = joint;
+      }
     }
   }
-  if (!per_frame()) blocks.emplace_back(mount_, mount_);
-  if (!covariance.Compute(blocks, problem_.get())) {
-    covariance_error_ =
-        "the covariance is not available: the Jacobian is rank deficient, so some parameter is "
-        "not observable from these data";
-    LOG(WARNING) << covariance_error_;
-    return;
-  }
-  covariance_ok_ = true;
+  if (!covariance_ok_) return;
   const double scale = covariance_scale_;
   const double eps = 1e-7;
   if (per_frame()) {
@@ -664,13 +882,6 @@ void Refinement::ComputeCovariance() {
     for (size_t i = 0; i < frames_.size(); ++i) {
       FrameState& f = frames_[i];
       if (!f.in_problem) continue;
-      // Joint covariance of (rotation tangent 3, centre 3).
-      Eigen::Matrix<double, 3, 3, Eigen::RowMajor> qq, qt, tt;
-      covariance.GetCovarianceBlockInTangentSpace(f.quaternion, f.quaternion, qq.data());
-      covariance.GetCovarianceBlockInTangentSpace(f.quaternion, f.centre, qt.data());
-      covariance.GetCovarianceBlock(f.centre, f.centre, tt.data());
-      Eigen::Matrix<double, 6, 6> joint;
-      joint << qq, qt, qt.transpose(), tt;
       // Jacobian of (yaw, pitch, roll, height, lateral) by numeric differences.
       Eigen::Matrix<double, 5, 6> J = Eigen::Matrix<double, 5, 6>::Zero();
       for (int k = 0; k < 3; ++k) {
@@ -689,26 +900,21 @@ void Refinement::ComputeCovariance() {
       }
       J(3, 5) = 1.0;  // height = centre z
       J(4, 4) = 1.0;  // lateral = centre y
-      frame_sigma_[i] = SigmaOf(scale * J * joint * J.transpose());
+      const Eigen::Matrix<double, 5, 5> c = scale * J * frame_joint[i] * J.transpose();
+      frame_sigma_[i] = SigmaOf(c);
     }
     return;
   }
-  Eigen::Matrix<double, 5, 5, Eigen::RowMajor> mm;
-  covariance.GetCovarianceBlock(mount_, mount_, mm.data());
   // Mount numbers are (yaw, pitch, roll, lateral, height); sigma wants height before lateral.
   Eigen::Matrix<double, 5, 5> p = Eigen::Matrix<double, 5, 5>::Zero();
   p(0, 0) = p(1, 1) = p(2, 2) = 1.0;
   p(3, 4) = p(4, 3) = 1.0;
+  const Eigen::Matrix<double, 5, 5> mm = mount_cov;
   mount_sigma_ = SigmaOf(scale * p * mm * p.transpose());
   const MountPose model{dataset_.camera_x};
   for (size_t i = 0; i < frames_.size(); ++i) {
     FrameState& f = frames_[i];
     if (!f.in_problem) continue;
-    Eigen::Matrix<double, 5, 5, Eigen::RowMajor> mb, bb;
-    covariance.GetCovarianceBlock(mount_, f.body, mb.data());
-    covariance.GetCovarianceBlock(f.body, f.body, bb.data());
-    Eigen::Matrix<double, 10, 10> joint;
-    joint << mm, mb, mb.transpose(), bb;
     Eigen::Matrix<double, 5, 10> J;
     for (int k = 0; k < 10; ++k) {
       double m_plus[5], m_minus[5], b_plus[5], b_minus[5];
@@ -724,7 +930,8 @@ void Refinement::ComputeCovariance() {
       model(m_minus, b_minus, &rm, &tm);
       J.col(k) = (PoseNumbers(rp, tp) - PoseNumbers(rm, tm)).head<5>() / (2 * eps);
     }
-    frame_sigma_[i] = SigmaOf(scale * J * joint * J.transpose());
+    const Eigen::Matrix<double, 5, 5> c = scale * J * frame_joint[i] * J.transpose();
+    frame_sigma_[i] = SigmaOf(c);
   }
 }
 
