@@ -16,6 +16,11 @@ endif()
 if(GROUNDCAL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
+  # Under AddressSanitizer Eigen stops assuming that glibc's malloc is 16-byte aligned and
+  # switches to its own aligned allocator; the uninstrumented Ceres library keeps plain
+  # malloc/free, and Eigen's inline allocation code shared across that boundary then frees
+  # memory the other way than it was allocated. Keep Eigen's usual (glibc x86-64) choice.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 include(GNUInstallDirs)
