@@ -36,11 +36,6 @@ using problems::PoseTemporalResidual;
 using problems::SlopeResidual;
 using problems::VanishingPointResidual;
 
-Eigen::Vector3d DirectionOf(double direction_deg) {
-  const double a = direction_deg * kDegToRad;
-  return Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
-}
-
 // Everything the problem holds for one frame. Its parameter blocks live here, at stable
 // addresses: the vector of frames is sized once, before any block is added.
 struct FrameState {
@@ -410,7 +405,7 @@ template <typename Model>
 void Refinement::AddObservationsWith(const Model& model, FrameState& f) {
   for (size_t v = 0; v < f.views.size(); ++v) {
     const LineSetView& view = f.views[v];
-    const Eigen::Vector3d u = DirectionOf(view.direction_deg);
+    const Eigen::Vector3d u = GroundDirection(view.direction_deg);
     for (size_t k = 0; k < view.points.size(); ++k) {
       double* offset = f.lines[v][k];
       const bool slope = view.vanishing_point && view.points[k].size() == 1;
@@ -585,7 +580,7 @@ double Refinement::SeedPixelSigma() const {
   for (const FrameState& f : frames_) {
     if (!f.closed_form) continue;
     for (const LineSetView& view : f.views) {
-      const Eigen::Vector3d u = DirectionOf(view.direction_deg);
+      const Eigen::Vector3d u = GroundDirection(view.direction_deg);
       for (size_t k = 0; k < view.points.size(); ++k) {
         const Eigen::Vector3d line =
             ImageOfGroundLine(dataset_.camera.K(), f.closed_form->pose, u, view.offsets[k]);

@@ -317,8 +317,7 @@ SetSolution SolveOneSet(const Eigen::Matrix3d& K, const LineSetView& view,
   }
 
   SetSolution best;
-  best.u = Eigen::Vector3d(std::cos(view.direction_deg * kDegToRad),
-                           std::sin(view.direction_deg * kDegToRad), 0.0);
+  best.u = GroundDirection(view.direction_deg);
   best.w = Eigen::Vector3d::UnitZ().cross(best.u);
   Eigen::Matrix3d ground_axes;  // [u w Z]
   ground_axes << best.u, best.w, Eigen::Vector3d::UnitZ();
@@ -508,8 +507,7 @@ ClosedFormSolution SolveLineSets(const Eigen::Matrix3d& K, const std::vector<Lin
   for (const auto& view : views) {
     std::optional<double> along_w;
     if (known_lateral) {
-      const Eigen::Vector3d u(std::cos(view.direction_deg * kDegToRad),
-                              std::sin(view.direction_deg * kDegToRad), 0.0);
+      const Eigen::Vector3d u = GroundDirection(view.direction_deg);
       along_w =
           KnownLateralToAlongW(Eigen::Vector3d::UnitZ().cross(u), camera_x, *known_lateral).x();
     }
@@ -598,8 +596,7 @@ ClosedFormSolution SolveLineSets(const Eigen::Matrix3d& K, const std::vector<Lin
   int count = 0;
   for (size_t i = 0; i < views.size(); ++i) {
     const LineSetView& view = views[i];
-    const Eigen::Vector3d u(std::cos(view.direction_deg * kDegToRad),
-                            std::sin(view.direction_deg * kDegToRad), 0.0);
+    const Eigen::Vector3d u = GroundDirection(view.direction_deg);
     for (size_t k = 0; k < view.points.size(); ++k) {
       const Eigen::Vector3d line = ImageOfGroundLine(K, out.pose, u, view.offsets[k]);
       for (const auto& p : view.points[k]) {

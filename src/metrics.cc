@@ -61,8 +61,7 @@ Eigen::Matrix<double, 5, 5> CramerRaoBound(const Eigen::Matrix3d& K, const Groun
     const GroundFromCamera g = GroundFromCamera::FromPose(p);
     std::vector<double> r;
     for (const LineSetView& view : views) {
-      const double a = view.direction_deg * kDegToRad;
-      const Eigen::Vector3d u(std::cos(a), std::sin(a), 0.0);
+      const Eigen::Vector3d u = GroundDirection(view.direction_deg);
       for (size_t k = 0; k < view.points.size(); ++k) {
         const Eigen::Vector3d line = ImageOfGroundLine(K, g, u, view.offsets[k]);
         for (const auto& pixel : view.points[k]) r.push_back(SignedDistanceToLine(line, pixel));

@@ -6,10 +6,12 @@
 
 namespace groundcal {
 
-Eigen::Vector3d LineSet::Direction() const {
+Eigen::Vector3d GroundDirection(double direction_deg) {
   const double a = direction_deg * kDegToRad;
   return Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
 }
+
+Eigen::Vector3d LineSet::Direction() const { return GroundDirection(direction_deg); }
 
 Eigen::Vector3d LineSet::Normal() const {
   const double a = direction_deg * kDegToRad;

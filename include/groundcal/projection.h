@@ -10,6 +10,10 @@
 
 namespace groundcal {
 
+// The unit ground direction u = (cos a, sin a, 0) of a line set at `direction_deg` (a, from X
+// towards Y).
+Eigen::Vector3d GroundDirection(double direction_deg);
+
 // Pixel of the ground point (X, Y, 0); nullopt when it is not in front of the camera. `depth`
 // receives the camera-frame z.
 std::optional<Eigen::Vector2d> ProjectGroundPoint(const Eigen::Matrix3d& K,
