@@ -1,9 +1,27 @@
 find_package(benchmark REQUIRED)
 
-file(GLOB GROUNDCAL_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_benchmark.cc)
-foreach(source ${GROUNDCAL_BENCH_SOURCES})
+# Speed: the Google Benchmark targets, each its own executable ...
+set(GROUNDCAL_SPEED_SOURCES closed_form_benchmark.cc refine_benchmark.cc)
+foreach(source ${GROUNDCAL_SPEED_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE groundcal benchmark::benchmark opencv_core opencv_calib3d)
+  target_compile_options(${name} PRIVATE ${GROUNDCAL_WARNINGS})
+endforeach()
+# ... and all of them in one run, with the ratios to OpenCV (speed.cc).
+add_executable(speed speed.cc ${GROUNDCAL_SPEED_SOURCES})
+target_compile_definitions(speed PRIVATE GROUNDCAL_SPEED_REPORT)
+target_link_libraries(speed PRIVATE groundcal benchmark::benchmark opencv_core opencv_calib3d)
+target_compile_options(speed PRIVATE ${GROUNDCAL_WARNINGS})
+
+# Accuracy: the paper's experiments and their extensions (CSV + Markdown; plot.py draws).
+add_library(groundcal_bench_support STATIC bench_support.cc)
+target_compile_definitions(groundcal_bench_support PRIVATE
+                           GROUNDCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(groundcal_bench_support PUBLIC groundcal)
+target_compile_options(groundcal_bench_support PRIVATE ${GROUNDCAL_WARNINGS})
+foreach(name paper_experiment undulating_road efficiency)
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE groundcal_bench_support gflags glog::glog)
   target_compile_options(${name} PRIVATE ${GROUNDCAL_WARNINGS})
 endforeach()

@@ -209,4 +209,6 @@ BENCHMARK(BM_SolvePnP_Iterative_Distortion);
 }  // namespace
 }  // namespace groundcal
 
+#ifndef GROUNDCAL_SPEED_REPORT  // speed.cc has its own main
 BENCHMARK_MAIN();
+#endif

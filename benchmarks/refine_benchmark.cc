@@ -298,13 +298,19 @@ void RegisterAll() {
 }
 
 }  // namespace
+
+// For speed.cc, which runs these with the closed-form benchmarks.
+void RegisterRefineBenchmarks() { RegisterAll(); }
+
 }  // namespace groundcal
 
+#ifndef GROUNDCAL_SPEED_REPORT  // speed.cc has its own main
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  groundcal::RegisterAll();
+  groundcal::RegisterRefineBenchmarks();
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   return 0;
 }
+#endif

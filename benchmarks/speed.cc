@@ -1,0 +1,189 @@
+// The speed targets of the closed form and the refinement in one run (closed_form_benchmark.cc
+// and refine_benchmark.cc, compiled in), with the ratios to OpenCV measured in that same run:
+// timings on shared machines are noisy, ratios measured side by side much less so.
+//
+//   speed --out DIR [--quick] [Google Benchmark flags, e.g. --benchmark_repetitions=3]
+//
+// --quick leaves out the 10 000-frame runs and the variants that no ratio uses. With
+// repetitions, each benchmark's time is the median of its repetitions. Output in DIR:
+// speed.csv (every benchmark) and speed.md (the ratios and their targets).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace groundcal {
+void RegisterRefineBenchmarks();  // refine_benchmark.cc
+}  // namespace groundcal
+
+namespace {
+
+// Keeps every iteration run's real and CPU time (ms) next to the console output.
+class CollectingReporter : public benchmark::ConsoleReporter {
+ public:
+  struct Times {
+    std::vector<double> real_ms, cpu_ms;
+    long long iterations = 0;
+    std::string error;
+  };
+  std::map<std::string, Times> runs;
+  std::vector<std::string> order;
+
+  void ReportRuns(const std::vector<Run>& reports) override {
+    for (const Run& r : reports) {
+      if (r.run_type != Run::RT_Iteration) continue;
+      const std::string name = r.benchmark_name();
+      if (!runs.count(name)) order.push_back(name);
+      Times& t = runs[name];
+      if (r.error_occurred) {
+        t.error = r.error_message;
+        continue;
+      }
+      const double to_ms = 1e3 / benchmark::GetTimeUnitMultiplier(r.time_unit);
+      t.real_ms.push_back(r.GetAdjustedRealTime() * to_ms);
+      t.cpu_ms.push_back(r.GetAdjustedCPUTime() * to_ms);
+      t.iterations = r.iterations;
+    }
+    ConsoleReporter::ReportRuns(reports);
+  }
+};
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string Fixed(double value, int digits) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << value;
+  return s.str();
+}
+
+// The median real time (ms) of the benchmark whose name starts with `prefix`, NaN if none ran.
+double Time(const CollectingReporter& r, const std::string& prefix) {
+  for (const std::string& name : r.order) {
+    if (name.rfind(prefix, 0) == 0) return Median(r.runs.at(name).real_ms);
+  }
+  return std::nan("");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string out;
+  bool quick = false;
+  std::vector<char*> args = {argv[0]};
+  for (int i = 1; i < argc; ++i) {
+    if (std::strncmp(argv[i], "--out=", 6) == 0) {
+      out = argv[i] + 6;
+    } else if (std::strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
+      out = argv[++i];
+    } else if (std::strcmp(argv[i], "--quick") == 0) {
+      quick = true;
+    } else {
+      args.push_back(argv[i]);
+    }
+  }
+  if (out.empty()) {
+    std::cerr << "speed: --out DIR is required\n"
+                 "usage: speed --out DIR [--quick] [--benchmark_repetitions=N ...]\n";
+    return 2;
+  }
+  std::error_code error;
+  std::filesystem::create_directories(out, error);
+  if (error) {
+    std::cerr << "speed: --out: cannot create " << out << ": " << error.message() << '\n';
+    return 2;
+  }
+  std::string filter =
+      "--benchmark_filter=^(BM_|Refine/(mount|per_frame)/covariance:1/frames:(100|1000)/"
+      "threads:1|SolvePnPLoop/frames:(100|1000)/|ClosedFormSeeding/frames:1000/)";
+  if (quick) args.push_back(filter.data());
+  int n = static_cast<int>(args.size());
+  benchmark::Initialize(&n, args.data());
+  if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 2;
+  groundcal::RegisterRefineBenchmarks();
+  CollectingReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+
+  std::ofstream csv(out + "/speed.csv");
+  csv << "benchmark,repetitions,iterations,real_time_ms,cpu_time_ms,error\n"
+      << std::setprecision(6);
+  for (const std::string& name : reporter.order) {
+    const auto& t = reporter.runs.at(name);
+    csv << name << ',' << t.real_ms.size() << ',' << t.iterations << ',' << Median(t.real_ms) << ','
+        << Median(t.cpu_ms) << ',' << t.error << '\n';
+  }
+
+  struct Ratio {
+    std::string what, numerator, denominator, target;
+    double value;
+    bool met;
+  };
+  std::vector<Ratio> ratios;
+  const auto faster = [&](const std::string& what, const std::string& ours,
+                          const std::string& theirs, double at_least) {
+    const double v = Time(reporter, theirs) / Time(reporter, ours);
+    ratios.push_back({what, theirs, ours, "≥ " + Fixed(at_least, 0) + "×", v, v >= at_least});
+  };
+  faster("closed form vs IPPE, no distortion", "BM_ClosedForm_NoDistortion",
+         "BM_SolvePnP_IPPE_NoDistortion", 5.0);
+  faster("closed form vs IPPE, with distortion", "BM_ClosedForm_Distortion",
+         "BM_SolvePnP_IPPE_Distortion", 5.0);
+  faster("closed form vs ITERATIVE, no distortion", "BM_ClosedForm_NoDistortion",
+         "BM_SolvePnP_Iterative_NoDistortion", 5.0);
+  faster("closed form vs ITERATIVE, with distortion", "BM_ClosedForm_Distortion",
+         "BM_SolvePnP_Iterative_Distortion", 5.0);
+  const auto slower = [&](const std::string& what, const std::string& ours,
+                          const std::string& theirs, double at_most) {
+    const double v = Time(reporter, ours) / Time(reporter, theirs);
+    ratios.push_back({what, ours, theirs, "≤ " + Fixed(at_most, 0) + "×", v, v <= at_most});
+  };
+  slower("refine, mount model, 1000 frames (with covariance) vs a solvePnP loop",
+         "Refine/mount/covariance:1/frames:1000/threads:1", "SolvePnPLoop/frames:1000/", 5.0);
+  slower("refine, per_frame model, 1000 frames (with covariance) vs a solvePnP loop",
+         "Refine/per_frame/covariance:1/frames:1000/threads:1", "SolvePnPLoop/frames:1000/", 5.0);
+
+  std::ostringstream md;
+  md << "## Speed\n\n"
+     << "`speed" << (quick ? " --quick" : "")
+     << "`: the Google Benchmark targets of closed_form_benchmark and refine_benchmark in one "
+        "run; each ratio is of two median real times measured in that run (speed.csv has every "
+        "benchmark).\n\n"
+     << "| ratio | value | target | met |\n|---|---|---|---|\n";
+  for (const Ratio& r : ratios) {
+    md << "| " << r.what << " | " << (std::isnan(r.value) ? "not run" : Fixed(r.value, 2) + "×")
+       << " | " << r.target << " | " << (std::isnan(r.value) ? "-" : (r.met ? "yes" : "**no**"))
+       << " |\n";
+  }
+  // Growth with the number of frames: t ~ frames^k.
+  const std::string big = quick ? "1000" : "10000", small = quick ? "100" : "1000";
+  for (const char* model : {"mount", "per_frame"}) {
+    const std::string base = std::string("Refine/") + model + "/covariance:1/frames:";
+    const double a = Time(reporter, base + small + "/threads:1");
+    const double b = Time(reporter, base + big + "/threads:1");
+    md << "\nRefine, " << model << " model with covariance: " << Fixed(a, 1) << " ms for " << small
+       << " frames, " << Fixed(b, 1) << " ms for " << big << "; time ∝ frames^"
+       << Fixed(std::log10(b / a), 2) << " (target: linear, exponent ≈ 1).";
+  }
+  md << '\n';
+  std::ofstream(out + "/speed.md") << md.str();
+  if (!csv) {
+    std::cerr << "speed: cannot write " << out << "/speed.csv\n";
+    return 1;
+  }
+  std::cout << "speed: wrote " << out << "/speed.{csv,md}\n";
+  return 0;
+}
