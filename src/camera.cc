@@ -124,6 +124,17 @@ bool UndistortNormalised(const Distortion& model, const Eigen::Vector2d& distort
   // (checked by the tests against OpenCV's projectPoints to ~1e-13 px).
   Eigen::Matrix2d jacobian;
   Eigen::Vector2d p = distorted;
+  if (!model.rational) {
+    // Start from the inverse of the radial part as a series in the distorted radius
+    // (r_u = r_d (1 + b1 r_d^2 + b2 r_d^4 + b3 r_d^6), b1 = -k1, b2 = 3 k1^2 - k2,
+    // b3 = -12 k1^3 + 8 k1 k2 - k3): close enough that Newton needs about two steps fewer.
+    const double k1 = model.k[0], k2 = model.k[1], k3 = model.k[4];
+    const double r2 = distorted.squaredNorm();
+    const double scale =
+        1.0 +
+        r2 * (-k1 + r2 * ((3.0 * k1 * k1 - k2) + r2 * (-12.0 * k1 * k1 * k1 + 8.0 * k1 * k2 - k3)));
+    if (scale > 0.0) p = scale * distorted;
+  }
   const double tolerance = 1e-9 * (1.0 + distorted.norm());
   for (int iteration = 0; iteration < 20; ++iteration) {
     const Eigen::Vector2d f = model.Apply(p, &jacobian) - distorted;
