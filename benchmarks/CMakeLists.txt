@@ -25,3 +25,8 @@ foreach(name paper_experiment undulating_road efficiency)
   target_link_libraries(${name} PRIVATE groundcal_bench_support gflags glog::glog)
   target_compile_options(${name} PRIVATE ${GROUNDCAL_WARNINGS})
 endforeach()
+
+if(GROUNDCAL_BUILD_TESTS)
+  add_test(NAME bench_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_test.sh
+    ${CMAKE_CURRENT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+endif()

@@ -290,7 +290,12 @@ int Run() {
   }
   std::vector<Situation> kinds;
   for (const std::string& k : ParseNameList(FLAGS_kinds)) {
-    const Situation s = ParseSituation(k);
+    Situation s = Situation::kAuto;
+    try {
+      s = ParseSituation(k);
+    } catch (const InputError& e) {
+      throw InputError(std::string("--kinds: ") + e.what());
+    }
     if (s == Situation::kAuto) throw InputError("--kinds: name the kinds a..e, not auto");
     kinds.push_back(s);
   }
