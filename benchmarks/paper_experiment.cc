@@ -270,7 +270,7 @@ void Write(const std::vector<KindResults>& all, double seconds) {
       const double ratio = a / b;
       const double need = p == 2 ? 1.5 : 1.0;
       const bool met = ratio >= need;
-      table.AddRow({kPoseParameters[p], Significant(a, 4), Significant(b, 4), Fixed(ratio, 3),
+      table.AddRow({kPoseParameters[p], Significant(a, 4), Significant(b, 4), Fixed(ratio, 4),
                     "≥ " + Fixed(need, 1), met ? "yes" : "**no**"});
     }
     md << table.str() << '\n';

@@ -312,6 +312,19 @@ void Write(const std::vector<ClassResult>& classes) {
       }
       md << t.str() << '\n';
     }
+    md << "height_from_row holds the angles at their calibrated values, so every change of the "
+          "body's pitch moves the row's rays: its height error is about the row's distance times "
+          "the pitch change (here "
+       << Fixed(FLAGS_row_distance, 0) << " m × " << Fixed(spread(pitch), 3)
+       << "° = " << Fixed(1000.0 * FLAGS_row_distance * spread(pitch) * kDegToRad, 1)
+       << " mm RMS). The paper's compensation assumes a body that heaves without pitching.";
+    for (const MethodStats& s : stats[c]) {
+      if (s.method != "height_from_row" || !st) continue;
+      md << " Here its height RMS is " << Fixed(1000.0 * s.pose[3].rms, 1)
+         << " mm, against opencv_static's " << Fixed(1000.0 * st->pose[3].rms, 1) << " mm"
+         << (s.pose[3].rms > st->pose[3].rms ? ": worse than no compensation" : "") << '.';
+    }
+    md << " The per-frame methods re-estimate the angles in every frame.\n\n";
     md << "Figure: `undulating_road_" << rc
        << ".png`, height, pitch and roll against time, every method and the truth.\n\n";
   }
