@@ -1,6 +1,7 @@
 #include "groundcal/camera.h"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -114,41 +115,60 @@ struct Distortion {
   }
 };
 
-// Newton's method on the distortion model from the distorted point: quadratic convergence,
-// a few steps to machine precision. Returns false when it does not converge (far outside the
+namespace {
+
+// Newton's method on the distortion model (quadratic convergence, a few steps to machine
+// precision), run until the model misses the observation by less than 1e-9 (normalised units),
+// and one step more: that step lands at machine precision (checked by the tests against OpenCV's
+// projectPoints to ~1e-13 px).
+
+// The start: the inverse of the radial part as a series in the distorted radius,
+// r_u = r_d (1 + b1 r_d^2 + b2 r_d^4 + b3 r_d^6), b1 = -k1, b2 = 3 k1^2 - k2,
+// b3 = -12 k1^3 + 8 k1 k2 - k3; close enough that Newton needs about two steps fewer than from
+// the distorted point itself (which is the start with the rational model).
+Eigen::Vector2d NewtonStart(const Distortion& model, const Eigen::Vector2d& distorted) {
+  if (model.rational) return distorted;
+  const double k1 = model.k[0], k2 = model.k[1], k3 = model.k[4];
+  const double r2 = distorted.squaredNorm();
+  const double scale =
+      1.0 +
+      r2 * (-k1 + r2 * ((3.0 * k1 * k1 - k2) + r2 * (-12.0 * k1 * k1 * k1 + 8.0 * k1 * k2 - k3)));
+  return scale > 0.0 ? Eigen::Vector2d(scale * distorted) : distorted;
+}
+
+// The squared tolerance on the model's miss for `distorted`.
+double NewtonTolerance2(const Eigen::Vector2d& distorted) {
+  const double tolerance = 1e-9 * (1.0 + distorted.norm());
+  return tolerance * tolerance;
+}
+
+// One Newton step from *p. Returns the squared miss |model(p) - distorted|^2 at the start of
+// the step, or -1 (and leaves *p) when the Jacobian is singular.
+double NewtonStep(const Distortion& model, const Eigen::Vector2d& distorted, Eigen::Vector2d* p) {
+  Eigen::Matrix2d jacobian;
+  const Eigen::Vector2d f = model.Apply(*p, &jacobian) - distorted;
+  const double det = jacobian(0, 0) * jacobian(1, 1) - jacobian(0, 1) * jacobian(1, 0);
+  if (!(std::abs(det) > 1e-12)) return -1.0;
+  const double inv = 1.0 / det;
+  p->x() -= (jacobian(1, 1) * f.x() - jacobian(0, 1) * f.y()) * inv;
+  p->y() -= (jacobian(0, 0) * f.y() - jacobian(1, 0) * f.x()) * inv;
+  return f.squaredNorm();
+}
+
+// Newton from *p until converged. Returns false when it does not converge (far outside the
 // lens's valid region), so that the caller falls back to OpenCV.
 bool UndistortNormalised(const Distortion& model, const Eigen::Vector2d& distorted,
-                         Eigen::Vector2d* undistorted) {
-  // Newton from the distorted point until the model misses the observation by less than 1e-9,
-  // and one step more: the convergence is quadratic, so that step lands at machine precision
-  // (checked by the tests against OpenCV's projectPoints to ~1e-13 px).
-  Eigen::Matrix2d jacobian;
-  Eigen::Vector2d p = distorted;
-  if (!model.rational) {
-    // Start from the inverse of the radial part as a series in the distorted radius
-    // (r_u = r_d (1 + b1 r_d^2 + b2 r_d^4 + b3 r_d^6), b1 = -k1, b2 = 3 k1^2 - k2,
-    // b3 = -12 k1^3 + 8 k1 k2 - k3): close enough that Newton needs about two steps fewer.
-    const double k1 = model.k[0], k2 = model.k[1], k3 = model.k[4];
-    const double r2 = distorted.squaredNorm();
-    const double scale =
-        1.0 +
-        r2 * (-k1 + r2 * ((3.0 * k1 * k1 - k2) + r2 * (-12.0 * k1 * k1 * k1 + 8.0 * k1 * k2 - k3)));
-    if (scale > 0.0) p = scale * distorted;
-  }
-  const double tolerance = 1e-9 * (1.0 + distorted.norm());
+                         Eigen::Vector2d* p) {
+  const double tolerance2 = NewtonTolerance2(distorted);
   for (int iteration = 0; iteration < 20; ++iteration) {
-    const Eigen::Vector2d f = model.Apply(p, &jacobian) - distorted;
-    const double det = jacobian(0, 0) * jacobian(1, 1) - jacobian(0, 1) * jacobian(1, 0);
-    if (!(std::abs(det) > 1e-12)) return false;
-    p.x() -= (jacobian(1, 1) * f.x() - jacobian(0, 1) * f.y()) / det;
-    p.y() -= (jacobian(0, 0) * f.y() - jacobian(1, 0) * f.x()) / det;
-    if (f.norm() <= tolerance) {
-      *undistorted = p;
-      return true;
-    }
+    const double miss2 = NewtonStep(model, distorted, p);
+    if (miss2 < 0.0) return false;
+    if (miss2 <= tolerance2) return true;
   }
-  return false;  // not converged: far outside the lens's valid region
+  return false;  // not converged
 }
+
+}  // namespace
 
 std::vector<Eigen::Vector2d> UndistortPixels(const CameraIntrinsics& camera,
                                              const std::vector<Eigen::Vector2d>& raw) {
@@ -159,14 +179,33 @@ std::vector<Eigen::Vector2d> UndistortPixels(const CameraIntrinsics& camera,
                       (camera.distortion[12] != 0.0 || camera.distortion[13] != 0.0);
   if (!tilted) {
     const Distortion model(camera.distortion);
-    for (size_t i = 0; i < raw.size(); ++i) {
-      const Eigen::Vector2d d((raw[i].x() - camera.cx) / camera.fx,
-                              (raw[i].y() - camera.cy) / camera.fy);
-      Eigen::Vector2d u;
-      if (UndistortNormalised(model, d, &u)) {
-        out[i] = Eigen::Vector2d(camera.fx * u.x() + camera.cx, camera.fy * u.y() + camera.cy);
-      } else {
-        fallback.push_back(i);
+    // The first steps for a block of points together: the points are independent, so the
+    // processor overlaps their steps, where one point's steps must wait for each other. Three
+    // steps bring nearly every point to the tolerance (from the series start); the others go on
+    // alone. Blocks small enough to stay in the first-level cache.
+    constexpr size_t kBlock = 64;
+    std::vector<Eigen::Vector2d> d(std::min(kBlock, raw.size())), u(d.size());
+    std::vector<char> converged(d.size());
+    for (size_t begin = 0; begin < raw.size(); begin += kBlock) {
+      const size_t n = std::min(kBlock, raw.size() - begin);
+      for (size_t i = 0; i < n; ++i) {
+        const Eigen::Vector2d& r = raw[begin + i];
+        d[i] = Eigen::Vector2d((r.x() - camera.cx) / camera.fx, (r.y() - camera.cy) / camera.fy);
+        u[i] = NewtonStart(model, d[i]);
+      }
+      for (int step = 0; step < 3; ++step) {
+        for (size_t i = 0; i < n; ++i) {
+          const double miss2 = NewtonStep(model, d[i], &u[i]);
+          converged[i] = miss2 >= 0.0 && miss2 <= NewtonTolerance2(d[i]);
+        }
+      }
+      for (size_t i = 0; i < n; ++i) {
+        if (converged[i] || UndistortNormalised(model, d[i], &u[i])) {
+          out[begin + i] =
+              Eigen::Vector2d(camera.fx * u[i].x() + camera.cx, camera.fy * u[i].y() + camera.cy);
+        } else {
+          fallback.push_back(begin + i);
+        }
       }
     }
   } else {
