@@ -19,6 +19,7 @@
 #include "groundcal/error.h"
 #include "groundcal/projection.h"
 #include "line_residuals.h"
+#include "point_residuals.h"
 #include "pose_models.h"
 #include "prior_residuals.h"
 
@@ -26,6 +27,7 @@ namespace groundcal {
 namespace {
 
 using problems::BodyTemporalResidual;
+using problems::GroundPointResidual;
 using problems::LinePointResidual;
 using problems::LinePointsResidual;
 using problems::LineSpacingPrior;
@@ -40,13 +42,17 @@ using problems::VanishingPointResidual;
 // addresses: the vector of frames is sized once, before any block is added.
 struct FrameState {
   const Frame* frame = nullptr;
-  std::vector<LineSetView> views;                 // ideal pixels
-  std::vector<std::vector<double*>> lines;        // offset block of each line of each view
+  std::vector<LineSetView> views;           // ideal pixels
+  std::vector<std::vector<double*>> lines;  // offset block of each line of each view
+  // per_frame, a frame of ground points alone (situation e): the points, pixels undistorted.
+  // They are refined as points, not as the lines they lie on, so that they observe X as well.
+  std::vector<GroundPointObservation> points;
   std::optional<ClosedFormSolution> closed_form;  // the frame's closed form
   std::optional<ClosedFormSolution> seed;  // what starts the refinement: the closed form or the
                                            // given initial pose
   std::string error;                       // why the frame is not refined
-  bool two_directions = false;             // X observable
+  bool two_directions = false;             // line sets in two directions
+  bool x_observed = false;                 // X observable: two directions, or ground points
   bool in_problem = false;
   double quaternion[4] = {1, 0, 0, 0};                  // per_frame: R_gc (w, x, y, z)
   double centre[3] = {0, 0, 0};                         // per_frame: optical centre in G
@@ -163,6 +169,8 @@ class Refinement {
 
   template <typename Model>
   void AddObservationsWith(const Model& model, FrameState& f);
+  template <typename Model>
+  void AddPointObservationsWith(const Model& model, FrameState& f);
 
   const Dataset& dataset_;
   const RefineOptions& options_;
@@ -216,7 +224,13 @@ void Refinement::SeedFrames() {
       }
       f.lines.push_back(blocks);
     }
-    if (f.views.empty() && f.frame->ground_points.size() >= 6) {
+    if (f.views.empty() && f.frame->ground_points.size() >= 6 && per_frame()) {
+      f.points = f.frame->ground_points;
+      std::vector<Eigen::Vector2d> raw;
+      for (const GroundPointObservation& g : f.points) raw.push_back(g.pixel);
+      const std::vector<Eigen::Vector2d> ideal = UndistortPixels(dataset_.camera, raw);
+      for (size_t k = 0; k < ideal.size(); ++k) f.points[k].pixel = ideal[k];
+    } else if (f.views.empty() && f.frame->ground_points.size() >= 6) {
       try {
         LineSetView view = GroundPointLineView(dataset_, *f.frame);
         std::vector<double*> blocks;
@@ -231,6 +245,7 @@ void Refinement::SeedFrames() {
       }
     }
     f.two_directions = SpansTwoDirections(f.views);
+    f.x_observed = f.two_directions || !f.points.empty();
     try {
       // With a robust loss the data may hold gross outliers: keep them out of the seed.
       ClosedFormOptions closed_form;
@@ -247,7 +262,16 @@ void Refinement::SeedFrames() {
       given.x_observed = (*initial_)[i]->x.has_value();
       f.seed = given;
     }
-    if (f.views.empty()) f.error = "frame " + f.frame->id + ": no line observations to refine";
+    // A given pose without X, for points that observe it: the closed form's X (situation e's
+    // closed form aligns the points along X).
+    if (f.seed && !f.points.empty() && !f.seed->x_observed && f.closed_form &&
+        f.closed_form->x_observed) {
+      f.seed->pose.translation.x() = f.closed_form->pose.translation.x();
+      f.seed->x_observed = true;
+    }
+    if (f.views.empty() && f.points.empty()) {
+      f.error = "frame " + f.frame->id + ": no line observations to refine";
+    }
   }
 }
 
@@ -281,7 +305,7 @@ void Refinement::AddParameterBlocks() {
   if (per_frame()) {
     for (size_t i = 0; i < frames_.size(); ++i) {
       FrameState& f = frames_[i];
-      if (f.views.empty()) continue;
+      if (f.views.empty() && f.points.empty()) continue;
       const ClosedFormSolution* seed = f.seed ? &*f.seed : nullptr;
       if (seed == nullptr && temporal) {
         // The nearest frame that the closed form solved.
@@ -299,13 +323,13 @@ void Refinement::AddParameterBlocks() {
       }
       ToQuaternion(seed->pose.rotation, f.quaternion);
       Eigen::Map<Eigen::Vector3d>(f.centre) = seed->pose.translation;
-      if (!seed->x_observed || !f.two_directions) f.centre[0] = dataset_.camera_x;
+      if (!seed->x_observed || !f.x_observed) f.centre[0] = dataset_.camera_x;
       if (f.frame->lateral) f.centre[1] = *f.frame->lateral;
       manifolds_.push_back(std::make_unique<ceres::QuaternionManifold>());
       problem_->AddParameterBlock(f.quaternion, 4, manifolds_.back().get());
       std::vector<int> held;
-      if (!f.two_directions) held.push_back(0);  // X is not observed
-      if (f.frame->lateral) held.push_back(1);   // lateral is known
+      if (!f.x_observed) held.push_back(0);     // X is not observed
+      if (f.frame->lateral) held.push_back(1);  // lateral is known
       problem_->AddParameterBlock(f.centre, 3);
       if (!held.empty()) {
         manifolds_.push_back(std::make_unique<ceres::SubsetManifold>(3, held));
@@ -432,9 +456,19 @@ void Refinement::AddObservationsWith(const Model& model, FrameState& f) {
   }
 }
 
+template <typename Model>
+void Refinement::AddPointObservationsWith(const Model& model, FrameState& f) {
+  for (const GroundPointObservation& g : f.points) {
+    f.pixel_residuals.push_back(problem_->AddResidualBlock(
+        GroundPointResidual<Model>::Create(model, g.ground, g.pixel, sigma_px_), loss_.get(),
+        BlockA(f), BlockB(f), intrinsics_));
+  }
+}
+
 void Refinement::AddObservations(FrameState& f) {
   if (per_frame()) {
     AddObservationsWith(PerFramePose(), f);
+    AddPointObservationsWith(PerFramePose(), f);
   } else {
     AddObservationsWith(MountPose{dataset_.camera_x}, f);
   }
@@ -586,6 +620,13 @@ double Refinement::SeedPixelSigma() const {
             ImageOfGroundLine(dataset_.camera.K(), f.closed_form->pose, u, view.offsets[k]);
         for (const auto& p : view.points[k]) r.push_back(std::abs(SignedDistanceToLine(line, p)));
       }
+    }
+    for (const GroundPointObservation& g : f.points) {
+      if (!f.seed) continue;
+      const auto q = ProjectGroundPoint(dataset_.camera.K(), f.seed->pose, g.ground);
+      if (!q) continue;
+      r.push_back(std::abs(q->x() - g.pixel.x()));
+      r.push_back(std::abs(q->y() - g.pixel.y()));
     }
   }
   if (r.empty()) return 1.0;
@@ -947,7 +988,7 @@ Result Refinement::MakeResult(const std::string& name) const {
       continue;
     }
     const auto [r, t] = CameraPose(f);
-    fr.pose = ToGroundPose(r, t, f.two_directions && per_frame());
+    fr.pose = ToGroundPose(r, t, f.x_observed && per_frame());
     // Pixel residuals of this frame.
     double sum = 0.0;
     int inliers = 0;

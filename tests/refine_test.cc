@@ -7,10 +7,12 @@
 #include <cmath>
 #include <random>
 
+#include "groundcal/baselines.h"
 #include "groundcal/closed_form.h"
 #include "groundcal/error.h"
 #include "groundcal/metrics.h"
 #include "groundcal/projection.h"
+#include "groundcal/simulator.h"
 #include "test_util.h"
 
 namespace groundcal {
@@ -373,6 +375,99 @@ TEST(RefineSharedBlocks, FourLinesFixTheCrossRatioOfTheOffsets) {
   EXPECT_NEAR(CrossRatio(o), CrossRatio(truth), 1e-5);
   // Without the flag the offsets are held and not reported.
   EXPECT_TRUE(Refine(dataset).line_offsets.empty());
+}
+
+// ---- situation e: ground points refined as points -----------------------------------------
+
+// The paper's track seen as six ground points (situation e) in every frame.
+Simulation SixPointDrive(int frames, double sigma, GroundFrame ground_frame) {
+  Scenario s = ReadScenarioFile(testing::SourcePath("datasets/scenarios/paper_track.json"));
+  s.observation.situation = Situation::kE;
+  s.observation.sigma_px = sigma;
+  s.observation.markers.clear();
+  s.observation.pixel_decimals.reset();
+  s.drive.frames = frames;
+  s.drive.ground_frame = ground_frame;
+  s.checkerboard.reset();
+  return SimulateWithMotion(s);
+}
+
+TEST(RefineGroundPoints, NoiseFreeRecoversThePoseAndX) {
+  // In the road frame the camera's X grows with the drive (up to 1 m/s * 0.5 s here) and is not
+  // camera_position.x: the points observe it, the lines they lie on would not.
+  const Simulation sim = SixPointDrive(6, 0.0, GroundFrame::kRoad);
+  ASSERT_GT(*sim.dataset.frames.back().truth->x, sim.dataset.camera_x + 0.4);
+  RefineOptions options;
+  options.pixel_sigma = 0.5;
+  const Result result = Refine(sim.dataset, options);
+  ASSERT_EQ(result.summary.ok, 6);
+  for (size_t i = 0; i < result.frames.size(); ++i) {
+    const FrameResult& f = result.frames[i];
+    const GroundPose& truth = *sim.dataset.frames[i].truth;
+    ASSERT_TRUE(f.pose.x.has_value()) << "frame " << i;
+    EXPECT_NEAR(*f.pose.x, *truth.x, 1e-9);
+    const testing::PoseDiff d = testing::MaxDifference(f.pose, truth);
+    EXPECT_LT(d.angle_deg, 1e-7) << "frame " << i;
+    EXPECT_LT(d.length_m, 1e-9) << "frame " << i;
+    // The closed form aligns the points along X too; the refinement keeps that.
+    ASSERT_TRUE(f.pose_closed_form.has_value() && f.pose_closed_form->x.has_value());
+    EXPECT_NEAR(*f.pose_closed_form->x, *truth.x, 1e-9);
+  }
+}
+
+TEST(RefineGroundPoints, IsTheMaximumLikelihoodPoseThatPnpIterativeFinds) {
+  // cv::solvePnP ITERATIVE minimises the same sum of squared reprojection errors, so the two
+  // land on the same pose; IPPE, a closed form, does not, and the refinement must be at least as
+  // good as it on average.
+  const Simulation sim = SixPointDrive(100, 0.5, GroundFrame::kVehicle);
+  RefineOptions options;
+  options.pixel_sigma = 0.5;
+  const Result refined = Refine(sim.dataset, options);
+  OpenCvPnpOptions iterative, ippe;
+  iterative.method = PnpMethod::kIterative;
+  ippe.method = PnpMethod::kIppe;
+  const Result pnp = SolveOpenCvPnp(sim.dataset, iterative);
+  const Result closed = SolveOpenCvPnp(sim.dataset, ippe);
+  ASSERT_EQ(refined.summary.ok, 100);
+  ASSERT_EQ(pnp.summary.ok, 100);
+  ASSERT_EQ(closed.summary.ok, 100);
+  double worst_angle = 0.0, worst_length = 0.0, sq_refined = 0.0, sq_ippe = 0.0;
+  for (size_t i = 0; i < 100; ++i) {
+    const testing::PoseDiff d = testing::MaxDifference(refined.frames[i].pose, pnp.frames[i].pose);
+    worst_angle = std::max(worst_angle, d.angle_deg);
+    worst_length =
+        std::max(worst_length,
+                 std::max(d.length_m, std::abs(*refined.frames[i].pose.x - *pnp.frames[i].pose.x)));
+    const GroundPose& truth = *sim.dataset.frames[i].truth;
+    sq_refined += std::pow(PoseDifference(refined.frames[i].pose, truth).roll, 2);
+    sq_ippe += std::pow(PoseDifference(closed.frames[i].pose, truth).roll, 2);
+  }
+  std::cout << "refined vs solvePnP ITERATIVE: worst " << worst_angle << " deg, " << worst_length
+            << " m; roll RMSE refined " << std::sqrt(sq_refined / 100) << ", IPPE "
+            << std::sqrt(sq_ippe / 100) << " deg\n";
+  // Both stop at their solvers' tolerances (measured: 1.2e-5 deg, 8e-7 m apart at worst):
+  // 1e-4 deg and 1e-5 m are three orders below the noise (0.1 deg, 6 mm), so a different
+  // estimator (IPPE differs by ~0.05 deg) cannot pass.
+  EXPECT_LT(worst_angle, 1e-4);
+  EXPECT_LT(worst_length, 1e-5);
+  EXPECT_LE(sq_refined, sq_ippe);
+}
+
+TEST(RefineGroundPoints, MountModelKeepsThemAsLines) {
+  // The mount model has no per-frame X: the points are refined as the three lines they lie on.
+  const Simulation sim = SixPointDrive(20, 0.0, GroundFrame::kVehicle);
+  RefineOptions options;
+  options.model = RefineModel::kMount;
+  options.pixel_sigma = 0.5;
+  const Result result = Refine(sim.dataset, options);
+  ASSERT_EQ(result.summary.ok, 20);
+  for (size_t i = 0; i < result.frames.size(); ++i) {
+    EXPECT_FALSE(result.frames[i].pose.x.has_value());
+    const testing::PoseDiff d =
+        testing::MaxDifference(result.frames[i].pose, *sim.dataset.frames[i].truth);
+    EXPECT_LT(d.angle_deg, 1e-6);
+    EXPECT_LT(d.length_m, 1e-7);
+  }
 }
 
 }  // namespace

@@ -90,4 +90,18 @@ Eigen::Matrix<T, 2, 1> VanishingPixel(const Eigen::Matrix<T, 3, 3>& rotation,
                                 intrinsics[1] * d[1] / z + intrinsics[3]);
 }
 
+// The pixel of the ground point (x, y, 0). A point in the camera's focal plane is pushed to a
+// depth of 1e-9 rather than divided by zero, so that a solver passing there can go on.
+template <typename T>
+Eigen::Matrix<T, 2, 1> GroundPointPixel(const Eigen::Matrix<T, 3, 3>& rotation,
+                                        const Eigen::Matrix<T, 3, 1>& centre,
+                                        const Eigen::Vector2d& ground, const T* intrinsics) {
+  const Eigen::Matrix<T, 3, 1> p =
+      rotation.transpose() * (Eigen::Vector3d(ground.x(), ground.y(), 0.0).cast<T>() - centre);
+  T z = p[2];
+  if (z < T(1e-9) && z > T(-1e-9)) z = z < T(0) ? T(-1e-9) : T(1e-9);
+  return Eigen::Matrix<T, 2, 1>(intrinsics[0] * p[0] / z + intrinsics[2],
+                                intrinsics[1] * p[1] / z + intrinsics[3]);
+}
+
 }  // namespace groundcal

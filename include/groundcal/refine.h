@@ -4,7 +4,10 @@
 //  - per_frame: every frame has its own pose (a rotation on ceres::QuaternionManifold and the
 //    optical centre). A frame observes its yaw, pitch, roll, height and lateral from three
 //    lines of a set (or two with a known lateral, which is then held); its X only with line
-//    sets in two directions, and is otherwise held at camera_position.x.
+//    sets in two directions, and is otherwise held at camera_position.x. A frame of ground
+//    points alone (situation e) is refined on the points themselves (their reprojection
+//    error, which also observes X: the maximum-likelihood pose that cv::solvePnP ITERATIVE
+//    finds too), not on the three lines they lie on.
 //  - mount: one static mount (yaw, pitch, roll, lateral, height of the camera on the vehicle
 //    standing level) shared by all frames, and per frame the body's motion (pitch, roll, heave,
 //    heading, lateral). Each body component duplicates a mount component (body pitch + mount
@@ -17,6 +20,7 @@
 //        reported as not observable.
 //    By default heading and lateral wander have no prior (mount yaw and lateral not observable:
 //    a straight drive cannot tell a yawed camera from a vehicle crabbing along the lane).
+//    Ground points are refined as the lines they lie on (the model has no per-frame X).
 // Shared blocks that can be freed: the line offsets (line 0 of each set is held: the lateral
 // position of the camera fixes where the lines are, so one offset must be the gauge; the others
 // move with a prior on each neighbouring difference of sigma offset_sigma), and the intrinsics
