@@ -2,6 +2,7 @@
 
 #include <Eigen/LU>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -78,7 +79,10 @@ struct Distortion {
     prism = k[8] != 0.0 || k[9] != 0.0 || k[10] != 0.0 || k[11] != 0.0;
   }
 
-  Eigen::Vector2d Apply(const Eigen::Vector2d& p, Eigen::Matrix2d* jacobian) const {
+  // `radial_factor`, when given, receives the radial factor (1 + k1 r^2 + ...) / (1 + k4 r^2 +
+  // ...).
+  Eigen::Vector2d Apply(const Eigen::Vector2d& p, Eigen::Matrix2d* jacobian,
+                        double* radial_factor = nullptr) const {
     const double k1 = k[0], k2 = k[1], p1 = k[2], p2 = k[3], k3 = k[4];
     const double x = p.x(), y = p.y();
     const double r2 = x * x + y * y;
@@ -90,6 +94,7 @@ struct Distortion {
     }
     Eigen::Vector2d out(x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
                         y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y);
+    if (radial_factor != nullptr) *radial_factor = radial;
     double dsx = 0.0, dsy = 0.0;
     if (prism) {
       out.x() += r2 * (k[8] + k[9] * r2);
@@ -142,28 +147,45 @@ double NewtonTolerance2(const Eigen::Vector2d& distorted) {
   return tolerance * tolerance;
 }
 
-// One Newton step from *p. Returns the squared miss |model(p) - distorted|^2 at the start of
-// the step, or -1 (and leaves *p) when the Jacobian is singular.
-double NewtonStep(const Distortion& model, const Eigen::Vector2d& distorted, Eigen::Vector2d* p) {
+// One Newton step from *p.
+struct NewtonStepResult {
+  double miss2 = -1.0;  // |model(p) - distorted|^2 at the start of the step; -1: singular
+  // The start of the step lies where the model is a valid lens: its Jacobian keeps the
+  // orientation and its radial factor is positive. Where a strong lens's polynomial folds over
+  // (beyond the field it was calibrated on), Newton can find a second, spurious root on the far
+  // side of the image; this flag rejects it.
+  bool valid = false;
+};
+NewtonStepResult NewtonStep(const Distortion& model, const Eigen::Vector2d& distorted,
+                            Eigen::Vector2d* p) {
   Eigen::Matrix2d jacobian;
-  const Eigen::Vector2d f = model.Apply(*p, &jacobian) - distorted;
+  double radial = 0.0;
+  const Eigen::Vector2d f = model.Apply(*p, &jacobian, &radial) - distorted;
   const double det = jacobian(0, 0) * jacobian(1, 1) - jacobian(0, 1) * jacobian(1, 0);
-  if (!(std::abs(det) > 1e-12)) return -1.0;
+  NewtonStepResult out;
+  if (!(std::abs(det) > 1e-12)) return out;  // *p left as it is
   const double inv = 1.0 / det;
   p->x() -= (jacobian(1, 1) * f.x() - jacobian(0, 1) * f.y()) * inv;
   p->y() -= (jacobian(0, 0) * f.y() - jacobian(1, 0) * f.x()) * inv;
-  return f.squaredNorm();
+  out.miss2 = f.squaredNorm();
+  out.valid = det > 0.0 && radial > 0.0;
+  return out;
+}
+
+// Whether a step ended Newton's method at an acceptable solution.
+bool Converged(const NewtonStepResult& step, double tolerance2) {
+  return step.miss2 >= 0.0 && step.miss2 <= tolerance2 && step.valid;
 }
 
 // Newton from *p until converged. Returns false when it does not converge (far outside the
-// lens's valid region), so that the caller falls back to OpenCV.
+// lens's valid region) or converges to a spurious root, so that the caller falls back to OpenCV.
 bool UndistortNormalised(const Distortion& model, const Eigen::Vector2d& distorted,
                          Eigen::Vector2d* p) {
   const double tolerance2 = NewtonTolerance2(distorted);
   for (int iteration = 0; iteration < 20; ++iteration) {
-    const double miss2 = NewtonStep(model, distorted, p);
-    if (miss2 < 0.0) return false;
-    if (miss2 <= tolerance2) return true;
+    const NewtonStepResult step = NewtonStep(model, distorted, p);
+    if (step.miss2 < 0.0) return false;
+    if (step.miss2 <= tolerance2) return step.valid;
   }
   return false;  // not converged
 }
@@ -184,8 +206,8 @@ std::vector<Eigen::Vector2d> UndistortPixels(const CameraIntrinsics& camera,
     // steps bring nearly every point to the tolerance (from the series start); the others go on
     // alone. Blocks small enough to stay in the first-level cache.
     constexpr size_t kBlock = 64;
-    std::vector<Eigen::Vector2d> d(std::min(kBlock, raw.size())), u(d.size());
-    std::vector<char> converged(d.size());
+    std::array<Eigen::Vector2d, kBlock> d, u;
+    std::array<bool, kBlock> converged;
     for (size_t begin = 0; begin < raw.size(); begin += kBlock) {
       const size_t n = std::min(kBlock, raw.size() - begin);
       for (size_t i = 0; i < n; ++i) {
@@ -195,8 +217,7 @@ std::vector<Eigen::Vector2d> UndistortPixels(const CameraIntrinsics& camera,
       }
       for (int step = 0; step < 3; ++step) {
         for (size_t i = 0; i < n; ++i) {
-          const double miss2 = NewtonStep(model, d[i], &u[i]);
-          converged[i] = miss2 >= 0.0 && miss2 <= NewtonTolerance2(d[i]);
+          converged[i] = Converged(NewtonStep(model, d[i], &u[i]), NewtonTolerance2(d[i]));
         }
       }
       for (size_t i = 0; i < n; ++i) {

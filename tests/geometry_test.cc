@@ -186,6 +186,42 @@ TEST(Camera, DistortionRoundTrip) {
   }
 }
 
+// A strong barrel lens whose polynomial folds over inside the image (r_d = r_u (1 - 0.5 r_u^2)
+// peaks at r_d = 0.544, the image corner is at 1.05): Newton must not return the second root
+// that the fold creates on the far side of the principal point, where the radial factor is
+// negative. Inside the fold every pixel round-trips; beyond it (no valid inverse) the pixel is
+// handed to OpenCV, whose answer at least stays on the pixel's side.
+TEST(Camera, FoldedLensGivesNoSpuriousRoot) {
+  CameraIntrinsics camera;
+  camera.width = 1280;
+  camera.height = 720;
+  camera.fx = camera.fy = 700.0;
+  camera.cx = 640.0;
+  camera.cy = 360.0;
+  camera.distortion = {-0.5, 0.0, 0.0, 0.0, 0.0};
+  std::vector<Eigen::Vector2d> raw;
+  for (double i = 0; i <= 1280; i += 16) {
+    for (double j = 0; j <= 720; j += 16) raw.emplace_back(i, j);
+  }
+  const auto ideal = UndistortPixels(camera, raw);
+  const Eigen::Vector2d c(camera.cx, camera.cy);
+  int inside = 0, beyond = 0;
+  for (size_t k = 0; k < raw.size(); ++k) {
+    const double r = (raw[k] - c).norm() / camera.fx;
+    if ((raw[k] - c).norm() < 1e-9) continue;
+    EXPECT_GT((ideal[k] - c).dot(raw[k] - c), 0.0)
+        << "raw " << raw[k].transpose() << " -> " << ideal[k].transpose();
+    if (r < 0.5) {
+      ++inside;
+      EXPECT_TRUE(MatrixNear(DistortPixel(camera, ideal[k]), raw[k], 1e-9)) << "pixel " << k;
+    } else {
+      ++beyond;
+    }
+  }
+  EXPECT_GT(inside, 100);
+  EXPECT_GT(beyond, 100);
+}
+
 TEST(Camera, ReadsOpenCvCalibrationFile) {
   const std::string path = "/usr/share/doc/opencv-doc/examples/data/left_intrinsics.yml";
   const CameraIntrinsics camera = ReadOpenCvIntrinsics(path);
