@@ -131,15 +131,25 @@ void WriteText(const std::string& path, const std::string& text) {
   if (!out) throw Error("cannot write " + path);
 }
 
+namespace {
+std::uint64_t SplitMix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+}  // namespace
+
 std::uint64_t DeriveSeed(std::uint64_t base, std::uint64_t a, std::uint64_t b, std::uint64_t c) {
-  std::uint64_t x = base;
-  for (const std::uint64_t v : {a, b, c}) {
-    x += 0x9E3779B97F4A7C15ull + v;  // splitmix64 step over each index
-    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-    x ^= x >> 31;
-  }
+  // Every input through a full mixing step of its own, so that no two tuples that differ
+  // share a seed by arithmetic accident ((S, a) against (S + 1, a - 1), say).
+  std::uint64_t x = SplitMix64(base);
+  for (const std::uint64_t v : {a, b, c}) x = SplitMix64(x ^ SplitMix64(v));
   return x;
+}
+
+std::uint64_t SeedIndex(double value) {
+  return static_cast<std::uint64_t>(std::llround(value * 1e6));
 }
 
 const char* const kPoseParameters[5] = {"yaw", "pitch", "roll", "height", "lateral"};

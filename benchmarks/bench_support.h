@@ -68,9 +68,19 @@ std::vector<std::string> ParseNameList(const std::string& text);
 void WriteText(const std::string& path, const std::string& text);
 
 // A seed for one part of an experiment, mixed from the base seed and up to three indices
-// (splitmix64), so that every part is reproducible on its own.
+// (splitmix64), so that every part is reproducible on its own. By convention `a` names the
+// executable and the part (a kSeedTag below), so that no two parts share a seed.
 std::uint64_t DeriveSeed(std::uint64_t base, std::uint64_t a, std::uint64_t b = 0,
                          std::uint64_t c = 0);
+// An index for a parameter value (a noise level, a fraction): the value in millionths, so that
+// a part's seed depends on its value, not on where it stands in a list of values.
+std::uint64_t SeedIndex(double value);
+enum SeedTag : std::uint64_t {
+  kSeedPaperKinds = 101,   // paper_experiment: the image kinds
+  kSeedPaperStatic = 102,  // paper_experiment: the checkerboard sessions
+  kSeedEfficiencyNoise = 201,
+  kSeedEfficiencyOutliers = 202,
+};
 
 // The five pose numbers' names and units, in PoseError order.
 extern const char* const kPoseParameters[5];   // yaw, pitch, roll, height, lateral

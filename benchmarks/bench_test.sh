@@ -23,6 +23,11 @@ for f in paper_experiment.csv paper_experiment_ground.csv; do
   check "$f: same seed, same file" 'cmp -s "$work/p1/$f" "$work/p2/$f"'
   check "$f: another seed, another file" '! cmp -s "$work/p1/$f" "$work/p3/$f"'
 done
+# A noise level's trials are the same whatever other levels are listed (seeded by its value).
+quiet "$bin/paper_experiment" --out "$work/p4" --seed 3 --trials 4 --sigmas 1 --kinds b,e
+check "paper_experiment: sigma 1 alone gives the rows of sigma 1 in a list" \
+  '[ -n "$(grep "^[be],1," "$work/p4/paper_experiment.csv")" ] &&
+   [ "$(grep "^[be],1," "$work/p1/paper_experiment.csv")" = "$(grep "^[be],1," "$work/p4/paper_experiment.csv")" ]'
 for m in closed_form refined opencv_static; do
   check "paper_experiment: $m on kind b" 'grep -q "^b,0.5,$m,roll,deg,4,4," "$work/p1/paper_experiment.csv"'
 done

@@ -143,8 +143,12 @@ void Write(const std::vector<Row>& rows, double seconds) {
   std::ostringstream md;
   md << "## Efficiency against the Cramér–Rao bound\n\n"
      << "`efficiency --trials " << FLAGS_trials << " --sigmas " << FLAGS_sigmas << " --outliers "
-     << FLAGS_outliers << " --seed " << FLAGS_seed << "` (" << Fixed(seconds, 0)
-     << " s). Kind (b) on the paper's camera (geometry.md's worked example), " << FLAGS_trials
+     << FLAGS_outliers << " --outlier_sigma " << FLAGS_outlier_sigma << " --seed " << FLAGS_seed
+     << (FLAGS_scenario.empty() ? "" : " --scenario " + FLAGS_scenario) << "` ("
+     << Fixed(seconds, 0) << " s). Kind (b) on "
+     << (FLAGS_scenario.empty() ? "the paper's camera (geometry.md's worked example)"
+                                : "the scenario's camera")
+     << ", " << FLAGS_trials
      << " trials per row. Each cell: RMSE / √CRLB (1 is the bound). `reported σ / RMSE`: the "
         "refinement's mean 1-σ over its RMSE (1: the error bars are right).\n\n";
   MarkdownTable table({"σ (px)", "outliers", "method", "solved", "yaw", "pitch", "roll", "height",
@@ -203,14 +207,16 @@ int Run() {
   const auto start = std::chrono::steady_clock::now();
   std::vector<Row> rows;
   for (std::size_t i = 0; i < sigmas.size(); ++i) {
-    for (Row& r : RunLevel(scenario, sigmas[i], 0.0, DeriveSeed(FLAGS_seed, 0, i))) {
+    for (Row& r : RunLevel(scenario, sigmas[i], 0.0,
+                           DeriveSeed(FLAGS_seed, kSeedEfficiencyNoise, SeedIndex(sigmas[i])))) {
       rows.push_back(r);
     }
     LOG(INFO) << "sigma " << sigmas[i] << " px: done";
   }
   for (std::size_t i = 0; i < outliers.size(); ++i) {
-    for (Row& r :
-         RunLevel(scenario, FLAGS_outlier_sigma, outliers[i], DeriveSeed(FLAGS_seed, 1, i))) {
+    for (Row& r : RunLevel(scenario, FLAGS_outlier_sigma, outliers[i],
+                           DeriveSeed(FLAGS_seed, kSeedEfficiencyOutliers,
+                                      SeedIndex(FLAGS_outlier_sigma), SeedIndex(outliers[i])))) {
       rows.push_back(r);
     }
     LOG(INFO) << "outliers " << outliers[i] << ": done";

@@ -18,6 +18,7 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iostream>
@@ -48,8 +49,13 @@ namespace {
 struct MethodErrors {
   std::string method;
   std::vector<double> values[5];  // per pose parameter, signed
+  // Per trial whose estimate brings every ground point back to the ground: the RMS over the
+  // points, and the error of the farthest. `ground_misses` counts the other trials (a pitch
+  // error that puts a far point beyond the estimated horizon).
   std::vector<double> ground_rms, ground_far;
-  std::vector<double> x;  // of the ground points (the same in every trial)
+  int ground_misses = 0;
+  std::vector<double> x;   // of the ground points (the same in every trial)
+  double far_ahead = 0.0;  // the farthest point's distance ahead of the camera, m
   std::vector<double> sum_sq, sum_sq_eq17;
   std::vector<int> count;
   int failed = 0;
@@ -62,24 +68,30 @@ struct MethodErrors {
         GroundPointErrors(dataset.camera.K(), truth, estimate, dataset.camera_x);
     if (x.empty()) {
       for (const GroundPointError& g : points) x.push_back(g.x);
+      if (!x.empty()) far_ahead = x.back() - dataset.camera_x;
       sum_sq.assign(x.size(), 0.0);
       sum_sq_eq17.assign(x.size(), 0.0);
       count.assign(x.size(), 0);
     }
     CHECK_EQ(points.size(), x.size()) << "the true pose sees the same ground points every trial";
-    double sum = 0.0, far = 0.0;
-    int n = 0;
+    double sum = 0.0;
+    bool all = !points.empty();
     for (std::size_t k = 0; k < points.size(); ++k) {
-      if (!points[k].ok) continue;
+      if (!points[k].ok) {
+        all = false;
+        continue;
+      }
       sum_sq[k] += points[k].error * points[k].error;
       sum_sq_eq17[k] += points[k].paper_eq17 * points[k].paper_eq17;
       ++count[k];
       sum += points[k].error * points[k].error;
-      far = points[k].error;
-      ++n;
     }
-    ground_rms.push_back(n > 0 ? std::sqrt(sum / n) : 0.0);
-    ground_far.push_back(far);
+    if (all) {
+      ground_rms.push_back(std::sqrt(sum / points.size()));
+      ground_far.push_back(points.back().error);
+    } else {
+      ++ground_misses;
+    }
   }
 
   void AddResult(const Dataset& dataset, const Result& result) {
@@ -97,13 +109,13 @@ Scenario LoadScenario() {
 }
 
 // The static calibration of `trials` independent checkerboard sessions at noise sigma.
-MethodErrors StaticCalibrations(const Scenario& scenario, double sigma, int sigma_index) {
+MethodErrors StaticCalibrations(const Scenario& scenario, double sigma) {
   MethodErrors m;
   m.method = "opencv_static";
   if (!scenario.checkerboard) return m;
   for (int t = 0; t < FLAGS_trials; ++t) {
     Scenario s = scenario;
-    s.seed = DeriveSeed(FLAGS_seed, 1000, sigma_index, t);
+    s.seed = DeriveSeed(FLAGS_seed, kSeedPaperStatic, SeedIndex(sigma), t);
     s.road = RoadOptions();
     s.drive.frames = 1;
     s.drive.lateral_wander = Wander();
@@ -131,12 +143,12 @@ struct KindResults {
 };
 
 KindResults RunKind(const Scenario& scenario, Situation kind, int kind_index, double sigma,
-                    int sigma_index, const MethodErrors& opencv_static) {
+                    const MethodErrors& opencv_static) {
   TrialOptions trial;
   trial.kind = kind;
   trial.trials = FLAGS_trials;
   trial.sigma_px = sigma;
-  trial.seed = DeriveSeed(FLAGS_seed, kind_index, sigma_index);
+  trial.seed = DeriveSeed(FLAGS_seed, kSeedPaperKinds, kind_index, SeedIndex(sigma));
   const Simulation sim = SimulateTrials(scenario, trial);
   KindResults out{kind, sigma, {}};
 
@@ -208,22 +220,33 @@ void Write(const std::vector<KindResults>& all, double seconds) {
       }
     }
     csv.Close();
+  }  // The farthest ground point's distance, for the column's name.
+  double far_ahead = 0.0;
+  for (const KindResults& k : all) {
+    for (const MethodErrors& m : k.methods) far_ahead = std::max(far_ahead, m.far_ahead);
   }
-
+  const std::string far_name = "ground@" + Significant(far_ahead, 3) + "m";
   std::ostringstream md;
   md << "## Paper experiment: image kinds (a)-(e)\n\n"
-     << "`paper_experiment --trials " << FLAGS_trials << " --sigmas " << FLAGS_sigmas << " --seed "
-     << FLAGS_seed << "` (" << Fixed(seconds, 0)
-     << " s). The paper's camera and pose (paper_track: 640x480, f = 480 px; yaw 1, pitch -10, "
-        "roll 0.5 deg, height 0.6 m, lateral 0.3 m; lines at Y = -1.22, 0, 1.22 m, 20 points "
-        "per line from 2 to 20 m), "
+     << "`paper_experiment --trials " << FLAGS_trials << " --sigmas " << FLAGS_sigmas << " --kinds "
+     << FLAGS_kinds << " --seed " << FLAGS_seed
+     << (FLAGS_scenario.empty() ? "" : " --scenario " + FLAGS_scenario) << "` ("
+     << Fixed(seconds, 0) << " s). "
+     << (FLAGS_scenario.empty()
+             ? "The paper's camera and pose (paper_track: 640x480, f = 480 px; yaw 1, pitch -10, "
+               "roll 0.5 deg, height 0.6 m, lateral 0.3 m; lines at Y = -1.22, 0, 1.22 m, 20 "
+               "points per line from 2 to 20 m), "
+             : "The scenario's camera standing still on flat ground with its mount pose, ")
      << FLAGS_trials
      << " trials of independent Gaussian pixel noise per kind and noise level. opencv_static: "
         "an independent 20-view checkerboard session per trial with the same corner noise (the "
         "same sessions for every kind). RMS errors against the truth: angles in degrees, "
         "lengths in millimetres; ground: RMS back-projection error of 20 ground points from 2 "
-        "to 20 m ahead, ground@20m: at the farthest. In kinds (c) and (d) the lateral position "
-        "is given, not estimated.\n\n";
+        "to 20 m ahead, "
+     << far_name
+     << ": at the farthest, both over the trials whose estimate brings every one of them back "
+        "to the ground (the others are listed under the table). In kinds (c) and (d) the "
+        "lateral position is given, not estimated.\n\n";
   const char* kind_text[] = {"",
                              "(a) three lines and the vanishing point",
                              "(b) three lines, no vanishing point",
@@ -234,7 +257,8 @@ void Write(const std::vector<KindResults>& all, double seconds) {
     const Situation kind = all[i].kind;
     md << "### " << kind_text[static_cast<int>(kind)] << "\n\n";
     MarkdownTable table({"σ (px)", "method", "solved", "yaw", "pitch", "roll", "height (mm)",
-                         "lateral (mm)", "ground (mm)", "ground@20m (mm)"});
+                         "lateral (mm)", "ground (mm)", far_name + " (mm)"});
+    std::vector<std::string> misses;
     for (; i < all.size() && all[i].kind == kind; ++i) {
       for (const MethodErrors& m : all[i].methods) {
         std::vector<std::string> row = {
@@ -245,9 +269,20 @@ void Write(const std::vector<KindResults>& all, double seconds) {
         row.push_back(Fixed(1000.0 * Rms(m.ground_rms), 1));
         row.push_back(Fixed(1000.0 * Rms(m.ground_far), 1));
         table.AddRow(row);
+        if (m.ground_misses > 0) {
+          misses.push_back(m.method + " at σ = " + Significant(all[i].sigma, 3) +
+                           " px: " + std::to_string(m.ground_misses) + " of " +
+                           std::to_string(m.trials - m.failed));
+        }
       }
     }
     md << table.str() << '\n';
+    if (!misses.empty()) {
+      md << "Trials whose estimate puts some ground point beyond its horizon (left out of the "
+            "ground columns): ";
+      for (std::size_t k = 0; k < misses.size(); ++k) md << (k ? "; " : "") << misses[k];
+      md << ".\n\n";
+    }
   }
 
   // The issue's target: (b) at 0.5 px, refined no worse than closed form for any parameter and
@@ -305,13 +340,12 @@ int Run() {
 
   std::vector<MethodErrors> statics;
   for (std::size_t j = 0; j < sigmas.size(); ++j) {
-    statics.push_back(StaticCalibrations(scenario, sigmas[j], static_cast<int>(j)));
+    statics.push_back(StaticCalibrations(scenario, sigmas[j]));
   }
   std::vector<KindResults> all;
   for (Situation kind : kinds) {
     for (std::size_t j = 0; j < sigmas.size(); ++j) {
-      all.push_back(RunKind(scenario, kind, static_cast<int>(kind), sigmas[j], static_cast<int>(j),
-                            statics[j]));
+      all.push_back(RunKind(scenario, kind, static_cast<int>(kind), sigmas[j], statics[j]));
       LOG(INFO) << "kind " << SituationName(kind) << ", sigma " << sigmas[j] << " px: done";
     }
   }

@@ -10,7 +10,7 @@ python3-matplotlib); nothing else beyond the standard library.
 
 paper_experiment_ground.csv   kind,sigma_px,method,x_m,trials,rms_m,eq17_m
     -> paper_experiment_fig6.png: the paper's Fig. 6 (rows of kind "b"): one panel per
-       sigma_px, the RMS ground-point error (solid) and eq. 17's prediction (dashed) of every
+       sigma_px, the RMS ground-point error (solid) and the paper's eq. 17 figure (dashed) of every
        method against the distance X ahead of the camera, log y.
 undulating_road_series.csv    road_class,frame,time_s,method,yaw_deg,pitch_deg,roll_deg,
                               height_m,lateral_m
@@ -325,7 +325,8 @@ def plot_efficiency(directory):
         return skipped(name, "no rows in %s" % csv_name)
     methods = unique(r["method"] for r in rows)
     parameters = unique(r["parameter"] for r in rows)
-    styles = {m: ("-" if i == 0 else "--" if i == 1 else ":") for i, m in enumerate(methods)}
+    cycle = ["-", "--", ":", "-."]
+    styles = {m: cycle[i % len(cycle)] for i, m in enumerate(methods)}
     markers = {m: MARKERS[i % len(MARKERS)] for i, m in enumerate(methods)}
 
     clean = [r for r in rows if r["outlier_fraction"] == 0]

@@ -31,7 +31,8 @@ namespace {
 class CollectingReporter : public benchmark::ConsoleReporter {
  public:
   struct Times {
-    std::vector<double> real_ms, cpu_ms;
+    std::vector<double> real_ms, cpu_ms;                // per repetition
+    std::vector<double> median_real_ms, median_cpu_ms;  // Google Benchmark's median aggregate
     long long iterations = 0;
     std::string error;
   };
@@ -40,8 +41,10 @@ class CollectingReporter : public benchmark::ConsoleReporter {
 
   void ReportRuns(const std::vector<Run>& reports) override {
     for (const Run& r : reports) {
-      if (r.run_type != Run::RT_Iteration) continue;
-      const std::string name = r.benchmark_name();
+      const bool median = r.run_type == Run::RT_Aggregate && r.aggregate_name == "median";
+      if (r.run_type != Run::RT_Iteration && !median) continue;
+      // Aggregates are named "<run>_median"; file them under the run's name.
+      const std::string name = r.run_name.str();
       if (!runs.count(name)) order.push_back(name);
       Times& t = runs[name];
       if (r.error_occurred) {
@@ -49,9 +52,9 @@ class CollectingReporter : public benchmark::ConsoleReporter {
         continue;
       }
       const double to_ms = 1e3 / benchmark::GetTimeUnitMultiplier(r.time_unit);
-      t.real_ms.push_back(r.GetAdjustedRealTime() * to_ms);
-      t.cpu_ms.push_back(r.GetAdjustedCPUTime() * to_ms);
-      t.iterations = r.iterations;
+      (median ? t.median_real_ms : t.real_ms).push_back(r.GetAdjustedRealTime() * to_ms);
+      (median ? t.median_cpu_ms : t.cpu_ms).push_back(r.GetAdjustedCPUTime() * to_ms);
+      if (!median) t.iterations = r.iterations;
     }
     ConsoleReporter::ReportRuns(reports);
   }
@@ -70,11 +73,25 @@ std::string Fixed(double value, int digits) {
   return s.str();
 }
 
-// The median real time (ms) of the benchmark whose name starts with `prefix`, NaN if none ran.
-double Time(const CollectingReporter& r, const std::string& prefix) {
+// The median over the repetitions (or Google Benchmark's median aggregate, when only the
+// aggregates were reported).
+double RealMs(const CollectingReporter::Times& t) {
+  return t.real_ms.empty() ? Median(t.median_real_ms) : Median(t.real_ms);
+}
+double CpuMs(const CollectingReporter::Times& t) {
+  return t.cpu_ms.empty() ? Median(t.median_cpu_ms) : Median(t.cpu_ms);
+}
+
+// The real time (ms) of the benchmark whose name starts with `prefix`; NaN if none ran, and then
+// `why` says whether it failed.
+double Time(const CollectingReporter& r, const std::string& prefix, std::string* why) {
   for (const std::string& name : r.order) {
-    if (name.rfind(prefix, 0) == 0) return Median(r.runs.at(name).real_ms);
+    if (name.rfind(prefix, 0) != 0) continue;
+    const auto& t = r.runs.at(name);
+    if (!t.error.empty()) *why = "failed: " + t.error;
+    return RealMs(t);
   }
+  *why = "not run";
   return std::nan("");
 }
 
@@ -109,7 +126,10 @@ int main(int argc, char** argv) {
   std::string filter =
       "--benchmark_filter=^(BM_|Refine/(mount|per_frame)/covariance:1/frames:(100|1000)/"
       "threads:1|SolvePnPLoop/frames:(100|1000)/|ClosedFormSeeding/frames:1000/)";
-  if (quick) args.push_back(filter.data());
+  const bool own_filter = std::any_of(args.begin(), args.end(), [](const char* a) {
+    return std::strncmp(a, "--benchmark_filter", 18) == 0;
+  });
+  if (quick && !own_filter) args.push_back(filter.data());
   int n = static_cast<int>(args.size());
   benchmark::Initialize(&n, args.data());
   if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 2;
@@ -123,20 +143,22 @@ int main(int argc, char** argv) {
       << std::setprecision(6);
   for (const std::string& name : reporter.order) {
     const auto& t = reporter.runs.at(name);
-    csv << name << ',' << t.real_ms.size() << ',' << t.iterations << ',' << Median(t.real_ms) << ','
-        << Median(t.cpu_ms) << ',' << t.error << '\n';
+    csv << name << ',' << std::max(t.real_ms.size(), t.median_real_ms.size()) << ',' << t.iterations
+        << ',' << RealMs(t) << ',' << CpuMs(t) << ',' << t.error << '\n';
   }
-
   struct Ratio {
     std::string what, numerator, denominator, target;
     double value;
     bool met;
+    std::string why;  // when there is no value
   };
   std::vector<Ratio> ratios;
   const auto faster = [&](const std::string& what, const std::string& ours,
                           const std::string& theirs, double at_least) {
-    const double v = Time(reporter, theirs) / Time(reporter, ours);
-    ratios.push_back({what, theirs, ours, "≥ " + Fixed(at_least, 0) + "×", v, v >= at_least});
+    std::string why_a, why_b;
+    const double v = Time(reporter, theirs, &why_a) / Time(reporter, ours, &why_b);
+    ratios.push_back({what, theirs, ours, "≥ " + Fixed(at_least, 0) + "×", v, v >= at_least,
+                      why_a.empty() ? why_b : why_a});
   };
   faster("closed form vs IPPE, no distortion", "BM_ClosedForm_NoDistortion",
          "BM_SolvePnP_IPPE_NoDistortion", 5.0);
@@ -148,8 +170,10 @@ int main(int argc, char** argv) {
          "BM_SolvePnP_Iterative_Distortion", 5.0);
   const auto slower = [&](const std::string& what, const std::string& ours,
                           const std::string& theirs, double at_most) {
-    const double v = Time(reporter, ours) / Time(reporter, theirs);
-    ratios.push_back({what, ours, theirs, "≤ " + Fixed(at_most, 0) + "×", v, v <= at_most});
+    std::string why_a, why_b;
+    const double v = Time(reporter, ours, &why_a) / Time(reporter, theirs, &why_b);
+    ratios.push_back({what, ours, theirs, "≤ " + Fixed(at_most, 0) + "×", v, v <= at_most,
+                      why_a.empty() ? why_b : why_a});
   };
   slower("refine, mount model, 1000 frames (with covariance) vs a solvePnP loop",
          "Refine/mount/covariance:1/frames:1000/threads:1", "SolvePnPLoop/frames:1000/", 5.0);
@@ -164,7 +188,7 @@ int main(int argc, char** argv) {
         "benchmark).\n\n"
      << "| ratio | value | target | met |\n|---|---|---|---|\n";
   for (const Ratio& r : ratios) {
-    md << "| " << r.what << " | " << (std::isnan(r.value) ? "not run" : Fixed(r.value, 2) + "×")
+    md << "| " << r.what << " | " << (std::isnan(r.value) ? r.why : Fixed(r.value, 2) + "×")
        << " | " << r.target << " | " << (std::isnan(r.value) ? "-" : (r.met ? "yes" : "**no**"))
        << " |\n";
   }
@@ -172,16 +196,21 @@ int main(int argc, char** argv) {
   const std::string big = quick ? "1000" : "10000", small = quick ? "100" : "1000";
   for (const char* model : {"mount", "per_frame"}) {
     const std::string base = std::string("Refine/") + model + "/covariance:1/frames:";
-    const double a = Time(reporter, base + small + "/threads:1");
-    const double b = Time(reporter, base + big + "/threads:1");
+    std::string why;
+    const double a = Time(reporter, base + small + "/threads:1", &why);
+    const double b = Time(reporter, base + big + "/threads:1", &why);
+    if (std::isnan(a) || std::isnan(b)) continue;
     md << "\nRefine, " << model << " model with covariance: " << Fixed(a, 1) << " ms for " << small
        << " frames, " << Fixed(b, 1) << " ms for " << big << "; time ∝ frames^"
        << Fixed(std::log10(b / a), 2) << " (target: linear, exponent ≈ 1).";
   }
   md << '\n';
-  std::ofstream(out + "/speed.md") << md.str();
-  if (!csv) {
-    std::cerr << "speed: cannot write " << out << "/speed.csv\n";
+  std::ofstream md_file(out + "/speed.md");
+  md_file << md.str();
+  csv.close();
+  md_file.close();
+  if (!csv || !md_file) {
+    std::cerr << "speed: cannot write " << out << "/speed.{csv,md}\n";
     return 1;
   }
   std::cout << "speed: wrote " << out << "/speed.{csv,md}\n";

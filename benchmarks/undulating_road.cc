@@ -83,6 +83,10 @@ MethodRun HeightFromRowRun(const Dataset& dataset, const GroundPose& calibrated)
   const auto row_pixel = ProjectGroundPoint(K, cal, Eigen::Vector2d(ahead.x(), ahead.y()));
   if (!row_pixel) throw InputError("--row_distance: the calibrated camera does not see that far");
   const double row = row_pixel->y();
+  if (!(row >= 0.0 && row < dataset.camera.height)) {
+    throw InputError("--row_distance: the ground " + Significant(FLAGS_row_distance, 3) +
+                     " m ahead is at row " + Fixed(row, 0) + ", outside the image");
+  }
   int failed = 0;
   for (const Frame& frame : dataset.frames) {
     std::optional<GroundPose> pose;
@@ -122,10 +126,21 @@ MethodRun HeightFromRowRun(const Dataset& dataset, const GroundPose& calibrated)
 struct ClassResult {
   char road_class;
   int points_per_line;
+  std::uint64_t seed;
   Simulation sim;
   std::vector<MethodRun> runs;
   double seconds = 0.0;
 };
+
+// --temporal_sigma, checked: five numbers >= 0.
+std::vector<double> TemporalSigma() {
+  const std::vector<double> v = ParseNumberList(FLAGS_temporal_sigma, "--temporal_sigma");
+  if (v.size() != 5) throw InputError("--temporal_sigma: give five numbers");
+  for (double x : v) {
+    if (!(x >= 0.0)) throw InputError("--temporal_sigma: must be >= 0");
+  }
+  return v;
+}
 
 ClassResult RunClass(const Scenario& base, char road_class, int points_per_line) {
   Scenario s = base;
@@ -135,7 +150,7 @@ ClassResult RunClass(const Scenario& base, char road_class, int points_per_line)
   if (FLAGS_seed != 0) s.seed = FLAGS_seed;
   if (FLAGS_frames > 0) s.drive.frames = FLAGS_frames;
   const auto start = std::chrono::steady_clock::now();
-  ClassResult out{road_class, points_per_line, SimulateWithMotion(s), {}};
+  ClassResult out{road_class, points_per_line, s.seed, SimulateWithMotion(s), {}};
   const Dataset& d = out.sim.dataset;
 
   if (d.checkerboard) out.runs.push_back(FromResult("opencv_static", SolveOpenCvStatic(d)));
@@ -148,8 +163,7 @@ ClassResult RunClass(const Scenario& base, char road_class, int points_per_line)
   mount.model = RefineModel::kMount;
   mount.loss = LossType::kCauchy;
   mount.covariance = false;
-  const std::vector<double> temporal = ParseNumberList(FLAGS_temporal_sigma, "--temporal_sigma");
-  if (temporal.size() != 5) throw InputError("--temporal_sigma: give five numbers");
+  const std::vector<double> temporal = TemporalSigma();
   // ISO 8608 classes double the road's amplitude from one to the next; so does the body motion
   // that the priors describe.
   const double scale = std::pow(2.0, road_class - 'C');
@@ -251,13 +265,19 @@ void Write(const std::vector<ClassResult>& classes) {
   std::ostringstream md;
   md << "## Undulating road\n\n"
      << "`undulating_road --classes " << FLAGS_classes << " --points_per_line "
-     << FLAGS_points_per_line << " --row_distance " << FLAGS_row_distance
-     << "`: the `undulating_road` scenario (a car at 10 m/s, a 1280x720 "
-        "camera with distortion 1.3 m up, lane lines 3.5 m apart, points from 5 to 30 m ahead, "
-        "0.5 px noise, 2 % outliers of 20-50 px, 1 cm offset errors), driven over "
-        "ISO 8608 roads of each class with the same seed. RMS errors against the per-frame "
-        "truth: angles in degrees, lengths in millimetres; ground@d: back-projection error of "
-        "the ground point d m ahead of the camera on the vehicle's centre line.\n\n";
+     << FLAGS_points_per_line << " --frames " << classes.front().sim.dataset.frames.size()
+     << " --seed " << classes.front().seed << " --row_distance " << FLAGS_row_distance
+     << " --temporal_sigma " << FLAGS_temporal_sigma
+     << (FLAGS_scenario.empty() ? "" : " --scenario " + FLAGS_scenario) << "`: "
+     << (FLAGS_scenario.empty()
+             ? "the `undulating_road` scenario (a car at 10 m/s, a 1280x720 camera with "
+               "distortion 1.3 m up, lane lines 3.5 m apart, points from 5 to 30 m ahead, 0.5 px "
+               "noise, 2 % outliers of 20-50 px, 1 cm offset errors)"
+             : "the scenario")
+     << ", driven over ISO 8608 roads of each class with the same seed. RMS errors against the "
+        "per-frame truth: angles in degrees, lengths in millimetres; ground@d: back-projection "
+        "error of the ground point d m ahead of the camera on the line Y = 0 of the road, the "
+        "middle of the vehicle's lane.\n\n";
   for (std::size_t c = 0; c < classes.size(); ++c) {
     const Dataset& d = classes[c].sim.dataset;
     std::vector<double> h, pitch, roll;
@@ -315,7 +335,7 @@ void Write(const std::vector<ClassResult>& classes) {
     md << "height_from_row holds the angles at their calibrated values, so every change of the "
           "body's pitch moves the row's rays: its height error is about the row's distance times "
           "the pitch change (here "
-       << Fixed(FLAGS_row_distance, 0) << " m × " << Fixed(spread(pitch), 3)
+       << Significant(FLAGS_row_distance, 3) << " m × " << Fixed(spread(pitch), 3)
        << "° = " << Fixed(1000.0 * FLAGS_row_distance * spread(pitch) * kDegToRad, 1)
        << " mm RMS). The paper's compensation assumes a body that heaves without pitching.";
     for (const MethodStats& s : stats[c]) {
@@ -325,8 +345,11 @@ void Write(const std::vector<ClassResult>& classes) {
          << (s.pose[3].rms > st->pose[3].rms ? ": worse than no compensation" : "") << '.';
     }
     md << " The per-frame methods re-estimate the angles in every frame.\n\n";
-    md << "Figure: `undulating_road_" << rc
-       << ".png`, height, pitch and roll against time, every method and the truth.\n\n";
+    if (classes[c].points_per_line == classes.back().points_per_line) {
+      md << "Figure: `undulating_road_" << rc << ".png`, height, pitch and roll against time, "
+         << "every method and the truth (" << classes[c].points_per_line
+         << " points per line).\n\n";
+    }
   }
   WriteText(out + "/undulating_road.md", md.str());
 }
@@ -345,18 +368,24 @@ int Run() {
     }
     densities.push_back(static_cast<int>(n));
   }
+  std::vector<char> road_classes;
+  for (const std::string& c : ParseNameList(FLAGS_classes)) {
+    if (c.size() != 1 || c[0] < 'A' || c[0] > 'H') {
+      throw InputError("--classes: '" + c + "' is not an ISO 8608 class A..H");
+    }
+    road_classes.push_back(c[0]);
+  }
+  if (road_classes.empty()) throw InputError("--classes: name at least one class");
+  if (FLAGS_frames < 0) throw InputError("--frames: must be >= 0 (0: the scenario's)");
+  TemporalSigma();
   std::vector<ClassResult> classes;
   for (int n : densities) {
-    for (const std::string& c : ParseNameList(FLAGS_classes)) {
-      if (c.size() != 1 || c[0] < 'A' || c[0] > 'H') {
-        throw InputError("--classes: '" + c + "' is not an ISO 8608 class A..H");
-      }
-      classes.push_back(RunClass(scenario, c[0], n));
+    for (char c : road_classes) {
+      classes.push_back(RunClass(scenario, c, n));
       LOG(INFO) << "class " << c << ", " << n << " points per line: " << classes.back().seconds
                 << " s";
     }
   }
-  if (classes.empty()) throw InputError("--classes: name at least one class");
   Write(classes);
   std::cout << "undulating_road: wrote " << FLAGS_out << "/undulating_road.{csv,md} and "
             << "undulating_road_series.csv\n";
@@ -368,8 +397,8 @@ int Run() {
 
 int main(int argc, char** argv) {
   gflags::SetUsageMessage(
-      "undulating_road --out DIR [--classes C,D] [--frames N] [--seed S] [--row_distance M] "
-      "[--scenario FILE]");
+      "undulating_road --out DIR [--classes C,D] [--points_per_line 10,20] [--frames N] [--seed S] "
+      "[--row_distance M] [--temporal_sigma Y,P,R,H,L] [--scenario FILE]");
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   google::InitGoogleLogging(argv[0]);
   FLAGS_logtostderr = true;

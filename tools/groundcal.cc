@@ -226,6 +226,16 @@ std::string Fixed(double v, int digits) {
   return s.str();
 }
 
+// A ground error that is NaN (the estimate does not bring every point back to the ground) as
+// an empty CSV field or a dash.
+std::string OrEmpty(double v) {
+  if (!std::isfinite(v)) return "";
+  std::ostringstream s;
+  s << std::setprecision(10) << v;
+  return s.str();
+}
+std::string OrDash(double v, int digits) { return std::isfinite(v) ? Fixed(v, digits) : "-"; }
+
 // One frame's estimate against its truth.
 struct EvalRow {
   std::string id, method, status;
@@ -272,15 +282,16 @@ std::vector<EvalRow> EvaluateRows(const Dataset& dataset, const Result& result,
       row.truth = truth;
       row.e = PoseDifference(*pose, truth);
       const auto points = GroundPointErrors(dataset.camera.K(), truth, *pose, dataset.camera_x, gp);
+      // Only when the estimate brings every point back to the ground (a pitch error can put a
+      // far one beyond its horizon); NaN otherwise, left out of the statistics.
       double sum = 0.0;
-      int n = 0;
+      bool all = !points.empty();
       for (const auto& p : points) {
-        if (!p.ok) continue;
+        all = all && p.ok;
         sum += p.error * p.error;
-        ++n;
-        row.ground_far = p.error;
       }
-      row.ground_rms = n > 0 ? std::sqrt(sum / n) : 0.0;
+      row.ground_rms = all ? std::sqrt(sum / points.size()) : std::nan("");
+      row.ground_far = all ? points.back().error : std::nan("");
       rows.push_back(row);
     }
   }
@@ -323,7 +334,9 @@ std::vector<SummaryLine> Summarize(const std::vector<EvalRow>& rows) {
     for (const Parameter& p : parameters) {
       std::vector<double> v;
       for (const EvalRow& r : rows) {
-        if (r.status == "ok" && r.method == method) v.push_back(p.get(r));
+        if (r.status == "ok" && r.method == method && std::isfinite(p.get(r))) {
+          v.push_back(p.get(r));
+        }
       }
       lines.push_back({method, p.name, p.digits, ComputeStats(v)});
     }
@@ -374,7 +387,7 @@ int RunEvaluate() {
       out << r.id << ',' << r.method << ',' << r.status;
       if (r.status == "ok") {
         out << ',' << r.e.yaw << ',' << r.e.pitch << ',' << r.e.roll << ',' << r.e.height << ','
-            << r.e.lateral << ',' << r.ground_rms << ',' << r.ground_far << '\n';
+            << r.e.lateral << ',' << OrEmpty(r.ground_rms) << ',' << OrEmpty(r.ground_far) << '\n';
       } else {
         out << ",,,,,,,\n";
       }
@@ -422,8 +435,8 @@ int RunEvaluate() {
       }
       out << std::setw(10) << Fixed(r.e.yaw, 4) << std::setw(10) << Fixed(r.e.pitch, 4)
           << std::setw(10) << Fixed(r.e.roll, 4) << std::setw(11) << Fixed(r.e.height, 5)
-          << std::setw(11) << Fixed(r.e.lateral, 5) << std::setw(11) << Fixed(r.ground_rms, 4)
-          << std::setw(11) << Fixed(r.ground_far, 4) << '\n';
+          << std::setw(11) << Fixed(r.e.lateral, 5) << std::setw(11) << OrDash(r.ground_rms, 4)
+          << std::setw(11) << OrDash(r.ground_far, 4) << '\n';
     }
   }
   out << "\nSummary over " << result.summary.ok << " solved frames of " << result.summary.frames
