@@ -938,6 +938,8 @@ void Refinement::ComputeCovariance() {
       J(4, 4) = 1.0;  // lateral = centre y
       const Eigen::Matrix<double, 5, 5> c = scale * J * frame_joint[i] * J.transpose();
       frame_sigma_[i] = SigmaOf(c);
+      // X = centre x, where the frame observes it (held otherwise, with no variance).
+      if (f.x_observed) frame_sigma_[i]->x = std::sqrt(std::max(0.0, scale * frame_joint[i](3, 3)));
     }
     return;
   }

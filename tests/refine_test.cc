@@ -453,6 +453,29 @@ TEST(RefineGroundPoints, IsTheMaximumLikelihoodPoseThatPnpIterativeFinds) {
   EXPECT_LE(sq_refined, sq_ippe);
 }
 
+TEST(RefineGroundPoints, ReportsTheSigmaOfX) {
+  // The points observe X, and the refinement says how well: its mean reported sigma against
+  // the spread of its X errors over 1000 frames, within 10 % (an RMSE over 1000 frames has a
+  // relative spread of ~2 %).
+  const int n = 1000;
+  const Simulation sim = SixPointDrive(n, 0.5, GroundFrame::kVehicle);
+  RefineOptions options;
+  options.pixel_sigma = 0.5;
+  const Result refined = Refine(sim.dataset, options);
+  ASSERT_EQ(refined.summary.ok, n);
+  double sum_sigma = 0.0, sq_x = 0.0;
+  for (int i = 0; i < n; ++i) {
+    ASSERT_TRUE(refined.frames[i].sigma && refined.frames[i].sigma->x) << "frame " << i;
+    sum_sigma += *refined.frames[i].sigma->x;
+    sq_x += std::pow(
+        *refined.frames[i].pose.x - sim.dataset.frames[i].truth->x.value_or(sim.dataset.camera_x),
+        2);
+  }
+  const double ratio = (sum_sigma / n) / std::sqrt(sq_x / n);
+  std::cout << "X: mean reported sigma / RMSE " << ratio << '\n';
+  EXPECT_NEAR(ratio, 1.0, 0.1);
+}
+
 TEST(RefineGroundPoints, MountModelKeepsThemAsLines) {
   // The mount model has no per-frame X: the points are refined as the three lines they lie on.
   const Simulation sim = SixPointDrive(20, 0.0, GroundFrame::kVehicle);

@@ -122,10 +122,11 @@ struct RefineOptions {
 
 // Solves every frame in closed form, then refines all of them together. The result has
 // method "refined", the refined `pose` and the closed-form `pose_closed_form` of every frame,
-// `sigma`, `rms_px`, `inliers` (points within 3 pixel sigma), and with the mount model the
-// `mount` with its sigma. Frames the closed form cannot seed are seeded from their neighbours
-// (temporal prior) or from the mount (mount model), or else reported with their error.
-// Throws InputError for bad options, DegenerateError when no frame can be seeded at all.
+// `sigma` (with X's where the frame observes X), `rms_px`, `inliers` (points within 3 pixel sigma),
+// and with the mount model the `mount` with its sigma. Frames the closed form cannot seed are
+// seeded from their neighbours (temporal prior) or from the mount (mount model), or else reported
+// with their error. Throws InputError for bad options, DegenerateError when no frame can be seeded
+// at all.
 Result Refine(const Dataset& dataset, const RefineOptions& options = {},
               const std::string& dataset_name = "");
 
