@@ -2,15 +2,18 @@ find_package(benchmark REQUIRED)
 
 # Speed: the Google Benchmark targets, each its own executable ...
 set(GROUNDCAL_SPEED_SOURCES closed_form_benchmark.cc refine_benchmark.cc)
+# tests/fixtures: the worked example that the tests use too.
 foreach(source ${GROUNDCAL_SPEED_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${name} PRIVATE groundcal benchmark::benchmark opencv_core opencv_calib3d)
   target_compile_options(${name} PRIVATE ${GROUNDCAL_WARNINGS})
 endforeach()
 # ... and all of them in one run, with the ratios to OpenCV (speed.cc).
 add_executable(speed speed.cc ${GROUNDCAL_SPEED_SOURCES})
 target_compile_definitions(speed PRIVATE GROUNDCAL_SPEED_REPORT)
+target_include_directories(speed PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(speed PRIVATE groundcal benchmark::benchmark opencv_core opencv_calib3d)
 target_compile_options(speed PRIVATE ${GROUNDCAL_WARNINGS})
 

@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "fixtures/worked_example.h"
 #include "groundcal/camera.h"
 #include "groundcal/closed_form.h"
 #include "groundcal/pose.h"
@@ -33,7 +34,7 @@ namespace {
 
 constexpr double kSigma = 0.5;  // px
 constexpr uint64_t kSeed = 42;
-const std::vector<double> kOffsets = {-1.22, 0.0, 1.22};  // Y of the lines, m
+const std::vector<double> kOffsets = fixtures::WorkedExampleOffsets();  // Y of the lines, m
 const char* const kDistortionFile = "/usr/share/doc/opencv-doc/examples/data/left_intrinsics.yml";
 
 // One frame: the raw pixels of each line and the ground points they show.
@@ -47,23 +48,10 @@ struct BenchFrame {
   cv::Mat distortion;  // empty without distortion
 };
 
-GroundPose WorkedExamplePose() {
-  GroundPose p;
-  p.yaw = 1.0;
-  p.pitch = -10.0;
-  p.roll = 0.5;
-  p.height = 0.6;
-  p.lateral = 0.3;
-  return p;
-}
+using fixtures::WorkedExamplePose;
 
 CameraIntrinsics WorkedExampleCamera(bool with_distortion) {
-  CameraIntrinsics c;
-  c.width = 640;
-  c.height = 480;
-  c.fx = c.fy = 480.0;
-  c.cx = 320.0;
-  c.cy = 240.0;
+  CameraIntrinsics c = fixtures::WorkedExampleCamera();
   if (with_distortion) c.distortion = ReadOpenCvIntrinsics(kDistortionFile).distortion;
   return c;
 }

@@ -32,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "fixtures/worked_example.h"
 #include "groundcal/camera.h"
 #include "groundcal/closed_form.h"
 #include "groundcal/dataset.h"
@@ -45,29 +46,12 @@ namespace {
 
 constexpr double kSigma = 0.5;  // px
 constexpr uint64_t kSeed = 42;
-const std::vector<double> kOffsets = {-1.22, 0.0, 1.22};  // Y of the lines, m
+const std::vector<double> kOffsets = fixtures::WorkedExampleOffsets();  // Y of the lines, m
 constexpr int kPointsPerLine = 20;
 const std::vector<int> kFrameCounts = {10, 100, 1000, 10000};
 
-GroundPose WorkedExamplePose() {
-  GroundPose p;
-  p.yaw = 1.0;
-  p.pitch = -10.0;
-  p.roll = 0.5;
-  p.height = 0.6;
-  p.lateral = 0.3;
-  return p;
-}
-
-CameraIntrinsics WorkedExampleCamera() {
-  CameraIntrinsics c;
-  c.width = 640;
-  c.height = 480;
-  c.fx = c.fy = 480.0;
-  c.cx = 320.0;
-  c.cy = 240.0;
-  return c;
-}
+using fixtures::WorkedExampleCamera;
+using fixtures::WorkedExamplePose;
 
 [[noreturn]] void Fail(const std::string& what) {
   std::fprintf(stderr, "refine_benchmark: %s\n", what.c_str());

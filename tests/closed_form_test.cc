@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "fixtures/worked_example.h"
 #include "groundcal/camera.h"
 #include "groundcal/error.h"
 #include "groundcal/height_from_row.h"
@@ -23,15 +24,7 @@ constexpr int kPoses = 500;
 constexpr double kAngleTol = 1e-7;   // deg
 constexpr double kLengthTol = 1e-9;  // m
 
-CameraIntrinsics PaperCamera() {
-  CameraIntrinsics c;
-  c.width = 640;
-  c.height = 480;
-  c.fx = c.fy = 480;
-  c.cx = 320;
-  c.cy = 240;
-  return c;
-}
+CameraIntrinsics PaperCamera() { return fixtures::WorkedExampleCamera(); }
 
 const std::vector<double> kOffsets = {-1.22, 0.0, 1.22};
 const std::vector<double> kDistances = [] {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "fixtures/worked_example.h"
 #include "groundcal/baselines.h"
 #include "groundcal/closed_form.h"
 #include "groundcal/error.h"
@@ -31,11 +32,7 @@ std::vector<double> WorkedExampleDistances() {
 
 Dataset PaperDataset() {
   Dataset d;
-  d.camera.width = 640;
-  d.camera.height = 480;
-  d.camera.fx = d.camera.fy = 480;
-  d.camera.cx = 320;
-  d.camera.cy = 240;
+  d.camera = fixtures::WorkedExampleCamera();
   LineSet lanes;
   lanes.name = "lanes";
   lanes.offsets = kOffsets;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "fixtures/worked_example.h"
 #include "groundcal/projection.h"
 
 namespace groundcal::testing {
@@ -11,21 +12,9 @@ std::string SourcePath(const std::string& relative) {
   return std::string(GROUNDCAL_SOURCE_DIR) + "/" + relative;
 }
 
-Eigen::Matrix3d WorkedExampleK() {
-  Eigen::Matrix3d k;
-  k << 480, 0, 320, 0, 480, 240, 0, 0, 1;
-  return k;
-}
+Eigen::Matrix3d WorkedExampleK() { return fixtures::WorkedExampleCamera().K(); }
 
-GroundPose WorkedExamplePose() {
-  GroundPose p;
-  p.yaw = 1.0;
-  p.pitch = -10.0;
-  p.roll = 0.5;
-  p.height = 0.6;
-  p.lateral = 0.3;
-  return p;
-}
+GroundPose WorkedExamplePose() { return fixtures::WorkedExamplePose(); }
 
 GroundPose RandomPose(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
