@@ -21,7 +21,7 @@ target_compile_options(speed PRIVATE ${GROUNDCAL_WARNINGS})
 add_library(groundcal_bench_support STATIC bench_support.cc)
 target_compile_definitions(groundcal_bench_support PRIVATE
                            GROUNDCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(groundcal_bench_support PUBLIC groundcal)
+target_link_libraries(groundcal_bench_support PUBLIC groundcal gflags glog::glog)
 target_compile_options(groundcal_bench_support PRIVATE ${GROUNDCAL_WARNINGS})
 foreach(name paper_experiment undulating_road efficiency)
   add_executable(${name} ${name}.cc)

@@ -1,8 +1,12 @@
 #include "bench_support.h"
 
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
+#include <iostream>
 #include <map>
 #include <sstream>
 #include <system_error>
@@ -14,6 +18,22 @@ namespace groundcal::bench {
 
 std::string SourcePath(const std::string& relative) {
   return std::string(GROUNDCAL_SOURCE_DIR) + "/" + relative;
+}
+
+int BenchMain(int argc, char** argv, const char* name, const char* usage, int (*run)()) {
+  gflags::SetUsageMessage(usage);
+  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  google::InitGoogleLogging(argv[0]);
+  FLAGS_logtostderr = true;
+  try {
+    return run();
+  } catch (const InputError& e) {
+    std::cerr << name << ": " << e.what() << '\n';
+    return 2;
+  } catch (const Error& e) {
+    std::cerr << name << ": " << e.what() << '\n';
+    return 1;
+  }
 }
 
 void MakeOutputFolder(const std::string& folder, const std::string& flag) {

@@ -18,6 +18,11 @@ namespace groundcal::bench {
 // The path of a file in the source tree (scenarios).
 std::string SourcePath(const std::string& relative);
 
+// The main() of an accuracy benchmark: parses the flags (gflags, with `usage`), starts glog on
+// stderr, and runs `run`; an InputError (a bad flag or file) exits 2, any other Error 1, each
+// with the message prefixed by `name`.
+int BenchMain(int argc, char** argv, const char* name, const char* usage, int (*run)());
+
 // Creates the folder (and its parents); throws InputError naming `flag` when it cannot.
 void MakeOutputFolder(const std::string& folder, const std::string& flag = "--out");
 

@@ -232,19 +232,9 @@ int Run() {
 }  // namespace groundcal::bench
 
 int main(int argc, char** argv) {
-  gflags::SetUsageMessage(
+  return groundcal::bench::BenchMain(
+      argc, argv, "efficiency",
       "efficiency --out DIR [--trials N] [--sigmas 0.1,0.25,0.5,1,2] [--outliers "
-      "0.02,0.05,0.1,0.2] [--outlier_sigma S] [--seed S] [--scenario FILE]");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
-  google::InitGoogleLogging(argv[0]);
-  FLAGS_logtostderr = true;
-  try {
-    return groundcal::bench::Run();
-  } catch (const groundcal::InputError& e) {
-    std::cerr << "efficiency: " << e.what() << '\n';
-    return 2;
-  } catch (const groundcal::Error& e) {
-    std::cerr << "efficiency: " << e.what() << '\n';
-    return 1;
-  }
+      "0.02,0.05,0.1,0.2] [--outlier_sigma S] [--seed S] [--scenario FILE]",
+      &groundcal::bench::Run);
 }

@@ -361,19 +361,9 @@ int Run() {
 }  // namespace groundcal::bench
 
 int main(int argc, char** argv) {
-  gflags::SetUsageMessage(
+  return groundcal::bench::BenchMain(
+      argc, argv, "paper_experiment",
       "paper_experiment --out DIR [--trials N] [--sigmas 0.25,0.5,1,2] [--kinds a,b,c,d,e] "
-      "[--seed S] [--scenario FILE]");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
-  google::InitGoogleLogging(argv[0]);
-  FLAGS_logtostderr = true;
-  try {
-    return groundcal::bench::Run();
-  } catch (const groundcal::InputError& e) {
-    std::cerr << "paper_experiment: " << e.what() << '\n';
-    return 2;
-  } catch (const groundcal::Error& e) {
-    std::cerr << "paper_experiment: " << e.what() << '\n';
-    return 1;
-  }
+      "[--seed S] [--scenario FILE]",
+      &groundcal::bench::Run);
 }

@@ -396,19 +396,9 @@ int Run() {
 }  // namespace groundcal::bench
 
 int main(int argc, char** argv) {
-  gflags::SetUsageMessage(
+  return groundcal::bench::BenchMain(
+      argc, argv, "undulating_road",
       "undulating_road --out DIR [--classes C,D] [--points_per_line 10,20] [--frames N] [--seed S] "
-      "[--row_distance M] [--temporal_sigma Y,P,R,H,L] [--scenario FILE]");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
-  google::InitGoogleLogging(argv[0]);
-  FLAGS_logtostderr = true;
-  try {
-    return groundcal::bench::Run();
-  } catch (const groundcal::InputError& e) {
-    std::cerr << "undulating_road: " << e.what() << '\n';
-    return 2;
-  } catch (const groundcal::Error& e) {
-    std::cerr << "undulating_road: " << e.what() << '\n';
-    return 1;
-  }
+      "[--row_distance M] [--temporal_sigma Y,P,R,H,L] [--scenario FILE]",
+      &groundcal::bench::Run);
 }
