@@ -25,6 +25,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bench_support.h"
@@ -152,30 +153,25 @@ KindResults RunKind(const Scenario& scenario, Situation kind, int kind_index, do
   const Simulation sim = SimulateTrials(scenario, trial);
   KindResults out{kind, sigma, {}};
 
+  // Every method's result on the trials, under the result's method name.
+  const auto add = [&](const Result& result) {
+    MethodErrors m;
+    m.method = result.method;
+    m.AddResult(sim.dataset, result);
+    out.methods.push_back(std::move(m));
+  };
   ClosedFormOptions cf;
   cf.situation = kind;
-  MethodErrors closed_form;
-  closed_form.method = "closed_form";
-  closed_form.AddResult(sim.dataset, SolveDataset(sim.dataset, cf));
-  out.methods.push_back(closed_form);
-
+  add(SolveDataset(sim.dataset, cf));
   RefineOptions refine;
   refine.covariance = false;
-  MethodErrors refined;
-  refined.method = "refined";
-  refined.AddResult(sim.dataset, Refine(sim.dataset, refine));
-  out.methods.push_back(refined);
-
+  add(Refine(sim.dataset, refine));
   if (opencv_static.trials > 0) out.methods.push_back(opencv_static);
-
   if (kind == Situation::kE) {
     for (PnpMethod method : {PnpMethod::kIppe, PnpMethod::kIterative, PnpMethod::kSqpnp}) {
       OpenCvPnpOptions pnp;
       pnp.method = method;
-      MethodErrors m;
-      m.method = PnpResultMethod(method);
-      m.AddResult(sim.dataset, SolveOpenCvPnp(sim.dataset, pnp));
-      out.methods.push_back(m);
+      add(SolveOpenCvPnp(sim.dataset, pnp));
     }
   }
   return out;

@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 #include <sstream>
 
+#include "frame_loop.h"
 #include "groundcal/error.h"
 
 namespace groundcal {
@@ -420,29 +421,13 @@ Result SolveOpenCvPnp(const Dataset& dataset, const OpenCvPnpOptions& options,
                       const std::string& dataset_name) {
   options.Check();
   dataset.camera.Check();
-  const auto start = std::chrono::steady_clock::now();
-  Result result;
-  result.dataset = dataset_name;
-  result.method = PnpResultMethod(options.method);
-  for (const Frame& frame : dataset.frames) {
-    FrameResult fr;
-    fr.id = frame.id;
-    try {
-      const OpenCvPnpSolution s = SolveFrameOpenCvPnp(dataset, frame, options);
-      fr.pose = s.pose;
-      fr.rms_px = s.rms_px;
-      fr.ok = true;
-    } catch (const DegenerateError& e) {
-      fr = FrameResult();
-      fr.id = frame.id;
-      fr.error = e.what();
-    }
-    result.frames.push_back(std::move(fr));
-  }
-  result.UpdateCounts();
-  result.summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return result;
+  return internal::SolveEachFrame(dataset, PnpResultMethod(options.method), dataset_name,
+                                  [&](const Frame& frame, FrameResult* fr) {
+                                    const OpenCvPnpSolution s =
+                                        SolveFrameOpenCvPnp(dataset, frame, options);
+                                    fr->pose = s.pose;
+                                    fr->rms_px = s.rms_px;
+                                  });
 }
 
 }  // namespace groundcal

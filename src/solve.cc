@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 
+#include "frame_loop.h"
 #include "groundcal/camera.h"
 #include "groundcal/closed_form.h"
 #include "groundcal/error.h"
@@ -233,35 +234,18 @@ ClosedFormSolution SolveFrame(const Dataset& dataset, const Frame& frame,
 Result SolveDataset(const Dataset& dataset, const ClosedFormOptions& options,
                     const std::string& dataset_name) {
   options.Check();
-  const auto start = std::chrono::steady_clock::now();
-  Result result;
-  result.dataset = dataset_name;
-  result.method = "closed_form";
-  for (const Frame& frame : dataset.frames) {
-    FrameResult fr;
-    fr.id = frame.id;
-    try {
-      const ClosedFormSolution s = SolveFrame(dataset, frame, options);
-      fr.pose = s.Pose();
-      fr.rms_px = s.rms_px;
-      const GroundPose& p = fr.pose;
-      const bool finite = std::isfinite(p.yaw) && std::isfinite(p.pitch) && std::isfinite(p.roll) &&
-                          std::isfinite(p.height) && std::isfinite(p.lateral) &&
-                          std::isfinite(s.rms_px) && (!p.x || std::isfinite(*p.x));
-      if (!finite) throw DegenerateError("frame " + frame.id + ": the solution is not finite");
-      fr.ok = true;
-    } catch (const DegenerateError& e) {
-      fr = FrameResult();
-      fr.id = frame.id;
-      fr.ok = false;
-      fr.error = e.what();
-    }
-    result.frames.push_back(std::move(fr));
-  }
-  result.UpdateCounts();
-  result.summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return result;
+  return internal::SolveEachFrame(
+      dataset, "closed_form", dataset_name, [&](const Frame& frame, FrameResult* fr) {
+        const ClosedFormSolution s = SolveFrame(dataset, frame, options);
+        fr->pose = s.Pose();
+        fr->rms_px = s.rms_px;
+        const GroundPose& p = fr->pose;
+        const bool finite = std::isfinite(p.yaw) && std::isfinite(p.pitch) &&
+                            std::isfinite(p.roll) && std::isfinite(p.height) &&
+                            std::isfinite(p.lateral) && std::isfinite(s.rms_px) &&
+                            (!p.x || std::isfinite(*p.x));
+        if (!finite) throw DegenerateError("frame " + frame.id + ": the solution is not finite");
+      });
 }
 
 }  // namespace groundcal

@@ -1,0 +1,44 @@
+// Internal: the loop that every per-frame method shares (SolveDataset, SolveOpenCvPnp). Each
+// frame is solved on its own; a frame that cannot be (DegenerateError) gets its error and the
+// others are still solved. The result is timed and counted.
+#pragma once
+
+#include <chrono>
+#include <string>
+#include <utility>
+
+#include "groundcal/dataset.h"
+#include "groundcal/error.h"
+#include "groundcal/result.h"
+
+namespace groundcal::internal {
+
+// `solve(frame, &frame_result)` fills the pose (and rms_px) of one frame, or throws
+// DegenerateError.
+template <typename SolveOne>
+Result SolveEachFrame(const Dataset& dataset, const std::string& method,
+                      const std::string& dataset_name, SolveOne solve) {
+  const auto start = std::chrono::steady_clock::now();
+  Result result;
+  result.dataset = dataset_name;
+  result.method = method;
+  for (const Frame& frame : dataset.frames) {
+    FrameResult fr;
+    fr.id = frame.id;
+    try {
+      solve(frame, &fr);
+      fr.ok = true;
+    } catch (const DegenerateError& e) {
+      fr = FrameResult();
+      fr.id = frame.id;
+      fr.error = e.what();
+    }
+    result.frames.push_back(std::move(fr));
+  }
+  result.UpdateCounts();
+  result.summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace groundcal::internal
