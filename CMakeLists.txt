@@ -35,35 +35,78 @@ find_package(Ceres 2.1 REQUIRED)
 
 set(GROUNDCAL_WARNINGS -Wall -Wextra -Wpedantic)
 
-# --- the library -------------------------------------------------------------
-add_library(groundcal
-  src/camera.cc
-  src/pose.cc
-  src/projection.cc
-  src/line_fit.cc
-  src/closed_form.cc
-  src/height_from_row.cc
-  src/dataset_io.cc
-  src/result_io.cc
-  src/json_reader.cc
-  src/road.cc
-  src/simulator.cc
-  src/metrics.cc
-  src/solve.cc
-  src/baselines.cc
-  problems/refine.cc
-)
-add_library(groundcal::groundcal ALIAS groundcal)
-target_include_directories(groundcal PUBLIC
+# --- the library: one target per layer, so that the linker enforces the arrows -------------
+# docs/architecture.md draws them. Each layer is a static library; groundcal::groundcal (an
+# interface target) is all of them, for find_package users.
+set(GROUNDCAL_PUBLIC_INCLUDE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# The Ceres side's headers (residuals, pose models) are internal: the library and its tests.
-target_include_directories(groundcal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/problems)
-target_link_libraries(groundcal
-  PUBLIC Eigen3::Eigen
-  PRIVATE opencv_core opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json Ceres::ceres
-    glog::glog)
-target_compile_options(groundcal PRIVATE ${GROUNDCAL_WARNINGS})
+function(groundcal_layer name)
+  add_library(${name} STATIC ${ARGN})
+  add_library(groundcal::${name} ALIAS ${name})
+  target_include_directories(${name} PUBLIC ${GROUNDCAL_PUBLIC_INCLUDE})
+  target_compile_options(${name} PRIVATE ${GROUNDCAL_WARNINGS})
+endfunction()
+
+# Geometry: camera and undistortion, pose, projection, line fits, the closed form, height from a
+# row, metrics. Knows nothing of Ceres, JSON or files.
+groundcal_layer(groundcal_core
+  src/core/camera.cc
+  src/core/pose.cc
+  src/core/projection.cc
+  src/core/line_fit.cc
+  src/core/closed_form.cc
+  src/core/height_from_row.cc
+  src/core/metrics.cc
+  src/core/solve.cc
+  src/core/data_types.cc
+)
+target_include_directories(groundcal_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/core)
+target_link_libraries(groundcal_core PUBLIC Eigen3::Eigen PRIVATE opencv_core opencv_calib3d)
+
+# Formats: the JSON readers and writers (nlohmann private) and OpenCV's camera files.
+groundcal_layer(groundcal_io
+  src/io/json_reader.cc
+  src/io/dataset_io.cc
+  src/io/result_io.cc
+  src/io/camera_io.cc
+)
+target_include_directories(groundcal_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/io)
+target_link_libraries(groundcal_io PUBLIC groundcal_core
+  PRIVATE opencv_core nlohmann_json::nlohmann_json)
+
+# Simulation: road profiles, the vehicle, scenarios (read through the formats layer's JSON
+# cursor), observations, the checkerboard session.
+groundcal_layer(groundcal_sim
+  src/sim/road.cc
+  src/sim/simulator.cc
+)
+target_include_directories(groundcal_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/io)
+target_link_libraries(groundcal_sim PUBLIC groundcal_core
+  PRIVATE groundcal_io nlohmann_json::nlohmann_json)
+
+# The OpenCV baselines (calib3d): static checkerboard calibration and per-frame PnP.
+groundcal_layer(groundcal_baselines
+  src/baselines/baselines.cc
+)
+target_include_directories(groundcal_baselines PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/core)
+target_link_libraries(groundcal_baselines PUBLIC groundcal_core
+  PRIVATE opencv_core opencv_calib3d)
+
+# Refinement: the Ceres side (problems/), Ceres private.
+groundcal_layer(groundcal_refine
+  problems/refine.cc
+)
+target_include_directories(groundcal_refine PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/problems)
+target_link_libraries(groundcal_refine PUBLIC groundcal_core PRIVATE Ceres::ceres glog::glog)
+
+set(GROUNDCAL_LAYERS groundcal_core groundcal_io groundcal_sim groundcal_baselines
+  groundcal_refine)
+
+# All of it: the one target that find_package(groundcal) users link.
+add_library(groundcal INTERFACE)
+add_library(groundcal::groundcal ALIAS groundcal)
+target_link_libraries(groundcal INTERFACE ${GROUNDCAL_LAYERS})
 set_target_properties(groundcal PROPERTIES EXPORT_NAME groundcal)
 
 # --- the command line --------------------------------------------------------
@@ -73,7 +116,7 @@ target_link_libraries(groundcal_cli PRIVATE groundcal gflags glog::glog)
 target_compile_options(groundcal_cli PRIVATE ${GROUNDCAL_WARNINGS})
 
 # --- install and package config ----------------------------------------------
-install(TARGETS groundcal EXPORT groundcalTargets
+install(TARGETS groundcal ${GROUNDCAL_LAYERS} EXPORT groundcalTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "../src/json_reader.h"
+#include "../src/io/json_reader.h"
 #include "groundcal/dataset.h"
 #include "groundcal/error.h"
 

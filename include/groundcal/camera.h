@@ -42,7 +42,8 @@ Eigen::Vector2d DistortPixel(const CameraIntrinsics& camera, const Eigen::Vector
 
 // Reads OpenCV's calibration file (YAML or XML through cv::FileStorage) with the keys
 // `camera_matrix`, `distortion_coefficients`, `image_width`, `image_height`, as written by
-// OpenCV's calibration sample (opencv-doc's `left_intrinsics.yml`). Throws InputError.
+// OpenCV's calibration sample (opencv-doc's `left_intrinsics.yml`). Throws InputError. Part of
+// the formats layer (src/io/camera_io.cc).
 CameraIntrinsics ReadOpenCvIntrinsics(const std::string& path);
 
 }  // namespace groundcal

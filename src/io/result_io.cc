@@ -127,13 +127,6 @@ Json FrameResultJson(const FrameResult& frame, const std::string& path) {
 
 }  // namespace
 
-void Result::UpdateCounts() {
-  summary.frames = static_cast<int>(frames.size());
-  summary.ok = 0;
-  for (const FrameResult& frame : frames) summary.ok += frame.ok ? 1 : 0;
-  summary.failed = summary.frames - summary.ok;
-}
-
 Result ReadResult(std::istream& in, const std::string& source) {
   const Json document = internal::ParseJson(in, source);
   ObjectReader root{JsonCursor(document, source)};

@@ -386,13 +386,6 @@ Json CheckerboardJson(const Checkerboard& board) {
 
 }  // namespace
 
-const LineSet* Dataset::FindLineSet(const std::string& name) const {
-  for (const LineSet& set : line_sets) {
-    if (set.name == name) return &set;
-  }
-  return nullptr;
-}
-
 Dataset ReadDataset(std::istream& in, const std::string& source) {
   const Json document = internal::ParseJson(in, source);
   ObjectReader root{JsonCursor(document, source)};
