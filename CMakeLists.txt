@@ -50,58 +50,50 @@ endfunction()
 
 # Geometry: camera and undistortion, pose, projection, line fits, the closed form, height from a
 # row, metrics. Knows nothing of Ceres, JSON or files.
-groundcal_layer(groundcal_core
-  src/core/camera.cc
-  src/core/pose.cc
-  src/core/projection.cc
-  src/core/line_fit.cc
-  src/core/closed_form.cc
-  src/core/height_from_row.cc
-  src/core/metrics.cc
-  src/core/solve.cc
-  src/core/data_types.cc
-)
+file(GLOB GROUNDCAL_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cc)
+groundcal_layer(groundcal_core ${GROUNDCAL_CORE_SOURCES})
 target_include_directories(groundcal_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/core)
 target_link_libraries(groundcal_core PUBLIC Eigen3::Eigen PRIVATE opencv_core opencv_calib3d)
 
 # Formats: the JSON readers and writers (nlohmann private) and OpenCV's camera files.
-groundcal_layer(groundcal_io
-  src/io/json_reader.cc
-  src/io/dataset_io.cc
-  src/io/result_io.cc
-  src/io/camera_io.cc
-)
+file(GLOB GROUNDCAL_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cc)
+groundcal_layer(groundcal_io ${GROUNDCAL_IO_SOURCES})
 target_include_directories(groundcal_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/io)
 target_link_libraries(groundcal_io PUBLIC groundcal_core
   PRIVATE opencv_core nlohmann_json::nlohmann_json)
 
 # Simulation: road profiles, the vehicle, scenarios (read through the formats layer's JSON
 # cursor), observations, the checkerboard session.
-groundcal_layer(groundcal_sim
-  src/sim/road.cc
-  src/sim/simulator.cc
-)
+file(GLOB GROUNDCAL_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cc)
+groundcal_layer(groundcal_sim ${GROUNDCAL_SIM_SOURCES})
 target_include_directories(groundcal_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/io)
 target_link_libraries(groundcal_sim PUBLIC groundcal_core
   PRIVATE groundcal_io nlohmann_json::nlohmann_json)
 
 # The OpenCV baselines (calib3d): static checkerboard calibration and per-frame PnP.
-groundcal_layer(groundcal_baselines
-  src/baselines/baselines.cc
-)
+file(GLOB GROUNDCAL_BASELINES_SOURCES CONFIGURE_DEPENDS src/baselines/*.cc)
+groundcal_layer(groundcal_baselines ${GROUNDCAL_BASELINES_SOURCES})
 target_include_directories(groundcal_baselines PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/core)
 target_link_libraries(groundcal_baselines PUBLIC groundcal_core
   PRIVATE opencv_core opencv_calib3d)
 
 # Refinement: the Ceres side (problems/), Ceres private.
-groundcal_layer(groundcal_refine
-  problems/refine.cc
-)
+file(GLOB GROUNDCAL_REFINE_SOURCES CONFIGURE_DEPENDS problems/*.cc)
+groundcal_layer(groundcal_refine ${GROUNDCAL_REFINE_SOURCES})
 target_include_directories(groundcal_refine PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/problems)
 target_link_libraries(groundcal_refine PUBLIC groundcal_core PRIVATE Ceres::ceres glog::glog)
 
 set(GROUNDCAL_LAYERS groundcal_core groundcal_io groundcal_sim groundcal_baselines
   groundcal_refine)
+
+# Evaluation: a result joined to the dataset's truth, statistics, CSV and Markdown tables (the
+# command line and the benchmarks share them).
+file(GLOB GROUNDCAL_EVAL_SOURCES CONFIGURE_DEPENDS src/eval/*.cc)
+if(GROUNDCAL_EVAL_SOURCES)
+  groundcal_layer(groundcal_eval ${GROUNDCAL_EVAL_SOURCES})
+  target_link_libraries(groundcal_eval PUBLIC groundcal_core)
+  list(APPEND GROUNDCAL_LAYERS groundcal_eval)
+endif()
 
 # All of it: the one target that find_package(groundcal) users link.
 add_library(groundcal INTERFACE)
@@ -110,7 +102,8 @@ target_link_libraries(groundcal INTERFACE ${GROUNDCAL_LAYERS})
 set_target_properties(groundcal PROPERTIES EXPORT_NAME groundcal)
 
 # --- the command line --------------------------------------------------------
-add_executable(groundcal_cli tools/groundcal.cc)
+file(GLOB GROUNDCAL_CLI_SOURCES CONFIGURE_DEPENDS tools/*.cc tools/groundcal/*.cc)
+add_executable(groundcal_cli ${GROUNDCAL_CLI_SOURCES})
 set_target_properties(groundcal_cli PROPERTIES OUTPUT_NAME groundcal)
 target_link_libraries(groundcal_cli PRIVATE groundcal gflags glog::glog)
 target_compile_options(groundcal_cli PRIVATE ${GROUNDCAL_WARNINGS})
