@@ -179,6 +179,67 @@ TEST(Degenerate, OtherFramesStillSolvedAndNoNaNInTheResult) {
   EXPECT_EQ(out.str().find("NaN"), std::string::npos);
 }
 
+TEST(Degenerate, AFailingLineSetOfASolvedFrameIsReported) {
+  // A frame with two sets, one of which cannot be solved (its offsets span too little): the
+  // frame is solved from the other, and the result says which set was left out and why.
+  Dataset dataset;
+  dataset.camera.width = 640;
+  dataset.camera.height = 480;
+  dataset.camera.fx = dataset.camera.fy = 480;
+  dataset.camera.cx = 320;
+  dataset.camera.cy = 240;
+  LineSet lanes;
+  lanes.name = "lanes";
+  lanes.offsets = {-1.22, 0.0, 1.22};
+  LineSet copies = lanes;
+  copies.name = "copies";
+  copies.direction_deg = 30.0;
+  copies.offsets = {0.5, 0.501, 0.502};  // distinct in the file, too close for the solver
+  dataset.line_sets = {lanes, copies};
+  const LineSetView good = GoodView();
+  std::mt19937_64 rng(3);
+  const LineSetView bad =
+      testing::SyntheticView(WorkedExampleK(), 640, 480, WorkedExamplePose(), "copies", 30.0,
+                             copies.offsets, Distances(), 0.0, &rng, false, 2, 400.0);
+  ASSERT_EQ(bad.points.size(), 3u);
+  Frame f;
+  f.id = "f0";
+  for (size_t k = 0; k < good.points.size(); ++k) {
+    f.lines.push_back({"lanes", static_cast<int>(k), good.points[k]});
+  }
+  for (size_t k = 0; k < bad.points.size(); ++k) {
+    f.lines.push_back({"copies", static_cast<int>(k), bad.points[k]});
+  }
+  dataset.frames.push_back(f);
+
+  const Result result = SolveDataset(dataset);
+  ASSERT_EQ(result.frames.size(), 1u);
+  ASSERT_TRUE(result.frames[0].ok) << result.frames[0].error;
+  ASSERT_EQ(result.frames[0].warnings.size(), 1u);
+  const std::string& warning = result.frames[0].warnings[0];
+  EXPECT_NE(warning.find("line set copies"), std::string::npos) << warning;
+  EXPECT_NE(warning.find("min_offset_span"), std::string::npos) << warning;
+  EXPECT_NE(warning.find("not used"), std::string::npos) << warning;
+  const auto diff = testing::MaxDifference(result.frames[0].pose, WorkedExamplePose());
+  EXPECT_LT(diff.angle_deg, 1e-7);
+  EXPECT_LT(diff.length_m, 1e-9);
+
+  // The warning is written and read back.
+  std::ostringstream out;
+  WriteResult(result, out);
+  EXPECT_NE(out.str().find("\"warnings\""), std::string::npos);
+  std::istringstream in(out.str());
+  EXPECT_EQ(ReadResult(in).frames[0].warnings, result.frames[0].warnings);
+
+  // A set the situation cannot use (two lines without a known lateral) is reported the same way.
+  dataset.frames[0].lines.resize(good.points.size() + 2);
+  const Result two_lines = SolveDataset(dataset);
+  ASSERT_TRUE(two_lines.frames[0].ok);
+  ASSERT_EQ(two_lines.frames[0].warnings.size(), 1u);
+  EXPECT_NE(two_lines.frames[0].warnings[0].find("line set copies"), std::string::npos)
+      << two_lines.frames[0].warnings[0];
+}
+
 TEST(Degenerate, BadOptionsAreRefused) {
   ClosedFormOptions options;
   options.min_cheirality_fraction = 0.0;

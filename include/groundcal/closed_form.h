@@ -31,7 +31,8 @@ Situation ParseSituation(const std::string& name);  // throws InputError
 // What to do with several line sets (of different directions) in one frame.
 enum class MultiSetMode {
   kAll,   // rotation from all sets together, position from every line of every set
-  kBest,  // the best-conditioned set alone (and the others only for what it cannot observe)
+  kBest,  // the rotation of the set with the most lines (the widest offset span among equals)
+          // alone; the position from every line of every set
 };
 const char* MultiSetModeName(MultiSetMode mode);
 MultiSetMode ParseMultiSetMode(const std::string& name);  // throws InputError
@@ -74,6 +75,9 @@ struct ClosedFormSolution {
   double rms_px = 0.0;      // RMS pixel distance of the points used to their predicted lines
   int points = 0;           // number of points used
   Situation situation = Situation::kAuto;  // the situation solved
+  // Line sets of the frame that were observed but not used, each with the reason
+  // ("line set grid_y: two lines have equal offsets (0.000000 m); not used").
+  std::vector<std::string> warnings;
 
   GroundPose Pose() const { return pose.ToPose(x_observed); }
   // RMS above is over every point given, outliers included.

@@ -67,6 +67,17 @@ Eigen::Matrix<T, 3, 1> PixelLineOfNormal(const Eigen::Matrix<T, 3, 1>& n, const 
   return Eigen::Matrix<T, 3, 1>(n[0] / fx, n[1] / fy, n[2] - cx * n[0] / fx - cy * n[1] / fy);
 }
 
+// The image of a ground line: the homogeneous pixel line K^-T R_gc^T (u x (t - offset w)),
+// unnormalised. The one formula for it: ImageOfGroundLine (double, normalised), the closed
+// form's fit and the Ceres residuals all call this.
+template <typename T>
+Eigen::Matrix<T, 3, 1> GroundLineImage(const Eigen::Matrix<T, 3, 3>& rotation,
+                                       const Eigen::Matrix<T, 3, 1>& centre,
+                                       const Eigen::Vector3d& direction, const T& offset,
+                                       const T* intrinsics) {
+  return PixelLineOfNormal(GroundLinePlaneNormal(rotation, centre, direction, offset), intrinsics);
+}
+
 // Signed pixel distance from an ideal pixel to a homogeneous pixel line. A line whose (l0, l1)
 // vanish (the image of a plane parallel to the image plane) gives a large, finite distance so
 // that a solver passing through such a pose can go on.

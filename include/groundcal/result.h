@@ -21,6 +21,9 @@ struct FrameResult {
   std::optional<GroundPose> sigma;
   std::optional<double> rms_px;  // RMS of the point-to-line residuals, pixels
   std::optional<int> inliers;    // points that the robust loss kept, where there is one
+  // What the method left out of a solved frame and why (a line set it could not use), written
+  // as `warnings` when there is any.
+  std::vector<std::string> warnings;
 };
 
 struct ResultSummary {

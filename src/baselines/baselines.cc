@@ -11,7 +11,9 @@
 #include <sstream>
 
 #include "frame_loop.h"
+#include "groundcal/enum_names.h"
 #include "groundcal/error.h"
+#include "groundcal/pose_parameter.h"
 
 namespace groundcal {
 namespace {
@@ -21,11 +23,6 @@ std::string Number(double value) {
   out.precision(6);
   out << value;
   return out.str();
-}
-
-bool Finite(const GroundPose& p) {
-  return std::isfinite(p.yaw) && std::isfinite(p.pitch) && std::isfinite(p.roll) &&
-         std::isfinite(p.height) && std::isfinite(p.lateral) && (!p.x || std::isfinite(*p.x));
 }
 
 cv::Mat CameraMatrix(const CameraIntrinsics& camera) {
@@ -147,20 +144,13 @@ std::vector<Point> BoardObjectPoints(const Checkerboard& board) {
 
 }  // namespace
 
-const char* OpenCvDistortionName(OpenCvDistortion mode) {
-  switch (mode) {
-    case OpenCvDistortion::kEstimate:
-      return "estimate";
-    case OpenCvDistortion::kFixed:
-      return "fixed";
-  }
-  return "?";
-}
+constexpr EnumName<OpenCvDistortion> kDistortionNames[] = {
+    {OpenCvDistortion::kEstimate, "estimate"}, {OpenCvDistortion::kFixed, "fixed"}};
+
+const char* OpenCvDistortionName(OpenCvDistortion mode) { return NameOf(kDistortionNames, mode); }
 
 OpenCvDistortion ParseOpenCvDistortion(const std::string& name) {
-  if (name == "estimate") return OpenCvDistortion::kEstimate;
-  if (name == "fixed") return OpenCvDistortion::kFixed;
-  throw InputError("distortion: unknown mode \"" + name + "\" (estimate, fixed)");
+  return ParseName(kDistortionNames, name, "distortion");
 }
 
 void OpenCvStaticOptions::Check() const {
@@ -269,7 +259,7 @@ OpenCvStaticCalibration CalibrateOpenCvStatic(const Dataset& dataset,
   out.camera_from_board.tvec = ToEigen(tvec);
   out.ground_from_camera = FromBoardOnGround(out.camera_from_board, board.board_origin_on_ground);
   out.pose = out.ground_from_camera.ToPose(/*with_x=*/true);
-  if (!Finite(out.pose) || !std::isfinite(out.rms_px)) {
+  if (!IsFinite(out.pose) || !std::isfinite(out.rms_px)) {
     throw DegenerateError("checkerboard: the calibrated pose is not finite");
   }
   if (!(out.pose.height > 0.0)) {
@@ -306,23 +296,13 @@ Result SolveOpenCvStatic(const Dataset& dataset, const OpenCvStaticOptions& opti
 
 // ---- per-frame PnP ---------------------------------------------------------------------------
 
-const char* PnpMethodName(PnpMethod method) {
-  switch (method) {
-    case PnpMethod::kIppe:
-      return "ippe";
-    case PnpMethod::kIterative:
-      return "iterative";
-    case PnpMethod::kSqpnp:
-      return "sqpnp";
-  }
-  return "?";
-}
+constexpr EnumName<PnpMethod> kPnpNames[] = {
+    {PnpMethod::kIppe, "ippe"}, {PnpMethod::kIterative, "iterative"}, {PnpMethod::kSqpnp, "sqpnp"}};
+
+const char* PnpMethodName(PnpMethod method) { return NameOf(kPnpNames, method); }
 
 PnpMethod ParsePnpMethod(const std::string& name) {
-  if (name == "ippe") return PnpMethod::kIppe;
-  if (name == "iterative") return PnpMethod::kIterative;
-  if (name == "sqpnp") return PnpMethod::kSqpnp;
-  throw InputError("pnp method: unknown \"" + name + "\" (ippe, iterative, sqpnp)");
+  return ParseName(kPnpNames, name, "pnp method");
 }
 
 const char* PnpResultMethod(PnpMethod method) {
@@ -407,7 +387,7 @@ OpenCvPnpSolution SolveFrameOpenCvPnp(const Dataset& dataset, const Frame& frame
   solution.pose = FromOpenCv(camera_from_ground).ToPose(/*with_x=*/true);
   solution.rms_px = ReprojectionRms(object, image, ToCv(camera_from_ground.rvec),
                                     ToCv(camera_from_ground.tvec), k, distortion);
-  if (!Finite(solution.pose) || !std::isfinite(solution.rms_px)) {
+  if (!IsFinite(solution.pose) || !std::isfinite(solution.rms_px)) {
     throw DegenerateError(where + name + ": the pose is not finite");
   }
   if (!(solution.pose.height > 0.0)) {

@@ -23,6 +23,7 @@
 #include <map>
 #include <set>
 
+#include "groundcal/enum_names.h"
 #include "groundcal/error.h"
 #include "groundcal/line_fit.h"
 #include "groundcal/projection.h"
@@ -255,14 +256,12 @@ std::vector<std::pair<double, double>> SolveTwoLines(const std::vector<Eigen::Ve
 
 double RmsResidual(const Eigen::Matrix3d& K, const SetCandidate& c, const Eigen::Vector3d& u,
                    const Eigen::Vector3d& w, const LineSetView& view, int* points) {
-  const Eigen::Matrix3d k_inv_t = K.inverse().transpose();
+  const double intrinsics[4] = {K(0, 0), K(1, 1), K(0, 2), K(1, 2)};
   const Eigen::Vector3d t = c.along_w * w + c.height * Eigen::Vector3d::UnitZ();
   double sum = 0.0;
   int count = 0;
   for (size_t k = 0; k < view.points.size(); ++k) {
-    // The image line K^-T R^T (u x (t - a w)), as ImageOfGroundLine has it.
-    const Eigen::Vector3d line =
-        k_inv_t * (c.rotation.transpose() * u.cross(t - view.offsets[k] * w));
+    const Eigen::Vector3d line = GroundLineImage(c.rotation, t, u, view.offsets[k], intrinsics);
     const double norm = line.head<2>().norm();
     for (const auto& p : view.points[k]) {
       const double r = line.dot(p.homogeneous()) / norm;
@@ -437,40 +436,22 @@ Eigen::Vector3d KnownLateralToAlongW(const Eigen::Vector3d& w, double camera_x, 
 
 }  // namespace
 
-const char* SituationName(Situation situation) {
-  switch (situation) {
-    case Situation::kAuto:
-      return "auto";
-    case Situation::kA:
-      return "a";
-    case Situation::kB:
-      return "b";
-    case Situation::kC:
-      return "c";
-    case Situation::kD:
-      return "d";
-    case Situation::kE:
-      return "e";
-  }
-  return "?";
-}
+constexpr EnumName<Situation> kSituationNames[] = {
+    {Situation::kAuto, "auto"}, {Situation::kA, "a"}, {Situation::kB, "b"},
+    {Situation::kC, "c"},       {Situation::kD, "d"}, {Situation::kE, "e"}};
+constexpr EnumName<MultiSetMode> kMultiSetNames[] = {{MultiSetMode::kAll, "all"},
+                                                     {MultiSetMode::kBest, "best"}};
+
+const char* SituationName(Situation situation) { return NameOf(kSituationNames, situation); }
 
 Situation ParseSituation(const std::string& name) {
-  for (Situation s : {Situation::kAuto, Situation::kA, Situation::kB, Situation::kC, Situation::kD,
-                      Situation::kE}) {
-    if (name == SituationName(s)) return s;
-  }
-  throw InputError("situation: '" + name + "' is not one of auto, a, b, c, d, e");
+  return ParseName(kSituationNames, name, "situation");
 }
 
-const char* MultiSetModeName(MultiSetMode mode) {
-  return mode == MultiSetMode::kAll ? "all" : "best";
-}
+const char* MultiSetModeName(MultiSetMode mode) { return NameOf(kMultiSetNames, mode); }
 
 MultiSetMode ParseMultiSetMode(const std::string& name) {
-  if (name == "all") return MultiSetMode::kAll;
-  if (name == "best") return MultiSetMode::kBest;
-  throw InputError("multi-set mode: '" + name + "' is not one of all, best");
+  return ParseName(kMultiSetNames, name, "multi-set mode");
 }
 
 void ClosedFormOptions::Check() const {
@@ -504,6 +485,7 @@ ClosedFormSolution SolveLineSets(const Eigen::Matrix3d& K, const std::vector<Lin
   if (views.empty()) throw DegenerateError("no line set is observed");
   std::vector<SetSolution> sets;
   std::string first_error;
+  std::vector<std::string> unused;  // the sets that failed while others did not
   for (const auto& view : views) {
     std::optional<double> along_w;
     if (known_lateral) {
@@ -516,11 +498,13 @@ ClosedFormSolution SolveLineSets(const Eigen::Matrix3d& K, const std::vector<Lin
     } catch (const DegenerateError& e) {
       if (views.size() == 1) throw;
       if (first_error.empty()) first_error = "line set " + view.name + ": " + e.what();
+      unused.push_back("line set " + view.name + ": " + e.what() + "; not used");
     }
   }
   if (sets.empty()) throw DegenerateError(first_error);
 
   ClosedFormSolution out;
+  out.warnings = std::move(unused);
   out.situation = sets.front().situation;
   if (sets.size() == 1) {
     const SetSolution& s = sets.front();

@@ -3,10 +3,13 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "groundcal/error.h"
+#include "groundcal/pose_parameter.h"
 #include "groundcal/projection.h"
+#include "unsupported/Eigen/AutoDiff"
 
 namespace groundcal {
 
@@ -49,37 +52,34 @@ std::vector<GroundPointError> GroundPointErrors(const Eigen::Matrix3d& K, const 
 
 Eigen::Matrix<double, 5, 5> CramerRaoBound(const Eigen::Matrix3d& K, const GroundPose& truth,
                                            const std::vector<LineSetView>& views, double sigma) {
-  // The residuals as a function of the five numbers (deg, m); central differences with steps
-  // small enough that their error (~1e-10 relative) is far below anything a test compares.
-  const auto residuals = [&](const Eigen::Matrix<double, 5, 1>& q) {
-    GroundPose p = truth;
-    p.yaw = q[0];
-    p.pitch = q[1];
-    p.roll = q[2];
-    p.height = q[3];
-    p.lateral = q[4];
-    const GroundFromCamera g = GroundFromCamera::FromPose(p);
-    std::vector<double> r;
-    for (const LineSetView& view : views) {
-      const Eigen::Vector3d u = GroundDirection(view.direction_deg);
-      for (size_t k = 0; k < view.points.size(); ++k) {
-        const Eigen::Vector3d line = ImageOfGroundLine(K, g, u, view.offsets[k]);
-        for (const auto& pixel : view.points[k]) r.push_back(SignedDistanceToLine(line, pixel));
+  // The exact Jacobian of the point-to-line residuals with respect to the five numbers (deg, m),
+  // by forward-mode automatic differentiation of the one templated line image (projection.h).
+  using Scalar = Eigen::AutoDiffScalar<Eigen::Matrix<double, 5, 1>>;
+  std::array<Scalar, 5> q;
+  for (const PoseParameter p : kAllPoseParameters) {
+    q[Index(p)] = Scalar(Get(truth, p), 5, Index(p));
+  }
+  const Scalar to_rad(kDegToRad);
+  const Eigen::Matrix<Scalar, 3, 3> rotation = GroundFromCameraRotation<Scalar>(
+      q[Index(PoseParameter::kYaw)] * to_rad, q[Index(PoseParameter::kPitch)] * to_rad,
+      q[Index(PoseParameter::kRoll)] * to_rad);
+  const Eigen::Matrix<Scalar, 3, 1> centre(Scalar(truth.x.value_or(0.0)),
+                                           q[Index(PoseParameter::kLateral)],
+                                           q[Index(PoseParameter::kHeight)]);
+  const Scalar intrinsics[4] = {Scalar(K(0, 0)), Scalar(K(1, 1)), Scalar(K(0, 2)), Scalar(K(1, 2))};
+  std::vector<Eigen::Matrix<double, 1, 5>> rows;
+  for (const LineSetView& view : views) {
+    const Eigen::Vector3d u = GroundDirection(view.direction_deg);
+    for (size_t k = 0; k < view.points.size(); ++k) {
+      const Eigen::Matrix<Scalar, 3, 1> line =
+          GroundLineImage(rotation, centre, u, Scalar(view.offsets[k]), intrinsics);
+      for (const auto& pixel : view.points[k]) {
+        rows.push_back(SignedPixelDistance(line, pixel).derivatives().transpose());
       }
     }
-    return Eigen::Map<Eigen::VectorXd>(r.data(), r.size()).eval();
-  };
-  Eigen::Matrix<double, 5, 1> q0;
-  q0 << truth.yaw, truth.pitch, truth.roll, truth.height, truth.lateral;
-  const Eigen::VectorXd r0 = residuals(q0);
-  Eigen::MatrixXd J(r0.size(), 5);
-  const double steps[5] = {1e-5, 1e-5, 1e-5, 1e-7, 1e-7};
-  for (int i = 0; i < 5; ++i) {
-    Eigen::Matrix<double, 5, 1> plus = q0, minus = q0;
-    plus[i] += steps[i];
-    minus[i] -= steps[i];
-    J.col(i) = (residuals(plus) - residuals(minus)) / (2.0 * steps[i]);
   }
+  Eigen::MatrixXd J(rows.size(), 5);
+  for (size_t r = 0; r < rows.size(); ++r) J.row(r) = rows[r];
   const Eigen::Matrix<double, 5, 5> info = J.transpose() * J;
   Eigen::FullPivLU<Eigen::Matrix<double, 5, 5>> lu(info);
   if (lu.rank() < 5 || lu.rcond() < 1e-14) {

@@ -38,13 +38,9 @@ Eigen::Vector3d NormalizeLine(const Eigen::Vector3d& line) {
 
 Eigen::Vector3d ImageOfGroundLine(const Eigen::Matrix3d& K, const GroundFromCamera& pose,
                                   const Eigen::Vector3d& direction, double offset) {
-  // The plane through the optical centre and the line {offset w + s u} has the normal
-  // u x (t - offset w) in G; in normalised image coordinates the line is R_gc^T of it, and in
-  // pixels K^-T of that.
-  const Eigen::Vector3d w = Eigen::Vector3d::UnitZ().cross(direction);
-  const Eigen::Vector3d n_g = direction.cross(pose.translation - offset * w);
-  const Eigen::Vector3d n_c = pose.rotation.transpose() * n_g;
-  return NormalizeLine(K.transpose().inverse() * n_c);
+  const double intrinsics[4] = {K(0, 0), K(1, 1), K(0, 2), K(1, 2)};
+  return NormalizeLine(
+      GroundLineImage(pose.rotation, pose.translation, direction, offset, intrinsics));
 }
 
 Eigen::Vector3d VanishingPoint(const Eigen::Matrix3d& K, const GroundFromCamera& pose,

@@ -8,6 +8,7 @@
 #include "groundcal/camera.h"
 #include "groundcal/closed_form.h"
 #include "groundcal/error.h"
+#include "groundcal/pose_parameter.h"
 #include "groundcal/projection.h"
 
 namespace groundcal {
@@ -201,14 +202,21 @@ ClosedFormSolution SolveFrame(const Dataset& dataset, const Frame& frame,
     const bool has_lateral = frame.lateral.has_value();
     std::vector<LineSetView> usable;
     std::string reasons;
+    std::vector<std::string> unused;  // sets this situation cannot use, for the warnings
     for (const LineSetView& view : FrameLineSetViews(dataset, frame)) {
       std::string why;
       if (auto v = ViewForSituation(view, options.situation, has_lateral, &why)) {
         usable.push_back(std::move(*v));
       } else {
         reasons += (reasons.empty() ? "" : "; ") + ("line set " + view.name + ": " + why);
+        unused.push_back("line set " + view.name + ": " + why + "; not used");
       }
     }
+    // The sets left out before the solve come first in the solution's warnings.
+    const auto with_unused = [&unused](ClosedFormSolution s) {
+      s.warnings.insert(s.warnings.begin(), unused.begin(), unused.end());
+      return s;
+    };
     if (usable.empty()) {
       if (options.situation == Situation::kAuto && frame.ground_points.size() >= 6) {
         return SolveGroundPoints(dataset, frame, options);
@@ -218,14 +226,14 @@ ClosedFormSolution SolveFrame(const Dataset& dataset, const Frame& frame,
     // Name the set in the error of a single-set frame.
     if (usable.size() == 1) {
       try {
-        ClosedFormSolution s =
-            SolveLineSets(dataset.camera.K(), usable, dataset.camera_x, frame.lateral, options);
-        return s;
+        return with_unused(
+            SolveLineSets(dataset.camera.K(), usable, dataset.camera_x, frame.lateral, options));
       } catch (const DegenerateError& e) {
         throw DegenerateError("line set " + usable.front().name + ": " + e.what());
       }
     }
-    return SolveLineSets(dataset.camera.K(), usable, dataset.camera_x, frame.lateral, options);
+    return with_unused(
+        SolveLineSets(dataset.camera.K(), usable, dataset.camera_x, frame.lateral, options));
   } catch (const DegenerateError& e) {
     throw DegenerateError(where + ": " + e.what());
   }
@@ -239,12 +247,10 @@ Result SolveDataset(const Dataset& dataset, const ClosedFormOptions& options,
         const ClosedFormSolution s = SolveFrame(dataset, frame, options);
         fr->pose = s.Pose();
         fr->rms_px = s.rms_px;
-        const GroundPose& p = fr->pose;
-        const bool finite = std::isfinite(p.yaw) && std::isfinite(p.pitch) &&
-                            std::isfinite(p.roll) && std::isfinite(p.height) &&
-                            std::isfinite(p.lateral) && std::isfinite(s.rms_px) &&
-                            (!p.x || std::isfinite(*p.x));
-        if (!finite) throw DegenerateError("frame " + frame.id + ": the solution is not finite");
+        fr->warnings = s.warnings;
+        if (!IsFinite(fr->pose) || !std::isfinite(s.rms_px)) {
+          throw DegenerateError("frame " + frame.id + ": the solution is not finite");
+        }
       });
 }
 

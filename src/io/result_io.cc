@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "groundcal/error.h"
+#include "groundcal/pose_parameter.h"
 #include "groundcal/result.h"
 #include "json_reader.h"
 
@@ -33,24 +34,20 @@ GroundPose ReadPose(const JsonCursor& cursor) {
   return pose;
 }
 
-// A pose-shaped object of 1 sigma values (deg, m): all >= 0.
-const char* const kPoseKeys[] = {"yaw", "pitch", "roll", "height", "lateral"};
-
-// A sigma object; the keys in `unobservable` are absent (and read as 0).
+// A sigma object (1 sigma values, deg and m, all >= 0); the keys in `unobservable` are absent
+// (and read as 0).
 GroundPose ReadSigma(const JsonCursor& cursor, const std::vector<std::string>& unobservable = {}) {
   ObjectReader object(cursor);
   GroundPose sigma;
-  double* fields[] = {&sigma.yaw, &sigma.pitch, &sigma.roll, &sigma.height, &sigma.lateral};
-  for (int k = 0; k < 5; ++k) {
+  for (const PoseParameter p : kAllPoseParameters) {
+    const char* key = PoseParameterName(p);
     const bool absent =
-        std::find(unobservable.begin(), unobservable.end(), kPoseKeys[k]) != unobservable.end();
+        std::find(unobservable.begin(), unobservable.end(), key) != unobservable.end();
     if (absent) {
-      if (object.Has(kPoseKeys[k])) {
-        object.FailAt(kPoseKeys[k], "is listed as unobservable, so it has no sigma");
-      }
+      if (object.Has(key)) object.FailAt(key, "is listed as unobservable, so it has no sigma");
       continue;
     }
-    *fields[k] = object.Required(kPoseKeys[k]).AsNonNegativeNumber();
+    Get(sigma, p) = object.Required(key).AsNonNegativeNumber();
   }
   if (const auto x = object.Optional("x")) sigma.x = x->AsNonNegativeNumber();
   object.Finish();
@@ -85,6 +82,12 @@ FrameResult ReadFrameResult(const JsonCursor& cursor) {
   if (const auto sigma = object.Optional("sigma")) frame.sigma = ReadSigma(*sigma);
   if (const auto rms = object.Optional("rms_px")) frame.rms_px = rms->AsNonNegativeNumber();
   if (const auto inliers = object.Optional("inliers")) frame.inliers = ReadCount(*inliers);
+  if (const auto warnings = object.Optional("warnings")) {
+    if (!frame.ok) object.FailAt("warnings", "allowed only when status is \"ok\"");
+    for (const JsonCursor& item : warnings->AsArray(1)) {
+      frame.warnings.push_back(item.AsNonEmptyString());
+    }
+  }
   object.Finish();
   return frame;
 }
@@ -122,6 +125,7 @@ Json FrameResultJson(const FrameResult& frame, const std::string& path) {
   }
   if (frame.rms_px) json["rms_px"] = NumberJson(*frame.rms_px, JsonPathKey(path, "rms_px"));
   if (frame.inliers) json["inliers"] = *frame.inliers;
+  if (!frame.warnings.empty()) json["warnings"] = frame.warnings;
   return json;
 }
 
@@ -152,7 +156,7 @@ Result ReadResult(std::istream& in, const std::string& source) {
     if (const auto list = mount_object.Optional("unobservable")) {
       for (const JsonCursor& item : list->AsArray(1, 5)) {
         const std::string key = item.AsString();
-        if (std::find(std::begin(kPoseKeys), std::end(kPoseKeys), key) == std::end(kPoseKeys)) {
+        if (!FindPoseParameter(key)) {
           item.Fail("expected one of yaw, pitch, roll, height, lateral, got \"" + key + "\"");
         }
         if (std::find(result.mount_unobservable.begin(), result.mount_unobservable.end(), key) !=
