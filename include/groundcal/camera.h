@@ -28,8 +28,11 @@ struct CameraIntrinsics {
   void Check() const;
 };
 
-// Raw (distorted) pixels to ideal pinhole pixels with the same K, with OpenCV's iterative
-// undistortion run to convergence (it is exact to ~1e-10 px for the distortions of real lenses).
+// Raw (distorted) pixels to ideal pinhole pixels with the same K: Newton's method on OpenCV's
+// distortion model with its analytic Jacobian, started from the series inverse of the radial
+// part (exact to ~1e-13 px), accepting a root only where the model is a valid lens (positive
+// Jacobian determinant and radial factor). A tilted sensor, and points where Newton does not
+// converge, fall back to OpenCV's cv::undistortPoints run to convergence.
 std::vector<Eigen::Vector2d> UndistortPixels(const CameraIntrinsics& camera,
                                              const std::vector<Eigen::Vector2d>& raw);
 Eigen::Vector2d UndistortPixel(const CameraIntrinsics& camera, const Eigen::Vector2d& raw);
