@@ -5,35 +5,25 @@
 #include <random>
 #include <string>
 
+#include "checks.h"
 #include "groundcal/error.h"
 #include "groundcal/pose.h"
+#include "groundcal/random.h"
 #include "json_reader.h"
 
 namespace groundcal {
 namespace {
 
+using internal::FormatNumber;
+using internal::JsonPathIndex;
+using sim::CheckFinite;
+using sim::CheckNonNegative;
+using sim::CheckPositive;
+using sim::Fail;
+
 constexpr double kIsoN0 = 0.1;  // cycles/m, ISO 8608's reference spatial frequency
 // A profile with more terms than this is surely a typo (and would be slow to evaluate).
 constexpr double kMaxHarmonics = 1e6;
-
-std::string Number(double value) { return internal::FormatNumber(value); }
-
-[[noreturn]] void Fail(const std::string& path, const std::string& what) {
-  throw InputError(path + ": " + what);
-}
-
-// splitmix64: decorrelates the streams derived from one seed.
-std::uint64_t Mix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-
-// Uniform in [0, 1) from the top 53 bits: the same numbers on every platform.
-double Uniform(std::mt19937_64& rng) {
-  return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
-}
 
 // The integral of Gd(n) = Gd0 n0^2 n^-2 from lo to hi.
 double IsoIntegral(char iso_class, double lo, double hi) {
@@ -54,14 +44,10 @@ void RoadOptions::Check() const {
       if (sinusoids.empty()) Fail("road.sinusoids", "needs at least one sinusoid");
       for (size_t i = 0; i < sinusoids.size(); ++i) {
         const Sinusoid& s = sinusoids[i];
-        const std::string path = "road.sinusoids[" + std::to_string(i) + "]";
-        if (!(std::isfinite(s.amplitude) && s.amplitude >= 0.0)) {
-          Fail(path + ".amplitude", "must be a finite number >= 0, got " + Number(s.amplitude));
-        }
-        if (!(std::isfinite(s.wavelength) && s.wavelength > 0.0)) {
-          Fail(path + ".wavelength", "must be a finite number > 0, got " + Number(s.wavelength));
-        }
-        if (!std::isfinite(s.phase_deg)) Fail(path + ".phase_deg", "must be finite");
+        const std::string path = JsonPathIndex("road.sinusoids", i);
+        CheckNonNegative(path + ".amplitude", s.amplitude);
+        CheckPositive(path + ".wavelength", s.wavelength);
+        CheckFinite(path + ".phase_deg", s.phase_deg);
       }
       return;
     case RoadType::kIso8608: {
@@ -72,15 +58,15 @@ void RoadOptions::Check() const {
       if (!(std::isfinite(band_min) && std::isfinite(band_max) && band_min > 0.0 &&
             band_max > band_min)) {
         Fail("road.band", "must be [min, max] cycles/m with 0 < min < max, got [" +
-                              Number(band_min) + ", " + Number(band_max) + "]");
+                              FormatNumber(band_min) + ", " + FormatNumber(band_max) + "]");
       }
       if (!(std::isfinite(length) && length * band_min >= 1.0)) {
-        Fail("road.length", "must be at least 1 / band min = " + Number(1.0 / band_min) +
+        Fail("road.length", "must be at least 1 / band min = " + FormatNumber(1.0 / band_min) +
                                 " m (the frequency grid has the spacing 1 / length), got " +
-                                Number(length));
+                                FormatNumber(length));
       }
       if ((band_max - band_min) * length > kMaxHarmonics) {
-        Fail("road.length", "gives " + Number((band_max - band_min) * length) +
+        Fail("road.length", "gives " + FormatNumber((band_max - band_min) * length) +
                                 " harmonics in the band; at most 1e6 are allowed");
       }
       return;
@@ -122,8 +108,8 @@ RoadProfile RoadProfile::Make(const RoadOptions& options, std::uint64_t seed) {
       const long long first = std::max(1LL, std::llround(options.band_min / dn));
       const long long last = std::llround(options.band_max / dn);
       // Independent phases under the two tracks: one stream each.
-      std::mt19937_64 left_rng(Mix(seed ^ 0x6C656674ull));     // "left"
-      std::mt19937_64 right_rng(Mix(seed ^ 0x7269676874ull));  // "right"
+      std::mt19937_64 left_rng(SplitMix64(seed ^ 0x6C656674ull));     // "left"
+      std::mt19937_64 right_rng(SplitMix64(seed ^ 0x7269676874ull));  // "right"
       for (TrackTerms* terms : {&road.left_, &road.right_}) {
         terms->first_harmonic = static_cast<int>(first);
         terms->harmonics.reserve(static_cast<size_t>(last - first + 1));
