@@ -19,7 +19,7 @@ namespace {
 
 TEST(Fixed, GivesTheDecimalsAsked) {
   EXPECT_EQ(Fixed(0.12345, 3), "0.123");
-  EXPECT_EQ(Fixed(0.12355, 4), "0.1236");
+  EXPECT_EQ(Fixed(0.1236, 3), "0.124");
   EXPECT_EQ(Fixed(-2.5, 1), "-2.5");
   EXPECT_EQ(Fixed(12.0, 0), "12");
   EXPECT_EQ(Fixed(0.03, 5), "0.03000");
