@@ -1,11 +1,13 @@
-// Tests of the road profiles and the simulator: determinism, body motion against the road and
-// against hand computations, exactness of the synthetic observations, the scenario reader's
-// errors, the paper's situations a..e, the checkerboard session, and the example datasets.
+// Tests of the simulator: determinism, body motion against the road and against hand
+// computations, exactness of the synthetic observations, the paper's situations a..e, the
+// checkerboard session, and the example datasets. The road profiles are tested in road_test.cc,
+// the scenario reader in simulator_scenario_test.cc.
 #include "groundcal/simulator.h"
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -43,12 +45,6 @@ double Rms(const std::vector<double>& values) {
   double sum = 0.0;
   for (double v : values) sum += v * v;
   return std::sqrt(sum / static_cast<double>(values.size()));
-}
-
-double Mean(const std::vector<double>& values) {
-  double sum = 0.0;
-  for (double v : values) sum += v;
-  return sum / static_cast<double>(values.size());
 }
 
 // Scenario with every source of randomness and of model error switched off.
@@ -125,60 +121,6 @@ TEST(SimulatorTest, FlatRoadHasNoBodyMotionAndTruthIsTheMount) {
   EXPECT_EQ(sim.dataset.camera_x, s.mount.x);
 }
 
-TEST(RoadTest, IsoProfileRmsMatchesThePsd) {
-  RoadOptions options;
-  options.type = RoadType::kIso8608;
-  options.iso_class = 'C';
-  const RoadProfile road = RoadProfile::Make(options, 42);
-  const double expected = Iso8608Rms('C', 0.011, 2.83);
-  // Class C over 0.011..2.83 cycles/m: sqrt(256e-6 * 0.01 * (1/0.011 - 1/2.83)) = 15.2 mm.
-  EXPECT_NEAR(expected, 0.015225, 1e-5);
-  for (const Track track : {Track::kLeft, Track::kRight}) {
-    // The harmonic amplitudes integrate the PSD bin by bin, exactly.
-    EXPECT_NEAR(road.TheoreticalRms(track), expected, 1e-12 * expected);
-    // Sampled over one full period at M > 2 k_max equidistant points, the harmonics are
-    // orthogonal (discrete orthogonality of sines and cosines), so the mean of z^2 is exactly
-    // sum A^2 / 2: only rounding separates the measured RMS from the PSD's integral.
-    const int samples = 8192;
-    ASSERT_GT(samples, 2 * static_cast<int>(std::ceil(2.83 * options.length)));
-    std::vector<double> z;
-    for (int j = 0; j < samples; ++j) {
-      z.push_back(road.Elevation(track, options.length * j / samples));
-    }
-    EXPECT_NEAR(Rms(z), expected, 1e-9 * expected);
-    EXPECT_NEAR(Mean(z), 0.0, 1e-12);
-  }
-}
-
-TEST(RoadTest, TracksAreIndependentAndTheProfileRepeats) {
-  RoadOptions options;
-  options.type = RoadType::kIso8608;
-  const RoadProfile road = RoadProfile::Make(options, 7);
-  const int samples = 8192;
-  double left_right = 0.0, left_left = 0.0, right_right = 0.0;
-  for (int j = 0; j < samples; ++j) {
-    const double x = options.length * j / samples;
-    const double l = road.Elevation(Track::kLeft, x), r = road.Elevation(Track::kRight, x);
-    left_right += l * r;
-    left_left += l * l;
-    right_right += r * r;
-  }
-  // Over a period the correlation is sum_k w_k cos(phi_Lk - phi_Rk) with w_k = A_k^2/(2 sigma^2)
-  // and independent phases: zero mean, variance sum w_k^2 / 2 ~ dn / (6 n_min) = 0.015 here
-  // (w_k ~ n_min dn / n_k^2), i.e. a standard deviation of 0.12. 0.5 is four of those.
-  EXPECT_LT(std::abs(left_right / std::sqrt(left_left * right_right)), 0.5);
-  // The profile repeats after `length`.
-  EXPECT_NEAR(road.Elevation(Track::kLeft, 123.4), road.Elevation(Track::kLeft, 1123.4), 1e-12);
-  // The road surface: linear across between the tracks, constant outside.
-  const double track = 1.6, x = 55.5;
-  const double zl = road.Elevation(Track::kLeft, x), zr = road.Elevation(Track::kRight, x);
-  EXPECT_DOUBLE_EQ(SurfaceElevation(road, track, x, 0.8), zl);
-  EXPECT_DOUBLE_EQ(SurfaceElevation(road, track, x, -0.8), zr);
-  EXPECT_NEAR(SurfaceElevation(road, track, x, 0.0), 0.5 * (zl + zr), 1e-15);
-  EXPECT_DOUBLE_EQ(SurfaceElevation(road, track, x, 5.0), zl);
-  EXPECT_DOUBLE_EQ(SurfaceElevation(road, track, x, -5.0), zr);
-}
-
 TEST(SimulatorTest, UndulatingRoadBodyMotionFollowsTheProfile) {
   const Scenario s = LoadScenario("undulating_road");
   ASSERT_EQ(s.road.type, RoadType::kIso8608);
@@ -247,8 +189,9 @@ TEST(SimulatorTest, UndulatingRoadBodyMotionFollowsTheProfile) {
 
 TEST(SimulatorTest, BodyMotionRmsMatchesWhatThePsdImplies) {
   // Over one period of the profile (sampled at M > 2 k_max points, as in
-  // IsoProfileRmsMatchesThePsd) the harmonics are orthogonal, and with beta_k = 2 pi n_k W the
-  // body motion of a vehicle on two tracks of equal amplitudes A_k has the variances
+  // IsoProfileRmsMatchesThePsd in road_test.cc) the harmonics are orthogonal, and with
+  // beta_k = 2 pi n_k W the body motion of a vehicle on two tracks of equal amplitudes A_k has
+  // the variances
   //   heave = mean of the 4 contacts:          (R(0) + R(W)) / 4   (1 + rho+)
   //   pitch slope = (dz_left + dz_right) / 2W:  (R(0) - R(W)) / W^2 (1 + rho-)
   //   roll slope = (sum_left - sum_right) / 2T: (R(0) + R(W)) / T^2 (1 - rho+)
@@ -393,27 +336,42 @@ TEST(SimulatorTest, OppositeSinusoidsGiveTheHandComputedRoll) {
 
 // ---- observations ----------------------------------------------------------------------------
 
-// Every line point, undistorted, against the image of its line through the truth pose.
-void ExpectPointsOnTruthLines(const Dataset& dataset,
-                              const std::vector<std::vector<double>>& offsets,
-                              double tolerance_px) {
+// The distance (px) of every line point from the image of its line through the truth pose at the
+// offsets `offsets` (per set, per line); the points undistorted first with `undistort`.
+std::vector<double> DistancesToTruthLines(const Dataset& dataset,
+                                          const std::vector<std::vector<double>>& offsets,
+                                          bool undistort) {
   const Eigen::Matrix3d K = dataset.camera.K();
-  int points = 0;
+  std::vector<double> distances;
   for (const Frame& frame : dataset.frames) {
     const GroundFromCamera pose = GroundFromCamera::FromPose(*frame.truth, dataset.camera_x);
     for (const LineObservation& line : frame.lines) {
       const LineSet* set = dataset.FindLineSet(line.set);
-      ASSERT_NE(set, nullptr);
+      EXPECT_NE(set, nullptr) << line.set;
+      if (set == nullptr) continue;
       const size_t s = static_cast<size_t>(set - dataset.line_sets.data());
       const Eigen::Vector3d image =
           ImageOfGroundLine(K, pose, set->Direction(), offsets[s][static_cast<size_t>(line.index)]);
       for (const Eigen::Vector2d& raw : line.points) {
-        const Eigen::Vector2d ideal = UndistortPixel(dataset.camera, raw);
-        EXPECT_LE(std::abs(SignedDistanceToLine(image, ideal)), tolerance_px)
-            << "frame " << frame.id << " set " << line.set << " line " << line.index;
-        ++points;
+        const Eigen::Vector2d p = undistort ? UndistortPixel(dataset.camera, raw) : raw;
+        distances.push_back(std::abs(SignedDistanceToLine(image, p)));
       }
     }
+  }
+  return distances;
+}
+
+// Every line point, undistorted, against the image of its line through the truth pose; the
+// vanishing points and ground points likewise.
+void ExpectPointsOnTruthLines(const Dataset& dataset,
+                              const std::vector<std::vector<double>>& offsets,
+                              double tolerance_px) {
+  const std::vector<double> distances = DistancesToTruthLines(dataset, offsets, true);
+  ASSERT_GT(distances.size(), 100u);
+  EXPECT_LE(*std::max_element(distances.begin(), distances.end()), tolerance_px);
+  const Eigen::Matrix3d K = dataset.camera.K();
+  for (const Frame& frame : dataset.frames) {
+    const GroundFromCamera pose = GroundFromCamera::FromPose(*frame.truth, dataset.camera_x);
     for (const VanishingPointObservation& vp : frame.vanishing_points) {
       const Eigen::Vector3d v = VanishingPoint(K, pose, dataset.FindLineSet(vp.set)->Direction());
       const Eigen::Vector2d ideal = UndistortPixel(dataset.camera, vp.point);
@@ -425,7 +383,6 @@ void ExpectPointsOnTruthLines(const Dataset& dataset,
       EXPECT_LE((UndistortPixel(dataset.camera, g.pixel) - *expected).norm(), tolerance_px);
     }
   }
-  EXPECT_GT(points, 100);
 }
 
 TEST(SimulatorTest, NoiseFreePointsLieOnTheTruthPoseLines) {
@@ -454,19 +411,8 @@ TEST(SimulatorTest, LinesOnTheProfileLeaveTheFlatGroundModel) {
   s.drive.frames = 20;
   s.lines_on_profile = true;
   const Simulation sim = SimulateWithMotion(s);
-  const Eigen::Matrix3d K = sim.dataset.camera.K();
-  double worst = 0.0;
-  for (const Frame& frame : sim.dataset.frames) {
-    const GroundFromCamera pose = GroundFromCamera::FromPose(*frame.truth, sim.dataset.camera_x);
-    for (const LineObservation& line : frame.lines) {
-      const Eigen::Vector3d image = ImageOfGroundLine(
-          K, pose, Eigen::Vector3d::UnitX(), sim.true_offsets[0][static_cast<size_t>(line.index)]);
-      for (const Eigen::Vector2d& raw : line.points) {
-        worst = std::max(
-            worst, std::abs(SignedDistanceToLine(image, UndistortPixel(sim.dataset.camera, raw))));
-      }
-    }
-  }
+  const std::vector<double> distances = DistancesToTruthLines(sim.dataset, sim.true_offsets, true);
+  const double worst = *std::max_element(distances.begin(), distances.end());
   // Centimetres of road elevation under lines seen from a few metres: a visible model error,
   // but not a gross one.
   EXPECT_GT(worst, 0.05);
@@ -480,22 +426,13 @@ TEST(SimulatorTest, OutliersAreDisplacedByTheConfiguredSize) {
   s.observation.outlier_min_px = 20.0;
   s.observation.outlier_max_px = 30.0;
   const Simulation sim = SimulateWithMotion(s);
-  const Eigen::Matrix3d K = sim.dataset.camera.K();
-  int points = 0;
-  for (const Frame& frame : sim.dataset.frames) {
-    const GroundFromCamera pose = GroundFromCamera::FromPose(*frame.truth, sim.dataset.camera_x);
-    for (const LineObservation& line : frame.lines) {
-      const Eigen::Vector3d image = ImageOfGroundLine(
-          K, pose, Eigen::Vector3d::UnitX(), sim.true_offsets[0][static_cast<size_t>(line.index)]);
-      for (const Eigen::Vector2d& p : line.points) {
-        const double d = std::abs(SignedDistanceToLine(image, p));  // no distortion here
-        EXPECT_GE(d, 20.0 - 1e-9);
-        EXPECT_LE(d, 30.0 + 1e-9);
-        ++points;
-      }
-    }
+  // No distortion here: the displacement is in the raw pixels.
+  const std::vector<double> distances = DistancesToTruthLines(sim.dataset, sim.true_offsets, false);
+  for (double d : distances) {
+    EXPECT_GE(d, 20.0 - 1e-9);
+    EXPECT_LE(d, 30.0 + 1e-9);
   }
-  EXPECT_GT(points, 50);
+  EXPECT_GT(distances.size(), 50u);
 }
 
 TEST(SimulatorTest, SituationsProduceTheDocumentedObservations) {
@@ -671,146 +608,6 @@ TEST(SimulatorTest, CheckerboardCornersFollowTheBoardConvention) {
   }
   // The other views are other placements.
   EXPECT_GT((board.views[1][0] - board.views[0][0]).norm(), 1.0);
-}
-
-// ---- the scenario reader ---------------------------------------------------------------------
-
-const char kMinimalScenario[] = R"({
-  "format": "groundcal-scenario",
-  "version": 1,
-  "camera": {"width": 640, "height": 480, "fx": 480, "fy": 480, "cx": 320, "cy": 240},
-  "mount": {"pitch": -10, "height": 0.6},
-  "line_sets": [{"name": "track", "offsets": [-1.22, 0, 1.22]}],
-  "x-note": "keys that start with x- are allowed anywhere"
-})";
-
-Scenario ReadText(const std::string& text) {
-  std::istringstream in(text);
-  return ReadScenario(in, "test.json");
-}
-
-// The minimal scenario with `before` replaced by `after`.
-std::string Edit(const std::string& before, const std::string& after) {
-  std::string text = kMinimalScenario;
-  const size_t at = text.find(before);
-  EXPECT_NE(at, std::string::npos) << before;
-  return text.replace(at, before.size(), after);
-}
-
-TEST(ScenarioReaderTest, ReadsTheMinimalScenarioWithDefaults) {
-  const Scenario s = ReadText(kMinimalScenario);
-  EXPECT_EQ(s.mount.pitch, -10.0);
-  EXPECT_EQ(s.mount.height, 0.6);
-  EXPECT_EQ(s.road.type, RoadType::kFlat);
-  EXPECT_EQ(s.observation.situation, Situation::kB);
-  EXPECT_EQ(s.drive.frames, 100);
-  EXPECT_EQ(s.seed, 1u);
-  EXPECT_FALSE(s.checkerboard.has_value());
-  EXPECT_EQ(Simulate(s).frames.size(), 100u);
-}
-
-TEST(ScenarioReaderTest, ReadsTheExampleScenarios) {
-  for (const std::string name : {"paper_track", "undulating_road", "floor_grid"}) {
-    EXPECT_NO_THROW(LoadScenario(name)) << name;
-  }
-  const Scenario s = LoadScenario("undulating_road");
-  EXPECT_EQ(s.road.iso_class, 'C');
-  EXPECT_EQ(s.drive.frames, 300);
-  EXPECT_EQ(s.camera.distortion.size(), 5u);
-  EXPECT_TRUE(s.checkerboard.has_value());
-  EXPECT_EQ(LoadScenario("floor_grid").line_sets[1].direction_deg, 90.0);
-}
-
-TEST(ScenarioReaderTest, RefusesBadScenariosNamingThePath) {
-  struct Case {
-    std::string text;
-    std::string expected;  // must appear in the message
-  };
-  const std::vector<Case> cases = {
-      {Edit("\"x-note\"", "\"note\""), "test.json: note: unknown key"},
-      {Edit("\"fx\": 480,", "\"fx\": 480, \"fz\": 1,"), "camera.fz: unknown key"},
-      {Edit("\"width\": 640", "\"width\": 640.5"), "camera.width: expected an integer"},
-      {Edit("\"fx\": 480,", "\"fx\": -480,"), "test.json: camera.fx: must be a finite number > 0"},
-      {Edit("\"height\": 0.6", "\"height\": 0"), "mount.height: must be a finite number > 0"},
-      {Edit("\"mount\": {\"pitch\": -10, \"height\": 0.6}", "\"mount\": {\"pitch\": -10}"),
-       "mount.height: missing required key"},
-      {Edit("\"groundcal-scenario\"", "\"groundcal-dataset\""), "format: expected"},
-      {Edit("[-1.22, 0, 1.22]", "[-1.22, 0, 0]"), "line_sets[0].offsets[2]: equals offsets[1]"},
-      {Edit("[-1.22, 0, 1.22]", "[-1.22, \"0\", 1.22]"),
-       "line_sets[0].offsets[1]: expected a number"},
-      {Edit("\"x-note\"", "\"drive\": {\"fps\": 0}, \"x-n\""),
-       "drive.fps: must be a finite number > 0"},
-      {Edit("\"x-note\"", "\"drive\": {\"ground_frame\": \"world\"}, \"x-n\""),
-       "drive.ground_frame: expected one of \"vehicle\", \"road\""},
-      {Edit("\"x-note\"",
-            "\"drive\": {\"lateral_wander\": {\"amplitude\": 0.1, \"wavelength\": 0}}, \"x-n\""),
-       "drive.lateral_wander.wavelength: must be a finite number > 0"},
-      {Edit("\"x-note\"", "\"observation\": {\"situation\": \"f\"}, \"x-n\""),
-       "observation.situation: expected one of \"a\", \"b\", \"c\", \"d\", \"e\""},
-      {Edit("\"x-note\"", "\"observation\": {\"range\": [20, 2]}, \"x-n\""),
-       "observation.range: must be [near, far] with near < far"},
-      {Edit("\"x-note\"", "\"observation\": {\"points_per_line\": 1}, \"x-n\""),
-       "observation.points_per_line: must be >= 2 without a vanishing point"},
-      {Edit("\"x-note\"", "\"observation\": {\"lines\": {\"lanes\": [0, 1, 2]}}, \"x-n\""),
-       "observation.lines.lanes: no line set is called \"lanes\""},
-      {Edit("\"x-note\"", "\"observation\": {\"lines\": {\"track\": [0, 1, 5]}}, \"x-n\""),
-       "observation.lines.track[2]: line index 5 is out of range"},
-      {Edit("\"x-note\"",
-            "\"observation\": {\"situation\": \"c\", \"lines\": {\"track\": [0, 1, 2]}}, \"x-n\""),
-       "observation.lines.track: situation c observes exactly 2 lines per set, got 3"},
-      {Edit("\"x-note\"", "\"road\": {\"type\": \"flat\", \"class\": \"C\"}, \"x-n\""),
-       "road.class: only with \"type\": \"iso8608\""},
-      {Edit("\"x-note\"", "\"road\": {\"type\": \"iso8608\", \"class\": \"Z\"}, \"x-n\""),
-       "road.class: expected an ISO 8608 class"},
-      {Edit("\"x-note\"",
-            "\"road\": {\"type\": \"iso8608\", \"class\": \"C\", \"band\": [1, 0.1]}, \"x-n\""),
-       "road.band: must be [min, max] cycles/m with 0 < min < max"},
-      {Edit("\"x-note\"",
-            "\"road\": {\"type\": \"iso8608\", \"class\": \"C\", \"length\": 10}, \"x-n\""),
-       "road.length: must be at least 1 / band min"},
-      {Edit("\"x-note\"",
-            "\"road\": {\"type\": \"sinusoids\", \"sinusoids\": [{\"amplitude\": 0.01, "
-            "\"wavelength\": -3}]}, \"x-n\""),
-       "road.sinusoids[0].wavelength: must be a finite number > 0"},
-      {Edit("\"x-note\"",
-            "\"road\": {\"type\": \"sinusoids\", \"sinusoids\": [{\"amplitude\": 0.01, "
-            "\"wavelength\": 3, \"track\": \"middle\"}]}, \"x-n\""),
-       "road.sinusoids[0].track: expected one of \"both\", \"left\", \"right\""},
-      {Edit("\"offsets\": [-1.22, 0, 1.22]",
-            "\"offsets\": [-1.22, 0, 1.22], \"direction_deg\": 90"),
-       "line_sets[0].direction_deg: drive.ground_frame \"vehicle\" needs every line set parallel "
-       "to X"},
-      {Edit("\"x-note\"", "\"checkerboard\": {\"pattern\": [9, 1]}, \"x-n\""),
-       "checkerboard.pattern: needs at least 2 x 2 inner corners"},
-      {Edit("\"x-note\"", "\"seed\": -1, \"x-n\""), "seed: must be >= 0"},
-      {Edit("\"x-note\"", "\"mount\": {}, \"x-n\""), "mount: duplicate key"},
-      {"{\"format\": \"groundcal-scenario\", \"version\": 1, ", "invalid JSON"},
-  };
-  for (const Case& c : cases) {
-    try {
-      ReadText(c.text);
-      ADD_FAILURE() << "accepted a bad scenario, expected: " << c.expected << "\n" << c.text;
-    } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find(c.expected), std::string::npos)
-          << "message: " << e.what() << "\nexpected to contain: " << c.expected;
-      EXPECT_EQ(std::string(e.what()).rfind("test.json: ", 0), 0u) << e.what();
-    }
-  }
-}
-
-TEST(ScenarioReaderTest, RefusesACheckerboardThatCannotBeSeen) {
-  Scenario s = ReadText(kMinimalScenario);
-  s.drive.frames = 1;
-  CheckerboardOptions board;
-  board.board_origin_on_ground = Eigen::Vector2d(-5.0, 0.0);  // behind the camera
-  s.checkerboard = board;
-  try {
-    Simulate(s);
-    ADD_FAILURE() << "placed a board behind the camera";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("checkerboard.board_origin_on_ground"), std::string::npos)
-        << e.what();
-  }
 }
 
 // ---- the examples ----------------------------------------------------------------------------
