@@ -1,0 +1,124 @@
+#!/usr/bin/env bash
+# The command line's flag handling and exit codes: `groundcal VERB --help` lists the verb's own
+# flags with their defaults (the options structs' defaults) and exits 0; flags take dashes or
+# underscores, --noBOOL, --NAME=VALUE and --NAME VALUE; bad usage (unknown verb or flag, a flag
+# of another verb, a missing or malformed value, a stray argument) exits 2 with a message that
+# names it; evaluate prints its tables and CSV, exit 1 when the result has failed frames.
+# Arguments: <groundcal cli> <source dir> <build dir>.
+set -euo pipefail
+cli=$1
+src=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+passed=0
+failed=0
+check() {
+  if eval "$2"; then passed=$((passed + 1)); else echo "FAILED: $1"; failed=$((failed + 1)); fi
+}
+# run NAME ARGS...: stdout in $work/NAME.out, stderr in $work/NAME.err, exit code in $code.
+run() {
+  local name=$1; shift
+  set +e
+  "$cli" "$@" >"$work/$name.out" 2>"$work/$name.err"
+  code=$?
+  set -e
+}
+
+run usage
+check "no verb: exit 2, usage on stderr" '[ $code -eq 2 ] && grep -q "^Usage:" "$work/usage.err"'
+run help --help
+check "--help: exit 0, every verb" '[ $code -eq 0 ] && [ $(grep -c "^  groundcal " "$work/help.out") -eq 5 ]'
+run verb frobnicate
+check "unknown verb: exit 2" '[ $code -eq 2 ] && grep -q "unknown verb .frobnicate." "$work/verb.err"'
+
+for verb in simulate solve refine compare evaluate; do
+  for h in --help -h --helpfull; do
+    run "help_$verb" "$verb" $h
+    check "$verb $h: exit 0, usage and example" \
+      '[ $code -eq 0 ] && grep -q "^Usage: groundcal $verb " "$work/help_$verb.out" && grep -q "^Example: groundcal $verb " "$work/help_$verb.out"'
+  done
+done
+# Each verb's own flags, with dashes, types and the defaults of the options structs.
+help_has() { grep -qxF -- "$2" "$work/help_$1.out"; }
+check "solve: --multi-set=VALUE" 'help_has solve "  --multi-set=VALUE"'
+check "solve: --situation default auto" 'grep -q "(default: auto)" "$work/help_solve.out"'
+check "solve: --outlier-threshold default 2" 'grep -A1 -- "--outlier-threshold=double" "$work/help_solve.out" | grep -q "(default: 2)$"'
+check "solve: no refine flags" '! grep -q -- "--loss" "$work/help_solve.out"'
+check "refine: 18 flags" '[ $(grep -c "^  --" "$work/help_refine.out") -eq 18 ]'
+check "refine: --loss-scale default 1" 'grep -A1 -- "--loss-scale=double" "$work/help_refine.out" | grep -q "(default: 1)$"'
+check "refine: --model default per_frame" 'grep -A1 -- "--model=VALUE" "$work/help_refine.out" | grep -q "(default: per_frame)$"'
+check "refine: --heading-sigma default none" 'grep -A1 -- "--heading-sigma=VALUE" "$work/help_refine.out" | grep -q "(default: none)$"'
+check "refine: --max-iterations default 100" 'grep -A1 -- "--max-iterations=int32" "$work/help_refine.out" | grep -q "(default: 100)$"'
+check "refine: --covariance default true" 'grep -A1 -- "--covariance$" "$work/help_refine.out" | grep -q "(default: true)$"'
+check "refine: --temporal-sigma without a default" 'grep -A1 -- "--temporal-sigma=VALUE" "$work/help_refine.out" | tail -1 | grep -vq "default"'
+check "compare: the refine and ground flags too" 'help_has compare "  --methods=VALUE" && help_has compare "  --ground-near=double" && help_has compare "  --linear-solver=VALUE"'
+check "evaluate: --ground-far default 20" 'grep -A1 -- "--ground-far=double" "$work/help_evaluate.out" | grep -q "(default: 20)$"'
+
+# Bad usage: exit 2 and the message names the problem.
+bad() {  # $1: what the message must contain, then the arguments
+  local what=$1; shift
+  run bad "$@"
+  check "$* -> exit 2 naming '$what' (got $code: $(head -1 "$work/bad.err"))" \
+    '[ $code -eq 2 ] && grep -qF -- "$what" "$work/bad.err"'
+}
+bad "unknown flag --bogus" solve --dataset d --out r --bogus
+bad "unknown flag --model" solve --dataset d --out r --model mount
+bad "unknown flag --nodataset" solve --nodataset
+bad "--dataset needs a value" solve --dataset
+bad "unexpected argument 'x'" solve x
+bad "unexpected argument '-dataset'" solve -dataset d
+bad "unexpected argument 'false'" solve --reject-outliers false
+bad "--threads: '1.5' is not a valid int32" refine --threads=1.5
+bad "--loss_scale: 'abc' is not a valid double" refine --loss-scale abc
+bad "--reject_outliers: 'maybe' is not a valid bool" solve --reject-outliers=maybe
+bad "--dataset is required" solve --out r
+bad "--temporal_sigma: give five numbers" refine --dataset d --out r --temporal-sigma 1,2
+bad "--ground_near and --ground_far" evaluate --dataset d --result r --ground-near 5 --ground-far 3
+bad "situation: 'z' is not one of auto, a, b, c, d, e" solve --dataset d --out r --situation z
+
+# Dashes and underscores, both value forms, --noBOOL: the same result.
+"$cli" simulate --scenario "$src/datasets/scenarios/floor_grid.json" --out "$work/grid.json" 2>/dev/null
+solve() { local out=$1; shift; run solve solve --dataset "$work/grid.json" --out "$work/$out" "$@"; }
+solve a.json --multi-set best --reject-outliers --outlier-threshold 3
+check "dashes: exit 0" '[ $code -eq 0 ]'
+solve b.json --multi_set=best --reject_outliers=true --outlier_threshold=3
+check "underscores and =: exit 0" '[ $code -eq 0 ]'
+solve c.json --multi-set all
+solve d.json --multi-set=best --reject-outliers --noreject-outliers --no-reject_outliers --reject-outliers --outlier-threshold 3
+same() { cmp -s <(grep -v '"seconds"' "$work/$1") <(grep -v '"seconds"' "$work/$2"); }
+check "dashes and underscores give the same result" 'same a.json b.json'
+check "the flags act (best differs from all)" '! same a.json c.json'
+check "--noBOOL and --no-BOOL, the last one counts" 'same a.json d.json'
+
+# evaluate: the error table, the poses, the CSV; exit 1 when the result has failed frames.
+run eval evaluate --dataset "$work/grid.json" --result "$work/a.json"
+check "evaluate: exit 0 and the tables" \
+  '[ $code -eq 0 ] && grep -q "^Errors against truth" "$work/eval.out" && grep -q "^Summary over 20 solved frames of 20 (0 failed)" "$work/eval.out" && grep -q "^closed_form    ground@far " "$work/eval.out"'
+run poses evaluate --dataset "$work/grid.json" --result "$work/a.json" --poses
+check "evaluate --poses: estimate / truth" \
+  '[ $code -eq 0 ] && grep -q "^Estimates next to the truth" "$work/poses.out" && grep -Eq "^000000 +closed_form +-?[0-9.]+ / -?[0-9.]+" "$work/poses.out"'
+run csv evaluate --dataset "$work/grid.json" --result "$work/a.json" --csv
+check "evaluate --csv: header and 20 rows" \
+  '[ "$(head -1 "$work/csv.out")" = "id,method,status,yaw_deg,pitch_deg,roll_deg,height_m,lateral_m,ground_rms_m,ground_far_m" ] && [ $(grep -c ",closed_form,ok," "$work/csv.out") -eq 20 ]'
+python3 - "$work/a.json" "$work/failed.json" <<'PY' 2>/dev/null || true
+import json, sys
+r = json.load(open(sys.argv[1]))
+f = r["frames"][0]
+r["frames"][0] = {"id": f["id"], "status": "error", "error": "made to fail"}
+r["summary"]["ok"] -= 1
+r["summary"]["failed"] += 1
+json.dump(r, open(sys.argv[2], "w"), indent=1)
+PY
+if [ -s "$work/failed.json" ]; then
+  run failed evaluate --dataset "$work/grid.json" --result "$work/failed.json" --csv
+  check "evaluate: exit 1 with a failed frame, its row empty" \
+    '[ $code -eq 1 ] && grep -q "^000000,closed_form,error,,,,,,,$" "$work/failed.out"'
+  run failed_table evaluate --dataset "$work/grid.json" --result "$work/failed.json"
+  check "evaluate: a failed frame is not solved" \
+    '[ $code -eq 1 ] && grep -q "^000000    closed_form    (not solved)$" "$work/failed_table.out"'
+else
+  echo "note: no python3, the failed-frame evaluation not checked"
+fi
+
+echo "cli: $passed passed, $failed failed"
+[ $failed -eq 0 ]

@@ -1,0 +1,64 @@
+// What the verbs of the groundcal command line share: the exit codes, the verb table's entry,
+// the flag parser and the helpers that turn flags into options.
+#pragma once
+
+#include <gflags/gflags.h>
+
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "groundcal/metrics.h"
+#include "groundcal/refine.h"
+#include "groundcal/result.h"
+
+// Every verb but simulate reads a dataset and writes somewhere (flags.cc).
+DECLARE_string(dataset);
+DECLARE_string(out);
+
+namespace groundcal::cli {
+
+constexpr int kExitOk = 0;
+constexpr int kExitFramesFailed = 1;
+constexpr int kExitBadInput = 2;
+
+struct Verb {
+  const char* name;
+  const char* usage;    // one line, as in `groundcal --help`
+  const char* example;  // a command that works
+  // The gflags names the verb takes, in the order its --help lists them.
+  std::vector<const char*> flags;
+  int (*run)();  // after the flags are set; throws InputError (exit 2) or Error (exit 2)
+};
+
+// One per file, in tools/groundcal/VERB.cc.
+const Verb& SimulateVerb();
+const Verb& SolveVerb();
+const Verb& RefineVerb();
+const Verb& CompareVerb();
+const Verb& EvaluateVerb();
+
+// Sets the verb's flags from argv[2...] (argv[1] is the verb); see flags.cc. Returns nullopt
+// when the verb is to run, or the exit code: kExitOk after printing the verb's help (--help,
+// -h, --helpfull), kExitBadInput after saying on stderr what is wrong with an argument.
+std::optional<int> ParseVerbFlags(const Verb& verb, int argc, char** argv);
+// Usage, example, and each flag with its description and default.
+void PrintVerbHelp(const Verb& verb, std::ostream& out);
+
+// Throws InputError "--FLAG is required" when `value` is empty.
+void RequireFlag(const std::string& value, const char* flag);
+// The reasons of the first failed frames, on stderr.
+void WarnAboutFailedFrames(const Result& result);
+
+// The refinement's flags (refine.cc), which compare takes too, and the options they give
+// (checked: throws InputError).
+const std::vector<const char*>& RefineFlags();
+RefineOptions RefineOptionsFromFlags();
+
+// --ground_near, --ground_far (evaluate.cc), which compare takes too, and the ground points
+// they give (checked: throws InputError).
+const std::vector<const char*>& GroundPointFlags();
+GroundPointOptions GroundPointsFromFlags();
+
+}  // namespace groundcal::cli

@@ -1,0 +1,69 @@
+// The groundcal command line: simulate, solve, refine, compare, evaluate; one file per verb
+// (tools/groundcal/VERB.cc), the flags in flags.cc.
+//
+//   groundcal simulate --scenario S --out D
+//   groundcal solve    --dataset D --out R [--situation auto|a|b|c|d|e] [--multi-set all|best]
+//   groundcal refine   --dataset D --out R [--model per_frame|mount] [--loss cauchy ...]
+//   groundcal compare  --dataset D --out DIR [--methods closed_form,refined,...]
+//   groundcal evaluate --dataset D --result R [--csv] [--poses]
+//
+// Exit codes: 0 success, 1 some frames could not be solved, 2 bad input or usage.
+#include <glog/logging.h>
+
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cli.h"
+#include "groundcal/error.h"
+
+namespace groundcal::cli {
+namespace {
+
+// In the order of the usage.
+const std::vector<const Verb*>& Verbs() {
+  static const std::vector<const Verb*> verbs = {&SimulateVerb(), &SolveVerb(), &RefineVerb(),
+                                                 &CompareVerb(), &EvaluateVerb()};
+  return verbs;
+}
+
+void PrintUsage(std::ostream& out) {
+  out << "groundcal: calibrate a camera against parallel ground lines.\n\nUsage:\n";
+  for (const Verb* v : Verbs()) out << "  " << v->usage << '\n';
+  out << "\nRun `groundcal VERB --help` for a verb's flags. Exit codes: 0 ok, 1 some frames "
+         "failed, 2 bad input or usage.\n";
+}
+
+int Main(int argc, char** argv) {
+  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h" ||
+      std::string(argv[1]) == "help") {
+    PrintUsage(argc < 2 ? std::cerr : std::cout);
+    return argc < 2 ? kExitBadInput : kExitOk;
+  }
+  const Verb* verb = nullptr;
+  for (const Verb* v : Verbs()) {
+    if (argv[1] == std::string(v->name)) verb = v;
+  }
+  if (verb == nullptr) {
+    std::cerr << "groundcal: unknown verb '" << argv[1] << "'\n\n";
+    PrintUsage(std::cerr);
+    return kExitBadInput;
+  }
+  if (const std::optional<int> exit_code = ParseVerbFlags(*verb, argc, argv)) return *exit_code;
+  try {
+    return verb->run();
+  } catch (const Error& e) {  // InputError and every other library error: bad input
+    std::cerr << "groundcal " << verb->name << ": " << e.what() << '\n';
+    return kExitBadInput;
+  }
+}
+
+}  // namespace
+}  // namespace groundcal::cli
+
+int main(int argc, char** argv) {
+  google::InitGoogleLogging(argv[0]);
+  FLAGS_logtostderr = true;
+  return groundcal::cli::Main(argc, argv);
+}

@@ -1,0 +1,205 @@
+// groundcal refine: the closed form, then one Ceres problem over all frames and line sets. Its
+// flags set RefineOptions (compare takes them too); each default is RefineOptions' own.
+#include "groundcal/refine.h"
+
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include <array>
+#include <sstream>
+#include <string>
+
+#include "cli.h"
+#include "groundcal/dataset.h"
+#include "groundcal/error.h"
+#include "groundcal/result.h"
+#include "groundcal/tables.h"
+
+namespace groundcal::cli {
+namespace {
+
+const RefineOptions kDefaults{};
+
+// A sigma as a flag gives it: a number, or none (no prior).
+std::string SigmaText(double sigma) { return sigma == kNoPrior ? "none" : Significant(sigma, 17); }
+
+// --temporal_sigma: five sigmas, or empty when all five are 0 (none).
+std::string TemporalSigmaText(const std::array<double, 5>& sigma) {
+  std::string text;
+  bool any = false;
+  for (const double s : sigma) {
+    text += (text.empty() ? "" : ",") + SigmaText(s);
+    any = any || s != 0.0;
+  }
+  return any ? text : "";
+}
+
+// --free_intrinsics: the names of the free intrinsics, comma-separated.
+std::string FreeIntrinsicsText(const RefineOptions& o) {
+  std::string text;
+  for (const auto& [name, free] : {std::pair<const char*, bool>{"fx", o.free_fx},
+                                   {"fy", o.free_fy},
+                                   {"cx", o.free_cx},
+                                   {"cy", o.free_cy}}) {
+    if (free) text += (text.empty() ? "" : ",") + std::string(name);
+  }
+  return text;
+}
+
+}  // namespace
+}  // namespace groundcal::cli
+
+using groundcal::cli::kDefaults;
+
+DEFINE_string(model, groundcal::RefineModelName(kDefaults.model),
+              "refine: parameter model: per_frame (a pose per frame) or mount (one static "
+              "mount + per-frame body motion)");
+DEFINE_string(loss, groundcal::LossTypeName(kDefaults.loss),
+              "refine: robust loss: trivial, huber, cauchy, soft_l1");
+DEFINE_double(loss_scale, kDefaults.loss_scale, "refine: scale of the robust loss, px");
+DEFINE_double(pixel_sigma, kDefaults.pixel_sigma,
+              "refine: pixel noise sigma, px (0: estimated from the data); scales the sigma");
+DEFINE_bool(estimate_offsets, kDefaults.estimate_offsets,
+            "refine: free the line offsets (line 0 of each set held), with a prior of "
+            "offset_sigma on each neighbouring difference");
+DEFINE_string(free_intrinsics, groundcal::cli::FreeIntrinsicsText(kDefaults),
+              "refine: intrinsics to refine, e.g. fx,fy or fx,fy,cx,cy");
+DEFINE_string(temporal_sigma, groundcal::cli::TemporalSigmaText(kDefaults.temporal_sigma),
+              "refine: random-walk smoothness between frames, five numbers per sqrt(s): "
+              "yaw,pitch,roll (deg),height,lateral (m); 0 switches one off; empty: none");
+DEFINE_double(body_pitch_sigma, kDefaults.body_pitch_sigma,
+              "refine --model mount: prior sigma of body pitch, deg (0: held at 0)");
+DEFINE_double(body_roll_sigma, kDefaults.body_roll_sigma,
+              "refine --model mount: prior sigma of body roll, deg (0: held at 0)");
+DEFINE_double(body_heave_sigma, kDefaults.body_heave_sigma,
+              "refine --model mount: prior sigma of body heave, m (0: held at 0)");
+DEFINE_string(heading_sigma, groundcal::cli::SigmaText(kDefaults.heading_sigma),
+              "refine --model mount: prior sigma of heading wander, deg, or none (no prior: "
+              "the mount yaw is then held at its seed, not observable)");
+DEFINE_string(lateral_sigma, groundcal::cli::SigmaText(kDefaults.lateral_sigma),
+              "refine --model mount: prior sigma of lateral wander, m, or none (no prior: the "
+              "mount lateral is then held at its seed, not observable)");
+DEFINE_string(linear_solver, groundcal::LinearSolverName(kDefaults.linear_solver),
+              "refine: auto, dense_schur, sparse_schur, iterative_schur, "
+              "sparse_normal_cholesky, dense_qr");
+DEFINE_int32(threads, kDefaults.threads, "refine: threads for Ceres");
+DEFINE_int32(max_iterations, kDefaults.max_iterations, "refine: solver iterations at most");
+DEFINE_bool(covariance, kDefaults.covariance, "refine: compute the 1-sigma uncertainties");
+
+namespace groundcal::cli {
+namespace {
+
+// A sigma given as a number or as "none" (no prior).
+double ParseSigma(const std::string& value, const char* flag) {
+  if (value == "none" || value == "inf") return kNoPrior;
+  try {
+    size_t used = 0;
+    const double v = std::stod(value, &used);
+    if (used == value.size()) return v;
+  } catch (const std::exception&) {
+  }
+  throw InputError(std::string("--") + flag + ": '" + value + "' is not a number or none");
+}
+
+int RunRefine() {
+  RequireFlag(FLAGS_dataset, "dataset");
+  RequireFlag(FLAGS_out, "out");
+  const RefineOptions options = RefineOptionsFromFlags();
+  const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
+  const Result result = Refine(dataset, options, FLAGS_dataset);
+  WriteResultFile(result, FLAGS_out);
+  WarnAboutFailedFrames(result);
+  LOG(INFO) << "refined " << result.summary.ok << " of " << result.summary.frames << " frames ("
+            << RefineModelName(options.model) << " model, " << result.summary.failed
+            << " failed) in " << result.summary.seconds << " s -> " << FLAGS_out;
+  if (result.mount) {
+    const GroundPose& m = *result.mount;
+    LOG(INFO) << "mount: yaw " << m.yaw << " pitch " << m.pitch << " roll " << m.roll
+              << " deg, height " << m.height << " lateral " << m.lateral << " m";
+  }
+  return result.summary.failed > 0 ? kExitFramesFailed : kExitOk;
+}
+
+}  // namespace
+
+const std::vector<const char*>& RefineFlags() {
+  static const std::vector<const char*> flags = {"model",
+                                                 "loss",
+                                                 "loss_scale",
+                                                 "pixel_sigma",
+                                                 "estimate_offsets",
+                                                 "free_intrinsics",
+                                                 "temporal_sigma",
+                                                 "body_pitch_sigma",
+                                                 "body_roll_sigma",
+                                                 "body_heave_sigma",
+                                                 "heading_sigma",
+                                                 "lateral_sigma",
+                                                 "linear_solver",
+                                                 "threads",
+                                                 "max_iterations",
+                                                 "covariance"};
+  return flags;
+}
+
+RefineOptions RefineOptionsFromFlags() {
+  RefineOptions options;
+  options.model = ParseRefineModel(FLAGS_model);
+  options.loss = ParseLossType(FLAGS_loss);
+  options.loss_scale = FLAGS_loss_scale;
+  options.pixel_sigma = FLAGS_pixel_sigma;
+  options.estimate_offsets = FLAGS_estimate_offsets;
+  options.free_fx = options.free_fy = options.free_cx = options.free_cy = false;
+  std::stringstream intrinsics(FLAGS_free_intrinsics);
+  for (std::string name; std::getline(intrinsics, name, ',');) {
+    if (name == "fx") {
+      options.free_fx = true;
+    } else if (name == "fy") {
+      options.free_fy = true;
+    } else if (name == "cx") {
+      options.free_cx = true;
+    } else if (name == "cy") {
+      options.free_cy = true;
+    } else if (!name.empty()) {
+      throw InputError("--free_intrinsics: '" + name + "' is not one of fx, fy, cx, cy");
+    }
+  }
+  options.temporal_sigma.fill(0.0);  // empty: none
+  if (!FLAGS_temporal_sigma.empty()) {
+    std::stringstream in(FLAGS_temporal_sigma);
+    int k = 0;
+    for (std::string v; std::getline(in, v, ',');) {
+      if (k == 5) throw InputError("--temporal_sigma: give five numbers");
+      options.temporal_sigma[k++] = ParseSigma(v, "temporal_sigma");
+    }
+    if (k != 5) throw InputError("--temporal_sigma: give five numbers");
+  }
+  options.body_pitch_sigma = FLAGS_body_pitch_sigma;
+  options.body_roll_sigma = FLAGS_body_roll_sigma;
+  options.body_heave_sigma = FLAGS_body_heave_sigma;
+  options.heading_sigma = ParseSigma(FLAGS_heading_sigma, "heading_sigma");
+  options.lateral_sigma = ParseSigma(FLAGS_lateral_sigma, "lateral_sigma");
+  options.linear_solver = ParseLinearSolver(FLAGS_linear_solver);
+  options.threads = FLAGS_threads;
+  options.max_iterations = FLAGS_max_iterations;
+  options.covariance = FLAGS_covariance;
+  options.Check();
+  return options;
+}
+
+const Verb& RefineVerb() {
+  static const Verb verb = [] {
+    Verb v = {"refine",
+              "groundcal refine --dataset D --out R [--model per_frame|mount] [--loss cauchy "
+              "--loss-scale 1.0] ...",
+              "groundcal refine --dataset road.json --out road-refined.json --model mount "
+              "--loss cauchy",
+              {"dataset", "out"},
+              &RunRefine};
+    v.flags.insert(v.flags.end(), RefineFlags().begin(), RefineFlags().end());
+    return v;
+  }();
+  return verb;
+}
+
+}  // namespace groundcal::cli
