@@ -5,12 +5,10 @@
 
 #include <cmath>
 #include <filesystem>
-#include <iomanip>
+#include <fstream>
 #include <iostream>
-#include <map>
 #include <sstream>
 #include <system_error>
-#include <utility>
 
 #include "groundcal/error.h"
 
@@ -41,79 +39,6 @@ void MakeOutputFolder(const std::string& folder, const std::string& flag) {
   std::error_code error;
   std::filesystem::create_directories(folder, error);
   if (error) throw InputError(flag + ": cannot create " + folder + ": " + error.message());
-}
-
-CsvFile::CsvFile(const std::string& path, std::initializer_list<const char*> columns)
-    : path_(path), out_(path), columns_(columns.size()) {
-  if (!out_) throw Error("cannot write " + path);
-  out_ << std::setprecision(10);
-  for (const char* c : columns) *this << c;
-  EndRow();
-}
-
-CsvFile& CsvFile::operator<<(const std::string& field) {
-  if (fields_ > 0) out_ << ',';
-  out_ << field;
-  ++fields_;
-  return *this;
-}
-
-CsvFile& CsvFile::operator<<(double value) {
-  std::ostringstream s;
-  s << std::setprecision(10) << value;
-  return *this << s.str();
-}
-
-CsvFile& CsvFile::operator<<(int value) { return *this << std::to_string(value); }
-
-void CsvFile::EndRow() {
-  if (fields_ != columns_) {
-    throw Error(path_ + ": a row of " + std::to_string(fields_) + " fields, the header has " +
-                std::to_string(columns_));
-  }
-  out_ << '\n';
-  fields_ = 0;
-}
-
-void CsvFile::Close() {
-  if (!out_.is_open()) return;
-  out_.close();
-  if (!out_) throw Error("cannot write " + path_);
-}
-
-CsvFile::~CsvFile() {
-  if (out_.is_open()) out_.close();
-}
-
-MarkdownTable::MarkdownTable(std::vector<std::string> header) : header_(std::move(header)) {}
-
-void MarkdownTable::AddRow(std::vector<std::string> cells) { rows_.push_back(std::move(cells)); }
-
-std::string MarkdownTable::str() const {
-  std::ostringstream s;
-  const auto row = [&](const std::vector<std::string>& cells) {
-    s << '|';
-    for (const std::string& c : cells) s << ' ' << c << " |";
-    s << '\n';
-  };
-  row(header_);
-  s << '|';
-  for (std::size_t i = 0; i < header_.size(); ++i) s << "---|";
-  s << '\n';
-  for (const auto& r : rows_) row(r);
-  return s.str();
-}
-
-std::string Fixed(double value, int digits) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << value;
-  return s.str();
-}
-
-std::string Significant(double value, int digits) {
-  std::ostringstream s;
-  s << std::setprecision(digits) << value;
-  return s.str();
 }
 
 std::vector<double> ParseNumberList(const std::string& text, const std::string& flag) {
@@ -151,44 +76,8 @@ void WriteText(const std::string& path, const std::string& text) {
   if (!out) throw Error("cannot write " + path);
 }
 
-namespace {
-std::uint64_t SplitMix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-}  // namespace
-
-std::uint64_t DeriveSeed(std::uint64_t base, std::uint64_t a, std::uint64_t b, std::uint64_t c) {
-  // Every input through a full mixing step of its own, so that no two tuples that differ
-  // share a seed by arithmetic accident ((S, a) against (S + 1, a - 1), say).
-  std::uint64_t x = SplitMix64(base);
-  for (const std::uint64_t v : {a, b, c}) x = SplitMix64(x ^ SplitMix64(v));
-  return x;
-}
-
 std::uint64_t SeedIndex(double value) {
   return static_cast<std::uint64_t>(std::llround(value * 1e6));
-}
-
-const char* const kPoseParameters[5] = {"yaw", "pitch", "roll", "height", "lateral"};
-
-const char* PoseParameterUnit(int parameter) { return parameter < 3 ? "deg" : "m"; }
-
-double PoseErrorComponent(const PoseError& error, int parameter) {
-  switch (parameter) {
-    case 0:
-      return error.yaw;
-    case 1:
-      return error.pitch;
-    case 2:
-      return error.roll;
-    case 3:
-      return error.height;
-    default:
-      return error.lateral;
-  }
 }
 
 Simulation SimulateTrials(const Scenario& scenario, const TrialOptions& options) {
@@ -209,22 +98,15 @@ Simulation SimulateTrials(const Scenario& scenario, const TrialOptions& options)
   return SimulateWithMotion(s);
 }
 
-FrameErrors CollectErrors(const Dataset& dataset, const Result& result) {
-  std::map<std::string, const Frame*> by_id;
-  for (const Frame& f : dataset.frames) by_id[f.id] = &f;
-  FrameErrors out;
-  for (const FrameResult& fr : result.frames) {
-    const auto it = by_id.find(fr.id);
-    if (it == by_id.end() || !it->second->truth) {
-      throw Error(result.method + ": frame " + fr.id + " has no truth in the dataset");
-    }
-    if (!fr.ok) {
-      ++out.failed;
-      continue;
-    }
-    out.errors.push_back(PoseDifference(fr.pose, *it->second->truth));
-    out.truths.push_back(*it->second->truth);
-    out.estimates.push_back(fr.pose);
+std::vector<FrameEvaluation> EvaluateTrials(const Dataset& dataset, const Result& result) {
+  const Evaluation evaluation = Evaluate(dataset, result, GroundPointOptions(), result.method);
+  if (evaluation.without_truth > 0) {
+    throw Error(result.method + ": " + std::to_string(evaluation.without_truth) +
+                " frames have no truth in the dataset");
+  }
+  std::vector<FrameEvaluation> out;
+  for (const FrameEvaluation& f : evaluation.frames) {
+    if (f.method == result.method) out.push_back(f);
   }
   return out;
 }

@@ -17,6 +17,7 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iostream>
@@ -46,8 +47,9 @@ struct Row {
   double sigma = 0.0, outliers = 0.0;
   std::string method;
   int trials = 0, solved = 0;
-  double rmse[5] = {}, bound[5] = {};
-  double reported[5] = {};  // mean 1-sigma the method reported (refined), or < 0
+  // Per pose parameter (Index).
+  double rmse[kPoseParameterCount] = {}, bound[kPoseParameterCount] = {};
+  double reported[kPoseParameterCount] = {};  // mean 1-sigma the method reported (refined), or < 0
 };
 
 // sqrt of the bound's diagonal at noise sigma (it scales with sigma).
@@ -69,25 +71,24 @@ Row Measure(const std::string& method, const Dataset& d, const Result& result, d
   row.outliers = outliers;
   row.method = method;
   row.trials = static_cast<int>(result.frames.size());
-  const FrameErrors fe = CollectErrors(d, result);
-  row.solved = static_cast<int>(fe.errors.size());
+  const std::vector<FrameEvaluation> frames = EvaluateTrials(d, result);
+  row.solved = static_cast<int>(
+      std::count_if(frames.begin(), frames.end(), [](const FrameEvaluation& f) { return f.ok; }));
   int with_sigma = 0;
-  for (int p = 0; p < 5; ++p) row.reported[p] = 0.0;
   for (const FrameResult& f : result.frames) {
     if (!f.ok || !f.sigma) continue;
     ++with_sigma;
-    row.reported[0] += f.sigma->yaw;
-    row.reported[1] += f.sigma->pitch;
-    row.reported[2] += f.sigma->roll;
-    row.reported[3] += f.sigma->height;
-    row.reported[4] += f.sigma->lateral;
+    for (const PoseParameter p : kAllPoseParameters) row.reported[Index(p)] += Get(*f.sigma, p);
   }
-  for (int p = 0; p < 5; ++p) {
+  for (const PoseParameter p : kAllPoseParameters) {
     std::vector<double> v;
-    for (const PoseError& e : fe.errors) v.push_back(PoseErrorComponent(e, p));
-    row.rmse[p] = ComputeStats(v).rms;
-    row.bound[p] = bound[p];
-    row.reported[p] = with_sigma > 0 ? row.reported[p] / with_sigma : -1.0;
+    for (const FrameEvaluation& f : frames) {
+      if (f.ok) v.push_back(Get(f.error, p));
+    }
+    const int k = Index(p);
+    row.rmse[k] = ComputeStats(v).rms;
+    row.bound[k] = bound[k];
+    row.reported[k] = with_sigma > 0 ? row.reported[k] / with_sigma : -1.0;
   }
   return row;
 }
@@ -127,9 +128,9 @@ void Write(const std::vector<Row>& rows, double seconds) {
               {"sigma_px", "outlier_fraction", "method", "parameter", "trials", "solved", "rmse",
                "sqrt_crlb", "ratio", "mean_reported_sigma"});
   for (const Row& r : rows) {
-    for (int p = 0; p < 5; ++p) {
-      csv << r.sigma << r.outliers << r.method << kPoseParameters[p] << r.trials << r.solved
-          << r.rmse[p] << r.bound[p] << r.rmse[p] / r.bound[p];
+    for (int p = 0; p < kPoseParameterCount; ++p) {
+      csv << r.sigma << r.outliers << r.method << PoseParameterName(kAllPoseParameters[p])
+          << r.trials << r.solved << r.rmse[p] << r.bound[p] << r.rmse[p] / r.bound[p];
       if (r.reported[p] >= 0.0) {
         csv << r.reported[p];
       } else {
@@ -157,9 +158,9 @@ void Write(const std::vector<Row>& rows, double seconds) {
     std::vector<std::string> cells = {Significant(r.sigma, 3),
                                       Significant(100.0 * r.outliers, 3) + " %", r.method,
                                       std::to_string(r.solved) + "/" + std::to_string(r.trials)};
-    for (int p = 0; p < 5; ++p) cells.push_back(Fixed(r.rmse[p] / r.bound[p], 3));
+    for (int p = 0; p < kPoseParameterCount; ++p) cells.push_back(Fixed(r.rmse[p] / r.bound[p], 3));
     std::string reported;
-    for (int p = 0; p < 5 && r.reported[0] >= 0.0; ++p) {
+    for (int p = 0; p < kPoseParameterCount && r.reported[0] >= 0.0; ++p) {
       reported += (p ? " " : "") + Fixed(r.reported[p] / r.rmse[p], 2);
     }
     cells.push_back(reported.empty() ? "-" : reported);
@@ -171,10 +172,11 @@ void Write(const std::vector<Row>& rows, double seconds) {
   std::string where;
   for (const Row& r : rows) {
     if (r.outliers != 0.0 || r.method != "refined") continue;
-    for (int p = 0; p < 5; ++p) {
+    for (int p = 0; p < kPoseParameterCount; ++p) {
       if (r.rmse[p] / r.bound[p] > worst) {
         worst = r.rmse[p] / r.bound[p];
-        where = std::string(kPoseParameters[p]) + " at σ = " + Significant(r.sigma, 3) + " px";
+        where = std::string(PoseParameterName(kAllPoseParameters[p])) +
+                " at σ = " + Significant(r.sigma, 3) + " px";
       }
     }
   }

@@ -49,7 +49,7 @@ namespace {
 // Errors of one method on one kind and noise level, accumulated over the trials.
 struct MethodErrors {
   std::string method;
-  std::vector<double> values[5];  // per pose parameter, signed
+  std::vector<double> values[kPoseParameterCount];  // per pose parameter (Index), signed
   // Per trial whose estimate brings every ground point back to the ground: the RMS over the
   // points, and the error of the farthest. `ground_misses` counts the other trials (a pitch
   // error that puts a far point beyond the estimated horizon).
@@ -62,11 +62,10 @@ struct MethodErrors {
   int failed = 0;
   int trials = 0;
 
-  void Add(const Dataset& dataset, const GroundPose& truth, const GroundPose& estimate) {
-    const PoseError e = PoseDifference(estimate, truth);
-    for (int p = 0; p < 5; ++p) values[p].push_back(PoseErrorComponent(e, p));
-    const std::vector<GroundPointError> points =
-        GroundPointErrors(dataset.camera.K(), truth, estimate, dataset.camera_x);
+  // One trial's estimate (EvaluatePose: the default 20 ground points from 2 to 20 m).
+  void Add(const Dataset& dataset, const FrameEvaluation& f) {
+    for (const PoseParameter p : kAllPoseParameters) values[Index(p)].push_back(Get(f.error, p));
+    const std::vector<GroundPointError>& points = f.ground_points;
     if (x.empty()) {
       for (const GroundPointError& g : points) x.push_back(g.x);
       if (!x.empty()) far_ahead = x.back() - dataset.camera_x;
@@ -75,30 +74,29 @@ struct MethodErrors {
       count.assign(x.size(), 0);
     }
     CHECK_EQ(points.size(), x.size()) << "the true pose sees the same ground points every trial";
-    double sum = 0.0;
-    bool all = !points.empty();
     for (std::size_t k = 0; k < points.size(); ++k) {
-      if (!points[k].ok) {
-        all = false;
-        continue;
-      }
+      if (!points[k].ok) continue;
       sum_sq[k] += points[k].error * points[k].error;
       sum_sq_eq17[k] += points[k].paper_eq17 * points[k].paper_eq17;
       ++count[k];
-      sum += points[k].error * points[k].error;
     }
-    if (all) {
-      ground_rms.push_back(std::sqrt(sum / points.size()));
-      ground_far.push_back(points.back().error);
-    } else {
+    // NaN when some point is not brought back to the ground.
+    if (std::isnan(f.ground_rms)) {
       ++ground_misses;
+    } else {
+      ground_rms.push_back(f.ground_rms);
+      ground_far.push_back(f.ground_far);
     }
   }
 
   void AddResult(const Dataset& dataset, const Result& result) {
-    const FrameErrors fe = CollectErrors(dataset, result);
-    for (std::size_t i = 0; i < fe.errors.size(); ++i) Add(dataset, fe.truths[i], fe.estimates[i]);
-    failed += fe.failed;
+    for (const FrameEvaluation& f : EvaluateTrials(dataset, result)) {
+      if (f.ok) {
+        Add(dataset, f);
+      } else {
+        ++failed;
+      }
+    }
     trials += static_cast<int>(result.frames.size());
   }
 };
@@ -128,7 +126,7 @@ MethodErrors StaticCalibrations(const Scenario& scenario, double sigma) {
     ++m.trials;
     try {
       const Result r = SolveOpenCvStatic(sim.dataset);
-      m.Add(sim.dataset, *sim.dataset.frames[0].truth, r.frames[0].pose);
+      m.Add(sim.dataset, EvaluatePose(sim.dataset, *sim.dataset.frames[0].truth, r.frames[0].pose));
     } catch (const DegenerateError& e) {
       ++m.failed;
       LOG(WARNING) << "opencv_static, sigma " << sigma << ", trial " << t << ": " << e.what();
@@ -195,7 +193,9 @@ void Write(const std::vector<KindResults>& all, double seconds) {
               << s.count << s.mean << s.rms << s.median << s.p95 << s.max;
           csv.EndRow();
         };
-        for (int p = 0; p < 5; ++p) row(kPoseParameters[p], PoseParameterUnit(p), m.values[p]);
+        for (const PoseParameter p : kAllPoseParameters) {
+          row(PoseParameterName(p), PoseParameterUnit(p), m.values[Index(p)]);
+        }
         row("ground", "m", m.ground_rms);
         row("ground@far", "m", m.ground_far);
       }
@@ -260,8 +260,10 @@ void Write(const std::vector<KindResults>& all, double seconds) {
         std::vector<std::string> row = {
             Significant(all[i].sigma, 3), m.method,
             std::to_string(m.trials - m.failed) + "/" + std::to_string(m.trials)};
-        for (int p = 0; p < 3; ++p) row.push_back(Fixed(Rms(m.values[p]), 4));
-        for (int p = 3; p < 5; ++p) row.push_back(Fixed(1000.0 * Rms(m.values[p]), 2));
+        for (const PoseParameter p : kAllPoseParameters) {
+          const double rms = Rms(m.values[Index(p)]);
+          row.push_back(IsAngle(p) ? Fixed(rms, 4) : Fixed(1000.0 * rms, 2));  // deg, mm
+        }
         row.push_back(Fixed(1000.0 * Rms(m.ground_rms), 1));
         row.push_back(Fixed(1000.0 * Rms(m.ground_far), 1));
         table.AddRow(row);
@@ -296,12 +298,12 @@ void Write(const std::vector<KindResults>& all, double seconds) {
           "any parameter, and at least 1.5× lower for roll.\n\n";
     MarkdownTable table(
         {"parameter", "closed form RMS", "refined RMS", "closed form / refined", "target", "met"});
-    for (int p = 0; p < 5; ++p) {
-      const double a = Rms(cf->values[p]), b = Rms(rf->values[p]);
+    for (const PoseParameter p : kAllPoseParameters) {
+      const double a = Rms(cf->values[Index(p)]), b = Rms(rf->values[Index(p)]);
       const double ratio = a / b;
-      const double need = p == 2 ? 1.5 : 1.0;
+      const double need = p == PoseParameter::kRoll ? 1.5 : 1.0;
       const bool met = ratio >= need;
-      table.AddRow({kPoseParameters[p], Significant(a, 4), Significant(b, 4), Fixed(ratio, 4),
+      table.AddRow({PoseParameterName(p), Significant(a, 4), Significant(b, 4), Fixed(ratio, 4),
                     "≥ " + Fixed(need, 1), met ? "yes" : "**no**"});
     }
     md << table.str() << '\n';

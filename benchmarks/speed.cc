@@ -14,18 +14,23 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iomanip>
 #include <iostream>
 #include <map>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "groundcal/tables.h"
+
 namespace groundcal {
 void RegisterRefineBenchmarks();  // refine_benchmark.cc
 }  // namespace groundcal
 
 namespace {
+
+using groundcal::CsvWriter;
+using groundcal::Fixed;
+using groundcal::MarkdownTable;
 
 // Keeps every iteration run's real and CPU time (ms) next to the console output.
 class CollectingReporter : public benchmark::ConsoleReporter {
@@ -65,12 +70,6 @@ double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-std::string Fixed(double value, int digits) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << value;
-  return s.str();
 }
 
 // The median over the repetitions (or Google Benchmark's median aggregate, when only the
@@ -139,12 +138,14 @@ int main(int argc, char** argv) {
   benchmark::Shutdown();
 
   std::ofstream csv(out + "/speed.csv");
-  csv << "benchmark,repetitions,iterations,real_time_ms,cpu_time_ms,error\n"
-      << std::setprecision(6);
+  CsvWriter table(
+      csv, {"benchmark", "repetitions", "iterations", "real_time_ms", "cpu_time_ms", "error"},
+      /*significant_digits=*/6);
   for (const std::string& name : reporter.order) {
     const auto& t = reporter.runs.at(name);
-    csv << name << ',' << std::max(t.real_ms.size(), t.median_real_ms.size()) << ',' << t.iterations
-        << ',' << RealMs(t) << ',' << CpuMs(t) << ',' << t.error << '\n';
+    table << name << static_cast<long long>(std::max(t.real_ms.size(), t.median_real_ms.size()))
+          << static_cast<long long>(t.iterations) << RealMs(t) << CpuMs(t) << t.error;
+    table.EndRow();
   }
   struct Ratio {
     std::string what, numerator, denominator, target;
@@ -185,13 +186,13 @@ int main(int argc, char** argv) {
      << "`speed" << (quick ? " --quick" : "")
      << "`: the Google Benchmark targets of closed_form_benchmark and refine_benchmark in one "
         "run; each ratio is of two median real times measured in that run (speed.csv has every "
-        "benchmark).\n\n"
-     << "| ratio | value | target | met |\n|---|---|---|---|\n";
+        "benchmark).\n\n";
+  MarkdownTable ratio_table({"ratio", "value", "target", "met"});
   for (const Ratio& r : ratios) {
-    md << "| " << r.what << " | " << (std::isnan(r.value) ? r.why : Fixed(r.value, 2) + "×")
-       << " | " << r.target << " | " << (std::isnan(r.value) ? "-" : (r.met ? "yes" : "**no**"))
-       << " |\n";
+    ratio_table.AddRow({r.what, std::isnan(r.value) ? r.why : Fixed(r.value, 2) + "×", r.target,
+                        std::isnan(r.value) ? "-" : (r.met ? "yes" : "**no**")});
   }
+  md << ratio_table.str();
   // Growth with the number of frames: t ~ frames^k.
   const std::string big = quick ? "1000" : "10000", small = quick ? "100" : "1000";
   for (const char* model : {"mount", "per_frame"}) {

@@ -58,6 +58,7 @@ namespace groundcal::bench {
 namespace {
 
 const double kGroundDistances[] = {5.0, 10.0, 20.0};  // m ahead of the camera
+constexpr int kHeight = Index(PoseParameter::kHeight);
 
 struct MethodRun {
   std::string method;
@@ -188,20 +189,20 @@ ClassResult RunClass(const Scenario& base, char road_class, int points_per_line)
 struct MethodStats {
   std::string method;
   int solved = 0;
-  ErrorStats pose[5];
-  ErrorStats ground[3];  // at kGroundDistances
+  ErrorStats pose[kPoseParameterCount];  // per pose parameter (Index)
+  ErrorStats ground[3];                  // at kGroundDistances
 };
 
 MethodStats Stats(const Dataset& d, const MethodRun& run) {
   MethodStats out;
   out.method = run.method;
-  std::vector<double> values[5], ground[3];
+  std::vector<double> values[kPoseParameterCount], ground[3];
   for (std::size_t i = 0; i < d.frames.size(); ++i) {
     if (!run.poses[i]) continue;
     ++out.solved;
     const GroundPose& truth = *d.frames[i].truth;
     const PoseError e = PoseDifference(*run.poses[i], truth);
-    for (int p = 0; p < 5; ++p) values[p].push_back(PoseErrorComponent(e, p));
+    for (const PoseParameter p : kAllPoseParameters) values[Index(p)].push_back(Get(e, p));
     for (int k = 0; k < 3; ++k) {
       GroundPointOptions gp;
       gp.count = 1;
@@ -210,7 +211,7 @@ MethodStats Stats(const Dataset& d, const MethodRun& run) {
       if (points.size() == 1 && points[0].ok) ground[k].push_back(points[0].error);
     }
   }
-  for (int p = 0; p < 5; ++p) out.pose[p] = ComputeStats(values[p]);
+  for (int p = 0; p < kPoseParameterCount; ++p) out.pose[p] = ComputeStats(values[p]);
   for (int k = 0; k < 3; ++k) out.ground[k] = ComputeStats(ground[k]);
   return out;
 }
@@ -255,7 +256,9 @@ void Write(const std::vector<ClassResult>& classes) {
               << e.count << e.mean << e.rms << e.median << e.p95 << e.max;
           csv.EndRow();
         };
-        for (int p = 0; p < 5; ++p) row(kPoseParameters[p], PoseParameterUnit(p), s.pose[p]);
+        for (const PoseParameter p : kAllPoseParameters) {
+          row(PoseParameterName(p), PoseParameterUnit(p), s.pose[Index(p)]);
+        }
         for (int k = 0; k < 3; ++k) row(GroundName(k), "m", s.ground[k]);
       }
     }
@@ -302,8 +305,10 @@ void Write(const std::vector<ClassResult>& classes) {
                          "ground@5m (mm)", "ground@10m (mm)", "ground@20m (mm)"});
     for (const MethodStats& s : stats[c]) {
       std::vector<std::string> row = {s.method, std::to_string(s.solved)};
-      for (int p = 0; p < 3; ++p) row.push_back(Fixed(s.pose[p].rms, 4));
-      for (int p = 3; p < 5; ++p) row.push_back(Fixed(1000.0 * s.pose[p].rms, 2));
+      for (const PoseParameter p : kAllPoseParameters) {
+        const double rms = s.pose[Index(p)].rms;
+        row.push_back(IsAngle(p) ? Fixed(rms, 4) : Fixed(1000.0 * rms, 2));  // deg, mm
+      }
       for (int k = 0; k < 3; ++k) row.push_back(Fixed(1000.0 * s.ground[k].rms, 1));
       table.AddRow(row);
     }
@@ -325,7 +330,7 @@ void Write(const std::vector<ClassResult>& classes) {
                        "static / method, ground@20m RMS", "met"});
       for (const MethodStats& s : stats[c]) {
         if (&s == st) continue;
-        const double rh = st->pose[3].rms / s.pose[3].rms;
+        const double rh = st->pose[kHeight].rms / s.pose[kHeight].rms;
         const double rg = st->ground[2].rms / s.ground[2].rms;
         t.AddRow({s.method, Fixed(rh, 2), rh >= need_h ? "yes" : "**no**", Fixed(rg, 2),
                   rc == 'C' ? (rg >= 5.0 ? "yes" : "**no**") : "(no target)"});
@@ -340,9 +345,10 @@ void Write(const std::vector<ClassResult>& classes) {
        << " mm RMS). The paper's compensation assumes a body that heaves without pitching.";
     for (const MethodStats& s : stats[c]) {
       if (s.method != "height_from_row" || !st) continue;
-      md << " Here its height RMS is " << Fixed(1000.0 * s.pose[3].rms, 1)
-         << " mm, against opencv_static's " << Fixed(1000.0 * st->pose[3].rms, 1) << " mm"
-         << (s.pose[3].rms > st->pose[3].rms ? ": worse than no compensation" : "") << '.';
+      md << " Here its height RMS is " << Fixed(1000.0 * s.pose[kHeight].rms, 1)
+         << " mm, against opencv_static's " << Fixed(1000.0 * st->pose[kHeight].rms, 1) << " mm"
+         << (s.pose[kHeight].rms > st->pose[kHeight].rms ? ": worse than no compensation" : "")
+         << '.';
     }
     md << " The per-frame methods re-estimate the angles in every frame.\n\n";
     if (classes[c].points_per_line == classes.back().points_per_line) {
