@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 
 #include "groundcal/pose.h"
+#include "groundcal/pose_parameter.h"
 
 namespace groundcal::problems {
 
@@ -26,15 +27,23 @@ struct PerFramePose {
   }
 };
 
-// Indices of the mount block: the camera's pose on the vehicle standing level on flat ground.
-enum MountIndex { kMountYaw = 0, kMountPitch, kMountRoll, kMountLateral, kMountHeight };
-// Indices of a frame's body block: the vehicle's motion against the ground.
-enum BodyIndex { kBodyPitch = 0, kBodyRoll, kBodyHeave, kBodyHeading, kBodyLateral };
+// Where each of the five numbers of a pose (PoseParameter) sits in the mount block and in a
+// frame's body block: one table each, so that code indexes blocks by parameter and never by a
+// literal. A body component carries the PoseParameter of the mount component it duplicates:
+//   mount block: yaw, pitch, roll (rad), lateral, height (m);
+//   body block:  pitch, roll (rad), heave (m) <-> height, heading (rad) <-> yaw, lateral (m).
+// The layouts are kept as they were: in PoseParameter order the solver's sums run in another
+// order, and the refined results move in their last digits (the sigma, through the numeric
+// Jacobians of covariance.cc, by up to 2e-9 relative).
+constexpr int kMountBlockIndex[kPoseParameterCount] = {0, 1, 2, 4, 3};
+constexpr int kBodyBlockIndex[kPoseParameterCount] = {3, 0, 1, 2, 4};
+constexpr int MountIndex(PoseParameter parameter) { return kMountBlockIndex[Index(parameter)]; }
+constexpr int BodyIndex(PoseParameter parameter) { return kBodyBlockIndex[Index(parameter)]; }
 
-// `mount`: one static mount (yaw, pitch, roll in radians, lateral, height; the camera's X on the
-// vehicle is the dataset's camera_position.x) shared by all frames, and per frame the body's
-// motion (pitch, roll in radians, heave, heading in radians, lateral). The vehicle's reference
-// point is the origin of G under it; the body turns about it:
+// `mount`: one static mount (the camera's yaw, pitch, roll, height and lateral on the vehicle
+// standing level; its X on the vehicle is the dataset's camera_position.x) shared by all frames,
+// and per frame the body's motion (heading, pitch, roll, heave, lateral), angles in radians. The
+// vehicle's reference point is the origin of G under it; the body turns about it:
 //   R_gc = R_body R_mount,   t = (0, lateral, heave) + R_body (x, mount lateral, mount height),
 //   R_body = VehicleRotation(heading, pitch, roll).
 // Euler angles keep the mount's five numbers separable for the gauge (see refine.h); they are
@@ -48,13 +57,16 @@ struct MountPose {
   template <typename T>
   void operator()(const T* mount, const T* body, Eigen::Matrix<T, 3, 3>* rotation,
                   Eigen::Matrix<T, 3, 1>* t) const {
-    const Eigen::Matrix<T, 3, 3> r_mount =
-        GroundFromCameraRotation(mount[kMountYaw], mount[kMountPitch], mount[kMountRoll]);
-    const Eigen::Matrix<T, 3, 3> r_body =
-        VehicleRotation(body[kBodyHeading], body[kBodyPitch], body[kBodyRoll]);
-    const Eigen::Matrix<T, 3, 1> t_mount(T(camera_x), mount[kMountLateral], mount[kMountHeight]);
+    using P = PoseParameter;
+    const Eigen::Matrix<T, 3, 3> r_mount = GroundFromCameraRotation(
+        mount[MountIndex(P::kYaw)], mount[MountIndex(P::kPitch)], mount[MountIndex(P::kRoll)]);
+    const Eigen::Matrix<T, 3, 3> r_body = VehicleRotation(
+        body[BodyIndex(P::kYaw)], body[BodyIndex(P::kPitch)], body[BodyIndex(P::kRoll)]);
+    const Eigen::Matrix<T, 3, 1> t_mount(T(camera_x), mount[MountIndex(P::kLateral)],
+                                         mount[MountIndex(P::kHeight)]);
     *rotation = r_body * r_mount;
-    *t = Eigen::Matrix<T, 3, 1>(T(0), body[kBodyLateral], body[kBodyHeave]) + r_body * t_mount;
+    *t = Eigen::Matrix<T, 3, 1>(T(0), body[BodyIndex(P::kLateral)], body[BodyIndex(P::kHeight)]) +
+         r_body * t_mount;
   }
 };
 

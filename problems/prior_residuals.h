@@ -82,8 +82,8 @@ class PoseTemporalResidual {
   std::array<double, 5> weights_;
 };
 
-// Temporal smoothness of the body motion of the mount model (pitch, roll, heave, heading,
-// lateral), each times its weight.
+// Temporal smoothness of the body motion of the mount model (its five numbers in the body
+// block's order, pose_models.h), each times its weight.
 class BodyTemporalResidual {
  public:
   explicit BodyTemporalResidual(const std::array<double, 5>& weights) : weights_(weights) {}
@@ -104,7 +104,8 @@ class BodyTemporalResidual {
 };
 
 // The mount model's zero-mean prior on a frame's body motion (suspension travel, and optionally
-// heading and lateral wander): body[i] * weight[i], weight = 1 / sigma or 0 (no prior).
+// heading and lateral wander): body[i] * weight[i], weight = 1 / sigma or 0 (no prior), in the
+// body block's order (pose_models.h).
 class MotionPrior {
  public:
   explicit MotionPrior(const std::array<double, 5>& weights) : weights_(weights) {}

@@ -1,0 +1,45 @@
+// Internal to problems/: the covariance of a solved refinement, two ways.
+//
+// ComputeUncertainty (refine_problem.h) takes the Schur complement when the problem has the
+// shape for it (every residual touches at most one frame's blocks: no temporal prior chains the
+// frames), and ceres::Covariance (SPARSE_QR) otherwise; CovarianceMethod::kCeres forces the
+// latter, so that tests can compare the two on one problem.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "refine_problem.h"
+
+namespace groundcal::problems {
+
+// The covariance the sigma are read from, unscaled (whitened residuals), each block in its own
+// numbers (ambient coordinates) except the per-frame rotation, which stays in its 3-number
+// tangent space:
+//   per_frame: frame_joint[i] is 6 x 6 (rotation tangent 3, centre 3);
+//   mount:     frame_joint[i] is 10 x 10 (mount 5, body 5), and `mount` the mount's 5 x 5.
+// Held components have zero rows and columns. frame_joint[i] is empty for a frame not in the
+// problem.
+struct JointCovariance {
+  std::vector<Eigen::MatrixXd> frame_joint;
+  Eigen::MatrixXd mount;
+};
+
+enum class CovarianceStatus {
+  kOk,
+  kSingular,      // some parameter is not observable; `error` says so
+  kNotApplicable  // (Schur only) a residual links two frames' blocks, or the evaluation failed
+};
+
+// By the Schur complement of the frames' blocks, in time linear in the frames. per_frame: the
+// rotation-centre cross terms are kept.
+CovarianceStatus SchurCovariance(const RefineProblem& p, JointCovariance* covariance,
+                                 std::string* error);
+
+// By ceres::Covariance of the whole problem. per_frame: the rotation-centre cross terms are not
+// computed (left at zero; they do not enter any sigma).
+CovarianceStatus CeresCovariance(const RefineProblem& p, JointCovariance* covariance,
+                                 std::string* error);
+
+}  // namespace groundcal::problems

@@ -1,0 +1,105 @@
+// The Result of a refinement: every frame's refined pose (or why it has none), its residuals and
+// sigma, and the shared blocks that were estimated (mount, intrinsics, offsets).
+#include <algorithm>
+#include <cmath>
+
+#include "groundcal/pose_parameter.h"
+#include "pose_models.h"
+#include "refine_problem.h"
+
+namespace groundcal::problems {
+namespace {
+
+GroundPose ToGroundPose(const Eigen::Matrix3d& r, const Eigen::Vector3d& t, bool with_x) {
+  GroundFromCamera g;
+  g.rotation = r;
+  g.translation = t;
+  return g.ToPose(with_x);
+}
+
+FrameResult MakeFrameResult(const RefineProblem& p, size_t i, const NoiseEstimate& noise,
+                            const Uncertainty& uncertainty) {
+  const FrameState& f = p.frames[i];
+  FrameResult fr;
+  fr.id = f.frame->id;
+  if (f.closed_form) fr.pose_closed_form = f.closed_form->Pose();
+  if (!f.in_problem) {
+    fr.ok = false;
+    fr.error = f.error.empty() ? "frame " + fr.id + ": not refined" : f.error;
+    fr.pose_closed_form.reset();
+    return fr;
+  }
+  const auto [r, t] = p.CameraPose(f);
+  fr.pose = ToGroundPose(r, t, f.x_observed && p.per_frame());
+  // Pixel residuals of this frame.
+  double sum = 0.0;
+  int inliers = 0;
+  const std::vector<double> residuals = PixelResiduals(p, f);
+  for (double px : residuals) {
+    sum += px * px;
+    if (std::abs(px) <= 3.0 * std::max(noise.a_posteriori_sigma, 1e-12)) ++inliers;
+  }
+  fr.rms_px = residuals.empty() ? 0.0 : std::sqrt(sum / residuals.size());
+  fr.inliers = inliers;
+  if (uncertainty.frame_sigma[i]) fr.sigma = uncertainty.frame_sigma[i];
+  if (!IsFinite(fr.pose) || !(fr.pose.height > 0.0)) {
+    fr = FrameResult();
+    fr.id = f.frame->id;
+    fr.error = "frame " + fr.id + ": the refinement diverged for this frame";
+  } else {
+    fr.ok = true;
+  }
+  return fr;
+}
+
+}  // namespace
+
+std::pair<Eigen::Matrix3d, Eigen::Vector3d> RefineProblem::CameraPose(const FrameState& f) const {
+  Eigen::Matrix3d r;
+  Eigen::Vector3d t;
+  if (per_frame()) {
+    PerFramePose()(f.quaternion, f.centre, &r, &t);
+  } else {
+    MountPose{dataset.camera_x}(mount, f.body, &r, &t);
+  }
+  return {r, t};
+}
+
+Result MakeResult(const RefineProblem& p, const NoiseEstimate& noise,
+                  const Uncertainty& uncertainty, const std::string& name) {
+  Result result;
+  result.dataset = name;
+  result.method = "refined";
+  for (size_t i = 0; i < p.frames.size(); ++i) {
+    result.frames.push_back(MakeFrameResult(p, i, noise, uncertainty));
+  }
+  if (!p.per_frame()) {
+    using P = PoseParameter;
+    const Eigen::Matrix3d r =
+        GroundFromCameraRotation(p.mount[MountIndex(P::kYaw)], p.mount[MountIndex(P::kPitch)],
+                                 p.mount[MountIndex(P::kRoll)]);
+    result.mount =
+        ToGroundPose(r,
+                     Eigen::Vector3d(p.dataset.camera_x, p.mount[MountIndex(P::kLateral)],
+                                     p.mount[MountIndex(P::kHeight)]),
+                     false);
+    if (uncertainty.mount_sigma) result.mount_sigma = uncertainty.mount_sigma;
+    for (const PoseParameter q : kAllPoseParameters) {
+      if (p.mount_held[MountIndex(q)]) result.mount_unobservable.push_back(PoseParameterName(q));
+    }
+  }
+  const RefineOptions& o = p.options;
+  if (o.free_fx || o.free_fy || o.free_cx || o.free_cy) {
+    result.intrinsics =
+        Result::Intrinsics{p.intrinsics[0], p.intrinsics[1], p.intrinsics[2], p.intrinsics[3]};
+  }
+  if (o.estimate_offsets) {
+    for (size_t s = 0; s < p.set_offsets.size(); ++s) {
+      result.line_offsets.emplace_back(p.dataset.line_sets[s].name, p.set_offsets[s]);
+    }
+  }
+  result.UpdateCounts();
+  return result;
+}
+
+}  // namespace groundcal::problems

@@ -1,0 +1,109 @@
+// The solver set-up (SetLinearSolver / SetOrdering of Ceres' bundle adjuster) and the solve.
+#include <glog/logging.h>
+
+#include <algorithm>
+#include <memory>
+
+#include "groundcal/error.h"
+#include "refine_problem.h"
+
+namespace groundcal::problems {
+namespace {
+
+ceres::LinearSolverType CeresSolver(LinearSolver s) {
+  switch (s) {
+    case LinearSolver::kDenseSchur:
+      return ceres::DENSE_SCHUR;
+    case LinearSolver::kSparseSchur:
+      return ceres::SPARSE_SCHUR;
+    case LinearSolver::kIterativeSchur:
+      return ceres::ITERATIVE_SCHUR;
+    case LinearSolver::kSparseNormalCholesky:
+      return ceres::SPARSE_NORMAL_CHOLESKY;
+    case LinearSolver::kDenseQr:
+      return ceres::DENSE_QR;
+    case LinearSolver::kAuto:
+      break;
+  }
+  return ceres::SPARSE_NORMAL_CHOLESKY;
+}
+
+void SetLinearSolver(const RefineProblem& p, ceres::Solver::Options* o) {
+  const RefineOptions& options = p.options;
+  if (options.linear_solver != LinearSolver::kAuto) {
+    o->linear_solver_type = CeresSolver(options.linear_solver);
+    return;
+  }
+  // Frames share the mount (or freed intrinsics / offsets) and, without temporal priors, are
+  // otherwise independent: eliminate them (Schur). Otherwise the sparse normal equations.
+  const bool shared = !p.per_frame() || options.free_fx || options.free_fy || options.free_cx ||
+                      options.free_cy || options.estimate_offsets;
+  o->linear_solver_type =
+      shared && !HasTemporalPrior(options) ? ceres::DENSE_SCHUR : ceres::SPARSE_NORMAL_CHOLESKY;
+}
+
+// With a Schur solver, the mount model without temporal priors eliminates the body blocks and
+// keeps the shared ones; otherwise Ceres finds its own ordering.
+void SetOrdering(RefineProblem& p, ceres::Solver::Options* o) {
+  if (o->linear_solver_type != ceres::DENSE_SCHUR && o->linear_solver_type != ceres::SPARSE_SCHUR &&
+      o->linear_solver_type != ceres::ITERATIVE_SCHUR) {
+    return;
+  }
+  if (p.per_frame() || HasTemporalPrior(p.options)) return;
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (FrameState& f : p.frames) {
+    if (f.in_problem) ordering->AddElementToGroup(f.body, 0);
+  }
+  ordering->AddElementToGroup(p.mount, 1);
+  ordering->AddElementToGroup(p.intrinsics, 1);
+  for (auto& offsets : p.set_offsets) {
+    for (double& b : offsets) {
+      if (p.problem->HasParameterBlock(&b)) ordering->AddElementToGroup(&b, 1);
+    }
+  }
+  for (double& b : p.fixed_offsets) {
+    if (p.problem->HasParameterBlock(&b)) ordering->AddElementToGroup(&b, 1);
+  }
+  o->linear_solver_ordering = ordering;
+}
+
+}  // namespace
+
+bool HasTemporalPrior(const RefineOptions& options) {
+  return std::any_of(options.temporal_sigma.begin(), options.temporal_sigma.end(),
+                     [](double s) { return s > 0.0; });
+}
+
+ceres::Solver::Options SolverOptions(RefineProblem& p) {
+  ceres::Solver::Options o;
+  o.max_num_iterations = p.options.max_iterations;
+  o.function_tolerance = p.options.function_tolerance;
+  o.gradient_tolerance = p.options.gradient_tolerance;
+  o.parameter_tolerance = p.options.parameter_tolerance;
+  o.num_threads = p.options.threads;
+  o.logging_type = ceres::SILENT;
+  o.minimizer_progress_to_stdout = false;
+  SetLinearSolver(p, &o);
+  SetOrdering(p, &o);
+  return o;
+}
+
+ceres::Solver::Summary SolveProblem(RefineProblem* p) {
+  const ceres::Solver::Options o = SolverOptions(*p);
+  std::string why;
+  if (!o.IsValid(&why)) throw InputError("solver options: " + why);
+  ceres::Solver::Summary summary;
+  ceres::Solve(o, p->problem.get(), &summary);
+  VLOG(1) << summary.FullReport();
+  if (VLOG_IS_ON(2)) {
+    for (const auto& it : summary.iterations)
+      VLOG(2) << it.iteration << " " << it.cost << " " << it.step_norm << " "
+              << it.trust_region_radius << " " << it.step_is_successful;
+  }
+  if (!summary.IsSolutionUsable()) {
+    throw DegenerateError("the refinement failed: " + summary.message);
+  }
+  return summary;
+}
+
+}  // namespace groundcal::problems
