@@ -8,10 +8,11 @@
 //    points alone (situation e) is refined on the points themselves (their reprojection
 //    error, which also observes X: the maximum-likelihood pose that cv::solvePnP ITERATIVE
 //    finds too), not on the three lines they lie on.
-//  - mount: one static mount (yaw, pitch, roll, lateral, height of the camera on the vehicle
-//    standing level) shared by all frames, and per frame the body's motion (pitch, roll, heave,
-//    heading, lateral). Each body component duplicates a mount component (body pitch + mount
-//    pitch is what a frame sees, and so on), so the split is fixed by the gauge:
+//  - mount: one static mount (yaw, pitch, roll, height, lateral of the camera on the vehicle
+//    standing level) shared by all frames, and per frame the body's motion (heading, pitch, roll,
+//    heave, lateral). Each body component duplicates a mount component (body pitch + mount
+//    pitch is what a frame sees, heading goes with yaw, heave with height), so the split is
+//    fixed by the gauge:
 //      * a body component with a prior sigma > 0 has a zero-mean prior: the mount is the pose
 //        about which the body moves, observable from many frames;
 //      * a body component with sigma 0 is held at 0 (a rigid body: the static mount alone);
@@ -113,7 +114,9 @@ struct RefineOptions {
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
 
-  // 1-sigma uncertainties from ceres::Covariance.
+  // 1-sigma uncertainties from the covariance of the solution, scaled by the a-posteriori pixel
+  // sigma when pixel_sigma is 0: by the Schur complement of the frames' blocks (linear in the
+  // frames) when no temporal prior chains the frames, by ceres::Covariance otherwise.
   bool covariance = true;
 
   // Throws InputError naming the option when something is out of range.
