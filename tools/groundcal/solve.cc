@@ -12,8 +12,8 @@ DEFINE_string(situation, groundcal::SituationName(groundcal::ClosedFormOptions{}
               "c (2 lines + vanishing point, known lateral), d (2 lines, known lateral), "
               "e (six ground points)");
 DEFINE_string(multi_set, groundcal::MultiSetModeName(groundcal::ClosedFormOptions{}.multi_set),
-              "solve: several line sets in one frame: all (together) or best (the "
-              "best-conditioned set's rotation)");
+              "solve: several line sets in one frame: all (together) or best (the rotation "
+              "of the set with the most lines)");
 DEFINE_bool(reject_outliers, groundcal::ClosedFormOptions{}.reject_outliers,
             "solve: fit each image line by consensus, leaving gross outliers out");
 DEFINE_double(outlier_threshold, groundcal::ClosedFormOptions{}.outlier_threshold,
