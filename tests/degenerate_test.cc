@@ -30,6 +30,17 @@ LineSetView GoodView(const GroundPose& pose = WorkedExamplePose(),
                                 Distances(), 0.0, &rng);
 }
 
+// A dataset with the worked example's camera and no line sets or frames yet.
+Dataset PaperCameraDataset() {
+  Dataset dataset;
+  dataset.camera.width = 640;
+  dataset.camera.height = 480;
+  dataset.camera.fx = dataset.camera.fy = 480;
+  dataset.camera.cx = 320;
+  dataset.camera.cy = 240;
+  return dataset;
+}
+
 // Runs the solver and returns its error message ("" when it returned a pose).
 std::string ErrorOf(const LineSetView& view, std::optional<double> lateral = std::nullopt) {
   try {
@@ -140,12 +151,7 @@ TEST(Degenerate, SingleSetAcrossXDoesNotObserveLateral) {
 }
 
 TEST(Degenerate, OtherFramesStillSolvedAndNoNaNInTheResult) {
-  Dataset dataset;
-  dataset.camera.width = 640;
-  dataset.camera.height = 480;
-  dataset.camera.fx = dataset.camera.fy = 480;
-  dataset.camera.cx = 320;
-  dataset.camera.cy = 240;
+  Dataset dataset = PaperCameraDataset();
   LineSet lanes;
   lanes.name = "lanes";
   lanes.offsets = {-1.22, 0.0, 1.22};
@@ -182,12 +188,7 @@ TEST(Degenerate, OtherFramesStillSolvedAndNoNaNInTheResult) {
 TEST(Degenerate, AFailingLineSetOfASolvedFrameIsReported) {
   // A frame with two sets, one of which cannot be solved (its offsets span too little): the
   // frame is solved from the other, and the result says which set was left out and why.
-  Dataset dataset;
-  dataset.camera.width = 640;
-  dataset.camera.height = 480;
-  dataset.camera.fx = dataset.camera.fy = 480;
-  dataset.camera.cx = 320;
-  dataset.camera.cy = 240;
+  Dataset dataset = PaperCameraDataset();
   LineSet lanes;
   lanes.name = "lanes";
   lanes.offsets = {-1.22, 0.0, 1.22};
