@@ -142,6 +142,14 @@ class DocumentBuilder {
 
   bool Open(Json empty) {
     const std::string path = CurrentPath();
+    // Refused at once: every level keeps its path, so the cost of a deeper document would grow
+    // with the square of its depth.
+    if (stack_.size() >= kMaxJsonDepth) {
+      error_path_ = path;
+      error_ = "nested deeper than " + std::to_string(kMaxJsonDepth) +
+               " levels (the limit; a groundcal file needs at most 8)";
+      return false;
+    }
     Json* value = Insert(std::move(empty));
     Level level;
     level.value = value;

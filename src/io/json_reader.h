@@ -66,6 +66,10 @@ std::string FormatNumber(double value);
 
 // ---- parsing ---------------------------------------------------------------------------------
 
+// Objects and arrays nested deeper than this are refused as soon as the parser reaches them
+// (a dataset nests 7 levels; `x-` extensions may nest a little more).
+constexpr std::size_t kMaxJsonDepth = 64;
+
 // Parses one JSON document (RFC 8259: no comments, nothing after the document). Throws
 // InputError on invalid syntax, truncated input, invalid UTF-8, numbers that overflow a double,
 // and duplicate keys in an object; the message gives the path where it happened and the line and
