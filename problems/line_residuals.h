@@ -30,8 +30,9 @@ class LinePointResidual {
     Eigen::Matrix<T, 3, 3> rotation;
     Eigen::Matrix<T, 3, 1> centre;
     model_(pose_a, pose_b, &rotation, &centre);
-    const Eigen::Matrix<T, 3, 1> n = GroundLinePlaneNormal(rotation, centre, direction_, offset[0]);
-    residual[0] = T(inv_sigma_) * SignedPixelDistance(PixelLineOfNormal(n, intrinsics), pixel_);
+    residual[0] = T(inv_sigma_) *
+                  SignedPixelDistance(
+                      GroundLineImage(rotation, centre, direction_, offset[0], intrinsics), pixel_);
     return true;
   }
 
@@ -69,8 +70,8 @@ class LinePointsResidual {
     Eigen::Matrix<T, 3, 3> rotation;
     Eigen::Matrix<T, 3, 1> centre;
     model_(parameters[0], parameters[1], &rotation, &centre);
-    const Eigen::Matrix<T, 3, 1> line = PixelLineOfNormal(
-        GroundLinePlaneNormal(rotation, centre, direction_, parameters[2][0]), parameters[3]);
+    const Eigen::Matrix<T, 3, 1> line =
+        GroundLineImage(rotation, centre, direction_, parameters[2][0], parameters[3]);
     using std::sqrt;
     const T scale = T(inv_sigma_) / sqrt(line[0] * line[0] + line[1] * line[1] + T(1e-24));
     for (size_t k = 0; k < pixels_.size(); ++k) {
@@ -122,8 +123,8 @@ class SlopeResidual {
     Eigen::Matrix<T, 3, 3> rotation;
     Eigen::Matrix<T, 3, 1> centre;
     model_(pose_a, pose_b, &rotation, &centre);
-    const Eigen::Matrix<T, 3, 1> line = PixelLineOfNormal(
-        GroundLinePlaneNormal(rotation, centre, direction_, offset[0]), intrinsics);
+    const Eigen::Matrix<T, 3, 1> line =
+        GroundLineImage(rotation, centre, direction_, offset[0], intrinsics);
     const T norm = sqrt(line[0] * line[0] + line[1] * line[1] + T(1e-24));
     const Eigen::Vector2d d = pixel_ - vanishing_point_;
     residual[0] = T(inv_sigma_) * (line[0] * d.x() + line[1] * d.y()) / norm;

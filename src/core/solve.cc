@@ -219,7 +219,7 @@ ClosedFormSolution SolveFrame(const Dataset& dataset, const Frame& frame,
     };
     if (usable.empty()) {
       if (options.situation == Situation::kAuto && frame.ground_points.size() >= 6) {
-        return SolveGroundPoints(dataset, frame, options);
+        return with_unused(SolveGroundPoints(dataset, frame, options));
       }
       throw DegenerateError(reasons.empty() ? "no lines observed" : reasons);
     }
