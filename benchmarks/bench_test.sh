@@ -6,13 +6,8 @@
 set -euo pipefail
 bin=$1
 src=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-passed=0
-failed=0
-check() {
-  if eval "$2"; then passed=$((passed + 1)); else echo "FAILED: $1"; failed=$((failed + 1)); fi
-}
+# shellcheck source=../tests/shell_check.sh
+source "$src/tests/shell_check.sh"
 quiet() { "$@" >/dev/null 2>"$work/stderr" || { cat "$work/stderr"; return 1; }; }
 
 paper=(--trials 4 --sigmas 0.5,1 --kinds b,e)
@@ -112,5 +107,4 @@ bad --classes "$bin/undulating_road" --out "$work/x" --classes C,X
 bad --points_per_line "$bin/undulating_road" --out "$work/x" --points_per_line 2.5
 bad --out "$bin/speed"
 
-echo "bench_test: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish bench_test

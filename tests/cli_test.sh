@@ -8,13 +8,8 @@
 set -euo pipefail
 cli=$1
 src=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-passed=0
-failed=0
-check() {
-  if eval "$2"; then passed=$((passed + 1)); else echo "FAILED: $1"; failed=$((failed + 1)); fi
-}
+# shellcheck source=../tests/shell_check.sh
+source "$src/tests/shell_check.sh"
 # run NAME ARGS...: stdout in $work/NAME.out, stderr in $work/NAME.err, exit code in $code.
 run() {
   local name=$1; shift
@@ -120,5 +115,4 @@ else
   echo "note: no python3, the failed-frame evaluation not checked"
 fi
 
-echo "cli: $passed passed, $failed failed"
-[ $failed -eq 0 ]
+finish cli

@@ -5,13 +5,8 @@
 set -euo pipefail
 cli=$1
 src=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-passed=0
-failed=0
-check() {
-  if eval "$2"; then passed=$((passed + 1)); else echo "FAILED: $1"; failed=$((failed + 1)); fi
-}
+# shellcheck source=../tests/shell_check.sh
+source "$src/tests/shell_check.sh"
 "$cli" simulate --scenario "$src/datasets/scenarios/paper_track.json" --out "$work/track.json" 2>/dev/null
 set +e
 "$cli" compare --dataset "$work/track.json" --out "$work/cmp" >"$work/stdout" 2>"$work/stderr"
@@ -31,5 +26,4 @@ set +e
 code=$?
 set -e
 check "unknown method gives exit 2" '[ $code -eq 2 ] && grep -q "magic" "$work/err2"'
-echo "compare: $passed passed, $failed failed"
-[ $failed -eq 0 ]
+finish compare

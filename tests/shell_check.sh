@@ -1,0 +1,14 @@
+# Sourced by the shell tests: a scratch folder $work (removed on exit), the counters, and
+#   check DESCRIPTION CONDITION   counts CONDITION (eval'd) as passed or failed
+#   finish NAME                   prints "NAME: N passed, M failed", fails when M > 0
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+passed=0
+failed=0
+check() {
+  if eval "$2"; then passed=$((passed + 1)); else echo "FAILED: $1"; failed=$((failed + 1)); fi
+}
+finish() {
+  echo "$1: $passed passed, $failed failed"
+  [ "$failed" -eq 0 ]
+}
