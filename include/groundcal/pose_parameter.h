@@ -33,10 +33,6 @@ std::optional<PoseParameter> FindPoseParameter(const std::string& name);
 double Get(const GroundPose& pose, PoseParameter parameter);
 double& Get(GroundPose& pose, PoseParameter parameter);
 
-// The five numbers of a pose as an array in the order above, and back (x left as it is).
-std::array<double, kPoseParameterCount> ToArray(const GroundPose& pose);
-void SetFromArray(const std::array<double, kPoseParameterCount>& values, GroundPose* pose);
-
 // True when every number of the pose (and x, where it has one) is finite.
 bool IsFinite(const GroundPose& pose);
 

@@ -46,14 +46,6 @@ double Get(const GroundPose& pose, PoseParameter parameter) {
   return Get(const_cast<GroundPose&>(pose), parameter);
 }
 
-std::array<double, kPoseParameterCount> ToArray(const GroundPose& pose) {
-  return {pose.yaw, pose.pitch, pose.roll, pose.height, pose.lateral};
-}
-
-void SetFromArray(const std::array<double, kPoseParameterCount>& values, GroundPose* pose) {
-  for (const PoseParameter p : kAllPoseParameters) Get(*pose, p) = values[Index(p)];
-}
-
 bool IsFinite(const GroundPose& pose) {
   for (const PoseParameter p : kAllPoseParameters) {
     if (!std::isfinite(Get(pose, p))) return false;
