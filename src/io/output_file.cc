@@ -1,0 +1,313 @@
+// WriteFileAtomically and OutputFolder (groundcal/output_file.h) on POSIX calls: open with
+// O_EXCL under a random hidden name, write, fsync, rename, fsync the directory.
+#include "groundcal/output_file.h"
+
+#include <dirent.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <system_error>
+
+#include "groundcal/error.h"
+
+namespace groundcal {
+namespace {
+
+// The error of writing `path`, with errno's reason.
+Error CannotWrite(const std::string& path, const std::string& what, int error) {
+  return Error(path + ": cannot write: " + what + (what.empty() ? "" : ": ") +
+               std::strerror(error));
+}
+
+// A file descriptor, closed when it goes.
+class Fd {
+ public:
+  explicit Fd(int fd = -1) : fd_(fd) {}
+  ~Fd() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  Fd(const Fd&) = delete;
+  Fd& operator=(const Fd&) = delete;
+  int get() const { return fd_; }
+  // Closes it, returning close()'s result (NFS reports write errors there).
+  int Close() {
+    const int r = ::close(fd_);
+    fd_ = -1;
+    return r;
+  }
+
+ private:
+  int fd_;
+};
+
+// "a/b/" -> "a/b"; "/" stays.
+std::string WithoutTrailingSlashes(std::string path) {
+  while (path.size() > 1 && path.back() == '/') path.pop_back();
+  return path;
+}
+
+std::string Parent(const std::string& path) {
+  const std::size_t slash = path.rfind('/');
+  if (slash == std::string::npos) return ".";
+  if (slash == 0) return "/";
+  return path.substr(0, slash);
+}
+
+std::string FileName(const std::string& path) {
+  const std::size_t slash = path.rfind('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+std::string Join(const std::string& dir, const std::string& name) {
+  return dir == "/" ? "/" + name : dir + "/" + name;
+}
+
+// `path` with the symbolic links of its last component followed (to a file that may not exist
+// yet): what an open() for writing would create or truncate.
+std::string FollowLinks(const std::string& given) {
+  std::string path = WithoutTrailingSlashes(given);
+  for (int depth = 0;; ++depth) {
+    struct stat st {};
+    if (::lstat(path.c_str(), &st) != 0 || !S_ISLNK(st.st_mode)) return path;
+    if (depth == 40) throw CannotWrite(given, "", ELOOP);
+    std::string target(static_cast<std::size_t>(st.st_size > 0 ? st.st_size : 255) + 1, '\0');
+    const ssize_t n = ::readlink(path.c_str(), target.data(), target.size());
+    if (n < 0) throw CannotWrite(given, "cannot read the link", errno);
+    target.resize(static_cast<std::size_t>(n));
+    path = WithoutTrailingSlashes(target.front() == '/' ? target : Join(Parent(path), target));
+  }
+}
+
+// ".NAME.tmp-PID-" followed by six random characters.
+std::string TemporaryName(const std::string& prefix) {
+  static const char kChars[] = "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789";
+  thread_local std::mt19937_64 random(std::random_device{}());
+  std::string name = prefix + std::to_string(::getpid()) + "-";
+  for (int i = 0; i < 6; ++i) name += kChars[random() % (sizeof(kChars) - 1)];
+  return name;
+}
+
+std::string TemporaryPrefix(const std::string& name) { return "." + name + ".tmp-"; }
+constexpr const char* kInPlacePrefix = ".groundcal.tmp-";
+
+// Removes the temporaries `dir/PREFIX<pid>-XXXXXX` (files or folders) of writers that are gone:
+// no live process has that pid, and no one holds the lock on it. Best effort, never throws.
+void RemoveStaleTemporaries(const std::string& dir, const std::string& prefix) {
+  DIR* d = ::opendir(dir.c_str());
+  if (d == nullptr) return;
+  std::vector<std::string> stale;
+  while (const dirent* e = ::readdir(d)) {
+    const std::string name = e->d_name;
+    if (name.compare(0, prefix.size(), prefix) != 0) continue;
+    char* end = nullptr;
+    const long pid = std::strtol(name.c_str() + prefix.size(), &end, 10);
+    if (pid <= 0 || *end != '-') continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive
+    stale.push_back(name);
+  }
+  ::closedir(d);
+  for (const std::string& name : stale) {
+    const std::string path = Join(dir, name);
+    const Fd fd(::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK));
+    if (fd.get() < 0 || ::flock(fd.get(), LOCK_EX | LOCK_NB) != 0) continue;  // in use
+    std::error_code ignored;
+    std::filesystem::remove_all(path, ignored);
+  }
+}
+
+// Makes a new file `dir/PREFIX<pid>-XXXXXX`, mode 0666 & ~umask, locked; returns its fd and
+// sets *path.
+int CreateTemporaryFile(const std::string& dir, const std::string& prefix, std::string* path) {
+  for (int attempt = 0;; ++attempt) {
+    *path = Join(dir, TemporaryName(prefix));
+    const int fd = ::open(path->c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd >= 0) {
+      ::flock(fd, LOCK_EX | LOCK_NB);
+      return fd;
+    }
+    if (errno != EEXIST || attempt == 100) return -1;
+  }
+}
+
+void WriteAll(int fd, const std::string& text) {
+  const char* p = text.data();
+  std::size_t left = text.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw std::system_error(errno, std::generic_category());
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+}
+
+// Writes `text` into the new file `fd`, giving it the mode and owner of `replaced` when that
+// exists, then fsyncs and closes it. Throws Error for `shown`.
+void FillTemporary(Fd* fd, const std::string& replaced, const std::string& shown,
+                   const std::string& text) {
+  struct stat st {};
+  if (::stat(replaced.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
+    // As an in-place rewrite would: the replaced file's permissions (and owner, where allowed).
+    if (::fchown(fd->get(), st.st_uid, st.st_gid) != 0) {
+      // Not the owner: the new file is ours, as any new file would be.
+    }
+    ::fchmod(fd->get(), st.st_mode & 07777);
+  }
+  try {
+    WriteAll(fd->get(), text);
+  } catch (const std::system_error& e) {
+    throw CannotWrite(shown, "", e.code().value());
+  }
+  if (::fsync(fd->get()) != 0) throw CannotWrite(shown, "fsync", errno);
+  if (fd->Close() != 0) throw CannotWrite(shown, "close", errno);
+}
+
+// fsync of a folder, so that a rename in it survives a power loss. Folders that cannot be
+// synced (EINVAL: the file system does not support it) are taken as they are.
+void SyncFolder(const std::string& dir, const std::string& shown) {
+  const Fd fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (fd.get() < 0) return;
+  if (::fsync(fd.get()) != 0 && errno != EINVAL && errno != EROFS) {
+    throw CannotWrite(shown, "written, but syncing the folder " + dir + " failed", errno);
+  }
+}
+
+bool IsFolder(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+}  // namespace
+
+void WriteFileAtomically(const std::string& path, const std::string& text) {
+  if (path.empty()) throw Error("cannot write: the path is empty");
+  const std::string target = FollowLinks(path);
+  if (IsFolder(target)) throw CannotWrite(path, "", EISDIR);
+  const std::string dir = Parent(target);
+  const std::string prefix = TemporaryPrefix(FileName(target));
+  RemoveStaleTemporaries(dir, prefix);
+  std::string temp;
+  Fd fd(CreateTemporaryFile(dir, prefix, &temp));
+  if (fd.get() < 0) throw CannotWrite(path, "cannot create a file in " + dir, errno);
+  try {
+    FillTemporary(&fd, target, path, text);
+    if (::rename(temp.c_str(), target.c_str()) != 0) {
+      throw CannotWrite(path, "cannot rename " + temp + " over it", errno);
+    }
+  } catch (...) {
+    ::unlink(temp.c_str());
+    throw;
+  }
+  SyncFolder(dir, path);
+}
+
+OutputFolder::OutputFolder(const std::string& path) : path_(path) {
+  if (path.empty()) throw Error("cannot write: the folder's path is empty");
+  target_ = FollowLinks(path);
+  struct stat st {};
+  std::string staging_dir;
+  std::string prefix;
+  if (::stat(target_.c_str(), &st) == 0) {
+    if (!S_ISDIR(st.st_mode)) throw CannotWrite(path, "", ENOTDIR);
+    in_place_ = true;
+    staging_dir = target_;
+    prefix = kInPlacePrefix;
+  } else {
+    staging_dir = Parent(target_);
+    prefix = TemporaryPrefix(FileName(target_));
+    std::error_code error;
+    std::filesystem::create_directories(staging_dir, error);
+    if (error)
+      throw Error(path + ": cannot write: cannot create " + staging_dir + ": " + error.message());
+  }
+  RemoveStaleTemporaries(staging_dir, prefix);
+  if (in_place_) RemoveStaleTemporaries(Parent(target_), TemporaryPrefix(FileName(target_)));
+  for (int attempt = 0;; ++attempt) {
+    staging_ = Join(staging_dir, TemporaryName(prefix));
+    if (::mkdir(staging_.c_str(), 0777) == 0) break;
+    if (errno != EEXIST || attempt == 100) {
+      throw CannotWrite(path, "cannot create a folder in " + staging_dir, errno);
+    }
+  }
+  lock_fd_ = ::open(staging_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (lock_fd_ >= 0) ::flock(lock_fd_, LOCK_EX | LOCK_NB);
+}
+
+OutputFolder::~OutputFolder() {
+  if (!committed_) {
+    std::error_code ignored;
+    std::filesystem::remove_all(staging_, ignored);
+  }
+  if (lock_fd_ >= 0) ::close(lock_fd_);
+}
+
+std::string OutputFolder::PathOf(const std::string& name) const {
+  return Join(WithoutTrailingSlashes(path_), name);
+}
+
+void OutputFolder::Write(const std::string& name, const std::string& text) {
+  const std::string shown = PathOf(name);
+  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos) {
+    throw Error(shown + ": cannot write: '" + name + "' is not a file name");
+  }
+  if (committed_) throw Error(shown + ": cannot write: the folder is already committed");
+  for (const std::string& n : names_) {
+    if (n == name) throw Error(shown + ": cannot write: written twice");
+  }
+  const std::string final_path = Join(target_, name);
+  if (in_place_ && IsFolder(final_path)) throw CannotWrite(shown, "", EISDIR);
+  const std::string temp = Join(staging_, name);
+  Fd fd(::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666));
+  if (fd.get() < 0) throw CannotWrite(shown, "cannot create " + temp, errno);
+  names_.push_back(name);  // the destructor removes the whole staging folder anyway
+  FillTemporary(&fd, in_place_ ? final_path : std::string(), shown, text);
+}
+
+void OutputFolder::Commit() {
+  if (committed_) return;
+  bool one_by_one = in_place_;
+  if (!in_place_) {
+    if (lock_fd_ >= 0 && ::fsync(lock_fd_) != 0 && errno != EINVAL) {
+      throw CannotWrite(path_, "fsync " + staging_, errno);
+    }
+    if (::rename(staging_.c_str(), target_.c_str()) == 0) {
+      committed_ = true;
+      SyncFolder(Parent(target_), path_);
+      return;
+    }
+    // The destination appeared since the constructor: put the files in it one by one.
+    if (errno != EEXIST && errno != ENOTEMPTY) {
+      throw CannotWrite(path_, "cannot rename " + staging_ + " to it", errno);
+    }
+    if (!IsFolder(target_)) throw CannotWrite(path_, "", ENOTDIR);
+    one_by_one = true;
+  }
+  if (one_by_one) {
+    for (std::size_t i = 0; i < names_.size(); ++i) {
+      const std::string from = Join(staging_, names_[i]);
+      const std::string to = Join(target_, names_[i]);
+      if (::rename(from.c_str(), to.c_str()) != 0) {
+        const int error = errno;
+        throw CannotWrite(PathOf(names_[i]),
+                          "cannot rename " + from + " over it (" + std::to_string(i) + " of " +
+                              std::to_string(names_.size()) +
+                              " files are new, the others as they were)",
+                          error);
+      }
+    }
+    committed_ = true;
+    ::rmdir(staging_.c_str());
+    SyncFolder(target_, path_);
+  }
+}
+
+}  // namespace groundcal
