@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "groundcal/error.h"
 #include "groundcal/projection.h"
 #include "refine_problem.h"
 
@@ -18,8 +19,12 @@ double SeedPixelSigma(const RefineProblem& p) {
     for (const LineSetView& view : f.views) {
       const Eigen::Vector3d u = GroundDirection(view.direction_deg);
       for (size_t k = 0; k < view.points.size(); ++k) {
-        const Eigen::Vector3d line =
-            ImageOfGroundLine(p.dataset.camera.K(), f.closed_form->pose, u, view.offsets[k]);
+        Eigen::Vector3d line;
+        try {
+          line = ImageOfGroundLine(p.dataset.camera.K(), f.closed_form->pose, u, view.offsets[k]);
+        } catch (const DegenerateError&) {
+          continue;  // seen at infinity by this pose (a set the closed form did not use)
+        }
         for (const auto& px : view.points[k]) {
           r.push_back(std::abs(SignedDistanceToLine(line, px)));
         }

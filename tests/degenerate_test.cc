@@ -2,6 +2,7 @@
 // dataset are still solved and no NaN reaches a result.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <sstream>
 
@@ -239,6 +240,56 @@ TEST(Degenerate, AFailingLineSetOfASolvedFrameIsReported) {
   ASSERT_EQ(two_lines.frames[0].warnings.size(), 1u);
   EXPECT_NE(two_lines.frames[0].warnings[0].find("line set copies"), std::string::npos)
       << two_lines.frames[0].warnings[0];
+}
+
+// The error message of `f()`, "" when it returns.
+template <typename F>
+std::string DegenerateMessage(F f) {
+  try {
+    f();
+  } catch (const DegenerateError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Degenerate, LineAtInfinityIsNotNormalised) {
+  // (0, 0, c) is the line at infinity: no direction in the image to scale by. It, the zero
+  // vector and a non-finite line are refused with the reason, never turned into NaN.
+  EXPECT_NE(DegenerateMessage([] {
+              NormalizeLine(Eigen::Vector3d(0.0, 0.0, 2.0));
+            }).find("line at infinity"),
+            std::string::npos);
+  EXPECT_NE(DegenerateMessage([] { NormalizeLine(Eigen::Vector3d::Zero()); }).find("zero"),
+            std::string::npos);
+  EXPECT_NE(DegenerateMessage([] {
+              NormalizeLine(Eigen::Vector3d(std::nan(""), 1.0, 0.0));
+            }).find("not finite"),
+            std::string::npos);
+  EXPECT_NE(DegenerateMessage([] {
+              NormalizeLine(Eigen::Vector3d(1e-320, 0.0, 1.0));  // its scale underflows
+            }).find("infinity"),
+            std::string::npos);
+  EXPECT_NE(DegenerateMessage([] {
+              NormalizeLine(Eigen::Vector3d(1e-300, 0.0, 1e300));  // the scaled line overflows
+            }).find("infinity"),
+            std::string::npos);
+  // Ordinary lines keep their scaling (l0^2 + l1^2 = 1, l1 >= 0).
+  EXPECT_TRUE(testing::MatrixNear(NormalizeLine(Eigen::Vector3d(0.0, -2.0, 4.0)),
+                                  Eigen::Vector3d(0.0, 1.0, -2.0), 0.0));
+  // The image of a ground line in the camera's focal plane is the line at infinity: a camera
+  // looking along +Y (level, image x along +X; exact numbers) has the plane Y = lateral there,
+  // and the line along X at that offset in it.
+  GroundFromCamera left;
+  left.rotation << 1, 0, 0, 0, 0, 1, 0, -1, 0;  // columns: camera x, y, z in G
+  left.translation = Eigen::Vector3d(0.0, 0.3, 0.6);
+  const std::string why = DegenerateMessage(
+      [&] { ImageOfGroundLine(WorkedExampleK(), left, Eigen::Vector3d::UnitX(), 0.3); });
+  EXPECT_NE(why.find("line at infinity"), std::string::npos) << why;
+  // A metre further away it is an ordinary line (a row of the image).
+  EXPECT_EQ(DegenerateMessage(
+                [&] { ImageOfGroundLine(WorkedExampleK(), left, Eigen::Vector3d::UnitX(), 1.3); }),
+            "");
 }
 
 TEST(Degenerate, BadOptionsAreRefused) {

@@ -23,7 +23,9 @@ std::optional<Eigen::Vector2d> ProjectGroundPoint(const Eigen::Matrix3d& K,
 
 // Homogeneous pixel line l (l . (i, j, 1) = 0) of the ground line {offset * w + s * u}, with u
 // the unit direction and w = Z x u. Scaled so that l0^2 + l1^2 = 1, with l1 >= 0 (l0 > 0 when
-// l1 = 0), as in worked-example.md.
+// l1 = 0), as in worked-example.md. Throws DegenerateError (NormalizeLine) when the image is the
+// line at infinity: the ground line lies in the camera's focal plane (the plane through the
+// optical centre parallel to the image), where it is never seen.
 Eigen::Vector3d ImageOfGroundLine(const Eigen::Matrix3d& K, const GroundFromCamera& pose,
                                   const Eigen::Vector3d& direction, double offset);
 
@@ -39,7 +41,9 @@ std::optional<Eigen::Vector3d> BackProjectToGround(const Eigen::Matrix3d& K,
 // Signed distance in pixels from a pixel to a homogeneous line.
 double SignedDistanceToLine(const Eigen::Vector3d& line, const Eigen::Vector2d& pixel);
 
-// Scales a homogeneous line as ImageOfGroundLine does.
+// Scales a homogeneous line as ImageOfGroundLine does. Throws DegenerateError, with the reason,
+// for the line at infinity (0, 0, c), the zero vector, a line with a non-finite coefficient, and
+// one whose (l0, l1) are so small that the scaled line overflows.
 Eigen::Vector3d NormalizeLine(const Eigen::Vector3d& line);
 
 // ---- templated forms, shared by the Ceres residuals (problems/) -------------------------------

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "groundcal/dataset.h"
+#include "groundcal/error.h"
 
 namespace groundcal {
 
@@ -30,8 +31,19 @@ std::optional<Eigen::Vector2d> ProjectGroundPoint(const Eigen::Matrix3d& K,
 }
 
 Eigen::Vector3d NormalizeLine(const Eigen::Vector3d& line) {
+  if (!line.allFinite()) throw DegenerateError("NormalizeLine: the line is not finite");
   const double norm = line.head<2>().norm();
+  if (!(norm > 0.0)) {
+    throw DegenerateError(line.z() != 0.0
+                              ? "NormalizeLine: the line at infinity (0, 0, c) has no direction "
+                                "in the image to scale by"
+                              : "NormalizeLine: the zero vector is not a line");
+  }
   Eigen::Vector3d l = line / norm;
+  // (l0, l1) so small that dividing by it overflows: as far as the image goes, at infinity.
+  if (!l.allFinite()) {
+    throw DegenerateError("NormalizeLine: the scaled line is not finite (a line at infinity)");
+  }
   if (l.y() < 0.0 || (l.y() == 0.0 && l.x() < 0.0)) l = -l;
   return l;
 }
