@@ -130,6 +130,11 @@ TEST(ScenarioReaderTest, RefusesBadScenariosNamingThePath) {
        "to X"},
       {Edit("\"x-note\"", "\"checkerboard\": {\"pattern\": [9, 1]}, \"x-n\""),
        "checkerboard.pattern: needs at least 2 x 2 inner corners"},
+      {Edit("\"x-note\"", "\"checkerboard\": {\"pattern\": [100000, 100000]}, \"x-n\""),
+       "checkerboard.pattern: at most 1000 inner corners a side are simulated"},
+      {Edit("\"x-note\"", "\"checkerboard\": {\"pattern\": [1000, 1000], \"views\": 11}, \"x-n\""),
+       "checkerboard.views: 11 views of 1000 x 1000 corners make 11000000 corners; at most "
+       "10000000"},
       {Edit("\"x-note\"", "\"seed\": -1, \"x-n\""), "seed: must be >= 0"},
       {Edit("\"x-note\"", "\"mount\": {}, \"x-n\""), "mount: duplicate key"},
       {"{\"format\": \"groundcal-scenario\", \"version\": 1, ", "invalid JSON"},
@@ -157,6 +162,24 @@ TEST(ScenarioReaderTest, RefusesACheckerboardThatCannotBeSeen) {
     ADD_FAILURE() << "placed a board behind the camera";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("checkerboard.board_origin_on_ground"), std::string::npos)
+        << e.what();
+  }
+}
+
+// A road whose profile moves the camera under the lines' plane Z = 0 (5 m sinusoids of 1 cm
+// under a camera 0.6 m high) is refused, naming the frame, instead of giving a dataset whose
+// truth the dataset reader refuses (truth.height must be > 0).
+TEST(ScenarioReaderTest, RefusesARoadThatPutsTheCameraUnderTheGround) {
+  Scenario s = ReadText(Edit("\"x-note\"",
+                             "\"road\": {\"type\": \"sinusoids\", \"sinusoids\": [{\"amplitude\": "
+                             "5, \"wavelength\": 0.01}]}, \"drive\": {\"speed\": 0.0123, "
+                             "\"frames\": 20}, \"x-n\""));
+  try {
+    Simulate(s);
+    ADD_FAILURE() << "simulated a camera under the ground";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("road: in frame "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("m under the ground plane"), std::string::npos)
         << e.what();
   }
 }

@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -129,10 +130,10 @@ struct ObservationOptions {
 // A checkerboard session at rest: the vehicle stands level on flat ground with its rear axle
 // at (drive.start_x, 0), so the camera has the mount pose; the board lies on the ground.
 struct CheckerboardOptions {
-  int columns = 9;        // inner corners per row (>= 2)
-  int rows = 6;           // inner corners per column (>= 2)
+  int columns = 9;        // inner corners per row (2 .. 1000)
+  int rows = 6;           // inner corners per column (2 .. 1000)
   double square = 0.025;  // m (> 0)
-  int views = 20;         // views (>= 1); view 0 is the reference
+  int views = 20;  // views (1 .. 10000, and at most 1e7 corners in all); view 0 is the reference
   double sigma_px = 0.1;  // Gaussian noise of the corners, px
   // Where the reference board's origin (corner (0, 0)) lies in G. Default: the board centred
   // on the camera's Y, at 1.25 times the nearest distance at which it is entirely in view.
@@ -196,6 +197,39 @@ struct Simulation {
   RoadProfile road;
   // Per line set: the offsets the simulated lines really have (listed + offset error).
   std::vector<std::vector<double>> true_offsets;
+};
+
+// A scenario simulated one frame at a time, for drives too long to hold in memory: the memory
+// it takes does not grow with the number of frames. The frames are those of
+// SimulateWithMotion, bit for bit.
+//
+//   FrameSimulator simulator(scenario);          // checks the scenario, simulates the board
+//   write(simulator.header());                   // camera, line sets, checkerboard; no frames
+//   while (simulator.HasNext()) write(simulator.Next());
+class FrameSimulator {
+ public:
+  // Keeps a reference to `scenario`, which must outlive it. Throws InputError as
+  // SimulateWithMotion does.
+  explicit FrameSimulator(const Scenario& scenario);
+  FrameSimulator(const FrameSimulator&) = delete;
+  FrameSimulator& operator=(const FrameSimulator&) = delete;
+  ~FrameSimulator();
+
+  // The dataset without its frames: camera, camera_position.x, line sets, checkerboard session.
+  const Dataset& header() const;
+  const RoadProfile& road() const;
+  // Per line set: the offsets the simulated lines really have (listed + offset error).
+  const std::vector<std::vector<double>>& true_offsets() const;
+
+  int frames() const;  // drive.frames
+  bool HasNext() const;
+  // The next frame (in order, from frame 0), and the vehicle's motion in it when `motion` is not
+  // null. Throws InputError when the road moves the camera under the ground plane.
+  Frame Next(FrameMotion* motion = nullptr);
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
 };
 
 // Throws InputError for a bad scenario (Scenario::Check) or a checkerboard that cannot be placed.

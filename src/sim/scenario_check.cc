@@ -220,15 +220,31 @@ void CheckObservedGround(const Scenario& s) {
   }
 }
 
+// A real board has tens of corners a side; these bounds keep a session to a few hundred MB.
+constexpr int kMaxBoardSide = 1000;
+constexpr long long kMaxBoardCorners = 10000000;
+
 void CheckCheckerboard(const CheckerboardOptions& c) {
   if (c.columns < 2 || c.rows < 2) {
     Fail("checkerboard.pattern", "needs at least 2 x 2 inner corners, got [" +
                                      std::to_string(c.columns) + ", " + std::to_string(c.rows) +
                                      "]");
   }
+  if (c.columns > kMaxBoardSide || c.rows > kMaxBoardSide) {
+    Fail("checkerboard.pattern",
+         "at most " + std::to_string(kMaxBoardSide) + " inner corners a side are simulated, got [" +
+             std::to_string(c.columns) + ", " + std::to_string(c.rows) + "]");
+  }
   CheckPositive("checkerboard.square", c.square);
   if (c.views < 1 || c.views > 10000) {
     Fail("checkerboard.views", "must be in [1, 10000], got " + std::to_string(c.views));
+  }
+  const long long corners = static_cast<long long>(c.columns) * c.rows * c.views;
+  if (corners > kMaxBoardCorners) {
+    Fail("checkerboard.views", std::to_string(c.views) + " views of " + std::to_string(c.columns) +
+                                   " x " + std::to_string(c.rows) + " corners make " +
+                                   std::to_string(corners) + " corners; at most " +
+                                   std::to_string(kMaxBoardCorners) + " are simulated");
   }
   CheckNonNegative("checkerboard.sigma_px", c.sigma_px);
   if (c.board_origin_on_ground) {
