@@ -6,7 +6,10 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <optional>
 
 #include "groundcal/pose.h"
 #include "pose_models.h"
@@ -33,13 +36,42 @@ Eigen::Matrix<double, 6, 1> PoseNumbers(const Eigen::Matrix3d& r, const Eigen::V
   return v;
 }
 
+// The sigma of one number from its variance, or none when the variance is not a finite number
+// >= 0 (NaN from a non-finite Jacobian or scale; negative from the rounding of a covariance that
+// is numerically singular in that number): `missing` then gets the number and its variance.
+std::optional<double> SigmaOfVariance(double variance, const std::string& name, const char* unit,
+                                      std::vector<std::string>* missing) {
+  if (std::isfinite(variance) && variance >= 0.0) return std::sqrt(variance);
+  char value[48];
+  std::snprintf(value, sizeof value, "%.3g %s", variance, unit);
+  missing->push_back(name + " (" + (std::isnan(variance) ? "not a number" : value) + ")");
+  return std::nullopt;
+}
+
+// The reason for a sigma left out, from the numbers SigmaOfVariance could not take.
+std::string MissingSigmaWarning(const std::string& what, const std::vector<std::string>& missing) {
+  std::string list;
+  for (const std::string& m : missing) list += (list.empty() ? "" : ", ") + m;
+  return what + " not reported: the covariance gives no variance >= 0 for " + list;
+}
+
 // 1-sigma of the five pose numbers (deg, m) from their covariance (radians, m), in PoseParameter
-// order.
-GroundPose SigmaOf(const Eigen::Matrix<double, 5, 5>& cov) {
+// order; none when one of them has no sigma (the result's sigma has all five), with the reason
+// in `warning`. Components in `held` (the mount's unobservable ones) are not looked at.
+std::optional<GroundPose> SigmaOf(const Eigen::Matrix<double, 5, 5>& cov, const std::string& what,
+                                  std::string* warning, const std::array<bool, 5>& held = {}) {
   GroundPose s;
+  std::vector<std::string> missing;
   for (const PoseParameter q : kAllPoseParameters) {
-    const double sd = std::sqrt(std::max(cov(Index(q), Index(q)), 0.0));
-    Get(s, q) = IsAngle(q) ? sd * kRadToDeg : sd;
+    if (held[Index(q)]) continue;
+    const std::optional<double> sd = SigmaOfVariance(cov(Index(q), Index(q)), PoseParameterName(q),
+                                                     IsAngle(q) ? "rad^2" : "m^2", &missing);
+    if (sd) Get(s, q) = IsAngle(q) ? *sd * kRadToDeg : *sd;
+  }
+  if (!missing.empty()) {
+    *warning = MissingSigmaWarning(what, missing);
+    LOG(WARNING) << *warning;
+    return std::nullopt;
   }
   return s;
 }
@@ -90,10 +122,16 @@ void PerFrameSigma(const RefineProblem& p, const JointCovariance& c, double scal
     J(Index(PoseParameter::kHeight), 5) = 1.0;   // height = centre z
     J(Index(PoseParameter::kLateral), 4) = 1.0;  // lateral = centre y
     const Eigen::Matrix<double, 5, 5> cov = scale * J * c.frame_joint[i] * J.transpose();
-    u->frame_sigma[i] = SigmaOf(cov);
-    // X = centre x, where the frame observes it (held otherwise, with no variance).
-    if (f.x_observed) {
-      u->frame_sigma[i]->x = std::sqrt(std::max(0.0, scale * c.frame_joint[i](3, 3)));
+    u->frame_sigma[i] = SigmaOf(cov, "sigma", &u->frame_warnings[i]);
+    // X = centre x, where the frame observes it (held otherwise, with no variance); it is
+    // optional, so it alone is left out when its variance is not usable.
+    if (f.x_observed && u->frame_sigma[i]) {
+      std::vector<std::string> missing;
+      u->frame_sigma[i]->x = SigmaOfVariance(scale * c.frame_joint[i](3, 3), "x", "m^2", &missing);
+      if (!missing.empty()) {
+        u->frame_warnings[i] = MissingSigmaWarning("sigma of x", missing);
+        LOG(WARNING) << u->frame_warnings[i];
+      }
     }
   }
 }
@@ -105,7 +143,10 @@ void MountSigma(const RefineProblem& p, const JointCovariance& c, double scale, 
   Eigen::Matrix<double, 5, 5> order = Eigen::Matrix<double, 5, 5>::Zero();
   for (const PoseParameter q : kAllPoseParameters) order(Index(q), MountIndex(q)) = 1.0;
   const Eigen::Matrix<double, 5, 5> mm = c.mount;
-  u->mount_sigma = SigmaOf(scale * order * mm * order.transpose());
+  std::array<bool, 5> held{};  // in PoseParameter order: the mount's unobservable components
+  for (const PoseParameter q : kAllPoseParameters) held[Index(q)] = p.mount_held[MountIndex(q)];
+  u->mount_sigma =
+      SigmaOf(scale * order * mm * order.transpose(), "mount sigma", &u->mount_warning, held);
   const MountPose model{p.dataset.camera_x};
   for (size_t i = 0; i < p.frames.size(); ++i) {
     const FrameState& f = p.frames[i];
@@ -126,7 +167,7 @@ void MountSigma(const RefineProblem& p, const JointCovariance& c, double scale, 
       J.col(k) = (PoseNumbers(rp, tp) - PoseNumbers(rm, tm)).head<5>() / (2 * eps);
     }
     const Eigen::Matrix<double, 5, 5> cov = scale * J * c.frame_joint[i] * J.transpose();
-    u->frame_sigma[i] = SigmaOf(cov);
+    u->frame_sigma[i] = SigmaOf(cov, "sigma", &u->frame_warnings[i]);
   }
 }
 
@@ -346,6 +387,7 @@ Uncertainty ComputeUncertainty(const RefineProblem& p, double covariance_scale,
                                CovarianceMethod method) {
   Uncertainty u;
   u.frame_sigma.assign(p.frames.size(), std::nullopt);
+  u.frame_warnings.assign(p.frames.size(), std::string());
   if (!p.options.covariance) return u;
   JointCovariance c;
   CovarianceStatus status = CovarianceStatus::kNotApplicable;

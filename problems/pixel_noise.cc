@@ -78,9 +78,13 @@ std::vector<double> PixelResiduals(const RefineProblem& p, const FrameState& f) 
 NoiseEstimate EstimateNoise(const RefineProblem& p, const ceres::Solver::Summary& summary) {
   NoiseEstimate noise;
   // Pixel residuals in pixels.
+  // A frame that diverged to a non-finite pose must not make the noise (and so every sigma) NaN:
+  // its residuals are left out (the frame itself is reported as diverged).
   std::vector<double> r;
   for (const FrameState& f : p.frames) {
-    for (double v : PixelResiduals(p, f)) r.push_back(v);
+    for (double v : PixelResiduals(p, f)) {
+      if (std::isfinite(v)) r.push_back(v);
+    }
   }
   if (r.empty()) return noise;
   double sigma = 0.0;

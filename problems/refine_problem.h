@@ -122,9 +122,14 @@ enum class CovarianceMethod {
            // chains them), ceres::Covariance otherwise
   kCeres,  // ceres::Covariance always (for tests)
 };
+// A number whose variance is not a finite number >= 0 has no sigma: the frame's (or the mount's)
+// sigma is then left out (the result's has all five numbers; X alone may be absent), and
+// frame_warnings[i] (or mount_warning) says which numbers and their variances.
 struct Uncertainty {
   std::vector<std::optional<GroundPose>> frame_sigma;
   std::optional<GroundPose> mount_sigma;
+  std::vector<std::string> frame_warnings;  // per frame; empty: none
+  std::string mount_warning;
   std::string error;
 };
 Uncertainty ComputeUncertainty(const RefineProblem& p, double covariance_scale,

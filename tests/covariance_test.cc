@@ -25,6 +25,7 @@
 #include "groundcal/pose.h"
 #include "groundcal/pose_parameter.h"
 #include "groundcal/refine.h"
+#include "groundcal/result.h"
 #include "pose_models.h"
 #include "refine_problem.h"
 #include "test_util.h"
@@ -235,6 +236,57 @@ TEST(SchurCovariance, RefineReportsTheSameSigmaEitherWay) {
     // The poses are the same solve.
     EXPECT_EQ(schur.frames[i].pose.pitch, ceres.frames[i].pose.pitch);
   }
+}
+
+// A variance that is not a finite number >= 0 (a NaN covariance scale from NaN residuals, a
+// negative one from rounding) gives no sigma, with a warning saying why, never NaN (which makes
+// the writer refuse the whole result) nor a sigma of 0 (which claims a perfect estimate).
+TEST(Sigma, NaNOrNegativeVarianceGivesNoSigmaAndAWarning) {
+  for (const RefineModel model : {RefineModel::kPerFrame, RefineModel::kMount}) {
+    RefineOptions options;
+    options.model = model;
+    const Dataset dataset = MountDrive(6, 0.0, 7);
+    const Solved solved(dataset, options);
+    const Uncertainty good = ComputeUncertainty(solved.problem, 1.0, CovarianceMethod::kAuto);
+    ASSERT_TRUE(good.frame_sigma[0].has_value());
+    for (const double scale : {std::numeric_limits<double>::quiet_NaN(), -1.0}) {
+      const std::string what =
+          std::string(RefineModelName(model)) + ", scale " + std::to_string(scale);
+      const Uncertainty u = ComputeUncertainty(solved.problem, scale, CovarianceMethod::kAuto);
+      EXPECT_FALSE(u.mount_sigma.has_value()) << what;
+      const Result result = MakeResult(solved.problem, NoiseEstimate(), u, "d");
+      ASSERT_EQ(result.frames.size(), dataset.frames.size());
+      for (const FrameResult& f : result.frames) {
+        ASSERT_TRUE(f.ok) << what;
+        EXPECT_FALSE(f.sigma.has_value()) << what;
+        ASSERT_FALSE(f.warnings.empty()) << what;
+        EXPECT_NE(f.warnings[0].find("sigma not reported"), std::string::npos) << f.warnings[0];
+        EXPECT_NE(f.warnings[0].find("yaw"), std::string::npos) << f.warnings[0];
+      }
+      std::ostringstream out;
+      EXPECT_NO_THROW(WriteResult(result, out)) << what;
+      EXPECT_EQ(out.str().find("nan"), std::string::npos) << what;
+      if (model == RefineModel::kMount) {
+        EXPECT_NE(result.frames[0].warnings.back().find("mount sigma not reported"),
+                  std::string::npos)
+            << result.frames[0].warnings.back();
+      }
+    }
+  }
+}
+
+// A frame whose pose went non-finite does not make the a-posteriori noise NaN.
+TEST(Sigma, ANonFiniteFrameDoesNotSpoilTheNoiseEstimate) {
+  RefineOptions options;
+  const Dataset dataset = MountDrive(6, 0.0, 8);
+  Solved solved(dataset, options);
+  const ceres::Solver::Summary summary;
+  const double before = EstimateNoise(solved.problem, summary).a_posteriori_sigma;
+  ASSERT_TRUE(std::isfinite(before) && before > 0.0);
+  solved.problem.frames[2].centre[2] = std::numeric_limits<double>::quiet_NaN();
+  const NoiseEstimate noise = EstimateNoise(solved.problem, summary);
+  EXPECT_TRUE(std::isfinite(noise.a_posteriori_sigma)) << noise.a_posteriori_sigma;
+  EXPECT_TRUE(std::isfinite(noise.covariance_scale)) << noise.covariance_scale;
 }
 
 }  // namespace
