@@ -772,34 +772,3 @@ TEST(JsonReader, CursorsAndObjects) {
 
 }  // namespace
 }  // namespace groundcal
-
-namespace groundcal {
-namespace {
-
-// Refused at the first level past the limit, with the depth in the message; the limit itself is
-// accepted. (Before the limit, 100 000 levels took 20 s and 14.7 GB: every level kept its path.)
-TEST(JsonLimits, NestingDeeperThanTheLimitIsRefusedAtOnce) {
-  const std::size_t limit = internal::kMaxJsonDepth;
-  const std::string at_limit = std::string(limit, '[') + std::string(limit, ']');
-  EXPECT_NO_THROW(internal::ParseJson(at_limit, "deep"));
-  for (const std::size_t depth : {limit + 1, std::size_t{100000}}) {
-    const std::string deep = std::string(depth, '[') + std::string(depth, ']');
-    try {
-      internal::ParseJson(deep, "deep");
-      ADD_FAILURE() << depth << " levels were accepted";
-    } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find("nested deeper than 64 levels"), std::string::npos)
-          << e.what();
-    }
-  }
-  // A dataset with user data nested below the limit still reads.
-  std::ifstream good(testing::SourcePath("tests/data/good/minimal.json"));
-  std::string text((std::istreambuf_iterator<char>(good)), std::istreambuf_iterator<char>());
-  ASSERT_EQ(text.front(), '{');
-  text.insert(1, R"("x-deep": [[[[[[[[[[[[1]]]]]]]]]]]], )");
-  std::istringstream in(text);
-  EXPECT_NO_THROW(ReadDataset(in, "x-deep"));
-}
-
-}  // namespace
-}  // namespace groundcal

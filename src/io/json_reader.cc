@@ -9,8 +9,11 @@
 #include <fstream>
 #include <istream>
 #include <iterator>
+#include <memory>
 #include <ostream>
 #include <sstream>
+#include <string_view>
+#include <unordered_map>
 #include <utility>
 
 #include "groundcal/error.h"
@@ -27,149 +30,6 @@ bool IsIdentifier(const std::string& key) {
     return std::isalnum(u) || c == '_' || c == '-';
   });
 }
-
-// Strips nlohmann's "[json.exception.parse_error.101] " and "parse error at line 1, column 5: ".
-std::string PlainDescription(const std::string& what) {
-  std::string text = what;
-  if (!text.empty() && text[0] == '[') {
-    const std::size_t end = text.find("] ");
-    if (end != std::string::npos) text = text.substr(end + 2);
-  }
-  if (text.rfind("parse error", 0) == 0) {
-    const std::size_t column = text.find("column ");
-    const std::size_t colon = text.find(": ", column == std::string::npos ? 0 : column);
-    if (colon != std::string::npos) text = text.substr(colon + 2);
-  }
-  return text;
-}
-
-// The line and column (both from 1) of the last character that nlohmann read: `position` counts
-// the characters read, so the culprit is text[position - 1] (one past the end at end of input).
-std::pair<std::size_t, std::size_t> LineAndColumn(const std::string& text, std::size_t position) {
-  const std::size_t culprit = position == 0 ? 0 : position - 1;
-  const std::size_t end = std::min(culprit, text.size());
-  std::size_t line = 1;
-  std::size_t line_start = 0;
-  for (std::size_t i = 0; i < end; ++i) {
-    if (text[i] == '\n') {
-      ++line;
-      line_start = i + 1;
-    }
-  }
-  return {line, culprit - line_start + 1};
-}
-
-// Builds the document from nlohmann's SAX events while keeping track of the JSON path, so that a
-// syntax error or a number overflow can say where it happened, and refusing duplicate keys
-// (which nlohmann's own parser silently overwrites).
-class DocumentBuilder {
- public:
-  explicit DocumentBuilder(Json* root) : root_(root) {}
-
-  bool null() { return Insert(Json(nullptr)) != nullptr; }
-  bool boolean(bool value) { return Insert(Json(value)) != nullptr; }
-  bool number_integer(Json::number_integer_t value) { return Insert(Json(value)) != nullptr; }
-  bool number_unsigned(Json::number_unsigned_t value) { return Insert(Json(value)) != nullptr; }
-  bool number_float(Json::number_float_t value, const Json::string_t& /*text*/) {
-    return Insert(Json(value)) != nullptr;
-  }
-  bool string(Json::string_t& value) { return Insert(Json(std::move(value))) != nullptr; }
-  bool binary(Json::binary_t& value) { return Insert(Json::binary(std::move(value))) != nullptr; }
-
-  bool start_object(std::size_t /*elements*/) { return Open(Json::object()); }
-  bool start_array(std::size_t /*elements*/) { return Open(Json::array()); }
-  bool end_object() { return Close(); }
-  bool end_array() { return Close(); }
-
-  bool key(Json::string_t& key) {
-    Level& top = stack_.back();
-    if (!top.keys.insert(key).second) {
-      error_path_ = JsonPathKey(top.path, key);
-      error_ = "duplicate key";
-      return false;
-    }
-    top.key = key;
-    top.has_key = true;
-    return true;
-  }
-
-  bool parse_error(std::size_t position, const std::string& /*last_token*/,
-                   const nlohmann::json::exception& exception) {
-    error_path_ = CurrentPath();
-    position_ = position;
-    error_ = PlainDescription(exception.what());
-    return false;
-  }
-
-  const std::string& error() const { return error_; }
-  const std::string& error_path() const { return error_path_; }
-  std::optional<std::size_t> position() const { return position_; }
-
- private:
-  struct Level {
-    Json* value = nullptr;
-    std::string path;
-    std::size_t count = 0;  // arrays: elements so far
-    std::string key;        // objects: the key whose value comes next
-    bool has_key = false;
-    std::set<std::string> keys;
-  };
-
-  // The path of the value that comes next.
-  std::string CurrentPath() const {
-    if (stack_.empty()) return "";
-    const Level& top = stack_.back();
-    if (top.value->is_array()) return JsonPathIndex(top.path, top.count);
-    return top.has_key ? JsonPathKey(top.path, top.key) : top.path;
-  }
-
-  Json* Insert(Json value) {
-    if (stack_.empty()) {
-      *root_ = std::move(value);
-      return root_;
-    }
-    Level& top = stack_.back();
-    if (top.value->is_array()) {
-      top.value->push_back(std::move(value));
-      ++top.count;
-      return &top.value->back();
-    }
-    Json& slot = (*top.value)[top.key];
-    slot = std::move(value);
-    if (!slot.is_structured()) top.has_key = false;
-    return &slot;
-  }
-
-  bool Open(Json empty) {
-    const std::string path = CurrentPath();
-    // Refused at once: every level keeps its path, so the cost of a deeper document would grow
-    // with the square of its depth.
-    if (stack_.size() >= kMaxJsonDepth) {
-      error_path_ = path;
-      error_ = "nested deeper than " + std::to_string(kMaxJsonDepth) +
-               " levels (the limit; a groundcal file needs at most 8)";
-      return false;
-    }
-    Json* value = Insert(std::move(empty));
-    Level level;
-    level.value = value;
-    level.path = path;
-    stack_.push_back(std::move(level));
-    return true;
-  }
-
-  bool Close() {
-    stack_.pop_back();
-    if (!stack_.empty()) stack_.back().has_key = false;
-    return true;
-  }
-
-  Json* root_;
-  std::vector<Level> stack_;
-  std::string error_;
-  std::string error_path_;
-  std::optional<std::size_t> position_;
-};
 
 std::string ElementCount(std::size_t n) {
   return std::to_string(n) + (n == 1 ? " element" : " elements");
@@ -278,9 +138,22 @@ void EmitPretty(const Json& value, std::size_t indent, std::size_t column, std::
 
 // ---- paths and messages ----------------------------------------------------------------------
 
+std::string QuoteForMessage(const std::string& text) {
+  const auto quote = [](const std::string& piece) {
+    return Json(piece).dump(-1, ' ', false, Json::error_handler_t::replace);
+  };
+  if (text.size() <= kMaxQuotedBytes) return quote(text);
+  std::size_t end = kMaxQuotedBytes;
+  // Cut before a UTF-8 sequence, not inside it.
+  while (end > 0 && (static_cast<unsigned char>(text[end]) & 0xC0) == 0x80) --end;
+  return quote(text.substr(0, end)) + "... (" + std::to_string(text.size()) + " bytes)";
+}
+
 std::string JsonPathKey(const std::string& parent, const std::string& key) {
-  if (IsIdentifier(key)) return parent.empty() ? key : parent + "." + key;
-  return parent + "[" + Json(key).dump() + "]";
+  if (key.size() <= kMaxQuotedBytes && IsIdentifier(key)) {
+    return parent.empty() ? key : parent + "." + key;
+  }
+  return parent + "[" + QuoteForMessage(key) + "]";
 }
 
 std::string JsonPathIndex(const std::string& parent, std::size_t index) {
@@ -305,15 +178,8 @@ std::string DescribeJson(const Json& value) {
       return "integer " + value.dump();
     case Json::value_t::number_float:
       return "number " + FormatNumber(value.get<double>());
-    case Json::value_t::string: {
-      std::string text = value.get<std::string>();
-      if (text.size() > 40) text = text.substr(0, 37) + "...";
-      try {
-        return "string " + Json(text).dump();
-      } catch (const nlohmann::json::exception&) {
-        return "a string";  // cut in the middle of a UTF-8 sequence
-      }
-    }
+    case Json::value_t::string:
+      return "string " + QuoteForMessage(value.get_ref<const std::string&>());
     case Json::value_t::array:
       return "an array of " + ElementCount(value.size());
     case Json::value_t::object:
@@ -327,35 +193,6 @@ std::string FormatNumber(double value) {
   if (std::isnan(value)) return "nan";
   if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
   return Json(value).dump();
-}
-
-// ---- parsing ---------------------------------------------------------------------------------
-
-Json ParseJson(const std::string& text, const std::string& source) {
-  Json document;
-  DocumentBuilder builder(&document);
-  bool ok = false;
-  try {
-    ok = Json::sax_parse(text, &builder);
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(JsonErrorMessage(source, "", std::string("invalid JSON: ") + e.what()));
-  }
-  if (ok) return document;
-  std::string what = builder.error();
-  if (builder.position()) {
-    const auto [line, column] = LineAndColumn(text, *builder.position());
-    what = "invalid JSON at line " + std::to_string(line) + ", column " + std::to_string(column) +
-           ": " + what;
-  }
-  throw InputError(JsonErrorMessage(source, builder.error_path(), what));
-}
-
-Json ParseJson(std::istream& in, const std::string& source) {
-  if (in.fail()) throw InputError(source + ": cannot read the input");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) throw InputError(source + ": cannot read the input");
-  return ParseJson(buffer.str(), source);
 }
 
 // ---- JsonCursor ------------------------------------------------------------------------------
@@ -497,7 +334,25 @@ ObjectReader::ObjectReader(const JsonCursor& object) : cursor_(object) {
   }
 }
 
-bool ObjectReader::Has(const std::string& key) const { return cursor_.json().contains(key); }
+const Json* ObjectReader::Find(const std::string& key) const {
+  const Json::object_t& object = cursor_.json().get_ref<const Json::object_t&>();
+  // ordered_json searches its keys one by one: fine for the few keys of a groundcal object, not
+  // for an object with thousands of "x-" keys, which gets an index on first use.
+  constexpr std::size_t kLinearSearch = 16;
+  if (object.size() <= kLinearSearch) {
+    const auto it = cursor_.json().find(key);
+    return it == cursor_.json().end() ? nullptr : &*it;
+  }
+  if (!index_) {
+    index_ = std::make_shared<std::unordered_map<std::string_view, const Json*>>();
+    index_->reserve(object.size());
+    for (const auto& member : object) index_->emplace(member.first, &member.second);
+  }
+  const auto it = index_->find(key);
+  return it == index_->end() ? nullptr : it->second;
+}
+
+bool ObjectReader::Has(const std::string& key) const { return Find(key) != nullptr; }
 
 std::string ObjectReader::PathOf(const std::string& key) const {
   return JsonPathKey(cursor_.path(), key);
@@ -509,9 +364,9 @@ void ObjectReader::FailAt(const std::string& key, const std::string& what) const
 
 std::optional<JsonCursor> ObjectReader::Optional(const std::string& key) {
   read_.insert(key);
-  const auto it = cursor_.json().find(key);
-  if (it == cursor_.json().end()) return std::nullopt;
-  return JsonCursor(&*it, cursor_.source(), PathOf(key));
+  const Json* value = Find(key);
+  if (value == nullptr) return std::nullopt;
+  return JsonCursor(value, cursor_.source(), PathOf(key));
 }
 
 JsonCursor ObjectReader::Required(const std::string& key) {
@@ -549,24 +404,14 @@ std::optional<bool> ObjectReader::OptionalBool(const std::string& key) {
 }
 
 void ObjectReader::Finish() const {
-  for (const auto& item : cursor_.json().items()) {
-    const std::string& key = item.key();
+  for (const auto& member : cursor_.json().get_ref<const Json::object_t&>()) {
+    const std::string& key = member.first;
     if (read_.count(key) > 0 || key.rfind("x-", 0) == 0) continue;
     std::string known;
     for (const std::string& name : read_) known += (known.empty() ? "" : ", ") + name;
     FailAt(key,
            "unknown key (known keys here: " + known + "; keys of your own must start with \"x-\")");
   }
-}
-
-std::ifstream OpenInputFile(const std::string& path, const std::string& what) {
-  std::error_code error;
-  if (std::filesystem::is_directory(path, error)) {
-    throw InputError(path + ": cannot read a " + what + ": this is a directory");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open the " + what + ": " + std::strerror(errno));
-  return in;
 }
 
 void WriteTextFile(const std::string& path, const std::string& text) {

@@ -27,6 +27,18 @@
 // number field takes integers and floats but refuses strings such as "NaN", and null is not
 // "absent". JSON cannot hold NaN or infinity, and numbers that overflow a double (1e400) are
 // refused while parsing, so every number that reaches the caller is finite.
+//
+// Limits: every reader goes through ParseJson, whose resources are bounded whatever the input:
+//   - nesting deeper than kMaxJsonDepth (64) levels is refused at the first level past it;
+//   - a key, string or number longer than kMaxJsonTokenBytes (1 MiB, counted as written in the
+//     file, escapes included) is refused as soon as the parser is that far into it;
+//   - an input longer than kMaxJsonBytes (2 GiB) is refused: a regular file before it is read,
+//     a stream (a FIFO, `<(...)`, /dev/stdin) when it gets there; parsing reads the stream as it
+//     goes and stops at the first error, so /dev/zero is refused at its first byte;
+//   - the memory used is linear in the input (about 5 bytes per byte of a dataset, see
+//     ParseJson) and the time linear in the number of values and keys, duplicate check included;
+//   - messages quote at most kMaxQuotedBytes (60) bytes of a key or string: `"abc..."... (N
+//     bytes)`.
 #pragma once
 
 #include <cstddef>
@@ -34,10 +46,13 @@
 #include <fstream>
 #include <iosfwd>
 #include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include "groundcal/pose.h"
@@ -50,7 +65,13 @@ using Json = nlohmann::ordered_json;
 
 // ---- paths and messages ----------------------------------------------------------------------
 
-// `parent.key` (or `parent["key"]` for keys that are not identifiers); `key` for the root "".
+// Messages quote at most this many bytes of a key or string.
+constexpr std::size_t kMaxQuotedBytes = 60;
+// `text` quoted as a JSON string, or, when longer than kMaxQuotedBytes, its first bytes (cut
+// before a UTF-8 sequence) and its length: `"abc...xyz"... (104857600 bytes)`.
+std::string QuoteForMessage(const std::string& text);
+// `parent.key` (or `parent["key"]` for keys that are not identifiers or are longer than
+// kMaxQuotedBytes, quoted by QuoteForMessage); `key` for the root "".
 std::string JsonPathKey(const std::string& parent, const std::string& key);
 // `parent[index]`.
 std::string JsonPathIndex(const std::string& parent, std::size_t index);
@@ -60,6 +81,7 @@ std::string DisplayJsonPath(const std::string& path);
 std::string JsonErrorMessage(const std::string& source, const std::string& path,
                              const std::string& what);
 // A short description of a value for messages: `string "NaN"`, `number 1.5`, `an array`, ...
+// (strings quoted by QuoteForMessage).
 std::string DescribeJson(const Json& value);
 // The shortest decimal form of a double that reads back exactly ("0.1", "1e-300", "nan").
 std::string FormatNumber(double value);
@@ -69,17 +91,40 @@ std::string FormatNumber(double value);
 // Objects and arrays nested deeper than this are refused as soon as the parser reaches them
 // (a dataset nests 7 levels; `x-` extensions may nest a little more).
 constexpr std::size_t kMaxJsonDepth = 64;
+// Keys, strings and numbers longer than this, in bytes as written in the file (an escape such as
+// \u00e9 counts its 6 bytes), are refused when the parser reaches the first byte past it. Ids,
+// names and `x-` notes are far shorter (and a double needs 17 digits); the limit keeps a hostile
+// key or number from costing memory, time and messages.
+constexpr std::size_t kMaxJsonTokenBytes = std::size_t{1} << 20;  // 1 MiB
+// Inputs longer than this are refused. A dataset takes about 1.2 kB per frame, so the 10^6
+// frames of the largest recordings planned (issue #14) make about 1.2 GB: 2 GiB leaves room for
+// longer lines, while an endless stream (a FIFO, a device) is stopped after at most 2 GiB.
+constexpr std::uint64_t kMaxJsonBytes = std::uint64_t{2} << 30;  // 2 GiB
+
+// The limits of one parse. The defaults are the constants above; tests use small ones.
+struct JsonLimits {
+  std::uint64_t max_bytes = kMaxJsonBytes;
+  std::size_t max_token_bytes = kMaxJsonTokenBytes;
+};
 
 // Parses one JSON document (RFC 8259: no comments, nothing after the document). Throws
 // InputError on invalid syntax, truncated input, invalid UTF-8, numbers that overflow a double,
-// and duplicate keys in an object; the message gives the path where it happened and the line and
-// column: `<source>: frames[2].lines: invalid JSON at line 40, column 1: unexpected end of input`.
+// duplicate keys in an object and input past the limits above; the message gives the path where
+// it happened and the line and column:
+// `<source>: frames[2].lines: invalid JSON at line 40, column 1: unexpected end of input`,
+// `<source>: frames[0].id: a string longer than 1048576 bytes (1 MiB, the limit for keys,
+// strings and numbers) at line 9, column 13`. The document costs about 5 bytes of memory per byte
+// of a dataset file (numbers and small arrays as nlohmann's 16-byte values).
 Json ParseJson(const std::string& text, const std::string& source);
-// The same for a whole stream (read to its end).
+// The same for a stream, read in chunks as the parser goes: it stops at the first error or at
+// the end of the document (after checking that only whitespace follows).
 Json ParseJson(std::istream& in, const std::string& source);
+// The same with other limits (for tests).
+Json ParseJson(std::istream& in, const std::string& source, const JsonLimits& limits);
 
 // Opens `path` for reading a `what` ("dataset", "result", "scenario"); InputError naming the
-// path when it is a directory or cannot be opened.
+// path when it is a directory, a regular file longer than kMaxJsonBytes, or cannot be opened.
+// FIFOs and devices are opened (the parser bounds what it reads from them).
 std::ifstream OpenInputFile(const std::string& path, const std::string& what);
 
 // Writes `text` to `path` (replacing it); Error naming the path when that fails.
@@ -170,8 +215,13 @@ class ObjectReader {
   void Finish() const;
 
  private:
+  // The value at `key`, or nullptr. Constant time on average (large objects get an index).
+  const Json* Find(const std::string& key) const;
+
   JsonCursor cursor_;
   std::set<std::string> read_;
+  // Objects with many keys: key -> value, built on the first lookup, shared by copies.
+  mutable std::shared_ptr<std::unordered_map<std::string_view, const Json*>> index_;
 };
 
 // ---- writing ---------------------------------------------------------------------------------
