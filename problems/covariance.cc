@@ -388,7 +388,7 @@ Uncertainty ComputeUncertainty(const RefineProblem& p, double covariance_scale,
   Uncertainty u;
   u.frame_sigma.assign(p.frames.size(), std::nullopt);
   u.frame_warnings.assign(p.frames.size(), std::string());
-  if (!p.options.covariance) return u;
+  if (!p.options.covariance || !p.AnyFrameInProblem()) return u;
   JointCovariance c;
   CovarianceStatus status = CovarianceStatus::kNotApplicable;
   if (method == CovarianceMethod::kAuto) status = SchurCovariance(p, &c, &u.error);

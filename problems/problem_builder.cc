@@ -284,6 +284,11 @@ void AddTemporalPriors(RefineProblem* p) {
 
 }  // namespace
 
+bool RefineProblem::AnyFrameInProblem() const {
+  return std::any_of(frames.begin(), frames.end(),
+                     [](const FrameState& f) { return f.in_problem; });
+}
+
 void BuildProblem(RefineProblem* p) {
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -299,10 +304,14 @@ void BuildProblem(RefineProblem* p) {
 
   const std::vector<int> seeded = SeededFrames(*p);
   if (seeded.empty()) {
-    throw DegenerateError(
-        "no frame can be solved in closed form, so nothing seeds the "
-        "refinement; first frame: " +
-        (p->frames.empty() ? std::string("none") : p->frames.front().error));
+    // As SolveDataset reports frames it cannot solve: every frame failed, each with its reason.
+    for (FrameState& f : p->frames) {
+      if (f.views.empty() && f.points.empty()) continue;  // "no line observations to refine"
+      f.error +=
+          "; not refined: no frame of the dataset can be solved in closed form, so nothing "
+          "seeds the refinement";
+    }
+    return;
   }
   if (p->per_frame()) {
     AddPerFrameBlocks(p, seeded);

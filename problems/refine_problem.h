@@ -73,6 +73,9 @@ struct RefineProblem {
   std::unique_ptr<ceres::Problem> problem;
 
   bool per_frame() const { return options.model == RefineModel::kPerFrame; }
+  // True when some frame is in the problem; false when nothing seeds the refinement (then the
+  // steps after BuildProblem do nothing, and every frame is reported failed with its reason).
+  bool AnyFrameInProblem() const;
   // Pose blocks of a frame, for the residuals: (quaternion, centre) or (mount, body).
   double* BlockA(FrameState& f) { return per_frame() ? f.quaternion : mount; }
   double* BlockB(FrameState& f) { return per_frame() ? f.centre : f.body; }
@@ -105,7 +108,8 @@ struct NoiseEstimate {
 };
 NoiseEstimate EstimateNoise(const RefineProblem& p, const ceres::Solver::Summary& summary);
 
-// problem_builder.cc: throws DegenerateError when no frame has a seed.
+// problem_builder.cc. When no frame has a seed, the problem is left without frames and each
+// frame's error says that nothing seeds the refinement.
 void BuildProblem(RefineProblem* p);
 
 // solver_options.cc: throws InputError for invalid solver options, DegenerateError when the

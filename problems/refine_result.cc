@@ -76,7 +76,7 @@ Result MakeResult(const RefineProblem& p, const NoiseEstimate& noise,
   for (size_t i = 0; i < p.frames.size(); ++i) {
     result.frames.push_back(MakeFrameResult(p, i, noise, uncertainty));
   }
-  if (!p.per_frame()) {
+  if (!p.per_frame() && p.AnyFrameInProblem()) {
     using P = PoseParameter;
     const Eigen::Matrix3d r =
         GroundFromCameraRotation(p.mount[MountIndex(P::kYaw)], p.mount[MountIndex(P::kPitch)],
@@ -92,6 +92,10 @@ Result MakeResult(const RefineProblem& p, const NoiseEstimate& noise,
     }
   }
   const RefineOptions& o = p.options;
+  if (!p.AnyFrameInProblem()) {  // nothing refined: no shared block to report
+    result.UpdateCounts();
+    return result;
+  }
   if (o.free_fx || o.free_fy || o.free_cx || o.free_cy) {
     result.intrinsics =
         Result::Intrinsics{p.intrinsics[0], p.intrinsics[1], p.intrinsics[2], p.intrinsics[3]};

@@ -89,6 +89,7 @@ ceres::Solver::Options SolverOptions(RefineProblem& p) {
 }
 
 ceres::Solver::Summary SolveProblem(RefineProblem* p) {
+  if (!p->AnyFrameInProblem()) return ceres::Solver::Summary();  // nothing to solve
   const ceres::Solver::Options o = SolverOptions(*p);
   std::string why;
   if (!o.IsValid(&why)) throw InputError("solver options: " + why);

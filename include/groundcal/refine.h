@@ -128,8 +128,9 @@ struct RefineOptions {
 // `sigma` (with X's where the frame observes X), `rms_px`, `inliers` (points within 3 pixel sigma),
 // and with the mount model the `mount` with its sigma. Frames the closed form cannot seed are
 // seeded from their neighbours (temporal prior) or from the mount (mount model), or else reported
-// with their error. Throws InputError for bad options, DegenerateError when no frame can be seeded
-// at all.
+// with their error; when no frame can be seeded at all, every frame is reported failed with its
+// reason (as SolveDataset does). Throws InputError for bad options, DegenerateError when the
+// solver fails.
 Result Refine(const Dataset& dataset, const RefineOptions& options = {},
               const std::string& dataset_name = "");
 
