@@ -159,8 +159,9 @@ void CheckObservedGround(const Scenario& s) {
   const Situation situation = o.situation;
   for (const auto& [name, indices] : o.lines) {
     const std::string path = JsonPathKey("observation.lines", name);
-    const auto set = std::find_if(s.line_sets.begin(), s.line_sets.end(),
-                                  [&](const LineSet& l) { return l.name == name; });
+    const auto set =
+        std::find_if(s.line_sets.begin(), s.line_sets.end(),
+                     [&set_name = name](const LineSet& l) { return l.name == set_name; });
     if (set == s.line_sets.end()) Fail(path, "no line set is called \"" + name + "\"");
     std::set<int> seen;
     for (size_t k = 0; k < indices.size(); ++k) {
