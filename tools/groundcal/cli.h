@@ -12,6 +12,7 @@
 #include "groundcal/metrics.h"
 #include "groundcal/refine.h"
 #include "groundcal/result.h"
+#include "guard.h"  // the exit codes
 
 // Every verb but simulate reads a dataset and writes somewhere (flags.cc).
 DECLARE_string(dataset);
@@ -19,17 +20,15 @@ DECLARE_string(out);
 
 namespace groundcal::cli {
 
-constexpr int kExitOk = 0;
-constexpr int kExitFramesFailed = 1;
-constexpr int kExitBadInput = 2;
-
 struct Verb {
   const char* name;
   const char* usage;    // one line, as in `groundcal --help`
   const char* example;  // a command that works
   // The gflags names the verb takes, in the order its --help lists them.
   std::vector<const char*> flags;
-  int (*run)();  // after the flags are set; throws InputError (exit 2) or Error (exit 2)
+  // After the flags are set; returns the exit code, or throws (RunGuarded in guard.h: Error
+  // exits 2, anything else 3).
+  int (*run)();
 };
 
 // One per file, in tools/groundcal/VERB.cc.
@@ -48,6 +47,19 @@ void PrintVerbHelp(const Verb& verb, std::ostream& out);
 
 // Throws InputError "--FLAG is required" when `value` is empty.
 void RequireFlag(const std::string& value, const char* flag);
+
+// A file a verb reads or writes, and the flag that names it ("--dataset").
+struct FlagPath {
+  std::string flag;
+  std::string path;
+};
+// Throws InputError when an output is one of the inputs: the same file by identity (device and
+// inode, so `./d.json`, symbolic and hard links are caught), not by spelling. With
+// `stdout_is_output`, standard output redirected to a file counts as an output too
+// (`>> d.json`). Outputs and inputs that do not exist yet are not the same as anything. Called
+// before anything is read or written.
+void RefuseOutputOverInput(const std::vector<FlagPath>& inputs,
+                           const std::vector<FlagPath>& outputs, bool stdout_is_output = false);
 // The reasons of the first failed frames, on stderr.
 void WarnAboutFailedFrames(const Result& result);
 

@@ -5,12 +5,9 @@
 #include <glog/logging.h>
 
 #include <algorithm>
-#include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <sstream>
 #include <string>
-#include <system_error>
 #include <utility>
 #include <vector>
 
@@ -20,6 +17,7 @@
 #include "groundcal/dataset.h"
 #include "groundcal/error.h"
 #include "groundcal/evaluation.h"
+#include "groundcal/output_file.h"
 #include "groundcal/refine.h"
 #include "groundcal/result.h"
 
@@ -76,70 +74,104 @@ std::string ComparisonMarkdown(const std::vector<ParameterSummary>& summary,
   return md.str();
 }
 
+// The files compare writes into --out: a result per method, then the comparison.
+std::vector<std::string> OutputNames(const std::vector<std::string>& methods) {
+  std::vector<std::string> names;
+  for (const std::string& m : methods) names.push_back(m + ".json");
+  names.push_back("comparison.csv");
+  names.push_back("comparison.md");
+  return names;
+}
+
+// One method's result on the dataset. Throws DegenerateError when the method cannot run on it.
+Result RunMethod(const std::string& method, const Dataset& dataset, const RefineOptions& refine) {
+  if (method == "closed_form") return SolveDataset(dataset, ClosedFormOptions(), FLAGS_dataset);
+  if (method == "refined") return Refine(dataset, refine, FLAGS_dataset);
+  if (method == "opencv_static") {
+    return SolveOpenCvStatic(dataset, OpenCvStaticOptions(), FLAGS_dataset);
+  }
+  OpenCvPnpOptions pnp;
+  pnp.method = ParsePnpMethod(method.substr(std::string("opencv_pnp_").size()));
+  return SolveOpenCvPnp(dataset, pnp, FLAGS_dataset);
+}
+
+// Every file goes into an OutputFolder: --out gets the whole set or, on an error or a kill,
+// keeps what it held (output_file.h).
 int RunCompare() {
   RequireFlag(FLAGS_dataset, "dataset");
   RequireFlag(FLAGS_out, "out");
-  const GroundPointOptions gp = GroundPointsFromFlags();
   const std::vector<std::string> methods = MethodsFromFlag();
+  std::vector<FlagPath> outputs = {{"--out", FLAGS_out}};
+  for (const std::string& name : OutputNames(methods)) {
+    outputs.push_back({"--out", FLAGS_out + "/" + name});
+  }
+  RefuseOutputOverInput({{"--dataset", FLAGS_dataset}}, outputs, /*stdout_is_output=*/true);
+  const GroundPointOptions gp = GroundPointsFromFlags();
   const bool explicit_methods = !gflags::GetCommandLineFlagInfoOrDie("methods").is_default;
   const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
   const RefineOptions refine = RefineOptionsFromFlags();
-  std::error_code error;
-  std::filesystem::create_directories(FLAGS_out, error);
-  if (error) throw InputError("--out: cannot create " + FLAGS_out + ": " + error.message());
+  OutputFolder folder(FLAGS_out);
 
   std::vector<FrameEvaluation> rows;
   std::vector<std::string> notes;
   bool any_failed = false;
+  int ran = 0, left_out = 0;
   for (const std::string& method : methods) {
-    Result result;
-    if (method == "closed_form") {
-      result = SolveDataset(dataset, ClosedFormOptions(), FLAGS_dataset);
-    } else if (method == "refined") {
-      result = Refine(dataset, refine, FLAGS_dataset);
-    } else if (method == "opencv_static") {
-      if (!dataset.checkerboard) {
-        if (explicit_methods) {
-          throw InputError(FLAGS_dataset +
-                           ": checkerboard: the dataset has no checkerboard session, which "
-                           "opencv_static needs");
-        }
-        notes.push_back("opencv_static: skipped, the dataset has no checkerboard session");
-        continue;
+    if (method == "opencv_static" && !dataset.checkerboard) {
+      if (explicit_methods) {
+        throw InputError(FLAGS_dataset +
+                         ": checkerboard: the dataset has no checkerboard session, which "
+                         "opencv_static needs");
       }
-      result = SolveOpenCvStatic(dataset, OpenCvStaticOptions(), FLAGS_dataset);
-    } else {
-      const bool any_points = std::any_of(dataset.frames.begin(), dataset.frames.end(),
-                                          [](const Frame& f) { return !f.ground_points.empty(); });
-      if (!any_points && !explicit_methods) {
-        notes.push_back(method + ": skipped, no frame has ground points");
-        continue;
-      }
-      OpenCvPnpOptions pnp;
-      pnp.method = ParsePnpMethod(method.substr(std::string("opencv_pnp_").size()));
-      result = SolveOpenCvPnp(dataset, pnp, FLAGS_dataset);
+      notes.push_back("opencv_static: skipped, the dataset has no checkerboard session");
+      continue;
     }
-    const std::string path = FLAGS_out + "/" + method + ".json";
-    WriteResultFile(result, path);
+    if (method.rfind("opencv_pnp_", 0) == 0 && !explicit_methods &&
+        std::none_of(dataset.frames.begin(), dataset.frames.end(),
+                     [](const Frame& f) { return !f.ground_points.empty(); })) {
+      notes.push_back(method + ": skipped, no frame has ground points");
+      continue;
+    }
+    Result result;
+    try {
+      result = RunMethod(method, dataset, refine);
+    } catch (const DegenerateError& e) {
+      // The method cannot run on this dataset: the others can. The run partly failed.
+      LOG(WARNING) << method << ": left out: " << e.what();
+      notes.push_back(method + ": left out, it cannot run on this dataset: " + e.what());
+      any_failed = true;
+      ++left_out;
+      continue;
+    }
+    ++ran;
+    const std::string name = method + ".json";
+    std::ostringstream text;
+    WriteResult(result, text);
+    folder.Write(name, text.str());
     WarnAboutFailedFrames(result);
     any_failed = any_failed || result.summary.failed > 0;
     LOG(INFO) << method << ": " << result.summary.ok << " of " << result.summary.frames
-              << " frames in " << result.summary.seconds << " s -> " << path;
+              << " frames in " << result.summary.seconds << " s -> " << folder.PathOf(name);
     // A refinement's closed-form seed is the closed_form method's business.
-    Evaluation evaluation = Evaluate(dataset, result, gp, path);
+    Evaluation evaluation = Evaluate(dataset, result, gp, folder.PathOf(name));
     for (FrameEvaluation& r : evaluation.frames) {
       if (r.method == result.method) rows.push_back(std::move(r));
     }
   }
   const std::vector<ParameterSummary> summary = Summarize(rows);
+  if (ran == 0 && left_out > 0) {
+    std::cerr << "groundcal compare: no method could run on " << FLAGS_dataset
+              << ", nothing written to " << FLAGS_out << '\n';
+    return kExitFramesFailed;
+  }
   if (summary.empty()) {
     throw InputError(FLAGS_dataset + ": no frame has a truth pose, so nothing can be compared");
   }
-  std::ofstream csv(FLAGS_out + "/comparison.csv");
+  std::ostringstream csv;
   WriteSummaryCsv(summary, csv);
-  std::ofstream md(FLAGS_out + "/comparison.md");
-  md << ComparisonMarkdown(summary, gp, notes);
-  if (!csv || !md) throw Error("cannot write the comparison into " + FLAGS_out);
+  folder.Write("comparison.csv", csv.str());
+  folder.Write("comparison.md", ComparisonMarkdown(summary, gp, notes));
+  folder.Commit();
   WriteSummaryText(summary, std::cout);
   for (const std::string& n : notes) std::cout << n << '\n';
   return any_failed ? kExitFramesFailed : kExitOk;

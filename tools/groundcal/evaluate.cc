@@ -95,6 +95,9 @@ void WriteErrors(const std::vector<FrameEvaluation>& rows, const GroundPointOpti
 int RunEvaluate() {
   RequireFlag(FLAGS_dataset, "dataset");
   RequireFlag(FLAGS_result, "result");
+  // evaluate writes nothing but its standard output, which `>> FILE` can point at an input.
+  RefuseOutputOverInput({{"--dataset", FLAGS_dataset}, {"--result", FLAGS_result}}, {},
+                        /*stdout_is_output=*/true);
   const GroundPointOptions gp = GroundPointsFromFlags();
   const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
   const Result result = ReadResultFile(FLAGS_result);

@@ -13,10 +13,14 @@
 // checks it as ParseCommandLineFlags would (and marks the flag as set: `is_default` is false).
 #include <gflags/gflags.h>
 #include <glog/logging.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <iostream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "cli.h"
 #include "groundcal/error.h"
@@ -108,6 +112,33 @@ void PrintVerbHelp(const Verb& verb, std::ostream& out) {
 
 void RequireFlag(const std::string& value, const char* flag) {
   if (value.empty()) throw InputError(std::string("--") + flag + " is required");
+}
+
+void RefuseOutputOverInput(const std::vector<FlagPath>& inputs,
+                           const std::vector<FlagPath>& outputs, bool stdout_is_output) {
+  std::vector<std::pair<FlagPath, struct stat>> files;  // the inputs that exist
+  for (const FlagPath& in : inputs) {
+    struct stat st {};
+    if (!in.path.empty() && ::stat(in.path.c_str(), &st) == 0) files.push_back({in, st});
+  }
+  const auto refuse_if_input = [&](const struct stat& out, const std::string& what) {
+    for (const auto& [in, st] : files) {
+      if (st.st_dev == out.st_dev && st.st_ino == out.st_ino) {
+        throw InputError(what + " is the same file as " + in.flag + " " + in.path +
+                         ": refusing to write over an input");
+      }
+    }
+  };
+  for (const FlagPath& out : outputs) {
+    struct stat st {};
+    if (!out.path.empty() && ::stat(out.path.c_str(), &st) == 0) {
+      refuse_if_input(st, out.flag + " " + out.path);
+    }
+  }
+  struct stat st {};
+  if (stdout_is_output && ::fstat(STDOUT_FILENO, &st) == 0 && S_ISREG(st.st_mode)) {
+    refuse_if_input(st, "the standard output");
+  }
 }
 
 void WarnAboutFailedFrames(const Result& result) {

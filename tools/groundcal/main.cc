@@ -7,7 +7,9 @@
 //   groundcal compare  --dataset D --out DIR [--methods closed_form,refined,...]
 //   groundcal evaluate --dataset D --result R [--csv] [--poses]
 //
-// Exit codes: 0 success, 1 some frames could not be solved, 2 bad input or usage.
+// Exit codes (guard.h): 0 success, 1 some frames could not be solved (the run went through), 2 bad
+// input or usage (flags, files, an output that is an input), 3 internal error (an exception that
+// is not a groundcal error: a bug, or out of memory).
 #include <glog/logging.h>
 
 #include <iostream>
@@ -17,6 +19,7 @@
 
 #include "cli.h"
 #include "groundcal/error.h"
+#include "guard.h"
 
 namespace groundcal::cli {
 namespace {
@@ -32,7 +35,7 @@ void PrintUsage(std::ostream& out) {
   out << "groundcal: calibrate a camera against parallel ground lines.\n\nUsage:\n";
   for (const Verb* v : Verbs()) out << "  " << v->usage << '\n';
   out << "\nRun `groundcal VERB --help` for a verb's flags. Exit codes: 0 ok, 1 some frames "
-         "failed, 2 bad input or usage.\n";
+         "failed, 2 bad input or usage, 3 internal error.\n";
 }
 
 int Main(int argc, char** argv) {
@@ -50,13 +53,15 @@ int Main(int argc, char** argv) {
     PrintUsage(std::cerr);
     return kExitBadInput;
   }
-  if (const std::optional<int> exit_code = ParseVerbFlags(*verb, argc, argv)) return *exit_code;
-  try {
-    return verb->run();
-  } catch (const Error& e) {  // InputError and every other library error: bad input
-    std::cerr << "groundcal " << verb->name << ": " << e.what() << '\n';
-    return kExitBadInput;
-  }
+  return RunGuarded(
+      verb->name,
+      [&] {
+        if (const std::optional<int> exit_code = ParseVerbFlags(*verb, argc, argv)) {
+          return *exit_code;
+        }
+        return verb->run();
+      },
+      std::cerr);
 }
 
 }  // namespace
@@ -65,5 +70,7 @@ int Main(int argc, char** argv) {
 int main(int argc, char** argv) {
   google::InitGoogleLogging(argv[0]);
   FLAGS_logtostderr = true;
-  return groundcal::cli::Main(argc, argv);
+  // Main guards the verbs; this catches what the usage and the verb lookup could throw.
+  return groundcal::cli::RunGuarded(
+      "", [&] { return groundcal::cli::Main(argc, argv); }, std::cerr);
 }

@@ -14,6 +14,7 @@ namespace {
 int RunSimulate() {
   RequireFlag(FLAGS_scenario, "scenario");
   RequireFlag(FLAGS_out, "out");
+  RefuseOutputOverInput({{"--scenario", FLAGS_scenario}}, {{"--out", FLAGS_out}});
   const Scenario scenario = ReadScenarioFile(FLAGS_scenario);
   const Dataset dataset = Simulate(scenario);
   WriteDatasetFile(dataset, FLAGS_out);

@@ -26,6 +26,7 @@ namespace {
 int RunSolve() {
   RequireFlag(FLAGS_dataset, "dataset");
   RequireFlag(FLAGS_out, "out");
+  RefuseOutputOverInput({{"--dataset", FLAGS_dataset}}, {{"--out", FLAGS_out}});
   ClosedFormOptions options;
   options.situation = ParseSituation(FLAGS_situation);
   options.multi_set = ParseMultiSetMode(FLAGS_multi_set);
