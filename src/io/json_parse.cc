@@ -14,7 +14,7 @@
 #include <optional>
 #include <streambuf>
 #include <string>
-#include <unordered_set>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -217,6 +217,8 @@ class BoundedInput : public std::streambuf {
   std::uint64_t token_column_ = 0;
 };
 
+using Member = std::pair<std::string, Json>;
+
 // Builds the document from nlohmann's SAX events while keeping track of the JSON path, so that a
 // syntax error or a number overflow can say where it happened, and refusing duplicate keys
 // (which nlohmann's own parser silently overwrites).
@@ -227,10 +229,7 @@ class BoundedInput : public std::streambuf {
 // keys one by one; paths are built only for messages.
 class DocumentBuilder {
  public:
-  explicit DocumentBuilder(Json* root) : root_(root) {
-    // Levels never move: an object's key index refers to its members.
-    stack_.reserve(kMaxJsonDepth);
-  }
+  explicit DocumentBuilder(Json* root) : root_(root) { stack_.reserve(kMaxJsonDepth); }
 
   bool null() { return Insert(Json(nullptr)); }
   bool boolean(bool value) { return Insert(Json(value)); }
@@ -279,22 +278,6 @@ class DocumentBuilder {
   const std::string& last_value_path() const { return last_value_path_; }
 
  private:
-  using Member = std::pair<std::string, Json>;
-
-  // Hashes and compares members of one object by their keys, through their index.
-  struct KeyHash {
-    const std::vector<Member>* members;
-    std::size_t operator()(std::size_t i) const {
-      return std::hash<std::string>()((*members)[i].first);
-    }
-  };
-  struct KeyEqual {
-    const std::vector<Member>* members;
-    bool operator()(std::size_t a, std::size_t b) const {
-      return (*members)[a].first == (*members)[b].first;
-    }
-  };
-
   struct Level {
     Json* value = nullptr;  // where the array is built, or the object goes when it closes
     bool object = false;
@@ -302,9 +285,8 @@ class DocumentBuilder {
     // Objects: the members so far; the last one is the key whose value comes next or is open.
     std::vector<Member> members;
     bool has_key = false;
-    // Objects with many keys: the indices of `members`, for the duplicate check.
-    std::unordered_set<std::size_t, KeyHash, KeyEqual> index{0, KeyHash{nullptr},
-                                                             KeyEqual{nullptr}};
+    // Objects with many keys: the keys' index, for the duplicate check.
+    KeyIndex index;
 
     // Whether the last member's key is new.
     bool AddLastKey() {
@@ -316,12 +298,9 @@ class DocumentBuilder {
         }
         return true;
       }
-      if (index.empty()) {
-        // `members` moves with the level, so the set is made where it stays.
-        index = decltype(index)(2 * members.size(), KeyHash{&members}, KeyEqual{&members});
-        for (std::size_t i = 0; i < last; ++i) index.insert(i);
-      }
-      return index.insert(last).second;
+      const auto key_at = [this](std::size_t i) -> std::string_view { return members[i].first; };
+      while (index.size() < last) index.Add(index.size(), key_at);  // distinct, checked above
+      return !index.Add(last, key_at).has_value();
     }
   };
 

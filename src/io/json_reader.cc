@@ -13,7 +13,6 @@
 #include <ostream>
 #include <sstream>
 #include <string_view>
-#include <unordered_map>
 #include <utility>
 
 #include "groundcal/error.h"
@@ -343,13 +342,15 @@ const Json* ObjectReader::Find(const std::string& key) const {
     const auto it = cursor_.json().find(key);
     return it == cursor_.json().end() ? nullptr : &*it;
   }
+  const auto key_at = [&object](std::size_t i) -> std::string_view {
+    return (object.begin() + static_cast<std::ptrdiff_t>(i))->first;
+  };
   if (!index_) {
-    index_ = std::make_shared<std::unordered_map<std::string_view, const Json*>>();
-    index_->reserve(object.size());
-    for (const auto& member : object) index_->emplace(member.first, &member.second);
+    index_ = std::make_shared<KeyIndex>();
+    for (std::size_t i = 0; i < object.size(); ++i) index_->Add(i, key_at);
   }
-  const auto it = index_->find(key);
-  return it == index_->end() ? nullptr : it->second;
+  const std::optional<std::size_t> i = index_->Find(key, key_at);
+  return i ? &(object.begin() + static_cast<std::ptrdiff_t>(*i))->second : nullptr;
 }
 
 bool ObjectReader::Has(const std::string& key) const { return Find(key) != nullptr; }

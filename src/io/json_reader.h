@@ -44,6 +44,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <fstream>
+#include <functional>
 #include <iosfwd>
 #include <limits>
 #include <memory>
@@ -52,7 +53,6 @@
 #include <set>
 #include <string>
 #include <string_view>
-#include <unordered_map>
 #include <vector>
 
 #include "groundcal/pose.h"
@@ -133,6 +133,71 @@ void WriteTextFile(const std::string& path, const std::string& text);
 // ---- reading ---------------------------------------------------------------------------------
 
 class ObjectReader;
+
+// A hash index of distinct strings held elsewhere (the keys of an object), by their position:
+// open addressing with one 64-bit slot per entry (32 bits of the hash and the position), so that
+// a lookup costs one memory access or two. `key_at(i)` returns the i-th string. For fewer than
+// 2^32 strings (a document of at most kMaxJsonBytes holds fewer members than that).
+class KeyIndex {
+ public:
+  std::size_t size() const { return size_; }
+
+  // The position of the string equal to `key`, if one was added.
+  template <typename KeyAt>
+  std::optional<std::size_t> Find(std::string_view key, const KeyAt& key_at) const {
+    if (slots_.empty()) return std::nullopt;
+    const std::uint32_t tag = Tag(key);
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t s = tag & mask;; s = (s + 1) & mask) {
+      const std::uint64_t slot = slots_[s];
+      if (slot == 0) return std::nullopt;
+      const std::size_t i = static_cast<std::uint32_t>(slot) - 1;
+      if (static_cast<std::uint32_t>(slot >> 32) == tag && key_at(i) == key) return i;
+    }
+  }
+
+  // Adds position `i` unless an equal string is there already; returns that one's position.
+  template <typename KeyAt>
+  std::optional<std::size_t> Add(std::size_t i, const KeyAt& key_at) {
+    if (2 * (size_ + 1) > slots_.size()) Grow();
+    const std::string_view key = key_at(i);
+    const std::uint32_t tag = Tag(key);
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t s = tag & mask;; s = (s + 1) & mask) {
+      const std::uint64_t slot = slots_[s];
+      if (slot == 0) {
+        slots_[s] = (std::uint64_t{tag} << 32) | static_cast<std::uint32_t>(i + 1);
+        ++size_;
+        return std::nullopt;
+      }
+      const std::size_t j = static_cast<std::uint32_t>(slot) - 1;
+      if (static_cast<std::uint32_t>(slot >> 32) == tag && key_at(j) == key) return j;
+    }
+  }
+
+ private:
+  static std::uint32_t Tag(std::string_view key) {
+    const std::size_t hash = std::hash<std::string_view>()(key);
+    return static_cast<std::uint32_t>(hash ^ (static_cast<std::uint64_t>(hash) >> 32));
+  }
+  // Doubles the table (at least 4 slots per string, so that at most half of them are in use).
+  void Grow() {
+    std::size_t size = 64;
+    while (size < 4 * (size_ + 1)) size *= 2;
+    std::vector<std::uint64_t> old(size, 0);
+    old.swap(slots_);
+    const std::size_t mask = size - 1;
+    for (const std::uint64_t slot : old) {
+      if (slot == 0) continue;
+      std::size_t s = static_cast<std::uint32_t>(slot >> 32) & mask;
+      while (slots_[s] != 0) s = (s + 1) & mask;
+      slots_[s] = slot;
+    }
+  }
+
+  std::vector<std::uint64_t> slots_;  // 0: empty; else hash tag << 32 | (position + 1)
+  std::size_t size_ = 0;
+};
 
 // One value of a parsed document together with its source and path. It refers to the document,
 // which must outlive it. Cheap enough to copy.
@@ -220,8 +285,8 @@ class ObjectReader {
 
   JsonCursor cursor_;
   std::set<std::string> read_;
-  // Objects with many keys: key -> value, built on the first lookup, shared by copies.
-  mutable std::shared_ptr<std::unordered_map<std::string_view, const Json*>> index_;
+  // Objects with many keys: their keys' index, built on the first lookup, shared by copies.
+  mutable std::shared_ptr<KeyIndex> index_;
 };
 
 // ---- writing ---------------------------------------------------------------------------------
