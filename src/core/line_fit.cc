@@ -7,9 +7,30 @@
 
 #include "groundcal/error.h"
 #include "groundcal/projection.h"
+#include "groundcal/random.h"
 
 namespace groundcal {
 namespace {
+
+// FitLineRejectingOutliers scores at most this many candidate lines: all of them when there are
+// no more (lines of up to 64 points, or 2048 with an anchor: the tens of points of a detected
+// line), else minimal sets drawn from a seeded stream until, with the best line's fraction w of
+// supporting points, a draw free of outliers has been missed with probability below
+// kMissProbability ((1 - w^2)^draws for pairs, RANSAC's adaptive count: 62 draws for w = 0.6),
+// and at most this many (2048 draws miss for a fraction of 0.1 with probability 1e-9). Each
+// candidate costs one pass over the points, so the fit is linear in them (it was cubic: every
+// pair, 55 s for one line of 3 000 points).
+constexpr size_t kMaxCandidates = 2048;
+constexpr double kMissProbability = 1e-12;
+
+// Draws needed so that every one of them misses an all-inlier minimal set of `size` points
+// with probability below kMissProbability, for a fraction `w` of inliers.
+double DrawsNeeded(double w, int size) {
+  const double all_in = std::pow(w, size);
+  if (!(all_in < 1.0)) return 0.0;
+  if (!(all_in > 0.0)) return static_cast<double>(kMaxCandidates);
+  return std::log(kMissProbability) / std::log1p(-all_in);
+}
 
 // Direction of largest spread of points about a centre: the eigenvector of the scatter matrix
 // with the larger eigenvalue. Returns false when the points do not spread at all.
@@ -78,7 +99,8 @@ Eigen::Vector3d FitLineRejectingOutliers(const std::vector<Eigen::Vector2d>& poi
     if (kept != nullptr) *kept = static_cast<int>(points.size());
     return fit(points);
   }
-  // Consensus over every minimal line.
+  // Consensus over the minimal lines (every one, or kMaxCandidates drawn).
+  const int n = static_cast<int>(points.size());
   int best_count = 0;
   double best_sum = 0.0;
   Eigen::Vector3d best = Eigen::Vector3d::Zero();
@@ -87,8 +109,10 @@ Eigen::Vector3d FitLineRejectingOutliers(const std::vector<Eigen::Vector2d>& poi
     const Eigen::Vector3d line = NormalizeLine(a.homogeneous().cross(b.homogeneous()));
     int count = 0;
     double sum = 0.0;
-    for (const auto& p : points) {
-      const double d = std::abs(SignedDistanceToLine(line, p));
+    for (int k = 0; k < n; ++k) {
+      // A line that cannot reach the best count any more cannot win, nor tie.
+      if (count + (n - k) < best_count) return;
+      const double d = std::abs(SignedDistanceToLine(line, points[k]));
       if (d <= threshold) {
         ++count;
         sum += d;
@@ -100,12 +124,33 @@ Eigen::Vector3d FitLineRejectingOutliers(const std::vector<Eigen::Vector2d>& poi
       best = line;
     }
   };
-  for (size_t i = 0; i < points.size(); ++i) {
-    if (anchor != nullptr) {
-      consider(*anchor, points[i]);
-      continue;
+  const size_t all = anchor != nullptr ? points.size() : points.size() * (points.size() - 1) / 2;
+  if (all <= kMaxCandidates) {
+    for (size_t i = 0; i < points.size(); ++i) {
+      if (anchor != nullptr) {
+        consider(*anchor, points[i]);
+        continue;
+      }
+      for (size_t j = i + 1; j < points.size(); ++j) consider(points[i], points[j]);
     }
-    for (size_t j = i + 1; j < points.size(); ++j) consider(points[i], points[j]);
+  } else {
+    // Seeded by the number of points alone: the same points give the same line.
+    std::mt19937_64 rng(DeriveSeed(0x6c696e65u, points.size()));
+    const auto draw = [&](size_t below) {
+      return std::min(static_cast<size_t>(Uniform(rng) * below), below - 1);
+    };
+    const int size = anchor != nullptr ? 1 : 2;
+    for (size_t c = 0; c < kMaxCandidates; ++c) {
+      if (c >= DrawsNeeded(static_cast<double>(best_count) / n, size)) break;
+      const size_t i = draw(points.size());
+      if (anchor != nullptr) {
+        consider(*anchor, points[i]);
+        continue;
+      }
+      size_t j = draw(points.size() - 1);
+      if (j >= i) ++j;
+      consider(points[i], points[j]);
+    }
   }
   std::vector<Eigen::Vector2d> inliers =
       best_count >= static_cast<int>(minimal) ? within(best) : points;
