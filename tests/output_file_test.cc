@@ -161,6 +161,37 @@ TEST_F(OutputFileTest, AReadOnlyFolderIsAnErrorAndNothingChanges) {
   EXPECT_EQ(Read(dir_ / "r.json"), "old\n");
 }
 
+TEST_F(OutputFileTest, AReadOnlyFileIsNotReplaced) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root writes into read-only files";
+  Put(dir_ / "r.json", "old\n");
+  fs::permissions(dir_ / "r.json", fs::perms(0444));
+  EXPECT_THROW(WriteFileAtomically((dir_ / "r.json").string(), "new\n"), Error);
+  EXPECT_EQ(Read(dir_ / "r.json"), "old\n");
+}
+
+TEST_F(OutputFileTest, ADeviceOrAFifoIsWrittenAsItIs) {
+  WriteFileAtomically("/dev/null", "discarded\n");
+  struct stat st {};
+  ASSERT_EQ(::stat("/dev/null", &st), 0);
+  EXPECT_TRUE(S_ISCHR(st.st_mode)) << "/dev/null is still the device";
+  const fs::path fifo = dir_ / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const pid_t reader = ::fork();
+  if (reader == 0) {  // copies the FIFO into a file
+    {
+      std::ifstream in(fifo);
+      std::ofstream out(dir_ / "read");
+      out << in.rdbuf();
+    }
+    ::_exit(0);
+  }
+  WriteFileAtomically(fifo.string(), "through the fifo\n");
+  int status = 0;
+  ::waitpid(reader, &status, 0);
+  EXPECT_EQ(Read(dir_ / "read"), "through the fifo\n");
+  EXPECT_EQ(Names(dir_), (std::set<std::string>{"fifo", "read"})) << "no temporary";
+}
+
 TEST_F(OutputFileTest, WritesThroughASymbolicLink) {
   fs::create_directory(dir_ / "real");
   Put(dir_ / "real" / "r.json", "old\n");

@@ -20,8 +20,10 @@ namespace groundcal {
 // written, flushed and fsync'ed, given the permissions of the file it replaces (a new file gets
 // the usual 0666 & ~umask), renamed over `path`, and the directory is fsync'ed. At every moment
 // `path` holds either its previous contents (or does not exist) or `text` whole. When `path` is
-// a symbolic link, the file it points to is replaced and the link stays. On failure the
-// temporary file is removed, `path` is untouched, and Error says "PATH: cannot write: REASON".
+// a symbolic link, the file it points to is replaced and the link stays. A file we may not
+// write (read-only) is not replaced. A destination that is not a regular file (/dev/null,
+// /dev/stdout, a FIFO) is written as it is, without a temporary. On failure the temporary file
+// is removed, `path` is untouched, and Error says "PATH: cannot write: REASON".
 void WriteFileAtomically(const std::string& path, const std::string& text);
 
 // A folder of output files that appears whole or not at all:

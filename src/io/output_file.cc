@@ -186,12 +186,34 @@ bool IsFolder(const std::string& path) {
   return ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
 }
 
+// Writes to a destination that is not a file (/dev/null, /dev/stdout, a FIFO) as it is: there is
+// nothing to replace, and renaming over a device would replace the device.
+void WriteInPlace(const std::string& path, const std::string& text) {
+  Fd fd(::open(path.c_str(), O_WRONLY | O_CLOEXEC));
+  if (fd.get() < 0) throw CannotWrite(path, "", errno);
+  try {
+    WriteAll(fd.get(), text);
+  } catch (const std::system_error& e) {
+    throw CannotWrite(path, "", e.code().value());
+  }
+  if (fd.Close() != 0) throw CannotWrite(path, "close", errno);
+}
+
 }  // namespace
 
 void WriteFileAtomically(const std::string& path, const std::string& text) {
   if (path.empty()) throw Error("cannot write: the path is empty");
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) {
+    WriteInPlace(path, text);
+    return;
+  }
   const std::string target = FollowLinks(path);
   if (IsFolder(target)) throw CannotWrite(path, "", EISDIR);
+  // A file the user made read-only is not replaced, as an in-place write would not be.
+  if (::access(target.c_str(), F_OK) == 0 && ::access(target.c_str(), W_OK) != 0) {
+    throw CannotWrite(path, "", errno);
+  }
   const std::string dir = Parent(target);
   const std::string prefix = TemporaryPrefix(FileName(target));
   RemoveStaleTemporaries(dir, prefix);
@@ -265,6 +287,10 @@ void OutputFolder::Write(const std::string& name, const std::string& text) {
   }
   const std::string final_path = Join(target_, name);
   if (in_place_ && IsFolder(final_path)) throw CannotWrite(shown, "", EISDIR);
+  if (in_place_ && ::access(final_path.c_str(), F_OK) == 0 &&
+      ::access(final_path.c_str(), W_OK) != 0) {
+    throw CannotWrite(shown, "", errno);  // read-only: kept, as an in-place write would
+  }
   const std::string temp = Join(staging_, name);
   Fd fd(::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666));
   if (fd.get() < 0) throw CannotWrite(shown, "cannot create " + temp, errno);
