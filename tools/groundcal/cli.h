@@ -56,8 +56,8 @@ struct FlagPath {
 // Throws InputError when an output is one of the inputs: the same file by identity (device and
 // inode, so `./d.json`, symbolic and hard links are caught), not by spelling. With
 // `stdout_is_output`, standard output redirected to a file counts as an output too
-// (`>> d.json`). Outputs and inputs that do not exist yet are not the same as anything. Called
-// before anything is read or written.
+// (`>> d.json`). Outputs that do not exist yet, and those that are not regular files
+// (/dev/null), are not the same as anything. Called before anything is read or written.
 void RefuseOutputOverInput(const std::vector<FlagPath>& inputs,
                            const std::vector<FlagPath>& outputs, bool stdout_is_output = false);
 // The reasons of the first failed frames, on stderr.

@@ -131,7 +131,8 @@ void RefuseOutputOverInput(const std::vector<FlagPath>& inputs,
   };
   for (const FlagPath& out : outputs) {
     struct stat st {};
-    if (!out.path.empty() && ::stat(out.path.c_str(), &st) == 0) {
+    // Devices and FIFOs (--out /dev/null) are written, not replaced: only files count.
+    if (!out.path.empty() && ::stat(out.path.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
       refuse_if_input(st, out.flag + " " + out.path);
     }
   }
