@@ -1,0 +1,189 @@
+// Tests of the OpenCV camera file reader (ReadOpenCvIntrinsics, src/io/camera_io.cc): the three
+// formats OpenCV writes, and the limits it puts around cv::FileStorage, whose parsers bound
+// neither the input nor the nesting (100 000 nested brackets crash them).
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <string>
+#include <thread>
+
+#include "groundcal/camera.h"
+#include "groundcal/error.h"
+
+namespace groundcal {
+namespace {
+
+std::string TempPath(const std::string& name) {
+  return ::testing::TempDir() + "/camera_io_" + name;
+}
+
+void WriteText(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+// The message of the InputError that reading `path` throws ("" and a failure when none).
+std::string ErrorOf(const std::string& path) {
+  try {
+    ReadOpenCvIntrinsics(path);
+    ADD_FAILURE() << path << " was accepted";
+  } catch (const InputError& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << path << ": not an InputError: " << e.what();
+  }
+  return "";
+}
+
+// A calibration file as OpenCV's calibration sample writes it, in YAML.
+const char kCalibration[] = R"(%YAML:1.0
+---
+image_width: 640
+image_height: 480
+camera_matrix: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 500., 0., 320., 0., 510., 240., 0., 0., 1. ]
+distortion_coefficients: !!opencv-matrix
+   rows: 5
+   cols: 1
+   dt: d
+   data: [ -0.1, 0.01, 0., 0., 0. ]
+)";
+
+TEST(CameraIo, ReadsWhatOpenCvWritesInItsThreeFormats) {
+  const cv::Mat k = (cv::Mat_<double>(3, 3) << 500, 0, 320, 0, 510, 240, 0, 0, 1);
+  const cv::Mat d = (cv::Mat_<double>(1, 5) << -0.1, 0.01, 0, 0, 0.001);
+  for (const std::string extension : {"yml", "xml", "json"}) {
+    const std::string path = TempPath("written." + extension);
+    {
+      cv::FileStorage fs(path, cv::FileStorage::WRITE);
+      fs << "image_width" << 640 << "image_height" << 480 << "camera_matrix" << k
+         << "distortion_coefficients" << d;
+    }
+    const CameraIntrinsics camera = ReadOpenCvIntrinsics(path);
+    EXPECT_EQ(camera.width, 640) << extension;
+    EXPECT_EQ(camera.fy, 510.0) << extension;
+    EXPECT_EQ(camera.cx, 320.0) << extension;
+    EXPECT_EQ(camera.distortion, (std::vector<double>{-0.1, 0.01, 0, 0, 0.001})) << extension;
+    std::filesystem::remove(path);
+  }
+}
+
+// OpenCV asserted on /dev/zero ("Assertion failed) buf"); it is refused as what it is.
+TEST(CameraIo, DevZeroIsRefusedAsNotText) {
+  if (!std::filesystem::exists("/dev/zero")) GTEST_SKIP() << "no /dev/zero";
+  EXPECT_EQ(ErrorOf("/dev/zero"),
+            "/dev/zero: not a camera file: a NUL byte (0x00) at byte 0 (OpenCV calibration files "
+            "are text)");
+}
+
+// 100 000 nested brackets or elements overflowed OpenCV's recursive parsers' stack: a
+// segmentation fault, in YAML, JSON and XML alike. Refused before OpenCV parses; 60 levels of
+// the user's own data still read.
+TEST(CameraIo, DeepNestingIsRefusedBeforeOpenCvParses) {
+  const int depth = 100000;
+  const std::string yaml = std::string(kCalibration) + "x-deep: " + std::string(depth, '[') +
+                           std::string(depth, ']') + "\n";
+  const std::string json = "{\"x\": " + std::string(depth, '[') + std::string(depth, ']') + "}\n";
+  std::string xml = "<?xml version=\"1.0\"?>\n<opencv_storage>\n";
+  for (int i = 0; i < depth; ++i) xml += "<a>";
+  for (int i = 0; i < depth; ++i) xml += "</a>";
+  xml += "\n</opencv_storage>\n";
+  for (const auto& [name, text] : {std::pair<std::string, std::string>{"deep.yml", yaml},
+                                   {"deep.json", json},
+                                   {"deep.xml", xml}}) {
+    const std::string path = TempPath(name);
+    WriteText(path, text);
+    const std::string message = ErrorOf(path);
+    EXPECT_NE(message.find(path + ": line "), std::string::npos) << message;
+    EXPECT_NE(message.find("nested deeper than 64 levels"), std::string::npos) << message;
+    std::filesystem::remove(path);
+  }
+  const std::string fine = TempPath("fine.yml");
+  WriteText(fine, std::string(kCalibration) + "x-deep: " + std::string(60, '[') + "1" +
+                      std::string(60, ']') + "\n");
+  EXPECT_EQ(ReadOpenCvIntrinsics(fine).fx, 500.0);
+  std::filesystem::remove(fine);
+}
+
+// A file over 1 MiB (here a valid calibration with a 2 MiB comment, which OpenCV read and
+// accepted) is refused before it is read.
+TEST(CameraIo, FileOverTheLimitIsRefusedUnread) {
+  const std::string path = TempPath("large.yml");
+  WriteText(path, std::string(kCalibration) + "# " + std::string(2 << 20, 'c') + "\n");
+  const std::string message = ErrorOf(path);
+  EXPECT_EQ(message.rfind(path + ": the camera file is longer than 1048576 bytes (1 MiB, the limit "
+                                 "for a camera file); the file has ",
+                          0),
+            0u)
+      << message;
+  std::filesystem::remove(path);
+}
+
+// A FIFO (`<(cat file)`) is read, up to the limit.
+TEST(CameraIo, FifoIsReadUpToTheLimit) {
+  std::signal(SIGPIPE, SIG_IGN);  // the reader stops before the writer is done
+  const std::string path = TempPath("fifo.yml");
+  for (const bool large : {false, true}) {
+    std::filesystem::remove(path);
+    ASSERT_EQ(mkfifo(path.c_str(), 0600), 0);
+    const std::string text =
+        std::string(kCalibration) + (large ? "# " + std::string(3 << 20, 'c') + "\n" : "");
+    std::thread writer([&] { std::ofstream(path, std::ios::binary) << text; });
+    if (large) {
+      EXPECT_EQ(ErrorOf(path), path +
+                                   ": the camera file is longer than 1048576 bytes (1 MiB, the "
+                                   "limit for a camera file)");
+    } else {
+      EXPECT_EQ(ReadOpenCvIntrinsics(path).fy, 510.0);
+    }
+    writer.join();
+  }
+  std::filesystem::remove(path);
+}
+
+// OpenCV allocates the declared rows x cols before it counts the data: 10^5 x 10^5 asked for
+// 80 GB (a cv::Exception "Insufficient memory", or the memory itself where it is there).
+TEST(CameraIo, MatrixDeclaringAHugeSizeIsRefusedBeforeAllocation) {
+  const std::string path = TempPath("huge.yml");
+  std::string text = kCalibration;
+  text.replace(text.find("rows: 3"), 7, "rows: 100000");
+  text.replace(text.find("cols: 3"), 7, "cols: 100000");
+  WriteText(path, text);
+  EXPECT_EQ(ErrorOf(path), path + ": camera_matrix: the matrix declares more than 9 elements");
+  std::filesystem::remove(path);
+}
+
+// A 3x3 camera matrix of two channels was read as if it had one (every other number).
+TEST(CameraIo, CameraMatrixOfTwoChannelsIsRefused) {
+  const std::string path = TempPath("channels.yml");
+  std::string text = kCalibration;
+  text.replace(text.find("dt: d"), 5, "dt: \"2d\"");
+  text.replace(text.find("0., 0., 1. ]"), 12, "0., 0., 1., 1, 1, 1, 1, 1, 1, 1, 1, 1 ]");
+  WriteText(path, text);
+  EXPECT_EQ(ErrorOf(path), path + ": camera_matrix: missing or not 3x3 (of one channel)");
+  std::filesystem::remove(path);
+}
+
+// OpenCV's own errors become InputErrors naming the file.
+TEST(CameraIo, OpenCvErrorsNameTheFile) {
+  const std::string path = TempPath("short.yml");
+  std::string text = kCalibration;
+  text.replace(text.find("0., 0., 1. ]"), 12, "0. ]");
+  WriteText(path, text);
+  const std::string message = ErrorOf(path);
+  EXPECT_EQ(message.rfind(path + ": not an OpenCV calibration file: ", 0), 0u) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  std::filesystem::remove(path);
+  EXPECT_NE(ErrorOf("/nonexistent/file.yml").find("No such file"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace groundcal
