@@ -364,14 +364,17 @@ Dataset AwkwardDataset() {
   d.camera.fy = 0.1 * 4700.0;
   d.camera.cx = -0.0;
   d.camera.cy = 1e-300;
-  d.camera.distortion = {0.1,        -0.0,    1e-300, 5e-324,   1.0 / 3.0,
-                         -2.0 / 3.0, 4.35,    1e-17,  DBL_MIN,  0.30000000000000004,
-                         1e-5,       2.5e-10, -7e-8,  1.0 / 7.0};
+  // A valid lens (Check: one to one over the image, sensor tilt within 45 deg).
+  d.camera.distortion = {
+      0.1,   -0.0,    1e-300,  5e-324, 1.0 / 3.0, 1.0 / 7.0,  2.0 / 3.0,
+      1e-17, DBL_MIN, 2.5e-10, 1e-5,   -7e-8,     -2.0 / 3.0, 0.30000000000000004};
   d.camera_x = -0.0;
   d.line_sets[0].direction_deg = 1.0 / 3.0;
-  d.line_sets[0].offsets = kAwkward;
-  for (double& o : d.line_sets[0].offsets) {
-    if (o == 0.0) o = 1e-310;  // keep them distinct (-0.0 == 0.0)
+  // The offsets of a set lie at least kMinOffsetSeparation apart: of the tiny numbers (1e-300,
+  // 5e-324, DBL_MIN, -0.0), which the distortion and the points hold, only -0.0 is an offset.
+  d.line_sets[0].offsets.clear();
+  for (const double o : kAwkward) {
+    if (std::abs(o) >= kMinOffsetSeparation) d.line_sets[0].offsets.push_back(o);
   }
   d.line_sets[0].offsets.push_back(-0.0);
   d.line_sets[0].offset_sigma = 5e-324;
@@ -584,6 +587,26 @@ std::vector<Malformed> MalformedCases() {
       {"null cy", edit("\"cy\": 240.0", "\"cy\": null"), "camera.cy: expected a number, got null"},
       {"bad distortion count", edit("0.001, 0.002, 0.003]", "0.001]"),
        "camera.distortion: expected 0, 4, 5, 8, 12 or 14"},
+      // Camera plausibility (CameraIntrinsics::Check).
+      {"focal length 1e-6 px", edit("\"fx\": 480.0", "\"fx\": 1e-6"),
+       "camera.fx: 1e-06 px is implausible: it gives a field of view of 180 deg across the "
+       "640x480 image's longer side; the limits are 1 to 179 deg (fx from 2.793 to 36668 px)"},
+      {"focal length 1e6 px", edit("\"fy\": 470.0", "\"fy\": 1e6"),
+       "camera.fy: 1000000.0 px is implausible: it gives a field of view of 0.03667 deg"},
+      {"pixels 10 times taller than wide", edit("\"fy\": 470.0", "\"fy\": 48.0"),
+       "camera.fy: fx / fy = 10 is implausible"},
+      {"principal point far outside", edit("\"cx\": 320.0", "\"cx\": 1e5"),
+       "camera.cx: 100000.0 puts the principal point too far outside the 640x480 image "
+       "(allowed: cx in [-640, 1280])"},
+      {"image of a million pixels per side", edit("\"width\": 640", "\"width\": 1000000"),
+       "camera.width: 1000000 pixels is implausible: at most 100000 per side"},
+      {"distortion that folds inside the image",
+       edit("[0.01, -0.02, 0.001, 0.002, 0.003]", "[-0.6, 0.0, 0.0, 0.0, 0.0]"),
+       "camera.distortion: the distortion folds back"},
+      {"sensor tilted by 60 deg",
+       edit("[0.01, -0.02, 0.001, 0.002, 0.003]",
+            "[0.01, -0.02, 0.001, 0.002, 0.003, 0, 0, 0, 0, 0, 0, 0, 1.05, 0]"),
+       "camera.distortion[12]: tau_x = 1.05 rad (60.16 deg) is an implausible sensor tilt"},
       {"distortion not a number", edit("0.001, 0.002", "true, 0.002"),
        "camera.distortion[2]: expected a number"},
       {"unknown camera key", edit("\"cy\": 240.0,", "\"cy\": 240.0, \"skew\": 0,"),
@@ -602,6 +625,12 @@ std::vector<Malformed> MalformedCases() {
       {"offsets not distinct", edit("[-1.22, 0.0, 1.22]", "[-1.22, 0.0, -1.22]"),
        "line_sets[0].offsets[2]: offset -1.22 is also offsets[0]"},
       {"zero and minus zero", edit("[4.0, 8.0]", "[0.0, -0.0]"), "line_sets[1].offsets[1]"},
+      {"offsets 1e-12 m apart", edit("[4.0, 8.0]", "[0.0, 1e-12]"),
+       "line_sets[1].offsets[1]: offset 1e-12 is 1e-12 m from offsets[0] (0.0): offsets of one "
+       "set must be at least 0.001 m apart"},
+      {"offsets 0.9 mm apart, the closer pair reported",
+       edit("[-1.22, 0.0, 1.22]", "[-1.22, 1.2209, 0.0, 1.22]"),
+       "line_sets[0].offsets[3]: offset 1.22 is "},
       {"negative sigma", edit("\"offset_sigma\": 0.002", "\"offset_sigma\": -0.002"),
        "line_sets[0].offset_sigma: must be >= 0"},
       {"direction as string", edit("\"direction_deg\": 90.0", "\"direction_deg\": \"90\""),

@@ -24,9 +24,27 @@ struct CameraIntrinsics {
   Eigen::Matrix3d KInverse() const;
   // True when any distortion coefficient is non-zero.
   bool HasDistortion() const;
-  // Throws InputError naming the field when something is out of range.
-  void Check() const;
+  // Throws InputError "<source>: <path>.fx: ..." naming the field and the limit it breaks:
+  // positive image size up to kMaxImageSide; finite numbers; fx and fy giving a field of view
+  // across the image's longer side between kMinFieldOfViewDeg and kMaxFieldOfViewDeg, with
+  // fx / fy within kMaxPixelAspect; the principal point at most one image size outside the
+  // image (as pixels, dataset-format.md); 0, 4, 5, 8, 12 or 14 distortion coefficients, the
+  // sensor tilt within kMaxSensorTiltDeg, and a distortion that is one to one out to the image
+  // corner farthest from the principal point (see the .cc).
+  void Check(const std::string& source = "<camera>", const std::string& path = "camera") const;
 };
+
+// The plausibility limits of CameraIntrinsics::Check, which no real pinhole camera breaks
+// (fisheye lenses are not this model). 100 000 pixels per side is several times the largest
+// sensor made; 1 deg is a 2000 mm lens on a full-frame sensor; 179 deg is beyond any rectilinear
+// lens (at 85 deg from the axis a pinhole image is stretched 130 times radially); real pixels are
+// square to a few percent, and a 2x anamorphic lens on half-height video fields makes 4.
+// Scheimpflug cameras tilt their sensors by 10 to 30 deg.
+constexpr int kMaxImageSide = 100000;
+constexpr double kMinFieldOfViewDeg = 1.0;
+constexpr double kMaxFieldOfViewDeg = 179.0;
+constexpr double kMaxPixelAspect = 4.0;
+constexpr double kMaxSensorTiltDeg = 45.0;  // tau_x, tau_y of the 14-coefficient model
 
 // Raw (distorted) pixels to ideal pinhole pixels with the same K: Newton's method on OpenCV's
 // distortion model with its analytic Jacobian, started from the series inverse of the radial

@@ -12,6 +12,23 @@
 
 namespace groundcal {
 
+struct Dataset;
+
+// Two offsets of one line set closer than this (m) are refused by LineSet::Check. The closed form
+// tells lines apart by their image lines, and a pair's part in it is the ratio of its image
+// separation to its offset difference: 1 mm seen 2.5 m away through a 1000 px lens is 0.4 px,
+// below a line detector's noise, so the pair is one line seen twice (or a typo, millimetres for
+// metres) and the roll and height it gives are noise. No painted marking, tape or tile joint lies
+// within 1 mm of the next; the closed form itself needs 1e-9 m (and min_offset_span overall).
+constexpr double kMinOffsetSeparation = 0.001;
+
+// The checks below throw InputError with the readers' message, "<source>: <path>: <what>", where
+// <path> is the JSON path of the problem in a dataset file (`frames[3].lines[1].index`) and
+// <source> names the input (a file name; "<dataset>" by default). They hold every rule of
+// dataset-format.md that the file format cannot express by itself (the reader parses, then calls
+// Dataset::Check), plus the rules a file cannot break (finite numbers). Each checks its own
+// fields under `path`.
+
 // A family of parallel ground lines: direction u = (cos a, sin a, 0), offsets along
 // w = (-sin a, cos a, 0). For a = 0 the offsets are the lines' Y.
 struct LineSet {
@@ -22,6 +39,10 @@ struct LineSet {
 
   Eigen::Vector3d Direction() const;  // u
   Eigen::Vector3d Normal() const;     // w
+
+  // A non-empty name, a finite direction, >= 2 finite offsets at least kMinOffsetSeparation
+  // apart (the message names both), a finite offset_sigma >= 0.
+  void Check(const std::string& source = "<dataset>", const std::string& path = "line_set") const;
 };
 
 // Raw pixels observed on one line of a set.
@@ -50,6 +71,15 @@ struct Frame {
   std::optional<double> lateral;  // known lateral position b in this frame, m
   std::vector<GroundPointObservation> ground_points;
   std::optional<GroundPose> truth;
+
+  // The frame's rules within `dataset` (its line sets and camera): a non-empty id; finite
+  // numbers; every line and vanishing point naming a set of the dataset, lines by an index
+  // within it, each line once, with >= 1 point (>= 2 unless the frame has the set's vanishing
+  // point), at most one vanishing point per set; pixels at most one image size outside the image
+  // (vanishing points 1e6 px); a truth with height > 0. Not the rules between frames (unique ids,
+  // times), which Dataset::Check holds.
+  void Check(const Dataset& dataset, const std::string& source = "<dataset>",
+             const std::string& path = "frame") const;
 };
 
 // Views of a checkerboard lying on the ground, for the OpenCV static-calibration baseline.
@@ -60,6 +90,12 @@ struct Checkerboard {
   int reference_view = 0;
   Eigen::Vector2d board_origin_on_ground = Eigen::Vector2d::Zero();
   std::vector<std::vector<Eigen::Vector2d>> views;  // raw corners, OpenCV's row-major order
+
+  // A pattern of >= 2 x 2 inner corners, a finite square > 0, >= 1 view of exactly
+  // columns x rows corners, each a pixel of `camera` (at most one image size outside), an
+  // existing reference view and a finite board origin.
+  void Check(const CameraIntrinsics& camera, const std::string& source = "<dataset>",
+             const std::string& path = "checkerboard") const;
 };
 
 struct Dataset {
@@ -71,10 +107,19 @@ struct Dataset {
 
   // The set with that name, or nullptr.
   const LineSet* FindLineSet(const std::string& name) const;
+
+  // Every rule of dataset-format.md, in the order of a file: the camera
+  // (CameraIntrinsics::Check, with its plausibility limits), a finite camera_position.x, >= 1
+  // line set with unique names, >= 1 frame with unique ids and non-decreasing times (over the
+  // frames that have one), the checkerboard. SolveDataset, Refine and the OpenCV baselines call
+  // it on what they are given; so does the reader. Linear in the size of the dataset (the
+  // camera's distortion check costs ~1 ms).
+  void Check(const std::string& source = "<dataset>") const;
 };
 
-// Readers check everything dataset-format.md says and throw InputError with the JSON path of
-// the first problem (`frames[3].lines[1].points[7]: ...`). `source` names the input in messages.
+// Readers parse (JSON syntax, types, required and unknown keys), then call Dataset::Check, and
+// throw InputError with the JSON path of the first problem (`frames[3].lines[1].points[7]:
+// ...`). `source` names the input in messages.
 Dataset ReadDataset(std::istream& in, const std::string& source = "<stream>");
 Dataset ReadDatasetFile(const std::string& path);
 

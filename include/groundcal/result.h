@@ -24,6 +24,10 @@ struct FrameResult {
   // What the method left out of a solved frame and why (a line set it could not use), written
   // as `warnings` when there is any.
   std::vector<std::string> warnings;
+
+  // A non-empty id; finite poses; sigma, rms_px and inliers >= 0; warnings (non-empty) only on a
+  // solved frame. Throws InputError "<source>: <path>.sigma.roll: ..." as Result::Check.
+  void Check(const std::string& source = "<result>", const std::string& path = "frame") const;
 };
 
 struct ResultSummary {
@@ -53,6 +57,14 @@ struct Result {
 
   // Recounts summary.frames, .ok and .failed from the frames.
   void UpdateCounts();
+
+  // The rules of dataset-format.md's "Result" that the file format cannot express by itself
+  // (the reader parses, then calls Check): a non-empty method, frames with unique ids (each as
+  // FrameResult::Check), a finite mount whose `unobservable` names pose numbers, each once, a
+  // mount sigma only with a mount, all sigma >= 0, intrinsics with fx, fy > 0, line offsets of
+  // distinct, non-empty set names with >= 2 finite numbers each, summary counts and seconds
+  // >= 0. Throws InputError "<source>: <JSON path>: <what>".
+  void Check(const std::string& source = "<result>") const;
 };
 
 Result ReadResult(std::istream& in, const std::string& source = "<stream>");

@@ -4,10 +4,15 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <iomanip>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <sstream>
+#include <string>
+#include <tuple>
+#include <utility>
 
+#include "check_util.h"
 #include "groundcal/error.h"
 
 namespace groundcal {
@@ -47,23 +52,6 @@ bool CameraIntrinsics::HasDistortion() const {
     if (d != 0.0) return true;
   }
   return false;
-}
-
-void CameraIntrinsics::Check() const {
-  auto fail = [](const std::string& what) { throw InputError("camera." + what); };
-  if (width <= 0) fail("width: must be a positive number of pixels");
-  if (height <= 0) fail("height: must be a positive number of pixels");
-  if (!(std::isfinite(fx) && fx > 0.0)) fail("fx: must be a positive finite number");
-  if (!(std::isfinite(fy) && fy > 0.0)) fail("fy: must be a positive finite number");
-  if (!std::isfinite(cx)) fail("cx: must be finite");
-  if (!std::isfinite(cy)) fail("cy: must be finite");
-  if (!ValidDistortionCount(distortion.size())) {
-    fail("distortion: OpenCV takes 0, 4, 5, 8, 12 or 14 coefficients, not " +
-         std::to_string(distortion.size()));
-  }
-  for (size_t k = 0; k < distortion.size(); ++k) {
-    if (!std::isfinite(distortion[k])) fail("distortion[" + std::to_string(k) + "]: not finite");
-  }
 }
 
 // OpenCV's distortion model without the tilted sensor (coefficients k1 k2 p1 p2 k3 k4 k5 k6
@@ -119,6 +107,162 @@ struct Distortion {
     return out;
   }
 };
+
+// ---- the plausibility check -------------------------------------------------------------------
+
+namespace {
+
+// A number for a message about a limit: 4 significant digits, whole numbers up to 1e9 in full.
+std::string Short(double value) {
+  std::ostringstream out;
+  if (std::abs(value) >= 1e4 && std::abs(value) < 1e9) {
+    out << std::fixed << std::setprecision(0) << value;
+  } else {
+    out << std::setprecision(4) << value;
+  }
+  return out.str();
+}
+
+constexpr double kDegree = 3.14159265358979323846 / 180.0;
+
+// Where the distortion stops being one to one before it covers the disc through the image corner
+// farthest from the principal point, as a message; empty when it is one to one there. Walks out
+// along 64 rays from the principal point in undistorted normalised coordinates, 0.25 deg of
+// field angle at a time, and requires at every step a positive radial factor, a positive Jacobian
+// determinant (the orientation kept) and a distorted radius that still grows, until the distorted
+// radius reaches the corner's. (The tilted sensor, a projective map after the distortion, is left
+// out: within kMaxSensorTiltDeg it is one to one.) About 20 000 evaluations of the model.
+std::string DistortionFold(const CameraIntrinsics& camera) {
+  const Distortion model(camera.distortion);
+  double corner = 0.0;         // normalised distorted radius of the farthest corner
+  double corner_pixels = 0.0;  // and its distance in pixels
+  for (const double u : {-0.5, camera.width - 0.5}) {
+    for (const double v : {-0.5, camera.height - 0.5}) {
+      const double r = std::hypot((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy);
+      if (r > corner) {
+        corner = r;
+        corner_pixels = std::hypot(u - camera.cx, v - camera.cy);
+      }
+    }
+  }
+  const auto pixels = [&camera](const Eigen::Vector2d& d) {
+    return std::hypot(camera.fx * d.x(), camera.fy * d.y());
+  };
+  constexpr int kRays = 64;
+  constexpr int kSteps = 359;  // field angles 0.25 .. 89.75 deg
+  for (int ray = 0; ray < kRays; ++ray) {
+    const double phi = 2.0 * 3.14159265358979323846 * ray / kRays;
+    const Eigen::Vector2d direction(std::cos(phi), std::sin(phi));
+    Eigen::Vector2d previous = Eigen::Vector2d::Zero();
+    bool reached = false;
+    for (int step = 1; step <= kSteps && !reached; ++step) {
+      const Eigen::Vector2d p = std::tan(step * 0.25 * kDegree) * direction;
+      Eigen::Matrix2d jacobian;
+      double radial = 0.0;
+      const Eigen::Vector2d d = model.Apply(p, &jacobian, &radial);
+      const bool valid = radial > 0.0 && jacobian.determinant() > 0.0 &&
+                         d.norm() > previous.norm() && d.allFinite();
+      if (!valid) {
+        return "the distortion folds back " + Short(pixels(previous)) +
+               " px from the principal point (towards " + Short(phi / kDegree) +
+               " deg, at a field angle of " + Short(step * 0.25) +
+               " deg), inside the image, whose farthest corner is " + Short(corner_pixels) +
+               " px away: a lens maps the image one to one, so these coefficients are not valid "
+               "across the image";
+      }
+      previous = d;
+      reached = d.norm() >= corner;
+    }
+    if (!reached) {
+      return "the distortion maps a field angle of 89.75 deg to " + Short(pixels(previous)) +
+             " px from the principal point (towards " + Short(phi / kDegree) +
+             " deg), short of the image's farthest corner: these coefficients are not valid "
+             "across the image";
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
+void CameraIntrinsics::Check(const std::string& source, const std::string& path) const {
+  using internal::FormatDouble;
+  const auto fail = [&](const std::string& key, const std::string& what) {
+    internal::FailInput(source, internal::PathKey(path, key.c_str()), what);
+  };
+  const std::string size = std::to_string(width) + "x" + std::to_string(height);
+  for (const auto& [key, side] :
+       {std::pair<const char*, int>{"width", width}, {"height", height}}) {
+    if (side <= 0) fail(key, "must be a positive integer, got " + std::to_string(side));
+  }
+  for (const auto& [key, side] :
+       {std::pair<const char*, int>{"width", width}, {"height", height}}) {
+    if (side > kMaxImageSide) {
+      fail(key, std::to_string(side) + " pixels is implausible: at most " +
+                    std::to_string(kMaxImageSide) + " per side");
+    }
+  }
+  for (const auto& [key, f] : {std::pair<const char*, double>{"fx", fx}, {"fy", fy}}) {
+    if (!std::isfinite(f)) fail(key, "must be finite, got " + FormatDouble(f));
+    if (!(f > 0.0)) fail(key, "must be > 0, got " + FormatDouble(f));
+  }
+  for (const auto& [key, c] : {std::pair<const char*, double>{"cx", cx}, {"cy", cy}}) {
+    if (!std::isfinite(c)) fail(key, "must be finite, got " + FormatDouble(c));
+  }
+  if (!ValidDistortionCount(distortion.size())) {
+    fail("distortion", "expected 0, 4, 5, 8, 12 or 14 coefficients in OpenCV's order, got " +
+                           std::to_string(distortion.size()));
+  }
+  for (size_t k = 0; k < distortion.size(); ++k) {
+    internal::CheckFiniteInput(
+        source, internal::PathIndex(internal::PathKey(path, "distortion"), k), distortion[k]);
+  }
+
+  // Plausibility. The field of view across the image's longer side, from each focal length.
+  const double side = std::max(width, height);
+  const double f_min = side / (2.0 * std::tan(kMaxFieldOfViewDeg / 2.0 * kDegree));
+  const double f_max = side / (2.0 * std::tan(kMinFieldOfViewDeg / 2.0 * kDegree));
+  for (const auto& [key, f] : {std::pair<const char*, double>{"fx", fx}, {"fy", fy}}) {
+    if (f < f_min || f > f_max) {
+      fail(key, FormatDouble(f) + " px is implausible: it gives a field of view of " +
+                    Short(2.0 * std::atan(side / (2.0 * f)) / kDegree) + " deg across the " + size +
+                    " image's longer side; the limits are " + Short(kMinFieldOfViewDeg) + " to " +
+                    Short(kMaxFieldOfViewDeg) + " deg (" + key + " from " + Short(f_min) + " to " +
+                    Short(f_max) + " px)");
+    }
+  }
+  if (fx > kMaxPixelAspect * fy || fy > kMaxPixelAspect * fx) {
+    fail("fy", "fx / fy = " + Short(fx / fy) +
+                   " is implausible: real pixels are square to a few percent; the limit is a "
+                   "factor of " +
+                   Short(kMaxPixelAspect) + " either way");
+  }
+  // The principal point, like an observed pixel, at most one image size outside the image.
+  for (const auto& [key, c, n] :
+       {std::tuple<const char*, double, int>{"cx", cx, width}, {"cy", cy, height}}) {
+    if (c < -n || c > 2.0 * n) {
+      fail(key, FormatDouble(c) + " puts the principal point too far outside the " + size +
+                    " image (allowed: " + key + " in [" + std::to_string(-n) + ", " +
+                    std::to_string(2 * n) + "])");
+    }
+  }
+  if (distortion.size() == 14) {
+    for (size_t k = 12; k < 14; ++k) {
+      if (std::abs(distortion[k]) > kMaxSensorTiltDeg * kDegree) {
+        internal::FailInput(source, internal::PathIndex(internal::PathKey(path, "distortion"), k),
+                            std::string(k == 12 ? "tau_x" : "tau_y") + " = " +
+                                FormatDouble(distortion[k]) + " rad (" +
+                                Short(distortion[k] / kDegree) +
+                                " deg) is an implausible sensor tilt: at most " +
+                                Short(kMaxSensorTiltDeg) + " deg");
+      }
+    }
+  }
+  if (HasDistortion()) {
+    const std::string fold = DistortionFold(*this);
+    if (!fold.empty()) fail("distortion", fold);
+  }
+}
 
 namespace {
 

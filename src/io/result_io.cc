@@ -34,8 +34,8 @@ GroundPose ReadPose(const JsonCursor& cursor) {
   return pose;
 }
 
-// A sigma object (1 sigma values, deg and m, all >= 0); the keys in `unobservable` are absent
-// (and read as 0).
+// A sigma object (1 sigma values, deg and m; Result::Check wants them >= 0); the keys in
+// `unobservable` are absent (and read as 0).
 GroundPose ReadSigma(const JsonCursor& cursor, const std::vector<std::string>& unobservable = {}) {
   ObjectReader object(cursor);
   GroundPose sigma;
@@ -47,23 +47,17 @@ GroundPose ReadSigma(const JsonCursor& cursor, const std::vector<std::string>& u
       if (object.Has(key)) object.FailAt(key, "is listed as unobservable, so it has no sigma");
       continue;
     }
-    Get(sigma, p) = object.Required(key).AsNonNegativeNumber();
+    Get(sigma, p) = object.Required(key).AsNumber();
   }
-  if (const auto x = object.Optional("x")) sigma.x = x->AsNonNegativeNumber();
+  sigma.x = object.OptionalNumber("x");
   object.Finish();
   return sigma;
-}
-
-int ReadCount(const JsonCursor& cursor) {
-  const int value = cursor.AsInt();
-  if (value < 0) cursor.Fail("must be >= 0, got " + std::to_string(value));
-  return value;
 }
 
 FrameResult ReadFrameResult(const JsonCursor& cursor) {
   ObjectReader object(cursor);
   FrameResult frame;
-  frame.id = object.Required("id").AsNonEmptyString();
+  frame.id = object.Required("id").AsString();
   const JsonCursor status = object.Required("status");
   const std::string status_text = status.AsString();
   if (status_text == "ok") {
@@ -80,13 +74,11 @@ FrameResult ReadFrameResult(const JsonCursor& cursor) {
   if (const auto pose = object.Optional("pose_closed_form"))
     frame.pose_closed_form = ReadPose(*pose);
   if (const auto sigma = object.Optional("sigma")) frame.sigma = ReadSigma(*sigma);
-  if (const auto rms = object.Optional("rms_px")) frame.rms_px = rms->AsNonNegativeNumber();
-  if (const auto inliers = object.Optional("inliers")) frame.inliers = ReadCount(*inliers);
+  frame.rms_px = object.OptionalNumber("rms_px");
+  frame.inliers = object.OptionalInt("inliers");
   if (const auto warnings = object.Optional("warnings")) {
-    if (!frame.ok) object.FailAt("warnings", "allowed only when status is \"ok\"");
-    for (const JsonCursor& item : warnings->AsArray(1)) {
-      frame.warnings.push_back(item.AsNonEmptyString());
-    }
+    // An empty list is written as no list, so it cannot be read back.
+    for (const JsonCursor& item : warnings->AsArray(1)) frame.warnings.push_back(item.AsString());
   }
   object.Finish();
   return frame;
@@ -95,10 +87,10 @@ FrameResult ReadFrameResult(const JsonCursor& cursor) {
 ResultSummary ReadSummary(const JsonCursor& cursor) {
   ObjectReader object(cursor);
   ResultSummary summary;
-  summary.frames = ReadCount(object.Required("frames"));
-  summary.ok = ReadCount(object.Required("ok"));
-  summary.failed = ReadCount(object.Required("failed"));
-  summary.seconds = object.Required("seconds").AsNonNegativeNumber();
+  summary.frames = object.Required("frames").AsInt();
+  summary.ok = object.Required("ok").AsInt();
+  summary.failed = object.Required("failed").AsInt();
+  summary.seconds = object.Required("seconds").AsNumber();
   object.Finish();
   return summary;
 }
@@ -138,32 +130,17 @@ Result ReadResult(std::istream& in, const std::string& source) {
 
   Result result;
   result.dataset = root.Required("dataset").AsString();
-  result.method = root.Required("method").AsNonEmptyString();
-  const std::vector<JsonCursor> frames = root.Required("frames").AsArray();
-  std::map<std::string, std::size_t> frame_of_id;
-  for (std::size_t k = 0; k < frames.size(); ++k) {
-    result.frames.push_back(ReadFrameResult(frames[k]));
-    const auto [it, inserted] = frame_of_id.emplace(result.frames.back().id, k);
-    if (!inserted) {
-      ObjectReader(frames[k]).FailAt("id", "frame id " + Json(it->first).dump() +
-                                               " is also frames[" + std::to_string(it->second) +
-                                               "]: ids must be unique");
-    }
+  result.method = root.Required("method").AsString();
+  for (const JsonCursor& frame : root.Required("frames").AsArray()) {
+    result.frames.push_back(ReadFrameResult(frame));
   }
   if (const auto mount = root.Optional("mount")) {
     ObjectReader mount_object(*mount);
     result.mount = internal::ReadGroundPose(mount_object, /*positive_height=*/false);
     if (const auto list = mount_object.Optional("unobservable")) {
-      for (const JsonCursor& item : list->AsArray(1, 5)) {
-        const std::string key = item.AsString();
-        if (!FindPoseParameter(key)) {
-          item.Fail("expected one of yaw, pitch, roll, height, lateral, got \"" + key + "\"");
-        }
-        if (std::find(result.mount_unobservable.begin(), result.mount_unobservable.end(), key) !=
-            result.mount_unobservable.end()) {
-          item.Fail("\"" + key + "\" is listed twice");
-        }
-        result.mount_unobservable.push_back(key);
+      // An empty list is written as no list.
+      for (const JsonCursor& item : list->AsArray(1)) {
+        result.mount_unobservable.push_back(item.AsString());
       }
     }
     if (const auto sigma = mount_object.Optional("sigma")) {
@@ -174,8 +151,8 @@ Result ReadResult(std::istream& in, const std::string& source) {
   if (const auto intrinsics = root.Optional("intrinsics")) {
     ObjectReader object(*intrinsics);
     Result::Intrinsics k;
-    k.fx = object.Required("fx").AsPositiveNumber();
-    k.fy = object.Required("fy").AsPositiveNumber();
+    k.fx = object.Required("fx").AsNumber();
+    k.fy = object.Required("fy").AsNumber();
     k.cx = object.Required("cx").AsNumber();
     k.cy = object.Required("cy").AsNumber();
     object.Finish();
@@ -184,12 +161,13 @@ Result ReadResult(std::istream& in, const std::string& source) {
   if (const auto offsets = root.Optional("line_offsets")) {
     ObjectReader sets(*offsets);
     for (const auto& item : offsets->json().items()) {
-      result.line_offsets.emplace_back(item.key(), sets.Required(item.key()).AsNumbers(2));
+      result.line_offsets.emplace_back(item.key(), sets.Required(item.key()).AsNumbers());
     }
     sets.Finish();
   }
   result.summary = ReadSummary(root.Required("summary"));
   root.Finish();
+  result.Check(source);
   return result;
 }
 

@@ -1,0 +1,70 @@
+#include "check_util.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <string>
+#include <system_error>
+
+#include "groundcal/error.h"
+
+namespace groundcal::internal {
+
+std::string FormatDouble(double value) {
+  if (std::isnan(value)) return "nan";
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  std::string out = std::signbit(value) ? "-" : "";
+  value = std::abs(value);
+  if (value == 0.0) return out + "0.0";
+  // The shortest digits that read back exactly, as d.ddde±x.
+  char buffer[64];
+  const std::to_chars_result r =
+      std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::scientific);
+  const std::string scientific(buffer, r.ptr);
+  const std::size_t e = scientific.find('e');
+  std::string digits = scientific.substr(0, e);
+  if (digits.size() > 1) digits.erase(1, 1);  // drop the point
+  const int exponent = std::atoi(scientific.c_str() + e + 1);
+  // nlohmann's format_buffer: k digits, the point after n of them.
+  const int k = static_cast<int>(digits.size());
+  const int n = exponent + 1;
+  if (k <= n && n <= 15) return out + digits + std::string(n - k, '0') + ".0";
+  if (0 < n && n <= 15) return out + digits.substr(0, n) + "." + digits.substr(n);
+  if (-4 < n && n <= 0) return out + "0." + std::string(-n, '0') + digits;
+  std::string mantissa = digits.substr(0, 1);
+  if (k > 1) mantissa += "." + digits.substr(1);
+  const int shown = n - 1;
+  std::string exponent_text = std::to_string(std::abs(shown));
+  if (exponent_text.size() < 2) exponent_text = "0" + exponent_text;
+  return out + mantissa + "e" + (shown < 0 ? "-" : "+") + exponent_text;
+}
+
+std::string FormatPair(const Eigen::Vector2d& pair) {
+  return "[" + FormatDouble(pair.x()) + ", " + FormatDouble(pair.y()) + "]";
+}
+
+std::string PathKey(const std::string& parent, const char* key) {
+  return parent.empty() ? std::string(key) : parent + "." + key;
+}
+
+std::string PathIndex(const std::string& parent, std::size_t index) {
+  return parent + "[" + std::to_string(index) + "]";
+}
+
+void FailInput(const std::string& source, const std::string& path, const std::string& what) {
+  throw InputError(source + ": " + (path.empty() ? std::string("(root)") : path) + ": " + what);
+}
+
+void CheckFiniteInput(const std::string& source, const std::string& path, double value) {
+  if (!std::isfinite(value)) FailInput(source, path, "must be finite, got " + FormatDouble(value));
+}
+
+void CheckMinimumCount(const std::string& source, const std::string& path, std::size_t size,
+                       std::size_t min_size) {
+  if (size >= min_size) return;
+  FailInput(source, path,
+            "expected an array of at least " + std::to_string(min_size) +
+                (min_size == 1 ? " element" : " elements") + ", got " + std::to_string(size));
+}
+
+}  // namespace groundcal::internal

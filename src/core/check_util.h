@@ -1,0 +1,40 @@
+// Internal to the library: the pieces that the input checks (Dataset::Check, Result::Check,
+// CameraIntrinsics::Check; dataset_check.cc, result_check.cc, camera.cc) share, so that their
+// messages have the readers' form
+//
+//   <source>: <path>: <what is wrong>
+//
+// with paths such as `frames[3].lines[1].points[7]` and numbers written as the JSON writer writes
+// them ("0.1", "475.0", "1e+300", "nan"). Paths are built only when a check fails.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <string>
+
+namespace groundcal::internal {
+
+// The shortest decimal form of `value` that reads back to the same double, in nlohmann's layout
+// (what the readers print): fixed point from 1e-4 to 1e15 with at least one decimal ("475.0",
+// "0.001", "-0.0"), otherwise "1e+300", "1.5e-05"; "nan", "inf", "-inf".
+std::string FormatDouble(double value);
+// "[x, y]" with FormatDouble.
+std::string FormatPair(const Eigen::Vector2d& pair);
+
+// `parent.key` (`key` when parent is empty) and `parent[index]`. Keys are plain identifiers.
+std::string PathKey(const std::string& parent, const char* key);
+std::string PathIndex(const std::string& parent, std::size_t index);
+
+// Throws InputError "<source>: <path>: <what>" (path "(root)" when empty).
+[[noreturn]] void FailInput(const std::string& source, const std::string& path,
+                            const std::string& what);
+
+// Fails with "must be finite, got nan" unless `value` is finite.
+void CheckFiniteInput(const std::string& source, const std::string& path, double value);
+
+// Fails with the readers' "expected an array of at least 2 elements, got 1" unless
+// size >= min_size.
+void CheckMinimumCount(const std::string& source, const std::string& path, std::size_t size,
+                       std::size_t min_size);
+
+}  // namespace groundcal::internal

@@ -1,0 +1,351 @@
+// The rules of a dataset (dataset-format.md, "Dataset"): Dataset::Check and the checks of the
+// structs inside. The reader (src/io/dataset_io.cc) parses and then calls Dataset::Check, so each
+// rule is written once, here, and library users who build a Dataset in memory get the same
+// messages as file users.
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <iomanip>
+#include <map>
+#include <numeric>
+#include <set>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "check_util.h"
+#include "groundcal/dataset.h"
+#include "groundcal/error.h"
+
+namespace groundcal {
+namespace {
+
+using internal::CheckFiniteInput;
+using internal::CheckMinimumCount;
+using internal::FailInput;
+using internal::FormatDouble;
+using internal::FormatPair;
+using internal::PathIndex;
+using internal::PathKey;
+
+// A vanishing point is the image of a direction, not of a point on the ground: for lines that
+// are nearly parallel to the image plane it lies far outside the image, and it is still a
+// well-defined measurement there. It may lie up to this many pixels outside the image on any
+// side (far beyond that, a double still holds it, but such a measurement carries no usable
+// direction and is more likely a unit error); observed pixels may lie at most one image size
+// outside (see CheckPixel).
+constexpr double kVanishingPointMargin = 1e6;
+
+// A string as JSON writes it, for names in messages ("lanes"). Control characters and quotes are
+// escaped so that a message stays on one line.
+std::string Quoted(const std::string& text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (c == '\b') {
+      out += "\\b";
+    } else if (c == '\f') {
+      out += "\\f";
+    } else if (u < 0x20) {
+      static const char kHex[] = "0123456789abcdef";
+      out += "\\u00";
+      out += kHex[u >> 4];
+      out += kHex[u & 15];
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+// Whether `pixel` lies within `margin_i` / `margin_j` pixels of the image (false for NaN).
+bool InRange(const Eigen::Vector2d& pixel, const CameraIntrinsics& camera, double margin_i,
+             double margin_j) {
+  return pixel.x() >= -margin_i && pixel.x() <= camera.width + margin_i && pixel.y() >= -margin_j &&
+         pixel.y() <= camera.height + margin_j;
+}
+
+// Fails at `path` unless `pixel` is finite and lies within `margin_i` / `margin_j` pixels of
+// the image.
+void CheckInRange(const std::string& source, const std::string& path, const Eigen::Vector2d& pixel,
+                  const CameraIntrinsics& camera, double margin_i, double margin_j,
+                  const char* what) {
+  if (!pixel.allFinite()) {
+    FailInput(source, path, std::string(what) + " " + FormatPair(pixel) + " is not finite");
+  }
+  const double min_i = -margin_i;
+  const double max_i = camera.width + margin_i;
+  const double min_j = -margin_j;
+  const double max_j = camera.height + margin_j;
+  if (pixel.x() < min_i || pixel.x() > max_i || pixel.y() < min_j || pixel.y() > max_j) {
+    FailInput(source, path,
+              std::string(what) + " " + FormatPair(pixel) + " is too far outside the " +
+                  std::to_string(camera.width) + "x" + std::to_string(camera.height) +
+                  " image (allowed: i in [" + FormatDouble(min_i) + ", " + FormatDouble(max_i) +
+                  "], j in [" + FormatDouble(min_j) + ", " + FormatDouble(max_j) + "])");
+  }
+}
+
+// A raw pixel: a detector may extrapolate outside the image, but by no more than one image size.
+void CheckPixel(const std::string& source, const std::string& path, const Eigen::Vector2d& pixel,
+                const CameraIntrinsics& camera) {
+  CheckInRange(source, path, pixel, camera, camera.width, camera.height, "pixel");
+}
+
+// The pixels of one line or view, `parent[k]` (the path built only for a failing pixel).
+void CheckPixels(const std::string& source, const std::string& parent,
+                 const std::vector<Eigen::Vector2d>& pixels, const CameraIntrinsics& camera) {
+  for (std::size_t k = 0; k < pixels.size(); ++k) {
+    if (!InRange(pixels[k], camera, camera.width, camera.height)) {
+      CheckPixel(source, PathIndex(parent, k), pixels[k], camera);
+    }
+  }
+}
+
+void CheckFinitePair(const std::string& source, const std::string& path,
+                     const Eigen::Vector2d& pair) {
+  CheckFiniteInput(source, PathIndex(path, 0), pair.x());
+  CheckFiniteInput(source, PathIndex(path, 1), pair.y());
+}
+
+// The line set that `name` names, or a failure at `path` listing the dataset's sets.
+const LineSet& FindSet(const std::string& source, const std::string& path, const std::string& name,
+                       const Dataset& dataset) {
+  const LineSet* set = dataset.FindLineSet(name);
+  if (set == nullptr) {
+    std::string names;
+    for (const LineSet& s : dataset.line_sets) {
+      names += (names.empty() ? "" : ", ") + Quoted(s.name);
+    }
+    FailInput(source, path,
+              "unknown line set " + Quoted(name) + " (the dataset's line sets: " + names + ")");
+  }
+  return *set;
+}
+
+// A difference of two numbers that the message gives in full: 4 significant digits.
+std::string Rounded(double value) {
+  std::ostringstream out;
+  out << std::setprecision(4) << value;
+  return out.str();
+}
+
+// Offsets closer than kMinOffsetSeparation, in n log n: after sorting, some neighbouring pair is
+// as close as the closest pair. Of the close neighbouring pairs the one whose later offset (in
+// the set's order) comes first is reported, at that later offset.
+void CheckOffsetSeparation(const std::string& source, const std::string& path,
+                           const std::vector<double>& offsets) {
+  std::vector<std::size_t> order(offsets.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&offsets](std::size_t a, std::size_t b) { return offsets[a] < offsets[b]; });
+  std::size_t later = offsets.size(), earlier = 0;
+  for (std::size_t k = 0; k + 1 < order.size(); ++k) {
+    if (!(offsets[order[k + 1]] - offsets[order[k]] < kMinOffsetSeparation)) continue;
+    const auto [lo, hi] = std::minmax(order[k], order[k + 1]);
+    if (hi < later || (hi == later && lo < earlier)) {
+      later = hi;
+      earlier = lo;
+    }
+  }
+  if (later == offsets.size()) return;
+  const double a = offsets[later], b = offsets[earlier];
+  const std::string where = PathIndex(PathKey(path, "offsets"), later);
+  if (a == b) {
+    FailInput(source, where,
+              "offset " + FormatDouble(a) + " is also offsets[" + std::to_string(earlier) +
+                  "]: the offsets must be distinct");
+  }
+  FailInput(source, where,
+            "offset " + FormatDouble(a) + " is " + Rounded(std::abs(a - b)) + " m from offsets[" +
+                std::to_string(earlier) + "] (" + FormatDouble(b) +
+                "): offsets of one set must be at least " + FormatDouble(kMinOffsetSeparation) +
+                " m apart (closer lines are one line seen twice)");
+}
+
+void CheckGroundPose(const std::string& source, const std::string& path, const GroundPose& pose) {
+  CheckFiniteInput(source, PathKey(path, "yaw"), pose.yaw);
+  CheckFiniteInput(source, PathKey(path, "pitch"), pose.pitch);
+  CheckFiniteInput(source, PathKey(path, "roll"), pose.roll);
+  CheckFiniteInput(source, PathKey(path, "height"), pose.height);
+  if (!(pose.height > 0.0)) {
+    FailInput(source, PathKey(path, "height"), "must be > 0, got " + FormatDouble(pose.height));
+  }
+  CheckFiniteInput(source, PathKey(path, "lateral"), pose.lateral);
+  if (pose.x) CheckFiniteInput(source, PathKey(path, "x"), *pose.x);
+}
+
+}  // namespace
+
+void LineSet::Check(const std::string& source, const std::string& path) const {
+  if (name.empty()) FailInput(source, PathKey(path, "name"), "must not be empty");
+  CheckFiniteInput(source, PathKey(path, "direction_deg"), direction_deg);
+  const std::string offsets_path = PathKey(path, "offsets");
+  CheckMinimumCount(source, offsets_path, offsets.size(), 2);
+  for (std::size_t k = 0; k < offsets.size(); ++k) {
+    if (!std::isfinite(offsets[k]))
+      CheckFiniteInput(source, PathIndex(offsets_path, k), offsets[k]);
+  }
+  CheckOffsetSeparation(source, path, offsets);
+  CheckFiniteInput(source, PathKey(path, "offset_sigma"), offset_sigma);
+  if (offset_sigma < 0.0) {
+    FailInput(source, PathKey(path, "offset_sigma"),
+              "must be >= 0, got " + FormatDouble(offset_sigma));
+  }
+}
+
+void Frame::Check(const Dataset& dataset, const std::string& source,
+                  const std::string& path) const {
+  const CameraIntrinsics& camera = dataset.camera;
+  if (id.empty()) FailInput(source, PathKey(path, "id"), "must not be empty");
+  if (time) CheckFiniteInput(source, PathKey(path, "time"), *time);
+
+  // Vanishing points first: they decide how many points a line needs.
+  std::map<std::string, std::size_t> vanishing_point_of_set;
+  const std::string vanishing_path = PathKey(path, "vanishing_points");
+  for (std::size_t k = 0; k < vanishing_points.size(); ++k) {
+    const VanishingPointObservation& vp = vanishing_points[k];
+    const std::string vp_path = PathIndex(vanishing_path, k);
+    FindSet(source, PathKey(vp_path, "set"), vp.set, dataset);
+    CheckInRange(source, PathKey(vp_path, "point"), vp.point, camera, kVanishingPointMargin,
+                 kVanishingPointMargin, "vanishing point");
+    const auto [it, inserted] = vanishing_point_of_set.emplace(vp.set, k);
+    if (!inserted) {
+      FailInput(source, vp_path,
+                "line set " + Quoted(vp.set) + " already has a vanishing point in this frame (" +
+                    PathIndex("vanishing_points", it->second) + ")");
+    }
+  }
+
+  std::map<std::pair<std::string, int>, std::size_t> line_of;
+  const std::string lines_path = PathKey(path, "lines");
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    const LineObservation& line = lines[k];
+    const std::string line_path = PathIndex(lines_path, k);
+    const LineSet& set = FindSet(source, PathKey(line_path, "set"), line.set, dataset);
+    if (line.index < 0 || static_cast<std::size_t>(line.index) >= set.offsets.size()) {
+      FailInput(source, PathKey(line_path, "index"),
+                "index " + std::to_string(line.index) + " is out of range: line set " +
+                    Quoted(set.name) + " has " + std::to_string(set.offsets.size()) +
+                    " offsets (indices 0 to " + std::to_string(set.offsets.size() - 1) + ")");
+    }
+    const auto [it, inserted] = line_of.emplace(std::make_pair(line.set, line.index), k);
+    if (!inserted) {
+      FailInput(source, line_path,
+                "line " + std::to_string(line.index) + " of set " + Quoted(line.set) +
+                    " is observed twice in this frame (also " + PathIndex("lines", it->second) +
+                    ")");
+    }
+    const std::string points_path = PathKey(line_path, "points");
+    CheckMinimumCount(source, points_path, line.points.size(), 1);
+    CheckPixels(source, points_path, line.points, camera);
+    if (line.points.size() < 2 && vanishing_point_of_set.count(line.set) == 0) {
+      FailInput(source, points_path,
+                "a line needs at least 2 points, or 1 point and a vanishing point of its set " +
+                    Quoted(line.set) + " in the same frame; got 1 point and no vanishing point");
+    }
+  }
+
+  if (lateral) CheckFiniteInput(source, PathKey(path, "lateral"), *lateral);
+  const std::string ground_path = PathKey(path, "ground_points");
+  for (std::size_t k = 0; k < ground_points.size(); ++k) {
+    const std::string point_path = PathIndex(ground_path, k);
+    CheckFinitePair(source, PathKey(point_path, "ground"), ground_points[k].ground);
+    CheckPixel(source, PathKey(point_path, "pixel"), ground_points[k].pixel, camera);
+  }
+  if (truth) CheckGroundPose(source, PathKey(path, "truth"), *truth);
+}
+
+void Checkerboard::Check(const CameraIntrinsics& camera, const std::string& source,
+                         const std::string& path) const {
+  const int sizes[2] = {columns, rows};
+  for (std::size_t k = 0; k < 2; ++k) {
+    if (sizes[k] < 2) {
+      FailInput(source, PathIndex(PathKey(path, "pattern"), k),
+                "the pattern counts inner corners and must be at least 2, got " +
+                    std::to_string(sizes[k]));
+    }
+  }
+  CheckFiniteInput(source, PathKey(path, "square"), square);
+  if (!(square > 0.0)) {
+    FailInput(source, PathKey(path, "square"), "must be > 0, got " + FormatDouble(square));
+  }
+  const std::string views_path = PathKey(path, "views");
+  CheckMinimumCount(source, views_path, views.size(), 1);
+  const std::size_t corners_per_view =
+      static_cast<std::size_t>(columns) * static_cast<std::size_t>(rows);
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    const std::string corners_path = PathKey(PathIndex(views_path, v), "corners");
+    if (views[v].size() != corners_per_view) {
+      FailInput(source, corners_path,
+                "expected " + std::to_string(corners_per_view) + " corners (pattern " +
+                    std::to_string(columns) + " x " + std::to_string(rows) + "), got " +
+                    std::to_string(views[v].size()));
+    }
+    CheckPixels(source, corners_path, views[v], camera);
+  }
+  if (reference_view < 0 || static_cast<std::size_t>(reference_view) >= views.size()) {
+    FailInput(
+        source, PathKey(path, "reference_view"),
+        "view " + std::to_string(reference_view) + " does not exist: there " +
+            (views.size() == 1 ? "is 1 view" : "are " + std::to_string(views.size()) + " views") +
+            " (0 to " + std::to_string(views.size() - 1) + ")");
+  }
+  CheckFinitePair(source, PathKey(path, "board_origin_on_ground"), board_origin_on_ground);
+}
+
+void Dataset::Check(const std::string& source) const {
+  camera.Check(source, "camera");
+  CheckFiniteInput(source, "camera_position.x", camera_x);
+
+  CheckMinimumCount(source, "line_sets", line_sets.size(), 1);
+  std::map<std::string, std::size_t> set_of_name;
+  for (std::size_t k = 0; k < line_sets.size(); ++k) {
+    const std::string path = PathIndex("line_sets", k);
+    line_sets[k].Check(source, path);
+    const auto [it, inserted] = set_of_name.emplace(line_sets[k].name, k);
+    if (!inserted) {
+      FailInput(source, PathKey(path, "name"),
+                "line set " + Quoted(it->first) + " is also line_sets[" +
+                    std::to_string(it->second) + "]: names must be unique");
+    }
+  }
+
+  CheckMinimumCount(source, "frames", frames.size(), 1);
+  std::map<std::string, std::size_t> frame_of_id;
+  std::size_t last_timed = frames.size();  // the last frame before this one that has a time
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const Frame& frame = frames[k];
+    const std::string path = PathIndex("frames", k);
+    frame.Check(*this, source, path);
+    const auto [it, inserted] = frame_of_id.emplace(frame.id, k);
+    if (!inserted) {
+      FailInput(source, PathKey(path, "id"),
+                "frame id " + Quoted(frame.id) + " is also frames[" + std::to_string(it->second) +
+                    "]: ids must be unique");
+    }
+    if (frame.time) {
+      if (last_timed < frames.size() && *frame.time < *frames[last_timed].time) {
+        FailInput(source, PathKey(path, "time"),
+                  "time " + FormatDouble(*frame.time) + " is before frames[" +
+                      std::to_string(last_timed) + "].time " +
+                      FormatDouble(*frames[last_timed].time) + ": times must not decrease");
+      }
+      last_timed = k;
+    }
+  }
+
+  if (checkerboard) checkerboard->Check(camera, source, "checkerboard");
+}
+
+}  // namespace groundcal
