@@ -3,18 +3,33 @@
 #include "groundcal/refine.h"
 
 #include <chrono>
+#include <cmath>
+#include <sstream>
+#include <string>
 
 #include "groundcal/error.h"
+#include "groundcal/pose_parameter.h"
 #include "refine_problem.h"
 
 namespace groundcal {
+namespace {
+
+std::string Number(double value) {
+  std::ostringstream out;
+  out.precision(10);
+  out << value;
+  return out.str();
+}
+
+}  // namespace
+
 namespace problems {
 
 Result RefineWith(const Dataset& dataset, const std::vector<std::optional<GroundPose>>* initial,
                   const RefineOptions& options, const std::string& dataset_name,
                   CovarianceMethod method) {
   options.Check();
-  dataset.camera.Check();
+  dataset.Check(dataset_name.empty() ? "<dataset>" : dataset_name);
   if (HasTemporalPrior(options)) {
     for (const Frame& f : dataset.frames) {
       if (!f.time) {
@@ -49,6 +64,24 @@ Result Refine(const Dataset& dataset, const std::vector<std::optional<GroundPose
   if (initial.size() != dataset.frames.size()) {
     throw InputError("initial poses: " + std::to_string(initial.size()) + " given for " +
                      std::to_string(dataset.frames.size()) + " frames");
+  }
+  // A seed that is not a pose would reach Ceres, whose manifolds abort the process on NaN.
+  for (size_t k = 0; k < initial.size(); ++k) {
+    if (!initial[k]) continue;
+    const std::string where = "initial poses[" + std::to_string(k) + "].";
+    for (const PoseParameter p : kAllPoseParameters) {
+      const double value = Get(*initial[k], p);
+      if (!std::isfinite(value)) {
+        throw InputError(where + PoseParameterName(p) + ": must be finite, got " + Number(value));
+      }
+    }
+    if (initial[k]->x && !std::isfinite(*initial[k]->x)) {
+      throw InputError(where + "x: must be finite, got " + Number(*initial[k]->x));
+    }
+    if (!(initial[k]->height > 0.0)) {
+      throw InputError(where + "height: must be > 0 (the camera above the ground), got " +
+                       Number(initial[k]->height));
+    }
   }
   return problems::RefineWith(dataset, &initial, options, dataset_name,
                               problems::CovarianceMethod::kAuto);

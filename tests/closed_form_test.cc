@@ -119,9 +119,17 @@ void ExpectRoundTrip(const Case& c, const CameraIntrinsics& camera, double angle
       ++redrawn;
       continue;
     }
+    // A dataset holds pixels at most one image size outside the image (Frame::Check, which
+    // SolveDataset applies); the markers of a steep or rolled camera can land further out.
+    try {
+      frame.Check(dataset);
+    } catch (const InputError&) {
+      ++redrawn;
+      continue;
+    }
     dataset.frames.push_back(std::move(frame));
   }
-  EXPECT_LT(redrawn, kPoses / 5);
+  EXPECT_LT(redrawn, kPoses / 5) << redrawn << " redrawn";
   ClosedFormOptions options;
   options.situation = c.situation;
   const Result result = SolveDataset(dataset, options);

@@ -68,41 +68,13 @@ double ReprojectionRms(const std::vector<cv::Point3d>& object,
 
 // ---- the static calibration ------------------------------------------------------------------
 
-void CheckCheckerboard(const Dataset& dataset) {
+// The session's own rules (pattern, corners, reference view) are Checkerboard::Check's, which
+// Dataset::Check calls; here only that there is one.
+void RequireCheckerboard(const Dataset& dataset) {
   if (!dataset.checkerboard) {
     throw InputError(
         "checkerboard: the dataset has no checkerboard session, which is needed for "
         "opencv_static");
-  }
-  const Checkerboard& board = *dataset.checkerboard;
-  if (board.columns < 2 || board.rows < 2) {
-    throw InputError("checkerboard.pattern: needs at least 2 x 2 inner corners, got [" +
-                     std::to_string(board.columns) + ", " + std::to_string(board.rows) + "]");
-  }
-  if (!(board.square > 0.0) || !std::isfinite(board.square)) {
-    throw InputError("checkerboard.square: must be > 0, got " + Number(board.square));
-  }
-  if (board.views.empty()) throw InputError("checkerboard.views: needs at least one view");
-  if (board.reference_view < 0 || board.reference_view >= static_cast<int>(board.views.size())) {
-    throw InputError("checkerboard.reference_view: " + std::to_string(board.reference_view) +
-                     " is not a view (there are " + std::to_string(board.views.size()) + ")");
-  }
-  if (!board.board_origin_on_ground.allFinite()) {
-    throw InputError("checkerboard.board_origin_on_ground: must be finite");
-  }
-  const size_t corners = static_cast<size_t>(board.columns) * static_cast<size_t>(board.rows);
-  for (size_t v = 0; v < board.views.size(); ++v) {
-    const std::string path = "checkerboard.views[" + std::to_string(v) + "].corners";
-    if (board.views[v].size() != corners) {
-      throw InputError(path + ": " + std::to_string(board.views[v].size()) + " corners, pattern " +
-                       std::to_string(board.columns) + " x " + std::to_string(board.rows) +
-                       " needs " + std::to_string(corners));
-    }
-    for (size_t i = 0; i < corners; ++i) {
-      if (!board.views[v][i].allFinite()) {
-        throw InputError(path + "[" + std::to_string(i) + "]: must be finite");
-      }
-    }
   }
 }
 
@@ -162,11 +134,12 @@ void OpenCvStaticOptions::Check() const {
   }
 }
 
-OpenCvStaticCalibration CalibrateOpenCvStatic(const Dataset& dataset,
-                                              const OpenCvStaticOptions& options) {
-  options.Check();
-  dataset.camera.Check();
-  CheckCheckerboard(dataset);
+namespace {
+
+// CalibrateOpenCvStatic on a dataset and options already checked.
+OpenCvStaticCalibration CalibrateChecked(const Dataset& dataset,
+                                         const OpenCvStaticOptions& options) {
+  RequireCheckerboard(dataset);
   const Checkerboard& board = *dataset.checkerboard;
   const size_t reference = static_cast<size_t>(board.reference_view);
 
@@ -269,10 +242,25 @@ OpenCvStaticCalibration CalibrateOpenCvStatic(const Dataset& dataset,
   return out;
 }
 
+std::string Source(const std::string& dataset_name) {
+  return dataset_name.empty() ? "<dataset>" : dataset_name;
+}
+
+}  // namespace
+
+OpenCvStaticCalibration CalibrateOpenCvStatic(const Dataset& dataset,
+                                              const OpenCvStaticOptions& options) {
+  options.Check();
+  dataset.Check();
+  return CalibrateChecked(dataset, options);
+}
+
 Result SolveOpenCvStatic(const Dataset& dataset, const OpenCvStaticOptions& options,
                          const std::string& dataset_name, OpenCvStaticCalibration* calibration) {
   const auto start = std::chrono::steady_clock::now();
-  const OpenCvStaticCalibration calibrated = CalibrateOpenCvStatic(dataset, options);
+  options.Check();
+  dataset.Check(Source(dataset_name));
+  const OpenCvStaticCalibration calibrated = CalibrateChecked(dataset, options);
   // The drive's X is not observed by a calibration at rest: the frames' poses leave it out.
   GroundPose pose = calibrated.pose;
   pose.x.reset();
@@ -400,7 +388,7 @@ OpenCvPnpSolution SolveFrameOpenCvPnp(const Dataset& dataset, const Frame& frame
 Result SolveOpenCvPnp(const Dataset& dataset, const OpenCvPnpOptions& options,
                       const std::string& dataset_name) {
   options.Check();
-  dataset.camera.Check();
+  dataset.Check(Source(dataset_name));
   return internal::SolveEachFrame(dataset, PnpResultMethod(options.method), dataset_name,
                                   [&](const Frame& frame, FrameResult* fr) {
                                     const OpenCvPnpSolution s =

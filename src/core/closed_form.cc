@@ -23,6 +23,7 @@
 #include <map>
 #include <set>
 
+#include "check_util.h"
 #include "groundcal/enum_names.h"
 #include "groundcal/error.h"
 #include "groundcal/line_fit.h"
@@ -93,15 +94,17 @@ void CheckOffsets(const std::vector<double>& offsets, const ClosedFormOptions& o
   for (size_t i = 0; i < offsets.size(); ++i) {
     for (size_t j = i + 1; j < offsets.size(); ++j) {
       if (std::abs(offsets[i] - offsets[j]) < 1e-9) {
-        throw DegenerateError("two lines have equal offsets (" + std::to_string(offsets[i]) +
-                              " m)");
+        throw DegenerateError("two lines have equal offsets (" +
+                              internal::FormatDouble(offsets[i]) + " m and " +
+                              internal::FormatDouble(offsets[j]) + " m)");
       }
     }
   }
   const auto [lo, hi] = std::minmax_element(offsets.begin(), offsets.end());
   if (*hi - *lo < options.min_offset_span) {
-    throw DegenerateError("the offsets span " + std::to_string(*hi - *lo) +
-                          " m, less than min_offset_span");
+    throw DegenerateError("the offsets span " + internal::FormatDouble(*hi - *lo) +
+                          " m, less than min_offset_span (" +
+                          internal::FormatDouble(options.min_offset_span) + " m)");
   }
 }
 

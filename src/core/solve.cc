@@ -242,6 +242,7 @@ ClosedFormSolution SolveFrame(const Dataset& dataset, const Frame& frame,
 Result SolveDataset(const Dataset& dataset, const ClosedFormOptions& options,
                     const std::string& dataset_name) {
   options.Check();
+  dataset.Check(dataset_name.empty() ? "<dataset>" : dataset_name);
   return internal::SolveEachFrame(
       dataset, "closed_form", dataset_name, [&](const Frame& frame, FrameResult* fr) {
         const ClosedFormSolution s = SolveFrame(dataset, frame, options);
