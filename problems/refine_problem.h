@@ -42,6 +42,7 @@ struct FrameState {
   std::optional<ClosedFormSolution> seed;  // what starts the refinement: the closed form or the
                                            // given initial pose
   std::string error;                       // why the frame is not refined
+  std::vector<std::string> warnings;       // line sets left out of a refined frame, and why
   bool two_directions = false;             // line sets in two directions
   bool x_observed = false;                 // X observable: two directions, or ground points
   bool in_problem = false;

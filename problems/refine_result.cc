@@ -42,6 +42,7 @@ FrameResult MakeFrameResult(const RefineProblem& p, size_t i, const NoiseEstimat
   fr.rms_px = residuals.empty() ? 0.0 : std::sqrt(sum / residuals.size());
   fr.inliers = inliers;
   if (uncertainty.frame_sigma[i]) fr.sigma = uncertainty.frame_sigma[i];
+  fr.warnings = f.warnings;
   if (!uncertainty.frame_warnings[i].empty()) fr.warnings.push_back(uncertainty.frame_warnings[i]);
   // The mount's sigma, left out, is every frame's business (their poses are the mount's).
   if (!uncertainty.mount_warning.empty()) fr.warnings.push_back(uncertainty.mount_warning);

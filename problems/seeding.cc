@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <string>
+#include <vector>
 
 #include "groundcal/error.h"
 #include "groundcal/pose_parameter.h"
@@ -60,6 +62,40 @@ void AddViews(RefineProblem* p, FrameState* f) {
   }
 }
 
+// The closed form's geometry checks (CheckLineSetObservations) on each of the frame's line sets:
+// a set that fails them is left out (with a warning), and a frame left without a set is not
+// refined (its error says why), whatever could seed it: the mount, a temporal prior or a given
+// pose would otherwise fit it to observations that cannot constrain it (a frame whose points
+// all coincide came out "ok", 27 deg off with a sigma of 0.03 deg, and moved the mount). A set
+// that is weak but not degenerate (a single line) stays: its sigma says how weak.
+// Returns the frame's error when it is not refined for its geometry, else "".
+std::string CheckGeometry(const Eigen::Matrix3d& K, const ClosedFormOptions& options,
+                          FrameState* f) {
+  if (f->views.empty()) return "";  // ground points refined as points: the closed form checks them
+  std::vector<LineSetView> views;
+  std::vector<std::vector<double*>> lines;
+  std::vector<std::string> reasons;
+  for (size_t v = 0; v < f->views.size(); ++v) {
+    try {
+      CheckLineSetObservations(K, f->views[v], options);
+      views.push_back(std::move(f->views[v]));
+      lines.push_back(std::move(f->lines[v]));
+    } catch (const DegenerateError& e) {
+      reasons.push_back("line set " + f->views[v].name + ": " + e.what());
+    }
+  }
+  f->views = std::move(views);
+  f->lines = std::move(lines);
+  if (f->views.empty()) {
+    std::string why;
+    for (const std::string& r : reasons) why += (why.empty() ? "" : "; ") + r;
+    return "frame " + f->frame->id + ": " + why +
+           "; not refined: its observations cannot constrain its pose";
+  }
+  for (const std::string& r : reasons) f->warnings.push_back(r + "; not used");
+  return "";
+}
+
 }  // namespace
 
 void SeedFrames(const std::vector<std::optional<GroundPose>>* initial, RefineProblem* p) {
@@ -72,13 +108,14 @@ void SeedFrames(const std::vector<std::optional<GroundPose>>* initial, RefinePro
     FrameState& f = p->frames[i];
     f.frame = &dataset.frames[i];
     AddViews(p, &f);
+    // With a robust loss the data may hold gross outliers: keep them out of the seed.
+    ClosedFormOptions closed_form;
+    closed_form.reject_outliers = options.loss != LossType::kTrivial;
+    closed_form.outlier_threshold = 3.0 * options.loss_scale;
+    const std::string geometry_error = CheckGeometry(dataset.camera.K(), closed_form, &f);
     f.two_directions = SpansTwoDirections(f.views);
     f.x_observed = f.two_directions || !f.points.empty();
     try {
-      // With a robust loss the data may hold gross outliers: keep them out of the seed.
-      ClosedFormOptions closed_form;
-      closed_form.reject_outliers = options.loss != LossType::kTrivial;
-      closed_form.outlier_threshold = 3.0 * options.loss_scale;
       f.closed_form = SolveFrame(dataset, *f.frame, closed_form);
       f.seed = f.closed_form;
     } catch (const DegenerateError& e) {
@@ -97,7 +134,10 @@ void SeedFrames(const std::vector<std::optional<GroundPose>>* initial, RefinePro
       f.seed->pose.translation.x() = f.closed_form->pose.translation.x();
       f.seed->x_observed = true;
     }
-    if (f.views.empty() && f.points.empty()) {
+    if (!geometry_error.empty()) {
+      f.error = geometry_error;
+      f.seed.reset();  // seeds neither the mount nor its neighbours
+    } else if (f.views.empty() && f.points.empty()) {
       f.error = "frame " + f.frame->id + ": no line observations to refine";
     }
   }

@@ -76,12 +76,110 @@ TEST(RefineEdges, NoFrameSeededGivesEveryFrameFailedWithItsReason) {
     for (const FrameResult& f : result.frames) {
       EXPECT_FALSE(f.ok);
       EXPECT_NE(f.error.find("frame " + f.id), std::string::npos) << f.error;
-      EXPECT_NE(f.error.find("nothing seeds the refinement"), std::string::npos) << f.error;
+      EXPECT_NE(f.error.find("not refined"), std::string::npos) << f.error;
     }
-    EXPECT_NE(result.frames[0].error.find("known lateral"), std::string::npos)
-        << result.frames[0].error;
+    for (int i : {0, 1}) {
+      const std::string& e = result.frames[i].error;
+      EXPECT_NE(e.find("known lateral"), std::string::npos) << e;
+      EXPECT_NE(e.find("nothing seeds the refinement"), std::string::npos) << e;
+    }
     EXPECT_NE(result.frames[2].error.find("coincide"), std::string::npos) << result.frames[2].error;
     EXPECT_NO_THROW(Written(result));
+  }
+}
+
+// Every point of every line of frame `i` moved onto one pixel.
+void CollapseFrame(Dataset* dataset, size_t i) {
+  const Eigen::Vector2d p = dataset->frames[i].lines[0].points[5];
+  for (LineObservation& line : dataset->frames[i].lines) {
+    for (Eigen::Vector2d& q : line.points) q = p;
+  }
+}
+
+TEST(RefineEdges, MountModelRefusesAFrameWhosePointsCoincide) {
+  // The frame's lines all pass through that one pixel, which the mount model used to fit as the
+  // vanishing point: the frame came out "ok" with a yaw far off and a tiny sigma, and it moved
+  // the shared mount. It is failed with the closed form's reason and left out of the mount.
+  Dataset dataset = LanesDataset(10, 2);
+  CollapseFrame(&dataset, 3);
+  Dataset without = dataset;
+  without.frames.erase(without.frames.begin() + 3);
+  RefineOptions options;
+  options.model = RefineModel::kMount;
+  const Result result = Refine(dataset, options);
+  const Result reference = Refine(without, options);
+  ASSERT_EQ(result.frames.size(), 10u);
+  EXPECT_FALSE(result.frames[3].ok);
+  EXPECT_NE(result.frames[3].error.find("frame f3"), std::string::npos) << result.frames[3].error;
+  EXPECT_NE(result.frames[3].error.find("coincide"), std::string::npos) << result.frames[3].error;
+  EXPECT_NE(result.frames[3].error.find("not refined"), std::string::npos)
+      << result.frames[3].error;
+  EXPECT_EQ(result.summary.ok, 9);
+  EXPECT_EQ(result.summary.failed, 1);
+  // The mount is the other frames' alone.
+  ASSERT_TRUE(result.mount && reference.mount);
+  const testing::PoseDiff d = testing::MaxDifference(*result.mount, *reference.mount);
+  EXPECT_LT(d.angle_deg, 1e-9);
+  EXPECT_LT(d.length_m, 1e-12);
+  // The same with a temporal prior, which would seed it from its neighbours, in either model.
+  for (const RefineModel model : {RefineModel::kPerFrame, RefineModel::kMount}) {
+    RefineOptions smooth;
+    smooth.model = model;
+    smooth.temporal_sigma = {0.5, 0.5, 0.5, 0.01, 0.01};
+    const Result r = Refine(dataset, smooth);
+    EXPECT_FALSE(r.frames[3].ok) << RefineModelName(model);
+    EXPECT_NE(r.frames[3].error.find("coincide"), std::string::npos) << r.frames[3].error;
+    EXPECT_EQ(r.summary.ok, 9) << RefineModelName(model);
+  }
+  // The per-frame model refused it already (the closed form cannot seed it).
+  EXPECT_FALSE(Refine(dataset).frames[3].ok);
+}
+
+TEST(RefineEdges, AFrameOfOneLineIsWeakNotDegenerate) {
+  // One lane line of twenty points: the closed form cannot solve it, but in the mount model it
+  // fixes the frame's heading and lateral about the mount; it is refined, and its sigma says
+  // that its pitch is the body prior's (1 deg).
+  Dataset dataset = LanesDataset(6, 3);
+  dataset.frames[2].lines.erase(dataset.frames[2].lines.begin());
+  dataset.frames[2].lines.resize(1);
+  RefineOptions options;
+  options.model = RefineModel::kMount;
+  const Result result = Refine(dataset, options);
+  ASSERT_TRUE(result.frames[2].ok) << result.frames[2].error;
+  ASSERT_TRUE(result.frames[2].sigma.has_value());
+  EXPECT_GT(result.frames[2].sigma->pitch, 0.5);
+  EXPECT_LT(result.frames[0].sigma->pitch, 0.5);
+  EXPECT_EQ(result.summary.ok, 6);
+}
+
+TEST(RefineEdges, ADegenerateLineSetOfARefinedFrameIsLeftOutWithAWarning) {
+  // A second set whose three lines are one image line (the points of lane 0, three times) in a
+  // frame that the lanes solve: the frame is refined from the lanes alone, and
+  // says which set it left out and why.
+  Dataset dataset = LanesDataset(4, 4);
+  LineSet cross;
+  cross.name = "cross";
+  cross.direction_deg = 30.0;
+  cross.offsets = {-1.0, 0.0, 1.0};
+  dataset.line_sets.push_back(cross);
+  for (int k = 0; k < 3; ++k) {
+    dataset.frames[1].lines.push_back({"cross", k, dataset.frames[1].lines[0].points});
+  }
+  for (const RefineModel model : {RefineModel::kPerFrame, RefineModel::kMount}) {
+    RefineOptions options;
+    options.model = model;
+    const Result result = Refine(dataset, options);
+    ASSERT_TRUE(result.frames[1].ok) << result.frames[1].error;
+    ASSERT_EQ(result.frames[1].warnings.size(), 1u) << RefineModelName(model);
+    const std::string& w = result.frames[1].warnings[0];
+    EXPECT_NE(w.find("line set cross"), std::string::npos) << w;
+    EXPECT_NE(w.find("coincide"), std::string::npos) << w;
+    EXPECT_NE(w.find("not used"), std::string::npos) << w;
+    const testing::PoseDiff d =
+        testing::MaxDifference(result.frames[1].pose, fixtures::WorkedExamplePose());
+    EXPECT_LT(d.angle_deg, 0.5) << RefineModelName(model);
+    EXPECT_TRUE(result.frames[0].warnings.empty());
+    EXPECT_EQ(result.summary.ok, 4);
   }
 }
 

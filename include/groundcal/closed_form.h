@@ -108,6 +108,16 @@ LineSetView GroundPointLineView(const Dataset& dataset, const Frame& frame);
 ClosedFormSolution SolveFrame(const Dataset& dataset, const Frame& frame,
                               const ClosedFormOptions& options = {});
 
+// The closed form's checks of one line set's observations, without solving: two of its lines
+// with equal offsets, or offsets spanning less than min_offset_span; a line of two or more
+// points that all coincide (with the vanishing point: that coincide with it); the set's image
+// lines seen as one line. A line of one point without the vanishing point fixes no image line
+// and is not checked. Throws DegenerateError with the closed form's reason. The refinement runs
+// it on every frame, so that it does not refine, from the other frames' blocks, observations
+// that the closed form refuses for their geometry.
+void CheckLineSetObservations(const Eigen::Matrix3d& K, const LineSetView& view,
+                              const ClosedFormOptions& options = {});
+
 // Every frame; a frame that cannot be solved gets its error and the others are still solved.
 Result SolveDataset(const Dataset& dataset, const ClosedFormOptions& options = {},
                     const std::string& dataset_name = "");

@@ -64,6 +64,22 @@ struct FittedLines {
   std::optional<Eigen::Vector3d> direction;  // K^-1 v, when a vanishing point is given
 };
 
+// The image line of line k of a view (through the vanishing point when there is one); throws
+// DegenerateError naming the line.
+Eigen::Vector3d FitViewLine(const LineSetView& view, size_t k, const ClosedFormOptions& options) {
+  try {
+    const Eigen::Vector2d* anchor = view.vanishing_point ? &*view.vanishing_point : nullptr;
+    if (options.reject_outliers) {
+      return FitLineRejectingOutliers(view.points[k], anchor, options.outlier_threshold);
+    }
+    return anchor != nullptr ? FitLineThroughPoint(view.points[k], *anchor)
+                             : FitLine(view.points[k]);
+  } catch (const DegenerateError& e) {
+    throw DegenerateError("line " + std::to_string(k) + " (offset " +
+                          std::to_string(view.offsets[k]) + "): " + e.what());
+  }
+}
+
 FittedLines FitLines(const Eigen::Matrix3d& K, const LineSetView& view,
                      const ClosedFormOptions& options) {
   FittedLines fitted;
@@ -71,19 +87,7 @@ FittedLines FitLines(const Eigen::Matrix3d& K, const LineSetView& view,
     fitted.direction = (K.inverse() * view.vanishing_point->homogeneous()).normalized();
   }
   for (size_t k = 0; k < view.points.size(); ++k) {
-    Eigen::Vector3d line;
-    try {
-      const Eigen::Vector2d* anchor = view.vanishing_point ? &*view.vanishing_point : nullptr;
-      if (options.reject_outliers) {
-        line = FitLineRejectingOutliers(view.points[k], anchor, options.outlier_threshold);
-      } else {
-        line = anchor != nullptr ? FitLineThroughPoint(view.points[k], *anchor)
-                                 : FitLine(view.points[k]);
-      }
-    } catch (const DegenerateError& e) {
-      throw DegenerateError("line " + std::to_string(k) + " (offset " +
-                            std::to_string(view.offsets[k]) + "): " + e.what());
-    }
+    const Eigen::Vector3d line = FitViewLine(view, k, options);
     fitted.pixel_lines.push_back(line);
     fitted.normals.push_back((K.transpose() * line).normalized());
   }
@@ -479,6 +483,26 @@ double RollTangentFromThreeLines(const Eigen::Vector3d& B, const Eigen::Vector3d
   const double den = p * B[2] - q * B[1];
   if (!(std::abs(den) > 1e-300)) throw DegenerateError("eq. (8) is singular for these lines");
   return (q - p) / den;
+}
+
+void CheckLineSetObservations(const Eigen::Matrix3d& K, const LineSetView& view,
+                              const ClosedFormOptions& options) {
+  options.Check();
+  if (view.offsets.size() != view.points.size()) {
+    throw Error("LineSetView: offsets and points differ in size");
+  }
+  if (view.points.size() >= 2) CheckOffsets(view.offsets, options);
+  std::vector<Eigen::Vector3d> normals;
+  for (size_t k = 0; k < view.points.size(); ++k) {
+    const size_t needed = view.vanishing_point ? 1 : 2;
+    if (view.points[k].size() < needed) continue;  // fixes no image line on its own
+    normals.push_back((K.transpose() * FitViewLine(view, k, options)).normalized());
+  }
+  if (normals.size() == 2 &&
+      !(normals[0].cross(normals[1]).norm() > options.min_normal_condition)) {
+    throw DegenerateError("the two image lines coincide: no vanishing point");
+  }
+  if (normals.size() >= 3) VanishingDirection(normals, options);
 }
 
 ClosedFormSolution SolveLineSets(const Eigen::Matrix3d& K, const std::vector<LineSetView>& views,
