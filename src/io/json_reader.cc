@@ -2,20 +2,14 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <istream>
-#include <iterator>
 #include <memory>
 #include <ostream>
-#include <sstream>
 #include <string_view>
 #include <utility>
 
 #include "groundcal/error.h"
+#include "groundcal/output_file.h"
 
 namespace groundcal::internal {
 namespace {
@@ -416,11 +410,7 @@ void ObjectReader::Finish() const {
 }
 
 void WriteTextFile(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw Error(path + ": cannot open for writing: " + std::strerror(errno));
-  out << text;
-  out.close();
-  if (!out) throw Error(path + ": cannot write: " + std::strerror(errno));
+  WriteFileAtomically(path, text);
 }
 
 // ---- writing ---------------------------------------------------------------------------------
@@ -431,6 +421,14 @@ double FiniteForWriting(double value, const std::string& path) {
                 " (JSON has no NaN or infinity)");
   }
   return value;
+}
+
+void EmitJson(const Json& value, std::size_t indent, std::size_t column, std::string* out) {
+  try {
+    EmitPretty(value, indent, column, out);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(std::string("cannot write JSON: ") + e.what());
+  }
 }
 
 void WriteJson(const Json& document, std::ostream& out) {

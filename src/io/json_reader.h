@@ -127,7 +127,9 @@ Json ParseJson(std::istream& in, const std::string& source, const JsonLimits& li
 // FIFOs and devices are opened (the parser bounds what it reads from them).
 std::ifstream OpenInputFile(const std::string& path, const std::string& what);
 
-// Writes `text` to `path` (replacing it); Error naming the path when that fails.
+// Writes `text` to `path`, replacing it atomically (groundcal::WriteFileAtomically: a temporary
+// beside it, fsync'ed and renamed over it, so that `path` holds the previous file or the new one
+// whole, never a part); Error "<path>: cannot write: <reason>" when that fails.
 void WriteTextFile(const std::string& path, const std::string& text);
 
 // ---- reading ---------------------------------------------------------------------------------
@@ -301,6 +303,10 @@ double FiniteForWriting(double value, const std::string& path);
 // bit ("0.1", "-0.0", "1e-300"). Throws groundcal::Error on a non-finite number, a string that
 // is not UTF-8, or a failing stream.
 void WriteJson(const Json& document, std::ostream& out);
+// WriteJson's layout of one value that starts at `column` of a line whose items are indented by
+// `indent` (the root: 0, 0), appended to `out`, without a final newline. For writers that put a
+// document together piece by piece (DatasetWriter) and must give WriteJson's text.
+void EmitJson(const Json& value, std::size_t indent, std::size_t column, std::string* out);
 
 // ---- groundcal's own objects, shared by the dataset, result and scenario files ---------------
 
