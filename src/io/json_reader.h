@@ -35,8 +35,8 @@
 //   - an input longer than kMaxJsonBytes (2 GiB) is refused: a regular file before it is read,
 //     a stream (a FIFO, `<(...)`, /dev/stdin) when it gets there; parsing reads the stream as it
 //     goes and stops at the first error, so /dev/zero is refused at its first byte;
-//   - the memory used is linear in the input (about 5 bytes per byte of a dataset, see
-//     ParseJson) and the time linear in the number of values and keys, duplicate check included;
+//   - the memory used is linear in the input (see ParseJson) and the time linear in the number
+//     of values and keys, duplicate check included;
 //   - messages quote at most kMaxQuotedBytes (60) bytes of a key or string: `"abc..."... (N
 //     bytes)`.
 #pragma once
@@ -98,7 +98,9 @@ constexpr std::size_t kMaxJsonDepth = 64;
 constexpr std::size_t kMaxJsonTokenBytes = std::size_t{1} << 20;  // 1 MiB
 // Inputs longer than this are refused. A dataset takes about 1.2 kB per frame, so the 10^6
 // frames of the largest recordings planned (issue #14) make about 1.2 GB: 2 GiB leaves room for
-// longer lines, while an endless stream (a FIFO, a device) is stopped after at most 2 GiB.
+// longer lines, while an endless stream (a FIFO, a device) is stopped after at most 2 GiB. This
+// bounds the input, not the memory: a document near the limit needs several times its size in
+// memory (see ParseJson), and where that is not there the reader fails with std::bad_alloc.
 constexpr std::uint64_t kMaxJsonBytes = std::uint64_t{2} << 30;  // 2 GiB
 
 // The limits of one parse. The defaults are the constants above; tests use small ones.
@@ -113,8 +115,10 @@ struct JsonLimits {
 // it happened and the line and column:
 // `<source>: frames[2].lines: invalid JSON at line 40, column 1: unexpected end of input`,
 // `<source>: frames[0].id: a string longer than 1048576 bytes (1 MiB, the limit for keys,
-// strings and numbers) at line 9, column 13`. The document costs about 5 bytes of memory per byte
-// of a dataset file (numbers and small arrays as nlohmann's 16-byte values).
+// strings and numbers) at line 9, column 13`. The document costs, in peak memory per byte of
+// input, about 3.3 for a dataset as groundcal writes it and 8 for one without whitespace (each
+// number, each point is a 16-byte nlohmann value, a point's array one more allocation), and at
+// most about 21 for hostile shapes (`[[],[],...]`: 3 bytes of text per empty array).
 Json ParseJson(const std::string& text, const std::string& source);
 // The same for a stream, read in chunks as the parser goes: it stops at the first error or at
 // the end of the document (after checking that only whitespace follows).
