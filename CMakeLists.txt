@@ -4,6 +4,7 @@ project(groundcal VERSION 0.1.0 LANGUAGES CXX)
 option(GROUNDCAL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(GROUNDCAL_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(GROUNDCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(GROUNDCAL_FUZZ "Build the libFuzzer harnesses (clang; fuzz/README.md, scripts/fuzz)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -20,6 +21,15 @@ if(GROUNDCAL_SANITIZE)
   # switches to its own aligned allocator; the uninstrumented Ceres library keeps plain
   # malloc/free, and Eigen's inline allocation code shared across that boundary then frees
   # memory the other way than it was allocated. Keep Eigen's usual (glibc x86-64) choice.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+endif()
+if(GROUNDCAL_FUZZ)
+  # The library and everything else instrumented for libFuzzer's coverage, under the same
+  # sanitizers (and the same Eigen choice) as GROUNDCAL_SANITIZE; the harnesses in fuzz/ link
+  # libFuzzer itself.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
   add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
@@ -133,3 +143,4 @@ endif()
 if(GROUNDCAL_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+add_subdirectory(fuzz)
