@@ -46,6 +46,8 @@ FrameResult MakeFrameResult(const RefineProblem& p, size_t i, const NoiseEstimat
   if (!uncertainty.frame_warnings[i].empty()) fr.warnings.push_back(uncertainty.frame_warnings[i]);
   // The mount's sigma, left out, is every frame's business (their poses are the mount's).
   if (!uncertainty.mount_warning.empty()) fr.warnings.push_back(uncertainty.mount_warning);
+  const std::string yaw_roll = YawRollWarning(fr.pose);
+  if (!yaw_roll.empty()) fr.warnings.push_back(yaw_roll);
   if (!IsFinite(fr.pose) || !(fr.pose.height > 0.0)) {
     fr = FrameResult();
     fr.id = f.frame->id;

@@ -255,6 +255,77 @@ TEST(ClosedForm, SideLookingCameraWithParallelImageLines) {
   EXPECT_LT(diff.length_m, kLengthTol);
 }
 
+// A dataset of one frame that sees the lanes through `pose` from `height` m up, a camera looking
+// down at them: points 3 m either side of the camera's foot.
+Dataset LookingDown(const GroundPose& pose) {
+  Dataset dataset = EmptyDataset(PaperCamera());
+  dataset.line_sets[0].offsets = {-1.0, 0.0, 1.0};
+  std::vector<double> distances;
+  for (double d = -3.0; d <= 3.0; d += 0.25) distances.push_back(d);
+  std::mt19937_64 unused;
+  const LineSetView view = testing::SyntheticView(dataset.camera.K(), 640, 480, pose, "lanes", 0.0,
+                                                  {-1.0, 0.0, 1.0}, distances, 0.0, &unused);
+  Frame f;
+  f.id = "down";
+  for (size_t k = 0; k < view.points.size(); ++k) {
+    f.lines.push_back({"lanes", static_cast<int>(k), view.points[k]});
+  }
+  dataset.frames.push_back(f);
+  return dataset;
+}
+
+TEST(ClosedForm, StraightDownSaysYawAndRollAreNotSeparable) {
+  // At pitch -90 deg, yaw and roll turn the camera about one (vertical) axis: the rotation is
+  // solved, but only roll - yaw is observed, and the split that the angles show is arbitrary.
+  // The frame says so in its warnings, with the combination; a camera well off the vertical
+  // has no such warning.
+  for (const double pitch : {-90.0, -89.995}) {
+    GroundPose pose;
+    pose.yaw = 12.0;
+    pose.pitch = pitch;
+    pose.roll = 2.0;
+    pose.height = 3.0;
+    pose.lateral = 0.2;
+    const Dataset dataset = LookingDown(pose);
+    ASSERT_EQ(dataset.frames[0].lines.size(), 3u);
+    const Result result = SolveDataset(dataset);
+    ASSERT_TRUE(result.frames[0].ok) << result.frames[0].error;
+    const GroundPose& est = result.frames[0].pose;
+    EXPECT_NEAR(est.pitch, pitch, 1e-6);
+    EXPECT_NEAR(std::remainder(est.roll - est.yaw - (pose.roll - pose.yaw), 360.0), 0.0, 1e-6);
+    EXPECT_NEAR(est.height, 3.0, 1e-9);
+    ASSERT_EQ(result.frames[0].warnings.size(), 1u) << "pitch " << pitch;
+    const std::string& w = result.frames[0].warnings[0];
+    EXPECT_NE(w.find("straight down"), std::string::npos) << w;
+    EXPECT_NE(w.find("not separable"), std::string::npos) << w;
+    EXPECT_NE(w.find("roll - yaw = -10.000"), std::string::npos) << w;
+  }
+  GroundPose tilted;
+  tilted.yaw = 5.0;
+  tilted.pitch = -60.0;
+  tilted.roll = 1.0;
+  tilted.height = 3.0;
+  const Result fine = SolveDataset(LookingDown(tilted));
+  ASSERT_TRUE(fine.frames[0].ok) << fine.frames[0].error;
+  EXPECT_TRUE(fine.frames[0].warnings.empty());
+}
+
+TEST(ClosedForm, YawRollWarningNearBothPoles) {
+  GroundPose pose;
+  pose.yaw = 5.0;
+  pose.roll = 1.0;
+  pose.height = 3.0;
+  pose.pitch = -89.0;
+  EXPECT_EQ(YawRollWarning(pose), "");
+  pose.pitch = -89.7;
+  EXPECT_NE(YawRollWarning(pose).find("roll - yaw = -4.000"), std::string::npos)
+      << YawRollWarning(pose);
+  // Looking up (never at a road, but the same singularity) observes roll + yaw.
+  pose.pitch = 90.0;
+  EXPECT_NE(YawRollWarning(pose).find("roll + yaw = 6.000"), std::string::npos)
+      << YawRollWarning(pose);
+}
+
 TEST(ClosedForm, PaperEquation8MatchesTheProjectiveForm) {
   // Three lines: the tangent of the roll about the vanishing direction from the paper's eq. (8)
   // equals the one the solver's projective map implies.

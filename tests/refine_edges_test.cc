@@ -183,5 +183,43 @@ TEST(RefineEdges, ADegenerateLineSetOfARefinedFrameIsLeftOutWithAWarning) {
   }
 }
 
+TEST(RefineEdges, StraightDownSaysYawAndRollAreNotSeparable) {
+  // A camera looking straight down at the lanes from 3 m: the refined frame says that only
+  // roll - yaw is observed, and its result is written (no NaN in its sigma).
+  GroundPose pose;
+  pose.yaw = 12.0;
+  pose.pitch = -90.0;
+  pose.roll = 2.0;
+  pose.height = 3.0;
+  pose.lateral = 0.2;
+  Dataset dataset = LanesDataset(0, 5);
+  dataset.line_sets[0].offsets = {-1.0, 0.0, 1.0};
+  std::vector<double> distances;
+  for (double d = -3.0; d <= 3.0; d += 0.25) distances.push_back(d);
+  std::mt19937_64 rng(5);
+  for (int i = 0; i < 3; ++i) {
+    const LineSetView view =
+        testing::SyntheticView(testing::WorkedExampleK(), 640, 480, pose, "lanes", 0.0,
+                               {-1.0, 0.0, 1.0}, distances, 0.3, &rng);
+    Frame f;
+    f.id = "f" + std::to_string(i);
+    for (size_t k = 0; k < view.points.size(); ++k) {
+      f.lines.push_back({"lanes", static_cast<int>(k), view.points[k]});
+    }
+    dataset.frames.push_back(f);
+  }
+  const Result result = Refine(dataset);
+  ASSERT_EQ(result.summary.ok, 3);
+  for (const FrameResult& f : result.frames) {
+    EXPECT_NEAR(f.pose.pitch, -90.0, 0.5);
+    EXPECT_NEAR(std::remainder(f.pose.roll - f.pose.yaw + 10.0, 360.0), 0.0, 0.5);
+    bool said = false;
+    for (const std::string& w : f.warnings)
+      said = said || w.find("not separable") != std::string::npos;
+    EXPECT_TRUE(said) << f.id;
+  }
+  EXPECT_NO_THROW(Written(result));
+}
+
 }  // namespace
 }  // namespace groundcal

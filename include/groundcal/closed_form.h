@@ -89,7 +89,9 @@ ClosedFormSolution SolveLineSet(const Eigen::Matrix3d& K, const LineSetView& vie
                                 std::optional<double> known_lateral,
                                 const ClosedFormOptions& options = {});
 
-// Several line sets seen in one frame (any directions).
+// Several line sets seen in one frame (any directions). A solution near pitch +-90 has
+// YawRollWarning among its warnings (and so have SolveLineSet's, SolveFrame's and
+// SolveDataset's frames).
 ClosedFormSolution SolveLineSets(const Eigen::Matrix3d& K, const std::vector<LineSetView>& views,
                                  double camera_x, std::optional<double> known_lateral,
                                  const ClosedFormOptions& options = {});
@@ -102,6 +104,16 @@ std::vector<LineSetView> FrameLineSetViews(const Dataset& dataset, const Frame& 
 // Situation e: the frame's ground points grouped into lines parallel to X (equal Y), as one
 // view with direction 0. Throws DegenerateError when they do not form >= 3 lines of >= 2 points.
 LineSetView GroundPointLineView(const Dataset& dataset, const Frame& frame);
+
+// Within this many degrees of pitch +-90 (a camera looking straight down, or up), yaw and roll
+// turn the camera about nearly one axis: errors in the rotation reach them magnified by
+// 1 / cos(pitch) (115 times here), and at +-90 only their combination is defined.
+constexpr double kYawRollSeparationDeg = 0.5;
+
+// "" for a pose whose yaw and roll are separable; otherwise the warning that a frame's result
+// carries: the camera looks straight down (up), yaw and roll are not separable, and the
+// combination that is observed, roll - yaw (roll + yaw looking up), in degrees.
+std::string YawRollWarning(const GroundPose& pose);
 
 // One frame, with the situation of `options` (or picked). Throws DegenerateError naming the
 // frame and line set.

@@ -19,6 +19,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 #include <set>
@@ -505,10 +506,29 @@ void CheckLineSetObservations(const Eigen::Matrix3d& K, const LineSetView& view,
   if (normals.size() >= 3) VanishingDirection(normals, options);
 }
 
+std::string YawRollWarning(const GroundPose& pose) {
+  if (!(90.0 - std::abs(pose.pitch) < kYawRollSeparationDeg)) return "";
+  const bool down = pose.pitch < 0.0;
+  const double combined = std::remainder(down ? pose.roll - pose.yaw : pose.roll + pose.yaw, 360.0);
+  char text[320];
+  std::snprintf(text, sizeof text,
+                "the camera looks straight %s (pitch %.3f deg): yaw and roll turn it about the "
+                "same axis there and are not separable; only roll %s yaw = %.3f deg is observed, "
+                "the split into yaw %.3f and roll %.3f deg is arbitrary",
+                down ? "down" : "up", pose.pitch, down ? "-" : "+", combined, pose.yaw, pose.roll);
+  return text;
+}
+
 ClosedFormSolution SolveLineSets(const Eigen::Matrix3d& K, const std::vector<LineSetView>& views,
                                  double camera_x, std::optional<double> known_lateral,
                                  const ClosedFormOptions& options) {
   options.Check();
+  // Every solution says when its yaw and roll are not separable.
+  const auto finish = [](ClosedFormSolution s) {
+    const std::string warning = YawRollWarning(s.Pose());
+    if (!warning.empty()) s.warnings.push_back(warning);
+    return s;
+  };
   if (views.empty()) throw DegenerateError("no line set is observed");
   std::vector<SetSolution> sets;
   std::string first_error;
@@ -547,7 +567,7 @@ ClosedFormSolution SolveLineSets(const Eigen::Matrix3d& K, const std::vector<Lin
         along_u * s.u + s.pose.along_w * s.w + s.pose.height * Eigen::Vector3d::UnitZ();
     out.rms_px = s.rms_px;
     out.points = s.points;
-    return out;
+    return finish(out);
   }
 
   // Several sets: one rotation (the best set's or the chordal mean of all), then the position
@@ -619,7 +639,7 @@ ClosedFormSolution SolveLineSets(const Eigen::Matrix3d& K, const std::vector<Lin
   }
   out.points = count;
   out.rms_px = count > 0 ? std::sqrt(sum / count) : 0.0;
-  return out;
+  return finish(out);
 }
 
 ClosedFormSolution SolveLineSet(const Eigen::Matrix3d& K, const LineSetView& view, double camera_x,
