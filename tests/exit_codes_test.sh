@@ -84,7 +84,7 @@ check "compare, partly failed: every file written" '[ $(ls cmp_part | wc -l) -eq
 expect 1 "" evaluate_part evaluate --dataset part.json --result rp.json
 # No frame can be solved: solve and refine agree.
 expect 1 "" solve_every solve --dataset every.json --out re.json
-expect 1 "nothing seeds the refinement" refine_every refine --dataset every.json --out rre.json
+expect 1 "frame 000000" refine_every refine --dataset every.json --out rre.json
 check "refine, no frame solved: a result with 50 failed frames, as solve's" \
   'grep -q "\"failed\": 50" re.json && grep -q "\"failed\": 50" rre.json'
 # A method that cannot run on the dataset: left out with a note, the others written, exit 1.
