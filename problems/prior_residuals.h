@@ -4,6 +4,7 @@
 #pragma once
 
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/rotation.h>
 
 #include <Eigen/Core>
 #include <array>
@@ -47,29 +48,32 @@ inline std::array<double, 5> RandomWalkWeights(const std::array<double, 5>& sigm
   return w;
 }
 
-// Temporal smoothness of per-frame poses: the change of yaw, pitch, roll (radians), height and
-// lateral between consecutive frames, each times its weight (RandomWalkWeights).
+// Temporal smoothness of per-frame poses: the turn from one frame to the next, and the change of
+// height and lateral, each times its weight (RandomWalkWeights). The turn is the logarithm of the
+// relative rotation R0^T R1 (its angle-axis vector, radians), taken apart along the camera's own
+// axes as the pose's angles are defined (geometry.md): yaw about its up axis, pitch about its
+// left axis, roll about its optical axis. For a level camera that is the change of yaw, pitch and
+// roll to first order; unlike their differences it has no singularity (Euler angles have one at
+// pitch +-90, a camera looking straight down: a turn of 0.01 deg through it flipped yaw and roll
+// by 180 deg, and their derivatives were 0/0 there). Yaw's axis is the camera's, not G's Z: for a
+// camera pitched by p, a turn about Z counts cos(p) of it as yaw and sin(p) as roll.
 class PoseTemporalResidual {
  public:
   explicit PoseTemporalResidual(const std::array<double, 5>& weights) : weights_(weights) {}
 
   template <typename T>
   bool operator()(const T* q0, const T* t0, const T* q1, const T* t1, T* residual) const {
-    using std::atan2;
-    using std::cos;
-    using std::sin;
-    PerFramePose model;
-    Eigen::Matrix<T, 3, 3> r0, r1;
-    Eigen::Matrix<T, 3, 1> c0, c1;
-    model(q0, t0, &r0, &c0);
-    model(q1, t1, &r1, &c1);
-    const Eigen::Matrix<T, 3, 1> a0 = YawPitchRoll(r0), a1 = YawPitchRoll(r1);
-    for (int i = 0; i < 3; ++i) {
-      const T d = a1[i] - a0[i];
-      residual[i] = T(weights_[i]) * atan2(sin(d), cos(d));  // wrapped
-    }
-    residual[3] = T(weights_[3]) * (c1[2] - c0[2]);
-    residual[4] = T(weights_[4]) * (c1[1] - c0[1]);
+    // q0^-1 q1 (unit quaternions, w first): R0^T R1, in the camera axes of frame 0.
+    const T q0_inverse[4] = {q0[0], -q0[1], -q0[2], -q0[3]};
+    T relative[4];
+    ceres::QuaternionProduct(q0_inverse, q1, relative);
+    T turn[3];  // about the camera's x (right), y (down), z (optical axis)
+    ceres::QuaternionToAngleAxis(relative, turn);
+    residual[0] = T(weights_[0]) * -turn[1];  // yaw: about the camera's up axis, -y
+    residual[1] = T(weights_[1]) * turn[0];   // pitch, up positive: about x (right-handed)
+    residual[2] = T(weights_[2]) * turn[2];   // roll: about the optical axis
+    residual[3] = T(weights_[3]) * (t1[2] - t0[2]);
+    residual[4] = T(weights_[4]) * (t1[1] - t0[1]);
     return true;
   }
 

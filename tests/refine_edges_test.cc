@@ -2,6 +2,7 @@
 // constrain them, datasets of which no frame can be seeded.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <random>
 #include <sstream>
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "fixtures/worked_example.h"
+#include "groundcal/pose.h"
 #include "groundcal/refine.h"
 #include "groundcal/result.h"
 #include "test_util.h"
@@ -219,6 +221,62 @@ TEST(RefineEdges, StraightDownSaysYawAndRollAreNotSeparable) {
     EXPECT_TRUE(said) << f.id;
   }
   EXPECT_NO_THROW(Written(result));
+}
+
+TEST(RefineEdges, TemporalPriorThroughStraightDown) {
+  // A camera 3 m up nodding through the vertical, 0.04 deg a frame: with temporal priors on the
+  // per-frame poses the refinement failed (the Euler angles' derivatives are 0/0 at the pole:
+  // "Residual and Jacobian evaluation failed"); on the rotation's logarithm it goes through, and
+  // smooths: closer to the truth than without the prior.
+  GroundPose down;
+  down.yaw = 12.0;
+  down.pitch = -90.0;
+  down.roll = 2.0;
+  down.height = 3.0;
+  down.lateral = 0.2;
+  const GroundFromCamera base = GroundFromCamera::FromPose(down);
+  Dataset dataset = LanesDataset(0, 6);
+  dataset.line_sets[0].offsets = {-1.0, 0.0, 1.0};
+  std::vector<double> distances;
+  for (double d = -3.0; d <= 3.0; d += 0.25) distances.push_back(d);
+  std::mt19937_64 rng(6);
+  std::vector<Eigen::Matrix3d> truth;
+  for (int k = 0; k < 21; ++k) {
+    GroundFromCamera g = base;
+    g.rotation =
+        base.rotation * Eigen::AngleAxisd((-0.4 + 0.04 * k) * kDegToRad, Eigen::Vector3d::UnitX());
+    truth.push_back(g.rotation);
+    const LineSetView view =
+        testing::SyntheticView(testing::WorkedExampleK(), 640, 480, g.ToPose(), "lanes", 0.0,
+                               {-1.0, 0.0, 1.0}, distances, 0.3, &rng);
+    Frame f;
+    f.id = std::to_string(k);
+    f.time = k / 10.0;
+    for (size_t i = 0; i < view.points.size(); ++i) {
+      f.lines.push_back({"lanes", static_cast<int>(i), view.points[i]});
+    }
+    dataset.frames.push_back(f);
+  }
+  const auto rms_error = [&](const Result& r) {
+    double sum = 0.0;
+    for (size_t k = 0; k < r.frames.size(); ++k) {
+      const double e =
+          RotationDifferenceDeg(GroundFromCamera::FromPose(r.frames[k].pose).rotation, truth[k]);
+      sum += e * e;
+    }
+    return std::sqrt(sum / r.frames.size());
+  };
+  const Result plain = Refine(dataset);
+  RefineOptions options;
+  options.temporal_sigma = {0.5, 0.5, 0.5, 0.01, 0.01};
+  Result smooth;
+  ASSERT_NO_THROW(smooth = Refine(dataset, options));
+  ASSERT_EQ(smooth.summary.ok, 21);
+  ASSERT_EQ(plain.summary.ok, 21);
+  std::cout << "rotation error RMS: " << rms_error(smooth) << " deg with the temporal prior, "
+            << rms_error(plain) << " deg without\n";
+  EXPECT_LT(rms_error(smooth), rms_error(plain));
+  EXPECT_NO_THROW(Written(smooth));
 }
 
 }  // namespace

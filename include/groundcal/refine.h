@@ -95,7 +95,8 @@ struct RefineOptions {
 
   // Temporal smoothness between consecutive frames, as a random walk: sigma per sqrt(second)
   // of yaw, pitch, roll (deg) and height, lateral (m); 0 switches a component off. Acts on the
-  // per-frame poses (per_frame) or on the body motion (mount). Needs the frames' `time`.
+  // per-frame poses (per_frame: on the turn between frames about the camera's up, left and optical
+  // axes, which is smooth at pitch +-90) or on the body motion (mount). Needs the frames' `time`.
   std::array<double, 5> temporal_sigma = {0.0, 0.0, 0.0, 0.0, 0.0};
 
   // Mount model: prior sigma of the body's motion (0: held at 0; kNoPrior: free, gauge on the
