@@ -282,6 +282,33 @@ TEST(JsonLimits, EndlessStreamStopsAtTheSizeLimit) {
             "JSON file)");  // the path where the reading stopped, after the 2
 }
 
+// nlohmann's lexer keeps the bytes between two values (as the token it would quote): 2 GiB of
+// spaces from a FIFO took 95 s and 6 GB before the size limit stopped them. A run of whitespace
+// and punctuation is limited as a token is.
+TEST(JsonLimits, LongRunWithoutAValueIsRefused) {
+  PatternInput spaces("[1, 2]", ' ', -1, "");
+  std::istream in(&spaces);
+  std::string message;
+  const double seconds =
+      SecondsOf([&] { message = ErrorOf([&] { internal::ParseJson(in, "fifo"); }); });
+  EXPECT_EQ(message,
+            "fifo: (root): more than 1048576 bytes of whitespace and punctuation without a value "
+            "(1 MiB, the limit) at line 1, column 1048582");
+  EXPECT_LT(spaces.given(), std::uint64_t{2} << 20);
+  EXPECT_LT(seconds, 2.0);
+
+  std::string empty_arrays = "[[]";
+  while (empty_arrays.size() < (std::size_t{2} << 20)) empty_arrays += ",[]";
+  const std::string arrays = ErrorOf([&] { internal::ParseJson(empty_arrays + "]", "a.json"); });
+  EXPECT_NE(arrays.find("a.json: [349525]: more than 1048576 bytes of whitespace and punctuation"),
+            std::string::npos)
+      << arrays;
+  // Values in between restart the count: the same arrays holding a number each read.
+  std::string zeros = "[[0]";
+  while (zeros.size() < (std::size_t{2} << 20)) zeros += ",[0]";
+  EXPECT_EQ(internal::ParseJson(zeros + "]", "z.json").size(), 524288u);
+}
+
 // The default limit, through a real file: a (sparse) regular file over 2 GiB is refused before
 // it is read; the same reader still opens FIFOs (`<(...)`).
 TEST(JsonLimits, RegularFileOverTheLimitIsRefusedUnread) {

@@ -78,11 +78,12 @@ class MemoryInput : public std::streambuf {
 // strings and numbers as the lexer will see them (a '"' outside a string opens one; inside, '\'
 // escapes the next byte and '"' closes it; a number is a run of its characters), and ends the
 // input early, as if the stream ended there, at the document size limit or at the first byte
-// past the token limit; stop() then says why. It also counts the lines, so that an error can
-// give its line and column.
+// past the token limit, in a token or in the run of whitespace and punctuation between two
+// values (which nlohmann's lexer keeps in memory too); stop() then says why. It also counts the
+// lines, so that an error can give its line and column.
 class BoundedInput : public std::streambuf {
  public:
-  enum class Stop { kNone, kDocumentSize, kTokenLength };
+  enum class Stop { kNone, kDocumentSize, kTokenLength, kRunLength };
   enum class Token { kNone, kString, kNumber };
 
   BoundedInput(std::streambuf* source, const JsonLimits& limits)
@@ -174,7 +175,18 @@ class BoundedInput : public std::streambuf {
       }
       if (token_ == Token::kNone || (token_ == Token::kNumber && !IsNumberByte(c))) {
         token_ = Token::kNone;
-        if (c != '"' && !IsNumberByte(c)) continue;
+        if (c != '"' && !IsNumberByte(c)) {
+          // Between values. nlohmann keeps these bytes too (as the token it would quote in an
+          // error) until a string, a number or a literal (true, false, null) starts.
+          if (c == 't' || c == 'f' || c == 'n') {
+            run_ = 0;
+          } else if (++run_ > limits_.max_token_bytes) {
+            stop_ = Stop::kRunLength;
+            return i;
+          }
+          continue;
+        }
+        run_ = 0;
         token_ = c == '"' ? Token::kString : Token::kNumber;
         token_begin_ = c == '"' ? offset + 1 : offset;  // a string's bytes are inside the quotes
         token_line_ = line_;
@@ -212,6 +224,7 @@ class BoundedInput : public std::streambuf {
 
   Token token_ = Token::kNone;  // the string or number that the last byte scanned is part of
   bool escape_ = false;         // in a string, after a backslash
+  std::uint64_t run_ = 0;       // bytes since the last value started (whitespace, punctuation)
   std::uint64_t token_begin_ = 0;
   std::uint64_t token_line_ = 0;  // where the token starts (a string: its opening quote)
   std::uint64_t token_column_ = 0;
@@ -413,6 +426,15 @@ Json Parse(std::streambuf* source, const std::string& source_name, const JsonLim
   if (input.stop() == BoundedInput::Stop::kDocumentSize && (ok || at_cut)) {
     throw InputError(JsonErrorMessage(source_name, ok ? "" : builder.error_path(),
                                       SizeLimitMessage(limits.max_bytes)));
+  }
+  if (input.stop() == BoundedInput::Stop::kRunLength && (ok || at_cut)) {
+    const auto [line, column] = input.LineAndColumn(input.stop_offset());
+    throw InputError(JsonErrorMessage(source_name, ok ? "" : builder.error_path(),
+                                      "more than " + std::to_string(limits.max_token_bytes) +
+                                          " bytes of whitespace and punctuation without a value (" +
+                                          ByteCount(limits.max_token_bytes) +
+                                          ", the limit) at line " + std::to_string(line) +
+                                          ", column " + std::to_string(column)));
   }
   if (input.stop() == BoundedInput::Stop::kTokenLength && !ok && at_cut) {
     const bool number = input.token() == BoundedInput::Token::kNumber;

@@ -31,7 +31,8 @@
 // Limits: every reader goes through ParseJson, whose resources are bounded whatever the input:
 //   - nesting deeper than kMaxJsonDepth (64) levels is refused at the first level past it;
 //   - a key, string or number longer than kMaxJsonTokenBytes (1 MiB, counted as written in the
-//     file, escapes included) is refused as soon as the parser is that far into it;
+//     file, escapes included) is refused as soon as the parser is that far into it, and so is a
+//     run of whitespace and punctuation as long without a value in it;
 //   - an input longer than kMaxJsonBytes (2 GiB) is refused: a regular file before it is read,
 //     a stream (a FIFO, `<(...)`, /dev/stdin) when it gets there; parsing reads the stream as it
 //     goes and stops at the first error, so /dev/zero is refused at its first byte;
@@ -94,7 +95,9 @@ constexpr std::size_t kMaxJsonDepth = 64;
 // Keys, strings and numbers longer than this, in bytes as written in the file (an escape such as
 // \u00e9 counts its 6 bytes), are refused when the parser reaches the first byte past it. Ids,
 // names and `x-` notes are far shorter (and a double needs 17 digits); the limit keeps a hostile
-// key or number from costing memory, time and messages.
+// key or number from costing memory, time and messages. So is a longer run of whitespace and
+// punctuation without a value (a string, number, true, false or null) in it, which nlohmann's
+// lexer keeps whole: 1 MiB of spaces after the document, or `[[],[],...]`.
 constexpr std::size_t kMaxJsonTokenBytes = std::size_t{1} << 20;  // 1 MiB
 // Inputs longer than this are refused. A dataset takes about 1.2 kB per frame, so the 10^6
 // frames of the largest recordings planned (issue #14) make about 1.2 GB: 2 GiB leaves room for
@@ -118,7 +121,7 @@ struct JsonLimits {
 // strings and numbers) at line 9, column 13`. The document costs, in peak memory per byte of
 // input, about 3.3 for a dataset as groundcal writes it and 8 for one without whitespace (each
 // number, each point is a 16-byte nlohmann value, a point's array one more allocation), and at
-// most about 21 for hostile shapes (`[[],[],...]`: 3 bytes of text per empty array).
+// most about 24 for hostile shapes (`[[0],[0],...]`: 4 bytes of text per array of one number).
 Json ParseJson(const std::string& text, const std::string& source);
 // The same for a stream, read in chunks as the parser goes: it stops at the first error or at
 // the end of the document (after checking that only whitespace follows).
