@@ -2,7 +2,10 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <iosfwd>
+#include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -115,6 +118,30 @@ struct Dataset {
   // it on what they are given; so does the reader. Linear in the size of the dataset (the
   // camera's distortion check costs ~1 ms).
   void Check(const std::string& source = "<dataset>") const;
+  // Dataset::Check's rules before the frames: the camera, camera_position.x, the line sets.
+  void CheckHeader(const std::string& source = "<dataset>") const;
+};
+
+// The rules of frames given one at a time, as a writer of a long drive gives them
+// (DatasetWriter): Frame::Check within `dataset` (whose own frames are not looked at), unique
+// ids and non-decreasing times. Dataset::Check uses it. Keeps the ids seen, nothing else.
+class FrameSequenceCheck {
+ public:
+  // `dataset` must outlive the check.
+  FrameSequenceCheck(const Dataset& dataset, std::string source = "<dataset>");
+  // Checks the next frame, `frames[N]` in messages.
+  void Add(const Frame& frame);
+  std::size_t frames() const { return count_; }
+  // Fails unless at least one frame was added.
+  void Finish() const;
+
+ private:
+  const Dataset& dataset_;
+  std::string source_;
+  std::size_t count_ = 0;
+  std::map<std::string, std::size_t> frame_of_id_;
+  std::optional<double> last_time_;  // of frames[last_timed_], the last frame with a time
+  std::size_t last_timed_ = 0;
 };
 
 // Readers parse (JSON syntax, types, required and unknown keys), then call Dataset::Check, and
@@ -126,5 +153,37 @@ Dataset ReadDatasetFile(const std::string& path);
 // Writers use full precision, so that a file read back gives the same numbers bit for bit.
 void WriteDataset(const Dataset& dataset, std::ostream& out);
 void WriteDatasetFile(const Dataset& dataset, const std::string& path);
+
+// A dataset written frame by frame, for drives too long to hold in memory (groundcal simulate):
+// the text is WriteDataset's byte for byte (WriteDataset is this writer), and the memory does not
+// grow with the number of frames beyond their ids.
+//
+//   DatasetWriter writer(header, out);  // header: camera, line sets, checkerboard; no frames
+//   for (...) writer.Add(frame);        // each frame checked (FrameSequenceCheck), then written
+//   writer.Finish();                    // the checkerboard and the closing brace
+//
+// The header is checked first (Dataset::CheckHeader, the checkerboard) and every frame before it
+// is written, so that what is written reads back; a failure throws InputError naming the place
+// (`<source>: frames[7].truth.height: ...`), and the caller discards the partial text (write to
+// a temporary file: groundcal/output_file.h).
+class DatasetWriter {
+ public:
+  // With `check` false the rules are not checked (WriteDataset writes any dataset whose numbers
+  // are finite).
+  DatasetWriter(const Dataset& header, std::ostream& out, const std::string& source = "<dataset>",
+                bool check = true);
+  ~DatasetWriter();
+  DatasetWriter(const DatasetWriter&) = delete;
+  DatasetWriter& operator=(const DatasetWriter&) = delete;
+
+  void Add(const Frame& frame);
+  std::size_t frames() const;
+  // Throws InputError when no frame was added (a dataset has >= 1), Error on a failing stream.
+  void Finish();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 }  // namespace groundcal

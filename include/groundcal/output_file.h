@@ -11,6 +11,8 @@
 // that are no longer running (the PID is not a live process and no one holds the lock on it).
 #pragma once
 
+#include <functional>
+#include <iosfwd>
 #include <string>
 #include <vector>
 
@@ -25,6 +27,10 @@ namespace groundcal {
 // /dev/stdout, a FIFO) is written as it is, without a temporary. On failure the temporary file
 // is removed, `path` is untouched, and Error says "PATH: cannot write: REASON".
 void WriteFileAtomically(const std::string& path, const std::string& text);
+// The same for a text too long to hold: `write` writes it to the stream it is given (a file
+// being written, through a 64 kB buffer). When `write` throws, the file is not replaced and the
+// exception passes on; a failing write to the disk throws Error as above.
+void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write);
 
 // A folder of output files that appears whole or not at all:
 //

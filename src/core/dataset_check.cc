@@ -304,7 +304,7 @@ void Checkerboard::Check(const CameraIntrinsics& camera, const std::string& sour
   CheckFinitePair(source, PathKey(path, "board_origin_on_ground"), board_origin_on_ground);
 }
 
-void Dataset::Check(const std::string& source) const {
+void Dataset::CheckHeader(const std::string& source) const {
   camera.Check(source, "camera");
   CheckFiniteInput(source, "camera_position.x", camera_x);
 
@@ -320,31 +320,40 @@ void Dataset::Check(const std::string& source) const {
                     std::to_string(it->second) + "]: names must be unique");
     }
   }
+}
 
-  CheckMinimumCount(source, "frames", frames.size(), 1);
-  std::map<std::string, std::size_t> frame_of_id;
-  std::size_t last_timed = frames.size();  // the last frame before this one that has a time
-  for (std::size_t k = 0; k < frames.size(); ++k) {
-    const Frame& frame = frames[k];
-    const std::string path = PathIndex("frames", k);
-    frame.Check(*this, source, path);
-    const auto [it, inserted] = frame_of_id.emplace(frame.id, k);
-    if (!inserted) {
-      FailInput(source, PathKey(path, "id"),
-                "frame id " + Quoted(frame.id) + " is also frames[" + std::to_string(it->second) +
-                    "]: ids must be unique");
-    }
-    if (frame.time) {
-      if (last_timed < frames.size() && *frame.time < *frames[last_timed].time) {
-        FailInput(source, PathKey(path, "time"),
-                  "time " + FormatDouble(*frame.time) + " is before frames[" +
-                      std::to_string(last_timed) + "].time " +
-                      FormatDouble(*frames[last_timed].time) + ": times must not decrease");
-      }
-      last_timed = k;
-    }
+FrameSequenceCheck::FrameSequenceCheck(const Dataset& dataset, std::string source)
+    : dataset_(dataset), source_(std::move(source)) {}
+
+void FrameSequenceCheck::Add(const Frame& frame) {
+  const std::size_t k = count_++;
+  const std::string path = PathIndex("frames", k);
+  frame.Check(dataset_, source_, path);
+  const auto [it, inserted] = frame_of_id_.emplace(frame.id, k);
+  if (!inserted) {
+    FailInput(source_, PathKey(path, "id"),
+              "frame id " + Quoted(frame.id) + " is also frames[" + std::to_string(it->second) +
+                  "]: ids must be unique");
   }
+  if (frame.time) {
+    if (last_time_ && *frame.time < *last_time_) {
+      FailInput(source_, PathKey(path, "time"),
+                "time " + FormatDouble(*frame.time) + " is before frames[" +
+                    std::to_string(last_timed_) + "].time " + FormatDouble(*last_time_) +
+                    ": times must not decrease");
+    }
+    last_time_ = frame.time;
+    last_timed_ = k;
+  }
+}
 
+void FrameSequenceCheck::Finish() const { CheckMinimumCount(source_, "frames", count_, 1); }
+
+void Dataset::Check(const std::string& source) const {
+  CheckHeader(source);
+  CheckMinimumCount(source, "frames", frames.size(), 1);
+  FrameSequenceCheck sequence(*this, source);
+  for (const Frame& frame : frames) sequence.Add(frame);
   if (checkerboard) checkerboard->Check(camera, source, "checkerboard");
 }
 

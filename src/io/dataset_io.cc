@@ -293,26 +293,149 @@ Dataset ReadDatasetFile(const std::string& path) {
   return ReadDataset(in, path);
 }
 
+// ---- DatasetWriter -----------------------------------------------------------------------------
+
+struct DatasetWriter::State {
+  State(const Dataset& h, std::ostream& o, std::string s, bool c)
+      : header(h), out(o), source(std::move(s)), check(c), sequence(header, source) {}
+
+  // The root's items are indented by 2; "frames": puts the frames' array at column 12.
+  static constexpr std::size_t kIndent = 2;
+  static constexpr char kFramesKey[] = "\"frames\": ";
+
+  // The root's keys before the frames, as WriteDataset orders them.
+  Json HeaderJson() const {
+    Json root = Json::object();
+    root["format"] = kDatasetFormat;
+    root["version"] = kDatasetVersion;
+    root["camera"] = CameraJson(header.camera);
+    if (header.camera_x != 0.0 || std::signbit(header.camera_x)) {
+      root["camera_position"] = {{"x", NumberJson(header.camera_x, "camera_position.x")}};
+    }
+    Json sets = Json::array();
+    for (std::size_t k = 0; k < header.line_sets.size(); ++k) {
+      sets.push_back(LineSetJson(header.line_sets[k], JsonPathIndex("line_sets", k)));
+    }
+    root["line_sets"] = std::move(sets);
+    return root;
+  }
+
+  // The text of the root from "{" to `"frames": `.
+  std::string Prefix() const {
+    std::string text = "{\n";
+    const Json root = HeaderJson();
+    for (const auto& item : root.items()) {
+      const std::string key = Json(item.key()).dump() + ": ";
+      text += std::string(kIndent, ' ') + key;
+      internal::EmitJson(item.value(), kIndent, kIndent + key.size(), &text);
+      text += ",\n";
+    }
+    return text + std::string(kIndent, ' ') + kFramesKey;
+  }
+
+  // One frame of the frames' array laid out over several lines.
+  void WriteFrame(const Json& frame, bool first) {
+    std::string text = first ? "[\n" : ",\n";
+    text += std::string(2 * kIndent, ' ');
+    internal::EmitJson(frame, 2 * kIndent, 2 * kIndent, &text);
+    out << text;
+  }
+
+  // Whether the held frames' array still fits on the line after `"frames": `.
+  bool HeldFitOnOneLine() const {
+    std::string text;
+    internal::EmitJson(Json(held), kIndent, kIndent + sizeof(kFramesKey) - 1, &text);
+    return text.find('\n') == std::string::npos;
+  }
+
+  Dataset header;  // without frames
+  std::ostream& out;
+  std::string source;
+  bool check;
+  FrameSequenceCheck sequence;
+  std::size_t count = 0;
+  // Until the frames' array is known not to fit on one line, the frames are held (a handful: a
+  // line has 100 columns) so that a tiny dataset gets WriteJson's one-line array.
+  std::vector<Json> held;
+  bool streaming = false;
+  bool finished = false;
+};
+
+DatasetWriter::DatasetWriter(const Dataset& header, std::ostream& out, const std::string& source,
+                             bool check)
+    : state_(std::make_unique<State>(header, out, source, check)) {
+  if (!header.frames.empty()) {
+    throw Error("DatasetWriter: the header holds frames; give them to Add() one by one");
+  }
+  if (!check) return;
+  header.CheckHeader(source);
+  if (header.checkerboard) header.checkerboard->Check(header.camera, source, "checkerboard");
+}
+
+DatasetWriter::~DatasetWriter() = default;
+
+std::size_t DatasetWriter::frames() const { return state_->count; }
+
+void DatasetWriter::Add(const Frame& frame) {
+  State& st = *state_;
+  if (st.finished) throw Error("DatasetWriter::Add after Finish");
+  const std::string path = JsonPathIndex("frames", st.count++);
+  if (st.check) st.sequence.Add(frame);
+  Json json = FrameJson(frame, path);
+  if (st.streaming) {
+    st.WriteFrame(json, /*first=*/false);
+  } else {
+    st.held.push_back(std::move(json));
+    if (!st.HeldFitOnOneLine()) {
+      st.streaming = true;
+      st.out << st.Prefix();
+      for (std::size_t k = 0; k < st.held.size(); ++k) st.WriteFrame(st.held[k], k == 0);
+      st.held.clear();
+    }
+  }
+  if (!st.out) throw Error("cannot write the dataset: the output stream failed");
+}
+
+void DatasetWriter::Finish() {
+  State& st = *state_;
+  if (st.finished) throw Error("DatasetWriter::Finish called twice");
+  st.finished = true;
+  if (st.check) st.sequence.Finish();
+  if (!st.streaming) {  // small enough for WriteJson to lay out whole
+    Json root = st.HeaderJson();
+    root["frames"] = Json(std::move(st.held));
+    if (st.header.checkerboard) root["checkerboard"] = CheckerboardJson(*st.header.checkerboard);
+    internal::WriteJson(root, st.out);
+    return;
+  }
+  std::string text = "\n" + std::string(State::kIndent, ' ') + "]";
+  if (st.header.checkerboard) {
+    const std::string key = "\"checkerboard\": ";
+    text += ",\n" + std::string(State::kIndent, ' ') + key;
+    internal::EmitJson(CheckerboardJson(*st.header.checkerboard), State::kIndent,
+                       State::kIndent + key.size(), &text);
+  }
+  st.out << text << "\n}\n";
+  st.out.flush();
+  if (!st.out) throw Error("cannot write the dataset: the output stream failed");
+}
+
 void WriteDataset(const Dataset& dataset, std::ostream& out) {
-  Json root = Json::object();
-  root["format"] = kDatasetFormat;
-  root["version"] = kDatasetVersion;
-  root["camera"] = CameraJson(dataset.camera);
-  if (dataset.camera_x != 0.0 || std::signbit(dataset.camera_x)) {
-    root["camera_position"] = {{"x", NumberJson(dataset.camera_x, "camera_position.x")}};
-  }
-  Json sets = Json::array();
-  for (std::size_t k = 0; k < dataset.line_sets.size(); ++k) {
-    sets.push_back(LineSetJson(dataset.line_sets[k], JsonPathIndex("line_sets", k)));
-  }
-  root["line_sets"] = std::move(sets);
-  Json frames = Json::array();
-  for (std::size_t k = 0; k < dataset.frames.size(); ++k) {
-    frames.push_back(FrameJson(dataset.frames[k], JsonPathIndex("frames", k)));
-  }
-  root["frames"] = std::move(frames);
-  if (dataset.checkerboard) root["checkerboard"] = CheckerboardJson(*dataset.checkerboard);
-  internal::WriteJson(root, out);
+  Dataset header;  // all but the frames, without copying them
+  header.camera = dataset.camera;
+  header.camera_x = dataset.camera_x;
+  header.line_sets = dataset.line_sets;
+  header.checkerboard = dataset.checkerboard;
+  // As before the writer existed: the numbers must be finite (Error otherwise), the rules are
+  // the reader's business.
+  // Nothing reaches `out` unless the whole dataset can be written.
+  std::ostringstream text;
+  DatasetWriter writer(header, text, "<dataset>", /*check=*/false);
+  for (const Frame& frame : dataset.frames) writer.Add(frame);
+  writer.Finish();
+  out << text.str();
+  out.flush();
+  if (!out) throw Error("cannot write JSON: the output stream failed");
 }
 
 void WriteDatasetFile(const Dataset& dataset, const std::string& path) {

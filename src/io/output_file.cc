@@ -13,7 +13,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
+#include <ostream>
 #include <random>
+#include <streambuf>
 #include <string>
 #include <system_error>
 
@@ -150,10 +153,53 @@ void WriteAll(int fd, const std::string& text) {
   }
 }
 
-// Writes `text` into the new file `fd`, giving it the mode and owner of `replaced` when that
+// Writes a file's contents to a file descriptor; throws std::system_error when a write fails.
+using Filler = std::function<void(int fd)>;
+
+// A stream buffer over a file descriptor, for writers that produce their text piece by piece.
+class FdStreamBuf : public std::streambuf {
+ public:
+  explicit FdStreamBuf(int fd) : fd_(fd) { setp(buffer_, buffer_ + sizeof(buffer_)); }
+  // Writes what is buffered; throws std::system_error.
+  void Drain() {
+    const std::string pending(pbase(), static_cast<std::size_t>(pptr() - pbase()));
+    setp(buffer_, buffer_ + sizeof(buffer_));
+    WriteAll(fd_, pending);
+  }
+
+ protected:
+  int_type overflow(int_type c) override {
+    Drain();
+    if (!traits_type::eq_int_type(c, traits_type::eof())) sputc(traits_type::to_char_type(c));
+    return traits_type::not_eof(c);
+  }
+  int sync() override {
+    Drain();
+    return 0;
+  }
+
+ private:
+  int fd_;
+  char buffer_[1 << 16];
+};
+
+// The Filler of a writer of a stream: its text goes through FdStreamBuf, whose errors
+// (std::system_error) pass through the stream to the caller.
+Filler StreamFiller(const std::function<void(std::ostream&)>& write) {
+  return [&write](int fd) {
+    FdStreamBuf buffer(fd);
+    std::ostream out(&buffer);
+    out.exceptions(std::ios::badbit);
+    write(out);
+    out.flush();
+    buffer.Drain();
+  };
+}
+
+// Writes the contents into the new file `fd`, giving it the mode and owner of `replaced` when that
 // exists, then fsyncs and closes it. Throws Error for `shown`.
 void FillTemporary(Fd* fd, const std::string& replaced, const std::string& shown,
-                   const std::string& text) {
+                   const Filler& fill) {
   struct stat st {};
   if (::stat(replaced.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
     // As an in-place rewrite would: the replaced file's permissions (and owner, where allowed).
@@ -163,7 +209,7 @@ void FillTemporary(Fd* fd, const std::string& replaced, const std::string& shown
     ::fchmod(fd->get(), st.st_mode & 07777);
   }
   try {
-    WriteAll(fd->get(), text);
+    fill(fd->get());
   } catch (const std::system_error& e) {
     throw CannotWrite(shown, "", e.code().value());
   }
@@ -188,11 +234,11 @@ bool IsFolder(const std::string& path) {
 
 // Writes to a destination that is not a file (/dev/null, /dev/stdout, a FIFO) as it is: there is
 // nothing to replace, and renaming over a device would replace the device.
-void WriteInPlace(const std::string& path, const std::string& text) {
+void WriteInPlace(const std::string& path, const Filler& fill) {
   Fd fd(::open(path.c_str(), O_WRONLY | O_CLOEXEC));
   if (fd.get() < 0) throw CannotWrite(path, "", errno);
   try {
-    WriteAll(fd.get(), text);
+    fill(fd.get());
   } catch (const std::system_error& e) {
     throw CannotWrite(path, "", e.code().value());
   }
@@ -201,11 +247,14 @@ void WriteInPlace(const std::string& path, const std::string& text) {
 
 }  // namespace
 
-void WriteFileAtomically(const std::string& path, const std::string& text) {
+namespace {
+
+// WriteFileAtomically with the contents written by `fill`.
+void ReplaceFile(const std::string& path, const Filler& fill) {
   if (path.empty()) throw Error("cannot write: the path is empty");
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) {
-    WriteInPlace(path, text);
+    WriteInPlace(path, fill);
     return;
   }
   const std::string target = FollowLinks(path);
@@ -221,7 +270,7 @@ void WriteFileAtomically(const std::string& path, const std::string& text) {
   Fd fd(CreateTemporaryFile(dir, prefix, &temp));
   if (fd.get() < 0) throw CannotWrite(path, "cannot create a file in " + dir, errno);
   try {
-    FillTemporary(&fd, target, path, text);
+    FillTemporary(&fd, target, path, fill);
     if (::rename(temp.c_str(), target.c_str()) != 0) {
       throw CannotWrite(path, "cannot rename " + temp + " over it", errno);
     }
@@ -230,6 +279,16 @@ void WriteFileAtomically(const std::string& path, const std::string& text) {
     throw;
   }
   SyncFolder(dir, path);
+}
+
+}  // namespace
+
+void WriteFileAtomically(const std::string& path, const std::string& text) {
+  ReplaceFile(path, [&text](int fd) { WriteAll(fd, text); });
+}
+
+void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
+  ReplaceFile(path, StreamFiller(write));
 }
 
 OutputFolder::OutputFolder(const std::string& path) : path_(path) {
@@ -295,7 +354,8 @@ void OutputFolder::Write(const std::string& name, const std::string& text) {
   Fd fd(::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666));
   if (fd.get() < 0) throw CannotWrite(shown, "cannot create " + temp, errno);
   names_.push_back(name);  // the destructor removes the whole staging folder anyway
-  FillTemporary(&fd, in_place_ ? final_path : std::string(), shown, text);
+  FillTemporary(&fd, in_place_ ? final_path : std::string(), shown,
+                [&text](int out) { WriteAll(out, text); });
 }
 
 void OutputFolder::Commit() {
