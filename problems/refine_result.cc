@@ -2,7 +2,11 @@
 // sigma, and the shared blocks that were estimated (mount, intrinsics, offsets).
 #include <algorithm>
 #include <cmath>
+#include <string>
+#include <utility>
 
+#include "groundcal/camera.h"
+#include "groundcal/error.h"
 #include "groundcal/pose_parameter.h"
 #include "pose_models.h"
 #include "refine_problem.h"
@@ -102,6 +106,31 @@ Result MakeResult(const RefineProblem& p, const NoiseEstimate& noise,
   if (o.free_fx || o.free_fy || o.free_cx || o.free_cy) {
     result.intrinsics =
         Result::Intrinsics{p.intrinsics[0], p.intrinsics[1], p.intrinsics[2], p.intrinsics[3]};
+    // Freed intrinsics can run off to a camera no lens makes (fx < 0 on frames that do not
+    // constrain them); poses refined with it are not an answer.
+    CameraIntrinsics refined = p.dataset.camera;
+    refined.fx = p.intrinsics[0];
+    refined.fy = p.intrinsics[1];
+    refined.cx = p.intrinsics[2];
+    refined.cy = p.intrinsics[3];
+    try {
+      refined.Check("the refined intrinsics", "intrinsics");
+    } catch (const InputError& e) {
+      for (FrameResult& frame : result.frames) {
+        if (!frame.ok) continue;
+        FrameResult failed;
+        failed.id = frame.id;
+        failed.error = std::string("not refined: the freed intrinsics left the plausible range (") +
+                       e.what() + ")";
+        frame = std::move(failed);
+      }
+      result.intrinsics.reset();
+      result.mount.reset();
+      result.mount_sigma.reset();
+      result.mount_unobservable.clear();
+      result.UpdateCounts();
+      return result;
+    }
   }
   if (o.estimate_offsets) {
     for (size_t s = 0; s < p.set_offsets.size(); ++s) {
