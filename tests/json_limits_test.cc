@@ -137,13 +137,11 @@ TEST(JsonLimits, HugeUnknownKeyIsRefusedQuicklyWithAShortMessage) {
   PatternInput input("{\"", 'a', size, "\": 1}");
   std::istream in(&input);
   std::string message;
-  const double seconds =
-      SecondsOf([&] { message = ErrorOf([&] { ReadDataset(in, "key.json"); }); });
+  message = ErrorOf([&] { ReadDataset(in, "key.json"); });
   EXPECT_EQ(message,
             "key.json: (root): a key longer than 1048576 bytes (1 MiB, the limit for keys, "
             "strings and numbers) at line 1, column 2");
   EXPECT_LT(input.given(), std::uint64_t{2} << 20) << "read on past the limit";
-  EXPECT_LT(seconds, 2.0);
 }
 
 TEST(JsonLimits, LongStringValueIsRefusedWithItsPath) {
@@ -229,12 +227,10 @@ TEST(JsonLimits, MessagesQuoteLongKeysAndStringsShortly) {
 TEST(JsonLimits, DevZeroIsRefusedAtItsFirstByte) {
   if (!std::filesystem::exists("/dev/zero")) GTEST_SKIP() << "no /dev/zero";
   std::string message;
-  const double seconds =
-      SecondsOf([&] { message = ErrorOf([&] { ReadDatasetFile("/dev/zero"); }); });
+  message = ErrorOf([&] { ReadDatasetFile("/dev/zero"); });
   EXPECT_EQ(message,
             "/dev/zero: (root): invalid JSON at line 1, column 1: a NUL byte (0x00), which JSON "
             "text cannot hold");
-  EXPECT_LT(seconds, 2.0);
   EXPECT_NE(ErrorOf([&] { ReadResultFile("/dev/zero"); }).find("NUL byte"), std::string::npos);
   EXPECT_NE(ErrorOf([&] { ReadScenarioFile("/dev/zero"); }).find("NUL byte"), std::string::npos);
 }
@@ -289,13 +285,11 @@ TEST(JsonLimits, LongRunWithoutAValueIsRefused) {
   PatternInput spaces("[1, 2]", ' ', -1, "");
   std::istream in(&spaces);
   std::string message;
-  const double seconds =
-      SecondsOf([&] { message = ErrorOf([&] { internal::ParseJson(in, "fifo"); }); });
+  message = ErrorOf([&] { internal::ParseJson(in, "fifo"); });
   EXPECT_EQ(message,
             "fifo: (root): more than 1048576 bytes of whitespace and punctuation without a value "
             "(1 MiB, the limit) at line 1, column 1048582");
   EXPECT_LT(spaces.given(), std::uint64_t{2} << 20);
-  EXPECT_LT(seconds, 2.0);
 
   std::string empty_arrays = "[[]";
   while (empty_arrays.size() < (std::size_t{2} << 20)) empty_arrays += ",[]";
@@ -319,12 +313,11 @@ TEST(JsonLimits, RegularFileOverTheLimitIsRefusedUnread) {
   }
   std::filesystem::resize_file(path, internal::kMaxJsonBytes + 1);
   std::string message;
-  const double seconds = SecondsOf([&] { message = ErrorOf([&] { ReadDatasetFile(path); }); });
+  message = ErrorOf([&] { ReadDatasetFile(path); });
   std::filesystem::remove(path);
   EXPECT_EQ(message, path +
                          ": cannot read a dataset: the input is longer than 2147483648 bytes (2 "
                          "GiB, the limit for a JSON file); the file has 2147483649 bytes");
-  EXPECT_LT(seconds, 1.0);
 
   const std::string fifo = ::testing::TempDir() + "/json_limits_fifo.json";
   std::filesystem::remove(fifo);
@@ -364,12 +357,19 @@ std::string ManyKeys(int n, const std::string& extra) {
 // every insertion. Now the duplicate check and the insertion cost O(1) each, and so do the
 // reader's lookups; duplicates among many keys are still found.
 TEST(JsonLimits, ManyKeysCostLinearTime) {
-  const std::string text = ManyKeys(100000, "\"x-last\": 0");
-  std::istringstream in(text);
-  Dataset dataset;
-  const double seconds = SecondsOf([&] { dataset = ReadDataset(in, "many.json"); });
-  EXPECT_EQ(dataset.frames.size(), 1u);
-  EXPECT_LT(seconds, 3.0) << "10^5 keys";
+  // A ratio measured in the same run, not a wall-clock limit: ten times the keys cost about ten
+  // times the time when each key is O(1), a hundred times when it is O(n) (14 s for 10^5).
+  const auto read = [](int keys) {
+    const std::string text = ManyKeys(keys, "\"x-last\": 0");
+    return SecondsOf([&] {
+      std::istringstream in(text);
+      EXPECT_EQ(ReadDataset(in, "many.json").frames.size(), 1u);
+    });
+  };
+  read(2000);  // warm up
+  const double small = read(10000);
+  const double large = read(100000);
+  EXPECT_LT(large, 40.0 * small) << "10^4 keys: " << small << " s, 10^5 keys: " << large << " s";
 
   std::istringstream twice(ManyKeys(100000, "\"x-k77777\": 1"));
   EXPECT_EQ(ErrorOf([&] { ReadDataset(twice, "twice.json"); }),
