@@ -11,6 +11,7 @@
 // dictionary) and solve_structured_fuzzer (with dataset_mutator.cc).
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <sstream>
 #include <string>
@@ -24,6 +25,27 @@
 namespace {
 
 using namespace groundcal;
+
+// How far the inputs of this process got, written at exit ("groundcal fuzz stats: ...") to
+// stderr, or appended to the file $GROUNDCAL_FUZZ_STATS when it is set (scripts/fuzz sums the
+// lines of libFuzzer's fork-mode children there), so that a run can say how many datasets
+// went through the solvers, not only how many inputs.
+struct Counts {
+  long inputs = 0;    // LLVMFuzzerTestOneInput calls
+  long datasets = 0;  // read as a dataset: SolveDataset ran
+  long solved = 0;    // SolveDataset returned a result
+  long refined = 0;   // Refine returned a result
+  ~Counts() {
+    const char* path = std::getenv("GROUNDCAL_FUZZ_STATS");
+    std::FILE* out = path != nullptr ? std::fopen(path, "a") : nullptr;
+    std::fprintf(out != nullptr ? out : stderr,
+                 "groundcal fuzz stats: %ld inputs, %ld datasets through SolveDataset and "
+                 "Refine, %ld solved, %ld refined\n",
+                 inputs, datasets, solved, refined);
+    if (out != nullptr) std::fclose(out);
+  }
+};
+Counts counts;
 
 void CheckSolveResult(const Dataset& dataset, const Result& result, const std::string& stage) {
   fuzz::CheckResultNumbers(result, stage);
@@ -50,6 +72,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   fuzz::QuietLogging();  // for the replay driver, which has no LLVMFuzzerInitialize call
+  ++counts.inputs;
   const std::string text = fuzz::AsText(data, size);
   Dataset dataset;
   bool read = false;
@@ -59,13 +82,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     read = true;
   });
   if (!read) return 0;
+  ++counts.datasets;
   const fuzz::SolveConfig config = fuzz::SolveConfigOf(text);
 
   fuzz::ExpectOnlyGroundcalErrors("SolveDataset", [&] {
     CheckSolveResult(dataset, SolveDataset(dataset, config.closed_form, "input"), "SolveDataset");
+    ++counts.solved;
   });
   fuzz::ExpectOnlyGroundcalErrors("Refine", [&] {
     CheckSolveResult(dataset, Refine(dataset, config.refine, "input"), "Refine");
+    ++counts.refined;
   });
   return 0;
 }
