@@ -74,6 +74,9 @@ FrameSimulator::FrameSimulator(const Scenario& scenario)
       scenario.drive.ground_frame == GroundFrame::kVehicle
           ? scenario.mount.x
           : CameraInRoadFrame(scenario.mount, scenario.vehicle, first).translation.x();
+  // The dataset rules that the scenario's own checks do not hold (the camera's plausibility
+  // and distortion, the offsets' separation): refused here, not when the dataset is written.
+  st.header.CheckHeader("the scenario's dataset");
   // The board has random streams of its own, so simulating it first changes no frame.
   if (scenario.checkerboard) {
     st.header.checkerboard = sim::SimulateCheckerboardSession(st.context, st.header.camera_x);
