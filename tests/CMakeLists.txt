@@ -66,4 +66,6 @@ foreach(script ${GROUNDCAL_SHELL_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME ${name} COMMAND bash ${script} $<TARGET_FILE:groundcal_cli> ${PROJECT_SOURCE_DIR}
     ${CMAKE_BINARY_DIR})
+  # A shell test that cannot run here (out_of_memory_test under the sanitizers) exits 77.
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77)
 endforeach()

@@ -263,7 +263,8 @@ Json CheckerboardJson(const Checkerboard& board) {
 }  // namespace
 
 Dataset ReadDataset(std::istream& in, const std::string& source) {
-  const Json document = internal::ParseJson(in, source);
+  Json document = internal::ParseJson(in, source);
+  const internal::ScopedJsonRelease release(document);
   ObjectReader root{JsonCursor(document, source)};
   internal::ReadFormatAndVersion(root, kDatasetFormat, kDatasetVersion);
 

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <istream>
+#include <new>
 #include <optional>
 #include <streambuf>
 #include <string>
@@ -281,6 +282,13 @@ class DocumentBuilder {
     return false;
   }
 
+  // Frees the open levels' members without allocating (after std::bad_alloc).
+  void Release() noexcept {
+    for (Level& level : stack_) {
+      for (Member& member : level.members) ReleaseWithoutAllocating(member.second);
+    }
+  }
+
   const std::string& error() const { return error_; }
   const std::string& error_path() const { return error_path_; }
   std::optional<std::size_t> position() const { return position_; }
@@ -418,6 +426,12 @@ Json Parse(std::streambuf* source, const std::string& source_name, const JsonLim
     ok = Json::sax_parse(stream, &builder);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(JsonErrorMessage(source_name, "", std::string("invalid JSON: ") + e.what()));
+  } catch (const std::bad_alloc&) {
+    // Out of memory: the partial document must not be freed by nlohmann's destructor, which
+    // allocates (ReleaseWithoutAllocating).
+    builder.Release();
+    ReleaseWithoutAllocating(document);
+    throw;
   }
   // The parser got as far as the cut (it read every byte before it; after a number it may have
   // put back the end of input): the limit is the error. When it is the document size, even a
@@ -476,6 +490,18 @@ Json Parse(std::streambuf* source, const std::string& source_name, const JsonLim
 }
 
 }  // namespace
+
+void ReleaseWithoutAllocating(Json& value) noexcept {
+  if (value.is_array()) {
+    Json::array_t& array = value.get_ref<Json::array_t&>();
+    for (Json& element : array) ReleaseWithoutAllocating(element);
+    array.clear();  // each element is now a scalar or empty: its destructor allocates nothing
+  } else if (value.is_object()) {
+    Json::object_t& object = value.get_ref<Json::object_t&>();
+    for (auto& member : object) ReleaseWithoutAllocating(member.second);
+    object.clear();
+  }
+}
 
 Json ParseJson(const std::string& text, const std::string& source) {
   MemoryInput input(text.data(), text.size());

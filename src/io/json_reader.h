@@ -103,7 +103,8 @@ constexpr std::size_t kMaxJsonTokenBytes = std::size_t{1} << 20;  // 1 MiB
 // frames of the largest recordings planned (issue #14) make about 1.2 GB: 2 GiB leaves room for
 // longer lines, while an endless stream (a FIFO, a device) is stopped after at most 2 GiB. This
 // bounds the input, not the memory: a document near the limit needs several times its size in
-// memory (see ParseJson), and where that is not there the reader fails with std::bad_alloc.
+// memory (see ParseJson), and where that is not there the reader fails with std::bad_alloc
+// (which the command line reports as "out of memory", exit 3; ScopedJsonRelease below).
 constexpr std::uint64_t kMaxJsonBytes = std::uint64_t{2} << 30;  // 2 GiB
 
 // The limits of one parse. The defaults are the constants above; tests use small ones.
@@ -128,6 +129,27 @@ Json ParseJson(const std::string& text, const std::string& source);
 Json ParseJson(std::istream& in, const std::string& source);
 // The same with other limits (for tests).
 Json ParseJson(std::istream& in, const std::string& source, const JsonLimits& limits);
+
+// Frees `value`'s arrays and objects from the leaves up, allocating nothing. nlohmann's own
+// destructor moves the children of a wide array into a vector as long as the array: when memory
+// has run out (std::bad_alloc while reading or converting a large document), that allocation
+// throws in a noexcept destructor and the program ends in std::terminate. Recursive: for parsed
+// documents, whose nesting ParseJson bounds (kMaxJsonDepth).
+void ReleaseWithoutAllocating(Json& value) noexcept;
+
+// Releases a parsed document when the reader leaves its scope, normally or by an exception:
+//   Json document = internal::ParseJson(in, source);
+//   const internal::ScopedJsonRelease release(document);
+class ScopedJsonRelease {
+ public:
+  explicit ScopedJsonRelease(Json& document) : document_(document) {}
+  ScopedJsonRelease(const ScopedJsonRelease&) = delete;
+  ScopedJsonRelease& operator=(const ScopedJsonRelease&) = delete;
+  ~ScopedJsonRelease() { ReleaseWithoutAllocating(document_); }
+
+ private:
+  Json& document_;
+};
 
 // Opens `path` for reading a `what` ("dataset", "result", "scenario"); InputError naming the
 // path when it is a directory, a regular file longer than kMaxJsonBytes, or cannot be opened.

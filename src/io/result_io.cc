@@ -124,7 +124,8 @@ Json FrameResultJson(const FrameResult& frame, const std::string& path) {
 }  // namespace
 
 Result ReadResult(std::istream& in, const std::string& source) {
-  const Json document = internal::ParseJson(in, source);
+  Json document = internal::ParseJson(in, source);
+  const internal::ScopedJsonRelease release(document);
   ObjectReader root{JsonCursor(document, source)};
   internal::ReadFormatAndVersion(root, kResultFormat, kResultVersion);
 

@@ -265,7 +265,8 @@ CheckerboardOptions ReadCheckerboard(ObjectReader board) {
 }  // namespace
 
 Scenario ReadScenario(std::istream& in, const std::string& source) {
-  const Json document = internal::ParseJson(in, source);
+  Json document = internal::ParseJson(in, source);
+  const internal::ScopedJsonRelease release(document);
   ObjectReader root(JsonCursor(document, source));
   internal::ReadFormatAndVersion(root, kScenarioFormat, kScenarioVersion);
   Scenario s;
