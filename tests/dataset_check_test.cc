@@ -254,6 +254,32 @@ TEST(DatasetCheck, NamesTheSourceAndThePath) {
             "0)");
 }
 
+// A user's long name goes into a message cut to kMaxQuotedBytes with its length, and the list of
+// a dataset's line sets to ten names.
+TEST(DatasetCheck, MessagesQuoteLongNamesCut) {
+  Dataset d = Minimal();
+  d.frames[0].lines[2].set = std::string(100000, 'k');
+  const std::string long_name = CheckError([&] { d.Check(); });
+  EXPECT_EQ(long_name, "<dataset>: frames[0].lines[2].set: unknown line set \"" +
+                           std::string(internal::kMaxQuotedBytes, 'k') +
+                           "\"... (100000 bytes) (the dataset's line sets: \"lanes\")");
+  // Cut between UTF-8 characters: 30 two-byte characters fill 60 bytes, 31 do not fit.
+  std::string accents;
+  for (int k = 0; k < 31; ++k) accents += "\xc3\xa9";
+  EXPECT_EQ(internal::Quoted(accents), "\"" + accents.substr(0, 60) + "\"... (62 bytes)");
+  d = Minimal();
+  for (int k = 0; k < 25; ++k) {
+    LineSet set = d.line_sets[0];
+    set.name = "set" + std::to_string(k);
+    d.line_sets.push_back(set);
+  }
+  d.frames[0].lines[2].set = "kerbs";
+  EXPECT_NE(CheckError([&] { d.Check(); })
+                .find("(the dataset's line sets: \"lanes\", \"set0\", \"set1\", \"set2\", "
+                      "\"set3\", \"set4\", \"set5\", \"set6\", \"set7\", \"set8\" and 16 more)"),
+            std::string::npos);
+}
+
 // Errors come in the order of a file: the camera, the line sets, then each frame in turn.
 TEST(DatasetCheck, ReportsTheFirstProblemInFileOrder) {
   Dataset d = Minimal();

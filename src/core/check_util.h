@@ -21,6 +21,14 @@ std::string FormatDouble(double value);
 // "[x, y]" with FormatDouble.
 std::string FormatPair(const Eigen::Vector2d& pair);
 
+// At most this many bytes of a user's string (a name, an id, a key) go into a message, so that a
+// 100 MB name does not make a 100 MB message (the JSON readers' limit, json_reader.h).
+constexpr std::size_t kMaxQuotedBytes = 60;
+// `text` as JSON writes a string, for names in messages ("lanes"): quotes, backslashes and control
+// characters escaped so that a message stays on one line; longer than kMaxQuotedBytes, its first
+// bytes (cut between UTF-8 characters) and its length: "abc..."... (123456 bytes).
+std::string Quoted(const std::string& text);
+
 // `parent.key` (`key` when parent is empty) and `parent[index]`. Keys are plain identifiers.
 std::string PathKey(const std::string& parent, const char* key);
 std::string PathIndex(const std::string& parent, std::size_t index);

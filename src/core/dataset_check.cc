@@ -28,6 +28,7 @@ using internal::FormatDouble;
 using internal::FormatPair;
 using internal::PathIndex;
 using internal::PathKey;
+using internal::Quoted;
 
 // A vanishing point is the image of a direction, not of a point on the ground: for lines that
 // are nearly parallel to the image plane it lies far outside the image, and it is still a
@@ -36,37 +37,6 @@ using internal::PathKey;
 // direction and is more likely a unit error); observed pixels may lie at most one image size
 // outside (see CheckPixel).
 constexpr double kVanishingPointMargin = 1e6;
-
-// A string as JSON writes it, for names in messages ("lanes"). Control characters and quotes are
-// escaped so that a message stays on one line.
-std::string Quoted(const std::string& text) {
-  std::string out = "\"";
-  for (const char c : text) {
-    const auto u = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (c == '\n') {
-      out += "\\n";
-    } else if (c == '\t') {
-      out += "\\t";
-    } else if (c == '\r') {
-      out += "\\r";
-    } else if (c == '\b') {
-      out += "\\b";
-    } else if (c == '\f') {
-      out += "\\f";
-    } else if (u < 0x20) {
-      static const char kHex[] = "0123456789abcdef";
-      out += "\\u00";
-      out += kHex[u >> 4];
-      out += kHex[u & 15];
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
 
 // Whether `pixel` lies within `margin_i` / `margin_j` pixels of the image (false for NaN).
 bool InRange(const Eigen::Vector2d& pixel, const CameraIntrinsics& camera, double margin_i,
@@ -123,9 +93,14 @@ const LineSet& FindSet(const std::string& source, const std::string& path, const
                        const Dataset& dataset) {
   const LineSet* set = dataset.FindLineSet(name);
   if (set == nullptr) {
+    // At most kListedSets names: a message stays short for a dataset of very many sets.
+    constexpr std::size_t kListedSets = 10;
     std::string names;
-    for (const LineSet& s : dataset.line_sets) {
-      names += (names.empty() ? "" : ", ") + Quoted(s.name);
+    for (std::size_t k = 0; k < dataset.line_sets.size() && k < kListedSets; ++k) {
+      names += (names.empty() ? "" : ", ") + Quoted(dataset.line_sets[k].name);
+    }
+    if (dataset.line_sets.size() > kListedSets) {
+      names += " and " + std::to_string(dataset.line_sets.size() - kListedSets) + " more";
     }
     FailInput(source, path,
               "unknown line set " + Quoted(name) + " (the dataset's line sets: " + names + ")");

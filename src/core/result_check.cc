@@ -21,6 +21,7 @@ using internal::FailInput;
 using internal::FormatDouble;
 using internal::PathIndex;
 using internal::PathKey;
+using internal::Quoted;
 
 void CheckNonNegative(const std::string& source, const std::string& path, double value) {
   CheckFiniteInput(source, path, value);
@@ -97,7 +98,7 @@ void Result::Check(const std::string& source) const {
         FailInput(source, path,
                   "expected one of yaw, pitch, roll, height, lateral, got \"" + key + "\"");
       }
-      if (!seen.insert(key).second) FailInput(source, path, "\"" + key + "\" is listed twice");
+      if (!seen.insert(key).second) FailInput(source, path, Quoted(key) + " is listed twice");
     }
   } else if (!mount_unobservable.empty()) {
     FailInput(source, "mount.unobservable", "a result without a mount has no unobservable mount");

@@ -56,6 +56,7 @@
 #include <string_view>
 #include <vector>
 
+#include "../core/check_util.h"
 #include "groundcal/pose.h"
 
 namespace groundcal::internal {
@@ -66,10 +67,9 @@ using Json = nlohmann::ordered_json;
 
 // ---- paths and messages ----------------------------------------------------------------------
 
-// Messages quote at most this many bytes of a key or string.
-constexpr std::size_t kMaxQuotedBytes = 60;
-// `text` quoted as a JSON string, or, when longer than kMaxQuotedBytes, its first bytes (cut
-// before a UTF-8 sequence) and its length: `"abc...xyz"... (104857600 bytes)`.
+// Messages quote at most kMaxQuotedBytes (check_util.h, shared with the checks' Quoted) bytes of
+// a key or string. `text` quoted as a JSON string, or, when longer than kMaxQuotedBytes, its first
+// bytes (cut before a UTF-8 sequence) and its length: `"abc...xyz"... (104857600 bytes)`.
 std::string QuoteForMessage(const std::string& text);
 // `parent.key` (or `parent["key"]` for keys that are not identifiers or are longer than
 // kMaxQuotedBytes, quoted by QuoteForMessage); `key` for the root "".
