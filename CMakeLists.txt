@@ -101,7 +101,8 @@ set(GROUNDCAL_LAYERS groundcal_core groundcal_io groundcal_sim groundcal_baselin
 file(GLOB GROUNDCAL_EVAL_SOURCES CONFIGURE_DEPENDS src/eval/*.cc)
 if(GROUNDCAL_EVAL_SOURCES)
   groundcal_layer(groundcal_eval ${GROUNDCAL_EVAL_SOURCES})
-  target_link_libraries(groundcal_eval PUBLIC groundcal_core)
+  # io for WriteFileAtomically (output_file.h): a table replaces its file whole.
+  target_link_libraries(groundcal_eval PUBLIC groundcal_core PRIVATE groundcal_io)
   list(APPEND GROUNDCAL_LAYERS groundcal_eval)
 endif()
 

@@ -13,7 +13,8 @@ target_compile_definitions(groundcal_test_main PUBLIC
 # more, so that a layer which reaches past its arrows (geometry calling Ceres, say) fails to link
 # here. Tests not listed link everything (groundcal). docs/architecture.md draws the arrows.
 set(GROUNDCAL_CORE_TESTS noise_test)
-set(GROUNDCAL_IO_TESTS geometry_test closed_form_test degenerate_test dataset_io_test result_io_test)
+set(GROUNDCAL_IO_TESTS geometry_test closed_form_test degenerate_test dataset_io_test result_io_test
+  output_file_test)
 set(GROUNDCAL_SIM_TESTS road_test simulator_test simulator_scenario_test)
 set(GROUNDCAL_EVAL_TESTS evaluation_test tables_test)
 set(GROUNDCAL_RESIDUAL_TESTS line_residuals_test point_residuals_test prior_residuals_test

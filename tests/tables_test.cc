@@ -104,6 +104,37 @@ TEST(CsvFile, WritesTheFileAndNamesItInErrors) {
   std::filesystem::remove(path);
 }
 
+// The table replaces the file whole at Close(); a run that ends before (an exception) leaves the
+// previous file as it was.
+TEST(CsvFile, ReplacesTheFileOnlyWhenClosed) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "groundcal_tables_test_atomic.csv").string();
+  {
+    CsvFile csv(path, {"a"});
+    csv << 1;
+    csv.EndRow();
+    csv.Close();
+  }
+  try {
+    CsvFile csv(path, {"a"});
+    csv << 2;
+    csv.EndRow();
+    EXPECT_EQ(ReadAll(path), "a\n1\n") << "the file changed before Close()";
+    throw Error("the run failed");
+  } catch (const Error&) {
+  }
+  EXPECT_EQ(ReadAll(path), "a\n1\n");
+  {
+    CsvFile csv(path, {"a"});
+    csv << 3;
+    csv.EndRow();
+    csv.Close();
+    csv.Close();  // once
+  }
+  EXPECT_EQ(ReadAll(path), "a\n3\n");
+  std::filesystem::remove(path);
+}
+
 TEST(CsvFile, ThrowsWhenTheFileCannotBeWritten) {
   try {
     CsvFile csv("/nonexistent-folder/x.csv", {"a"});

@@ -4,9 +4,9 @@
 #pragma once
 
 #include <cstddef>
-#include <fstream>
 #include <initializer_list>
 #include <ostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -47,7 +47,11 @@ class CsvWriter {
   std::size_t fields_ = 0;  // in the current row
 };
 
-// A CsvWriter on a file of its own. Throws Error when the file cannot be written.
+// A CsvWriter on a file of its own, written whole by Close() (WriteFileAtomically: the file holds
+// its previous contents until then, and never a part of the table). The constructor throws
+// Error "cannot write PATH" when the file's folder does not exist or cannot be written; Close()
+// throws Error "PATH: cannot write: REASON". Destroyed without Close() (an exception ended the
+// run), nothing is written.
 class CsvFile {
  public:
   CsvFile(const std::string& path, std::initializer_list<const char*> columns,
@@ -58,14 +62,14 @@ class CsvFile {
     return *this;
   }
   void EndRow();  // as CsvWriter's, the message naming the file
-  // Flushes and checks; also done by the destructor (which cannot throw).
+  // Writes the file (once; later calls do nothing).
   void Close();
-  ~CsvFile();
 
  private:
   std::string path_;
-  std::ofstream out_;
+  std::ostringstream out_;
   CsvWriter writer_;
+  bool closed_ = false;
 };
 
 // A Markdown table: a header row and rows of already formatted cells.

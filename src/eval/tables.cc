@@ -1,10 +1,14 @@
 #include "groundcal/tables.h"
 
+#include <unistd.h>
+
+#include <filesystem>
 #include <iomanip>
 #include <sstream>
 #include <utility>
 
 #include "groundcal/error.h"
+#include "groundcal/output_file.h"
 
 namespace groundcal {
 
@@ -60,16 +64,19 @@ void CsvWriter::EndRow() {
 }
 
 namespace {
-std::ofstream OpenForWriting(const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw Error("cannot write " + path);
-  return out;
+// The folder that will hold `path` exists and may be written (checked up front, so that a run
+// does not compute a table it cannot write).
+const std::string& CheckWritable(const std::string& path) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  const std::string folder = parent.empty() ? "." : parent.string();
+  if (::access(folder.c_str(), W_OK | X_OK) != 0) throw Error("cannot write " + path);
+  return path;
 }
 }  // namespace
 
 CsvFile::CsvFile(const std::string& path, std::initializer_list<const char*> columns,
                  int significant_digits)
-    : path_(path), out_(OpenForWriting(path)), writer_(out_, columns, significant_digits) {}
+    : path_(CheckWritable(path)), writer_(out_, columns, significant_digits) {}
 
 void CsvFile::EndRow() {
   try {
@@ -80,13 +87,9 @@ void CsvFile::EndRow() {
 }
 
 void CsvFile::Close() {
-  if (!out_.is_open()) return;
-  out_.close();
-  if (!out_) throw Error("cannot write " + path_);
-}
-
-CsvFile::~CsvFile() {
-  if (out_.is_open()) out_.close();
+  if (closed_) return;
+  closed_ = true;
+  WriteFileAtomically(path_, out_.str());
 }
 
 MarkdownTable::MarkdownTable(std::vector<std::string> header) : header_(std::move(header)) {}
