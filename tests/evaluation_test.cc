@@ -19,17 +19,26 @@ Dataset WorkedExampleDataset(const std::vector<std::string>& ids_with_truth,
                              const std::vector<std::string>& ids_without_truth = {}) {
   Dataset d;
   d.camera = fixtures::WorkedExampleCamera();
-  for (const std::string& id : ids_with_truth) {
+  LineSet lanes;
+  lanes.name = "lanes";
+  lanes.offsets = {-1.5, 0.0, 1.5};
+  d.line_sets = {lanes};
+  // Lines that pass Dataset::Check (Evaluate checks what it is given); the evaluation reads only
+  // the camera and the truth.
+  const auto frame = [&](const std::string& id) {
     Frame f;
     f.id = id;
+    for (int k = 0; k < 3; ++k) {
+      f.lines.push_back({"lanes", k, {{100.0 + 100 * k, 400.0}, {300.0 + 20 * k, 250.0}}});
+    }
+    return f;
+  };
+  for (const std::string& id : ids_with_truth) {
+    Frame f = frame(id);
     f.truth = fixtures::WorkedExamplePose();
     d.frames.push_back(f);
   }
-  for (const std::string& id : ids_without_truth) {
-    Frame f;
-    f.id = id;
-    d.frames.push_back(f);
-  }
+  for (const std::string& id : ids_without_truth) d.frames.push_back(frame(id));
   return d;
 }
 
@@ -130,7 +139,34 @@ TEST(Evaluate, RefusesAFrameThatIsNotInTheDataset) {
     Evaluate(d, r, GroundPointOptions(), "r.json");
     FAIL() << "no error";
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "r.json: frame zz is not in the dataset");
+    EXPECT_EQ(std::string(e.what()), "r.json: frame \"zz\" is not in the dataset");
+  }
+}
+
+// Library users get the readers' checks: a result or a dataset that the readers would refuse.
+TEST(Evaluate, ChecksTheResultAndTheDataset) {
+  Dataset d = WorkedExampleDataset({"a"});
+  Result r;
+  r.method = "closed_form";
+  r.frames.resize(1);
+  r.frames[0].id = "a";
+  r.frames[0].ok = true;
+  r.frames[0].pose = fixtures::WorkedExamplePose();
+  r.frames[0].pose.height = std::nan("");
+  try {
+    Evaluate(d, r, GroundPointOptions(), "r.json");
+    FAIL() << "a NaN height was evaluated";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("r.json: frames[0].pose.height: must be finite", 0), 0u)
+        << e.what();
+  }
+  r.frames[0].pose.height = 1.0;
+  d.camera.fx = -1.0;
+  try {
+    Evaluate(d, r, GroundPointOptions(), "r.json");
+    FAIL() << "a negative focal length was evaluated";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "<dataset>: camera.fx: must be > 0, got -1.0");
   }
 }
 

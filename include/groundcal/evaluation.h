@@ -49,8 +49,9 @@ struct Evaluation {
   int without_truth = 0;  // frames of the result whose dataset frame has no truth: no row
 };
 
-// Throws InputError "RESULT_NAME: frame ID is not in the dataset" for a frame of the result
-// that the dataset does not have.
+// Checks both first (Dataset::Check, Result::Check under RESULT_NAME: InputError as the readers
+// give). Throws InputError "RESULT_NAME: frame "ID" is not in the dataset" for a frame of the
+// result that the dataset does not have.
 Evaluation Evaluate(const Dataset& dataset, const Result& result,
                     const GroundPointOptions& ground = {},
                     const std::string& result_name = "<result>");

@@ -5,6 +5,7 @@
 #include <map>
 #include <utility>
 
+#include "../core/check_util.h"
 #include "groundcal/error.h"
 
 namespace groundcal {
@@ -49,13 +50,16 @@ FrameEvaluation EvaluatePose(const Dataset& dataset, const GroundPose& truth,
 
 Evaluation Evaluate(const Dataset& dataset, const Result& result, const GroundPointOptions& ground,
                     const std::string& result_name) {
+  dataset.Check();
+  result.Check(result_name);
   std::map<std::string, const Frame*> by_id;
   for (const Frame& f : dataset.frames) by_id[f.id] = &f;
   Evaluation out;
   for (const FrameResult& fr : result.frames) {
     const auto it = by_id.find(fr.id);
     if (it == by_id.end()) {
-      throw InputError(result_name + ": frame " + fr.id + " is not in the dataset");
+      throw InputError(result_name + ": frame " + internal::Quoted(fr.id) +
+                       " is not in the dataset");
     }
     if (!it->second->truth) {
       ++out.without_truth;
