@@ -14,6 +14,7 @@
 
 #include "groundcal/camera.h"
 #include "groundcal/error.h"
+#include "test_util.h"
 
 namespace groundcal {
 namespace {
@@ -159,6 +160,25 @@ TEST(CameraIo, MatrixDeclaringAHugeSizeIsRefusedBeforeAllocation) {
   WriteText(path, text);
   EXPECT_EQ(ErrorOf(path), path + ": camera_matrix: the matrix declares more than 9 elements");
   std::filesystem::remove(path);
+}
+
+// A size that is not an integer: OpenCV read `cols: x` as INT_MAX and allocated 16 GiB for a
+// 300-byte file (48 GiB for the camera matrix's `rows: x`); a real was rounded (fuzz finding F2:
+// tests/data/fuzz/camera/). The plain build only reserved the memory, the sanitizers aborted.
+TEST(CameraIo, MatrixSizeThatIsNotAnIntegerIsRefused) {
+  const std::string dir = testing::SourcePath("tests/data/fuzz/camera/");
+  EXPECT_EQ(ErrorOf(dir + "matrix-cols-not-a-number.yml"),
+            dir +
+                "matrix-cols-not-a-number.yml: distortion_coefficients.cols: expected an "
+                "integer matrix size");
+  EXPECT_EQ(ErrorOf(dir + "matrix-cols-real.yml"),
+            dir +
+                "matrix-cols-real.yml: distortion_coefficients.cols: expected an integer "
+                "matrix size");
+  EXPECT_EQ(ErrorOf(dir + "camera-matrix-rows-not-a-number.yml"),
+            dir +
+                "camera-matrix-rows-not-a-number.yml: camera_matrix.rows: expected an integer "
+                "matrix size");
 }
 
 // A 3x3 camera matrix of two channels was read as if it had one (every other number).

@@ -166,13 +166,19 @@ s = json.load(open("s.json"))
 s["checkerboard"] = {"pattern": [1000, 1000], "square": 0.0001, "views": 10, "sigma_px": 0.1}
 json.dump(s, open("huge_board.json", "w"))
 PY
-set +e
-(ulimit -v 100000 && exec "$cli" simulate --scenario huge_board.json --out big.json) \
-  >simulate_internal.out 2>simulate_internal.err
-code=$?
-set -e
-check "simulate out of memory: exit 3, internal error (got $code: $(tail -1 simulate_internal.err))" \
-  '[ $code -eq 3 ] && grep -q "^groundcal simulate: internal error: out of memory" simulate_internal.err && [ ! -e big.json ]'
+# Not under the sanitizers, whose shadow memory does not fit under ulimit -v (the guard's catch
+# is tested there by cli_guard_test).
+if ldd "$cli" | grep -q 'libasan\|libubsan'; then
+  echo "skipped under the sanitizers: simulate out of memory (ulimit -v)"
+else
+  set +e
+  (ulimit -v 100000 && exec "$cli" simulate --scenario huge_board.json --out big.json) \
+    >simulate_internal.out 2>simulate_internal.err
+  code=$?
+  set -e
+  check "simulate out of memory: exit 3, internal error (got $code: $(tail -1 simulate_internal.err))" \
+    '[ $code -eq 3 ] && grep -q "^groundcal simulate: internal error: out of memory" simulate_internal.err && [ ! -e big.json ]'
+fi
 
 # --- the usage says so -------------------------------------------------------------------------
 run usage --help

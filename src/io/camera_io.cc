@@ -99,18 +99,23 @@ void ReadMatrix(const std::string& path, const cv::FileStorage& fs, const std::s
   if (node.isMap()) {
     std::int64_t elements = 1;
     bool declared = false;
-    const auto multiply = [&](const cv::FileNode& size) {
-      if (!size.isInt()) return;
+    // A size that is not an integer is refused too: OpenCV reads a string as INT_MAX and rounds
+    // a real (`cols: x` allocated 16 GiB for a 300-byte file, fuzz finding F2).
+    const auto multiply = [&](const cv::FileNode& size, const std::string& key) {
+      if (size.isNone()) return;
+      if (!size.isInt()) {
+        throw InputError(path + ": " + name + "." + key + ": expected an integer matrix size");
+      }
       declared = true;
       const std::int64_t n = static_cast<int>(size);
       elements = n < 0 || elements > max_elements ? max_elements + 1 : elements * n;
     };
     const cv::FileNode sizes = node["sizes"];
     if (sizes.isSeq()) {
-      for (const cv::FileNode& size : sizes) multiply(size);
+      for (const cv::FileNode& size : sizes) multiply(size, "sizes");
     } else {
-      multiply(node["rows"]);
-      multiply(node["cols"]);
+      multiply(node["rows"], "rows");
+      multiply(node["cols"], "cols");
     }
     if (declared && elements > max_elements) {
       throw InputError(path + ": " + name + ": the matrix declares more than " +
