@@ -63,8 +63,12 @@ Eigen::Vector2d DistortPixel(const CameraIntrinsics& camera, const Eigen::Vector
 
 // Reads OpenCV's calibration file (YAML or XML through cv::FileStorage) with the keys
 // `camera_matrix`, `distortion_coefficients`, `image_width`, `image_height`, as written by
-// OpenCV's calibration sample (opencv-doc's `left_intrinsics.yml`). Throws InputError. Part of
-// the formats layer (src/io/camera_io.cc).
+// OpenCV's calibration sample (opencv-doc's `left_intrinsics.yml`). Bounded: a file longer than
+// 1 MiB, holding a NUL byte, nested deeper than 64 levels, or with a matrix that declares a size
+// which is not an integer or more than 9 (camera) / 14 (distortion) elements is refused before
+// OpenCV parses or allocates it. Throws InputError naming the file (also for OpenCV's own
+// errors); the camera read is checked with CameraIntrinsics::Check. Part of the formats layer
+// (src/io/camera_io.cc).
 CameraIntrinsics ReadOpenCvIntrinsics(const std::string& path);
 
 }  // namespace groundcal
