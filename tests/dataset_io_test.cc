@@ -423,6 +423,52 @@ TEST(DatasetIo, RoundTripIsBitForBit) {
   EXPECT_EQ(read.frames[0].truth->height, 5e-324);
 }
 
+// The frame-by-frame writer (simulate's) gives WriteDataset's text byte for byte, checks each
+// frame before it writes it, and refuses to finish a dataset without frames.
+TEST(DatasetWriter, WritesWhatWriteDatasetWritesFrameByFrame) {
+  const Dataset d = ReadDatasetFile(testing::SourcePath("datasets/examples/paper_track.json"));
+  ASSERT_GT(d.frames.size(), 10u);
+  ASSERT_TRUE(d.checkerboard.has_value());
+  Dataset header = d;
+  header.frames.clear();
+  std::ostringstream streamed;
+  DatasetWriter writer(header, streamed, "track.json");
+  for (const Frame& frame : d.frames) writer.Add(frame);
+  EXPECT_EQ(writer.frames(), d.frames.size());
+  writer.Finish();
+  EXPECT_EQ(streamed.str(), WriteText(d));
+  ExpectSameBits(d, ReadText(streamed.str()));
+
+  std::ostringstream bad_out;
+  DatasetWriter bad(header, bad_out, "track.json");
+  bad.Add(d.frames[0]);
+  Frame broken = d.frames[1];
+  broken.truth->height = -1.0;
+  try {
+    bad.Add(broken);
+    FAIL() << "a frame with a negative height was written";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("track.json: frames[1].truth.height: ", 0), 0u)
+        << e.what();
+  }
+  try {
+    bad.Add(d.frames[0]);  // the same id again: checked as frames[1], the refused one not counted
+    FAIL() << "a repeated frame id was written";
+  } catch (const InputError& e) {
+    EXPECT_EQ(
+        std::string(e.what()),
+        "track.json: frames[1].id: frame id \"000000\" is also frames[0]: ids must be unique");
+  }
+  bad.Add(d.frames[1]);
+  bad.Finish();
+  Dataset two = d;
+  two.frames.resize(2);
+  EXPECT_EQ(bad_out.str(), WriteText(two));
+  std::ostringstream empty_out;
+  DatasetWriter empty(header, empty_out);
+  EXPECT_THROW(empty.Finish(), InputError);
+}
+
 TEST(DatasetIo, DocumentationExampleRoundTrips) {
   const Dataset original = ReadText(CompleteExample());
   const std::string text = WriteText(original);

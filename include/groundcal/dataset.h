@@ -129,7 +129,8 @@ class FrameSequenceCheck {
  public:
   // `dataset` must outlive the check.
   FrameSequenceCheck(const Dataset& dataset, std::string source = "<dataset>");
-  // Checks the next frame, `frames[N]` in messages.
+  // Checks the next frame, `frames[N]` in messages. A frame refused is not counted: the next
+  // one is checked in its place.
   void Add(const Frame& frame);
   std::size_t frames() const { return count_; }
   // Fails unless at least one frame was added.
@@ -176,6 +177,8 @@ class DatasetWriter {
   DatasetWriter(const DatasetWriter&) = delete;
   DatasetWriter& operator=(const DatasetWriter&) = delete;
 
+  // Throws InputError for a frame that breaks the rules; it is not written, and the writer goes
+  // on as before it (the caller decides whether to go on).
   void Add(const Frame& frame);
   std::size_t frames() const;
   // Throws InputError when no frame was added (a dataset has >= 1), Error on a failing stream.

@@ -301,25 +301,27 @@ FrameSequenceCheck::FrameSequenceCheck(const Dataset& dataset, std::string sourc
     : dataset_(dataset), source_(std::move(source)) {}
 
 void FrameSequenceCheck::Add(const Frame& frame) {
-  const std::size_t k = count_++;
+  // A refused frame leaves the check as it was: the next one is checked as frames[k] again.
+  const std::size_t k = count_;
   const std::string path = PathIndex("frames", k);
   frame.Check(dataset_, source_, path);
-  const auto [it, inserted] = frame_of_id_.emplace(frame.id, k);
-  if (!inserted) {
+  if (const auto it = frame_of_id_.find(frame.id); it != frame_of_id_.end()) {
     FailInput(source_, PathKey(path, "id"),
               "frame id " + Quoted(frame.id) + " is also frames[" + std::to_string(it->second) +
                   "]: ids must be unique");
   }
+  if (frame.time && last_time_ && *frame.time < *last_time_) {
+    FailInput(source_, PathKey(path, "time"),
+              "time " + FormatDouble(*frame.time) + " is before frames[" +
+                  std::to_string(last_timed_) + "].time " + FormatDouble(*last_time_) +
+                  ": times must not decrease");
+  }
+  frame_of_id_.emplace(frame.id, k);
   if (frame.time) {
-    if (last_time_ && *frame.time < *last_time_) {
-      FailInput(source_, PathKey(path, "time"),
-                "time " + FormatDouble(*frame.time) + " is before frames[" +
-                    std::to_string(last_timed_) + "].time " + FormatDouble(*last_time_) +
-                    ": times must not decrease");
-    }
     last_time_ = frame.time;
     last_timed_ = k;
   }
+  ++count_;
 }
 
 void FrameSequenceCheck::Finish() const { CheckMinimumCount(source_, "frames", count_, 1); }

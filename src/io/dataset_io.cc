@@ -380,9 +380,11 @@ std::size_t DatasetWriter::frames() const { return state_->count; }
 void DatasetWriter::Add(const Frame& frame) {
   State& st = *state_;
   if (st.finished) throw Error("DatasetWriter::Add after Finish");
-  const std::string path = JsonPathIndex("frames", st.count++);
+  // A refused frame is not written and not counted.
+  const std::string path = JsonPathIndex("frames", st.count);
   if (st.check) st.sequence.Add(frame);
   Json json = FrameJson(frame, path);
+  ++st.count;
   if (st.streaming) {
     st.WriteFrame(json, /*first=*/false);
   } else {
