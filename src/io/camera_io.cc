@@ -22,8 +22,10 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "camera_json.h"
 #include "groundcal/camera.h"
 #include "groundcal/error.h"
+#include "json_reader.h"
 
 namespace groundcal {
 namespace {
@@ -135,6 +137,26 @@ std::string OpenCvMessage(const cv::Exception& e) {
 }
 
 }  // namespace
+
+namespace internal {
+
+CameraIntrinsics ReadCameraJson(const JsonCursor& cursor) {
+  ObjectReader object(cursor);
+  CameraIntrinsics camera;
+  camera.width = object.Required("width").AsInt();
+  camera.height = object.Required("height").AsInt();
+  camera.fx = object.Required("fx").AsNumber();
+  camera.fy = object.Required("fy").AsNumber();
+  camera.cx = object.Required("cx").AsNumber();
+  camera.cy = object.Required("cy").AsNumber();
+  if (const auto distortion = object.Optional("distortion")) {
+    camera.distortion = distortion->AsNumbers();
+  }
+  object.Finish();
+  return camera;
+}
+
+}  // namespace internal
 
 CameraIntrinsics ReadOpenCvIntrinsics(const std::string& path) {
   const std::string text = ReadCameraFile(path);

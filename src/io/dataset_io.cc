@@ -10,6 +10,7 @@
 #include <sstream>
 #include <utility>
 
+#include "camera_json.h"
 #include "groundcal/dataset.h"
 #include "groundcal/error.h"
 #include "json_reader.h"
@@ -43,22 +44,6 @@ std::vector<Eigen::Vector2d> ReadPairs(const JsonCursor& cursor) {
   pairs.reserve(elements.size());
   for (const JsonCursor& element : elements) pairs.push_back(ReadPair(element));
   return pairs;
-}
-
-CameraIntrinsics ReadCamera(const JsonCursor& cursor) {
-  ObjectReader object(cursor);
-  CameraIntrinsics camera;
-  camera.width = object.Required("width").AsInt();
-  camera.height = object.Required("height").AsInt();
-  camera.fx = object.Required("fx").AsNumber();
-  camera.fy = object.Required("fy").AsNumber();
-  camera.cx = object.Required("cx").AsNumber();
-  camera.cy = object.Required("cy").AsNumber();
-  if (const auto distortion = object.Optional("distortion")) {
-    camera.distortion = distortion->AsNumbers();
-  }
-  object.Finish();
-  return camera;
 }
 
 LineSet ReadLineSet(const JsonCursor& cursor) {
@@ -269,7 +254,7 @@ Dataset ReadDataset(std::istream& in, const std::string& source) {
   internal::ReadFormatAndVersion(root, kDatasetFormat, kDatasetVersion);
 
   Dataset dataset;
-  dataset.camera = ReadCamera(root.Required("camera"));
+  dataset.camera = internal::ReadCameraJson(root.Required("camera"));
   if (const auto position = root.Optional("camera_position")) {
     ObjectReader position_object(*position);
     dataset.camera_x = position_object.NumberOr("x", 0.0);
