@@ -71,4 +71,18 @@ Eigen::Vector2d DistortPixel(const CameraIntrinsics& camera, const Eigen::Vector
 // (src/io/camera_io.cc).
 CameraIntrinsics ReadOpenCvIntrinsics(const std::string& path);
 
+// Reads a camera file of any of the formats of dataset-format.md ("Camera files"), told by the
+// content, not the extension: the first character that is not white space is `{` or `[` for
+// JSON (OpenCV's JSON when the object has `camera_matrix`, otherwise a groundcal dataset's
+// `camera` object, read by the dataset's own reader: unknown keys refused, JSON paths in
+// messages), `<` for OpenCV's XML, anything else YAML: ROS's camera_info (camera_calibration
+// _parsers: `image_width`, `image_height`, `camera_matrix: {rows, cols, data}`,
+// `distortion_model: plumb_bob | rational_polynomial` with 5 or 8 `distortion_coefficients`;
+// other models are refused) when it has `distortion_model` or a plain `camera_matrix` map with
+// `data`, otherwise OpenCV's YAML (the "%YAML:1.0" header may be missing). The limits of
+// ReadOpenCvIntrinsics hold for every format (1 MiB, no NUL byte, nesting 64, matrix sizes); JSON
+// goes through the JSON readers' parser. Throws InputError naming the file and what is wrong;
+// the camera is checked with CameraIntrinsics::Check.
+CameraIntrinsics ReadCameraFile(const std::string& path);
+
 }  // namespace groundcal

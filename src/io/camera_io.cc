@@ -39,7 +39,7 @@ std::string TooLong(const std::string& path) {
 }
 
 // The whole file, within the limits on size and content above.
-std::string ReadCameraFile(const std::string& path) {
+std::string ReadCameraText(const std::string& path) {
   std::error_code error;
   const std::filesystem::file_status status = std::filesystem::status(path, error);
   if (std::filesystem::is_directory(status)) {
@@ -136,38 +136,27 @@ std::string OpenCvMessage(const cv::Exception& e) {
   return text;
 }
 
-}  // namespace
-
-namespace internal {
-
-CameraIntrinsics ReadCameraJson(const JsonCursor& cursor) {
-  ObjectReader object(cursor);
-  CameraIntrinsics camera;
-  camera.width = object.Required("width").AsInt();
-  camera.height = object.Required("height").AsInt();
-  camera.fx = object.Required("fx").AsNumber();
-  camera.fy = object.Required("fy").AsNumber();
-  camera.cx = object.Required("cx").AsNumber();
-  camera.cy = object.Required("cy").AsNumber();
-  if (const auto distortion = object.Optional("distortion")) {
-    camera.distortion = distortion->AsNumbers();
+// Opens `text` (within the limits, nesting checked) with cv::FileStorage from memory.
+cv::FileStorage OpenStorage(const std::string& path, const std::string& text) {
+  cv::FileStorage fs;
+  if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY)) {
+    throw InputError(path + ": cannot open as an OpenCV calibration file");
   }
-  object.Finish();
-  return camera;
+  return fs;
 }
 
-}  // namespace internal
+// CameraIntrinsics::Check, its messages naming the file: "<path>: camera.fy: ...".
+void CheckCamera(const std::string& path, const CameraIntrinsics& camera) {
+  camera.Check(path, "camera");
+}
 
-CameraIntrinsics ReadOpenCvIntrinsics(const std::string& path) {
-  const std::string text = ReadCameraFile(path);
+// OpenCV's calibration file in `text` (YAML with its header, XML or JSON).
+CameraIntrinsics ReadOpenCvText(const std::string& path, const std::string& text) {
   CheckNesting(path, text);
   CameraIntrinsics camera;
   cv::Mat k, dist;
   try {
-    cv::FileStorage fs;
-    if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY)) {
-      throw InputError(path + ": cannot open as an OpenCV calibration file");
-    }
+    cv::FileStorage fs = OpenStorage(path, text);
     ReadMatrix(path, fs, "camera_matrix", 9, k);
     ReadMatrix(path, fs, "distortion_coefficients", 14, dist);
     fs["image_width"] >> camera.width;
@@ -191,12 +180,195 @@ CameraIntrinsics ReadOpenCvIntrinsics(const std::string& path) {
     throw InputError(path + ": camera_matrix: a skewed camera matrix is not supported");
   }
   if (!dist.empty()) camera.distortion.assign(dist.begin<double>(), dist.end<double>());
-  try {
-    camera.Check();
-  } catch (const InputError& e) {
-    throw InputError(path + ": " + e.what());
-  }
+  CheckCamera(path, camera);
   return camera;
+}
+
+// ---- ROS camera_info YAML ----------------------------------------------------------------------
+
+// ROS's distortion models that are OpenCV's pinhole model, and their coefficient counts (in
+// OpenCV's order: k1, k2, p1, p2, k3[, k4, k5, k6]).
+struct RosModel {
+  const char* name;
+  std::size_t coefficients;
+};
+constexpr RosModel kRosModels[] = {{"plumb_bob", 5}, {"rational_polynomial", 8}};
+
+// ROS's camera_info (camera_calibration_parsers' YAML): a `distortion_model`, or a camera
+// matrix that is a plain map with `data` (OpenCV's is an !!opencv-matrix with `dt`).
+bool IsRosCameraInfo(const cv::FileStorage& fs) {
+  if (!fs["distortion_model"].isNone()) return true;
+  const cv::FileNode k = fs["camera_matrix"];
+  return k.isMap() && !k["data"].isNone() && k["dt"].isNone();
+}
+
+[[noreturn]] void FailRos(const std::string& path, const std::string& key,
+                          const std::string& what) {
+  throw InputError(path + ": " + key + ": " + what + " (ROS camera_info)");
+}
+
+int RosInt(const std::string& path, const cv::FileStorage& fs, const std::string& key) {
+  const cv::FileNode node = fs[key];
+  if (node.isNone()) FailRos(path, key, "missing required key");
+  if (!node.isInt()) FailRos(path, key, "expected an integer");
+  return static_cast<int>(node);
+}
+
+// The `data` of the matrix `key`: `count` numbers (any count when 0), rows x cols of them where
+// the matrix gives its size.
+std::vector<double> RosMatrix(const std::string& path, const cv::FileStorage& fs,
+                              const std::string& key, std::size_t count) {
+  const cv::FileNode node = fs[key];
+  if (node.isNone()) FailRos(path, key, "missing required key");
+  if (!node.isMap()) FailRos(path, key, "expected a map with rows, cols and data");
+  const cv::FileNode data = node["data"];
+  if (data.isNone()) FailRos(path, key + ".data", "missing required key");
+  if (!data.isSeq()) FailRos(path, key + ".data", "expected a list of numbers");
+  std::vector<double> numbers;
+  numbers.reserve(data.size());
+  for (const cv::FileNode& element : data) {
+    if (!element.isInt() && !element.isReal()) {
+      FailRos(path, key + ".data[" + std::to_string(numbers.size()) + "]", "expected a number");
+    }
+    numbers.push_back(static_cast<double>(element));
+  }
+  if (count != 0 && numbers.size() != count) {
+    FailRos(
+        path, key + ".data",
+        "expected " + std::to_string(count) + " numbers, got " + std::to_string(numbers.size()));
+  }
+  std::int64_t declared = 1;
+  bool sized = false;
+  for (const char* size_key : {"rows", "cols"}) {
+    const cv::FileNode size = node[size_key];
+    if (size.isNone()) continue;
+    if (!size.isInt()) FailRos(path, key + "." + size_key, "expected an integer matrix size");
+    sized = true;
+    declared *= std::max(0, static_cast<int>(size));
+    declared = std::min<std::int64_t>(declared, std::int64_t{1} << 40);
+  }
+  if (sized && declared != static_cast<std::int64_t>(numbers.size())) {
+    FailRos(path, key,
+            "rows x cols is " + std::to_string(declared) + ", but data has " +
+                std::to_string(numbers.size()) + " numbers");
+  }
+  return numbers;
+}
+
+CameraIntrinsics ReadRosCameraInfo(const std::string& path, const cv::FileStorage& fs) {
+  CameraIntrinsics camera;
+  camera.width = RosInt(path, fs, "image_width");
+  camera.height = RosInt(path, fs, "image_height");
+  const std::vector<double> k = RosMatrix(path, fs, "camera_matrix", 9);
+  if (k[1] != 0.0) {
+    FailRos(path, "camera_matrix.data[1]", "a skewed camera matrix is not supported");
+  }
+  if (k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0) {
+    FailRos(path, "camera_matrix.data",
+            "not a camera matrix: expected [fx, 0, cx, 0, fy, cy, 0, 0, 1]");
+  }
+  camera.fx = k[0];
+  camera.cx = k[2];
+  camera.fy = k[4];
+  camera.cy = k[5];
+  const cv::FileNode model_node = fs["distortion_model"];
+  if (model_node.isNone()) FailRos(path, "distortion_model", "missing required key");
+  if (!model_node.isString()) FailRos(path, "distortion_model", "expected a string");
+  const std::string model = static_cast<std::string>(model_node);
+  const RosModel* found = nullptr;
+  for (const RosModel& known : kRosModels) {
+    if (model == known.name) found = &known;
+  }
+  if (found == nullptr) {
+    const std::string shown = model.size() > 60 ? model.substr(0, 60) + "..." : model;
+    FailRos(path, "distortion_model",
+            "\"" + shown +
+                "\" is not supported: groundcal reads plumb_bob (5 coefficients) and "
+                "rational_polynomial (8), OpenCV's pinhole model");
+  }
+  camera.distortion = RosMatrix(path, fs, "distortion_coefficients", 0);
+  if (camera.distortion.size() != found->coefficients) {
+    FailRos(path, "distortion_coefficients.data",
+            std::string(found->name) + " has " + std::to_string(found->coefficients) +
+                " coefficients (k1, k2, p1, p2, k3" +
+                (found->coefficients == 8 ? ", k4, k5, k6" : "") + "), got " +
+                std::to_string(camera.distortion.size()));
+  }
+  CheckCamera(path, camera);
+  return camera;
+}
+
+// ---- a dataset's camera object as JSON, or OpenCV's JSON ----------------------------------------
+
+CameraIntrinsics ReadJsonCamera(const std::string& path, const std::string& text) {
+  internal::Json document = internal::ParseJson(text, path);
+  const internal::ScopedJsonRelease release(document);
+  if (document.is_object() && document.contains("camera_matrix")) {
+    return ReadOpenCvText(path, text);  // what cv::FileStorage writes as .json
+  }
+  const internal::JsonCursor root(document, path);
+  if (document.is_object() && document.contains("format") && document.contains("camera")) {
+    root.Fail(
+        "a whole groundcal file; a camera file holds a dataset's camera object alone "
+        "({\"width\": ..., \"fx\": ...})");
+  }
+  const CameraIntrinsics camera = internal::ReadCameraJson(root);
+  camera.Check(path, "");
+  return camera;
+}
+
+}  // namespace
+
+namespace internal {
+
+CameraIntrinsics ReadCameraJson(const JsonCursor& cursor) {
+  ObjectReader object(cursor);
+  CameraIntrinsics camera;
+  camera.width = object.Required("width").AsInt();
+  camera.height = object.Required("height").AsInt();
+  camera.fx = object.Required("fx").AsNumber();
+  camera.fy = object.Required("fy").AsNumber();
+  camera.cx = object.Required("cx").AsNumber();
+  camera.cy = object.Required("cy").AsNumber();
+  if (const auto distortion = object.Optional("distortion")) {
+    camera.distortion = distortion->AsNumbers();
+  }
+  object.Finish();
+  return camera;
+}
+
+}  // namespace internal
+
+CameraIntrinsics ReadOpenCvIntrinsics(const std::string& path) {
+  return ReadOpenCvText(path, ReadCameraText(path));
+}
+
+CameraIntrinsics ReadCameraFile(const std::string& path) {
+  const std::string text = ReadCameraText(path);
+  // Nesting is checked first, on the file as it is (the messages give its line numbers).
+  CheckNesting(path, text);
+  // The first character that is not white space (nor a UTF-8 byte order mark) tells the format.
+  const std::size_t bom = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
+  const std::size_t first = text.find_first_not_of(" \t\r\n", bom);
+  if (first == std::string::npos) {
+    throw InputError(path + ": not a camera file: the file is empty" +
+                     (text.empty() ? std::string() : " (white space only)"));
+  }
+  const char c = text[first];
+  if (c == '{' || c == '[') return ReadJsonCamera(path, text);
+  if (c == '<') return ReadOpenCvText(path, text);  // XML
+  // YAML, without the byte order mark, which OpenCV's parser refuses. That parser also wants its
+  // "%YAML:1.0" header, which ROS's writer leaves out: it is put in front (OpenCV's own messages
+  // then count one line more than the file has).
+  const std::string body = text.substr(bom);
+  const std::string yaml = text.compare(first, 5, "%YAML") == 0 ? body : "%YAML:1.0\n" + body;
+  try {
+    cv::FileStorage fs = OpenStorage(path, yaml);
+    if (IsRosCameraInfo(fs)) return ReadRosCameraInfo(path, fs);
+  } catch (const cv::Exception& e) {
+    throw InputError(path + ": not a camera file: " + OpenCvMessage(e));
+  }
+  return ReadOpenCvText(path, yaml);
 }
 
 }  // namespace groundcal
