@@ -74,12 +74,18 @@ struct Frame {
   std::optional<double> lateral;  // known lateral position b in this frame, m
   std::vector<GroundPointObservation> ground_points;
   std::optional<GroundPose> truth;
+  // Frames detected from images (dataset-format.md, "Frames detected from images"): the image's
+  // path relative to the dataset file (or a video's `path#frame`), and why frame selection left
+  // the frame out. A frame with an image may have no lines (the file then omits `lines`).
+  std::optional<std::string> image;
+  std::optional<std::string> rejected;
 
   // The frame's rules within `dataset` (its line sets and camera): a non-empty id; finite
   // numbers; every line and vanishing point naming a set of the dataset, lines by an index
   // within it, each line once, with >= 1 point (>= 2 unless the frame has the set's vanishing
   // point), at most one vanishing point per set; pixels at most one image size outside the image
-  // (vanishing points 1e6 px); a truth with height > 0. Not the rules between frames (unique ids,
+  // (vanishing points 1e6 px); a truth with height > 0; an `image` and a `rejected` that are not
+  // empty when present. Not the rules between frames (unique ids,
   // times), which Dataset::Check holds.
   void Check(const Dataset& dataset, const std::string& source = "<dataset>",
              const std::string& path = "frame") const;

@@ -184,6 +184,10 @@ void Frame::Check(const Dataset& dataset, const std::string& source,
   const CameraIntrinsics& camera = dataset.camera;
   if (id.empty()) FailInput(source, PathKey(path, "id"), "must not be empty");
   if (time) CheckFiniteInput(source, PathKey(path, "time"), *time);
+  if (image && image->empty()) FailInput(source, PathKey(path, "image"), "must not be empty");
+  if (rejected && rejected->empty()) {
+    FailInput(source, PathKey(path, "rejected"), "must not be empty");
+  }
 
   // Vanishing points first: they decide how many points a line needs.
   std::map<std::string, std::size_t> vanishing_point_of_set;

@@ -95,8 +95,13 @@ Frame ReadFrame(const JsonCursor& cursor) {
       frame.vanishing_points.push_back(ReadVanishingPoint(point));
     }
   }
-  for (const JsonCursor& line : object.Required("lines").AsArray()) {
-    frame.lines.push_back(ReadLine(line));
+  frame.image = object.OptionalString("image");
+  frame.rejected = object.OptionalString("rejected");
+  // A frame detected from an image may have no lines yet (groundcal render writes none).
+  if (!frame.image || object.Has("lines")) {
+    for (const JsonCursor& line : object.Required("lines").AsArray()) {
+      frame.lines.push_back(ReadLine(line));
+    }
   }
   frame.lateral = object.OptionalNumber("lateral");
   if (const auto points = object.Optional("ground_points")) {
@@ -197,7 +202,9 @@ Json FrameJson(const Frame& frame, const std::string& path) {
     line_json["points"] = PairsJson(line.points, JsonPathKey(line_path, "points"));
     lines.push_back(std::move(line_json));
   }
-  json["lines"] = std::move(lines);
+  if (!(frame.image && frame.lines.empty())) json["lines"] = std::move(lines);
+  if (frame.image) json["image"] = *frame.image;
+  if (frame.rejected) json["rejected"] = *frame.rejected;
   if (!frame.vanishing_points.empty()) {
     Json points = Json::array();
     for (std::size_t k = 0; k < frame.vanishing_points.size(); ++k) {
