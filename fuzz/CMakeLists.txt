@@ -10,7 +10,7 @@
 if(NOT GROUNDCAL_FUZZ AND NOT GROUNDCAL_BUILD_TESTS)
   return()
 endif()
-set(GROUNDCAL_FUZZ_HARNESSES dataset result scenario camera solve)
+set(GROUNDCAL_FUZZ_HARNESSES dataset result scenario camera target solve)
 
 add_library(groundcal_fuzz_common STATIC fuzz_common.cc)
 target_link_libraries(groundcal_fuzz_common PUBLIC groundcal glog::glog)
@@ -56,10 +56,12 @@ if(GROUNDCAL_BUILD_TESTS)
   set(replay_dataset ${data}/good ${data}/bad ${PROJECT_SOURCE_DIR}/datasets/examples)
   set(replay_result)
   set(replay_scenario ${PROJECT_SOURCE_DIR}/datasets/scenarios)
-  set(replay_camera)
+  set(replay_camera ${data}/cameras)
   if(EXISTS /usr/share/doc/opencv-doc/examples/data/left_intrinsics.yml)
-    set(replay_camera /usr/share/doc/opencv-doc/examples/data/left_intrinsics.yml)
+    list(APPEND replay_camera /usr/share/doc/opencv-doc/examples/data/left_intrinsics.yml)
   endif()
+  # The target files that the tests read (good and bad) besides the seeds.
+  set(replay_target ${data}/bad-targets)
   set(replay_solve ${data}/good)
   # Under the sanitizers (scripts/test --sanitize), an allocation over 2 GB aborts: no input of
   # these sizes needs one (libFuzzer's runs have -malloc_limit_mb). Ignored by the plain build.

@@ -1,7 +1,8 @@
-// Fuzz harness: OpenCV camera files (ReadOpenCvIntrinsics, YAML, XML or JSON through
-// cv::FileStorage). The reader takes a path, so each input is written to a file in a temporary
-// folder of this process (under /dev/shm when there is one: no disk traffic). Intrinsics it
-// accepts must be finite and pass CameraIntrinsics::Check.
+// Fuzz harness: camera files: OpenCV's (ReadOpenCvIntrinsics, YAML, XML or JSON through
+// cv::FileStorage), then any format (ReadCameraFile: also ROS camera_info YAML and a dataset's
+// camera object as JSON, told by content). The reader takes a path, so each input is written to a
+// file in a temporary folder of this process (under /dev/shm when there is one: no disk traffic).
+// Intrinsics it accepts must be finite and pass CameraIntrinsics::Check.
 #include <unistd.h>
 
 #include <cmath>
@@ -52,22 +53,25 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
     if (!out) fuzz::Fail("cannot write " + path.string());
   }
-  fuzz::ExpectOnlyGroundcalErrors("ReadOpenCvIntrinsics", [&] {
-    const CameraIntrinsics camera = ReadOpenCvIntrinsics(path.string());
-    for (const double v : {camera.fx, camera.fy, camera.cx, camera.cy}) {
-      if (!std::isfinite(v))
-        fuzz::Fail("ReadOpenCvIntrinsics accepted a number that is not finite");
-    }
-    for (const double d : camera.distortion) {
-      if (!std::isfinite(d))
-        fuzz::Fail("ReadOpenCvIntrinsics accepted a distortion that is not finite");
-    }
-    try {
-      camera.Check();
-    } catch (const Error& e) {
-      fuzz::Fail(std::string("ReadOpenCvIntrinsics accepted intrinsics that Check refuses: ") +
-                 e.what());
-    }
-  });
+  for (const bool any_format : {false, true}) {
+    const char* reader = any_format ? "ReadCameraFile" : "ReadOpenCvIntrinsics";
+    fuzz::ExpectOnlyGroundcalErrors(reader, [&] {
+      const CameraIntrinsics camera =
+          any_format ? ReadCameraFile(path.string()) : ReadOpenCvIntrinsics(path.string());
+      for (const double v : {camera.fx, camera.fy, camera.cx, camera.cy}) {
+        if (!std::isfinite(v))
+          fuzz::Fail(std::string(reader) + " accepted a number that is not finite");
+      }
+      for (const double d : camera.distortion) {
+        if (!std::isfinite(d))
+          fuzz::Fail(std::string(reader) + " accepted a distortion that is not finite");
+      }
+      try {
+        camera.Check();
+      } catch (const Error& e) {
+        fuzz::Fail(std::string(reader) + " accepted intrinsics that Check refuses: " + e.what());
+      }
+    });
+  }
   return 0;
 }

@@ -10,7 +10,10 @@
 //   OUT_DIR/result/    the results of solve and refine (per_frame, mount) on them
 //   OUT_DIR/scenario/  datasets/scenarios/
 //   OUT_DIR/camera/    OpenCV camera files: opencv-doc's and ones written here with
-//                      cv::FileStorage as YAML, XML and JSON, with 0-14 distortion numbers
+//                      cv::FileStorage as YAML, XML and JSON, with 0-14 distortion numbers;
+//                      tests/data/cameras/ (ROS camera_info, JSON camera objects, bad ones)
+//   OUT_DIR/target/    target files: tests/data/fuzz/target/, tests/data/bad-targets/ and a
+//                      few written with WriteTarget (line sets with overrides, a chessboard)
 //
 // Everything is made by the library's own writers, so that the seeds are valid files.
 #include <glog/logging.h>
@@ -29,6 +32,7 @@
 #include "groundcal/refine.h"
 #include "groundcal/result.h"
 #include "groundcal/simulator.h"
+#include "groundcal/target.h"
 #include "solve_config.h"
 
 namespace {
@@ -151,6 +155,39 @@ void CameraSeeds(const fs::path& opencv_data) {
   }
 }
 
+// Targets written by WriteTarget: every key of the format once, and a chessboard.
+void TargetSeeds() {
+  Target target;
+  TargetLineSet lanes;
+  lanes.set.name = "lanes";
+  lanes.set.offsets = {-5.25, -1.75, 1.75, 5.25};
+  lanes.set.offset_sigma = 0.01;
+  lanes.marking_width = 0.15;
+  lanes.lines.resize(4);
+  lanes.lines[0].marking = Marking::kEdge;
+  lanes.lines[1].dashed = true;
+  lanes.lines[2].marking_width = 0.12;
+  lanes.lines[3].marking = Marking::kDark;
+  target.line_sets.push_back(lanes);
+  TargetLineSet joints;
+  joints.set.name = "joints";
+  joints.set.direction_deg = 90.0;
+  joints.set.offsets = {0.0, 0.6, 1.2};
+  joints.marking = Marking::kDark;
+  target.line_sets.push_back(joints);
+  target.camera_x = 0.5;
+  target.mount_guess = GroundPose{0.0, -5.0, 0.0, 1.3, 0.0, 0.2};
+  target.roi = GroundRoi{3.0, 40.0};
+  std::ostringstream text;
+  WriteTarget(target, text);
+  WriteSeed("target", "written-line-sets.json", text.str());
+  Target board;
+  board.chessboard = TargetChessboard{9, 6, 0.025};
+  std::ostringstream board_text;
+  WriteTarget(board, board_text);
+  WriteSeed("target", "written-chessboard.json", board_text.str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -203,6 +240,13 @@ int main(int argc, char** argv) {
   CopySeeds("solve", source / "tests/data/good", ".json");
   CopySeeds("scenario", source / "datasets/scenarios", ".json");
   CameraSeeds("/usr/share/doc/opencv-doc/examples/data");
+  for (const char* extension : {".yml", ".yaml", ".xml", ".json"}) {
+    CopySeeds("camera", source / "tests/data/cameras", extension);
+    CopySeeds("camera", source / "tests/data/cameras/bad", extension);
+  }
+  TargetSeeds();
+  CopySeeds("target", source / "tests/data/fuzz/target", ".json");
+  CopySeeds("target", source / "tests/data/bad-targets", ".json");
   for (const char* extension : {".yml", ".yaml", ".xml"}) {
     CopySeeds("camera", source / "tests/data/good", extension);
     CopySeeds("camera", source / "tests/data/bad", extension);
