@@ -78,7 +78,7 @@ file(GLOB GROUNDCAL_SIM_SOURCES CONFIGURE_DEPENDS src/sim/*.cc)
 groundcal_layer(groundcal_sim ${GROUNDCAL_SIM_SOURCES})
 target_include_directories(groundcal_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/io)
 target_link_libraries(groundcal_sim PUBLIC groundcal_core
-  PRIVATE groundcal_io nlohmann_json::nlohmann_json)
+  PRIVATE groundcal_io nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
 
 # The OpenCV baselines (calib3d): static checkerboard calibration and per-frame PnP.
 file(GLOB GROUNDCAL_BASELINES_SOURCES CONFIGURE_DEPENDS src/baselines/*.cc)

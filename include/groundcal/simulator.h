@@ -146,6 +146,59 @@ struct CheckerboardOptions {
   double margin_px = 5.0;  // every corner at least this far inside the image
 };
 
+// How the ground looks, for groundcal render (render.h; the keys in datasets/README.md, section
+// "appearance"). Grey levels are 0..255. Ground positions are in the road frame (fixed to the
+// ground, also when the dataset's G moves with the vehicle).
+enum class MarkingPaint { kBright, kDark };
+
+// One painted line (or tape, or joint), centred on its offset.
+struct MarkingLook {
+  double width = 0.12;  // m, painted width (> 0)
+  MarkingPaint paint = MarkingPaint::kBright;
+  std::optional<double> grey;  // default: bright_grey or dark_grey of the appearance
+  bool dashed = false;         // dashes along the line's direction
+  double dash = 3.0;           // m, length of a dash (> 0)
+  double gap = 9.0;            // m, between dashes (> 0)
+  double dash_phase = 0.0;     // m, where along the line a dash starts
+};
+
+// The markings of one line set: the set's look, and the lines' own (one per offset, or none).
+struct LineSetLook {
+  MarkingLook look;
+  std::vector<MarkingLook> lines;  // empty: every line has `look`
+};
+
+// A chessboard lying on the ground (dataset-format.md's target `chessboard`): the first inner
+// corner at `origin` (road X, Y), the board's x along X and its y along -Y.
+struct BoardLook {
+  int columns = 9;      // inner corners per row (>= 2)
+  int rows = 6;         // inner corners per column (>= 2)
+  double square = 0.1;  // m (> 0)
+  Eigen::Vector2d origin = Eigen::Vector2d::Zero();
+  double border = -1.0;  // m, white margin around the squares; < 0: one square
+  double black = 25.0;
+  double white = 235.0;
+};
+
+enum class ImageFormat { kPng, kJpeg };
+
+struct Appearance {
+  ImageFormat format = ImageFormat::kPng;
+  int jpeg_quality = 95;  // 1..100
+  int supersampling = 3;  // s: s x s sub-pixels per pixel (1..16)
+  double ground_grey = 100.0;
+  double texture_amplitude = 8.0;  // grey levels, of the value noise fixed to the ground (>= 0)
+  double texture_scale = 0.5;      // m, the noise's largest cell (> 0); two finer octaves
+  double sky_grey = 200.0;
+  double bright_grey = 230.0;  // default grey of bright markings
+  double dark_grey = 35.0;     // default grey of dark markings
+  double blur_sigma = 0.0;     // px, Gaussian (cv::GaussianBlur), 0: none (<= 20)
+  double noise_sigma = 0.0;    // grey levels, seeded Gaussian per pixel (<= 100)
+  // Per line set of Scenario::line_sets, by name; a set not listed has MarkingLook's defaults.
+  std::map<std::string, LineSetLook> markings;
+  std::optional<BoardLook> chessboard;
+};
+
 struct Scenario {
   std::string name;        // a label, not used by the simulation
   std::uint64_t seed = 1;  // every random number of the simulation derives from it
@@ -160,6 +213,8 @@ struct Scenario {
   std::vector<LineSet> line_sets;
   ObservationOptions observation;
   std::optional<CheckerboardOptions> checkerboard;
+  // How the ground looks, for groundcal render; simulate does not use it.
+  std::optional<Appearance> appearance;
 
   // Throws InputError naming the scenario key (`drive.fps: must be > 0, got 0`).
   void Check() const;

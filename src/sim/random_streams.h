@@ -20,6 +20,8 @@ enum Stream : std::uint64_t {
   kFrameStream = 3,
   kBoardPlacementStream = 4,
   kBoardNoiseStream = 5,
+  kRenderNoiseStream = 6,    // groundcal render: the pixel noise (per frame, see render.cc)
+  kRenderTextureStream = 7,  // groundcal render: the ground texture's lattice
 };
 
 // The seed of one stream of the scenario seed `seed`.

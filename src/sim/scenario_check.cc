@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "appearance.h"
 #include "checks.h"
 #include "groundcal/simulator.h"
 #include "json_reader.h"
@@ -271,6 +272,7 @@ void Scenario::Check() const {
   CheckObservationOptions(observation);
   CheckObservedGround(*this);
   if (checkerboard) CheckCheckerboard(*checkerboard);
+  if (appearance) sim::CheckAppearance(*this);
 }
 
 }  // namespace groundcal

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "appearance.h"
 #include "groundcal/closed_form.h"
 #include "groundcal/enum_names.h"
 #include "groundcal/error.h"
@@ -283,6 +284,9 @@ Scenario ReadScenario(std::istream& in, const std::string& source) {
   }
   if (const auto v = root.Optional("checkerboard")) {
     s.checkerboard = ReadCheckerboard(ObjectReader(*v));
+  }
+  if (const auto v = root.Optional("appearance")) {
+    s.appearance = sim::ReadAppearance(ObjectReader(*v));
   }
   root.Finish();
   // The checks name the scenario key; the reader adds the source.

@@ -37,6 +37,7 @@ const Verb& SolveVerb();
 const Verb& RefineVerb();
 const Verb& CompareVerb();
 const Verb& EvaluateVerb();
+const Verb& RenderVerb();
 
 // Sets the verb's flags from argv[2...] (argv[1] is the verb); see flags.cc. Returns nullopt
 // when the verb is to run, or the exit code: kExitOk after printing the verb's help (--help,

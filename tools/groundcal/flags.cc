@@ -28,7 +28,7 @@
 DEFINE_string(dataset, "", "the dataset file (JSON, dataset-format.md)");
 DEFINE_string(out, "",
               "where to write: a dataset (simulate), a result (solve, refine), a directory "
-              "(compare)");
+              "(compare, render)");
 
 namespace groundcal::cli {
 namespace {

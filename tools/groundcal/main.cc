@@ -1,4 +1,5 @@
-// The groundcal command line: simulate, solve, refine, compare, evaluate; one file per verb
+// The groundcal command line: simulate, solve, refine, compare, evaluate,
+// render; one file per verb
 // (tools/groundcal/VERB.cc), the flags in flags.cc.
 //
 //   groundcal simulate --scenario S --out D
@@ -6,6 +7,7 @@
 //   groundcal refine   --dataset D --out R [--model per_frame|mount] [--loss cauchy ...]
 //   groundcal compare  --dataset D --out DIR [--methods closed_form,refined,...]
 //   groundcal evaluate --dataset D --result R [--csv] [--poses]
+//   groundcal render   --scenario S --out DIR
 //
 // Exit codes (guard.h): 0 success, 1 some frames could not be solved (the run went through), 2 bad
 // input or usage (flags, files, an output that is an input), 3 internal error (an exception that
@@ -26,8 +28,8 @@ namespace {
 
 // In the order of the usage.
 const std::vector<const Verb*>& Verbs() {
-  static const std::vector<const Verb*> verbs = {&SimulateVerb(), &SolveVerb(), &RefineVerb(),
-                                                 &CompareVerb(), &EvaluateVerb()};
+  static const std::vector<const Verb*> verbs = {&SimulateVerb(), &SolveVerb(),    &RefineVerb(),
+                                                 &CompareVerb(),  &EvaluateVerb(), &RenderVerb()};
   return verbs;
 }
 

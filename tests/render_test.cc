@@ -1,0 +1,370 @@
+// groundcal render (render.h): the rendered markings' edges lie where the camera model puts the
+// true edges; the sky is above the true horizon; the same scenario gives the same bytes; the
+// `appearance` keys are read strictly; and the dataset's frames carry `image` with no lines.
+#include "groundcal/render.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "groundcal/camera.h"
+#include "groundcal/dataset.h"
+#include "groundcal/error.h"
+#include "groundcal/projection.h"
+#include "groundcal/simulator.h"
+#include "test_util.h"
+
+namespace groundcal {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A road camera with distortion, two solid lines, no texture, no blur, no noise.
+Scenario EdgeScenario(int supersampling, double scale = 1.0) {
+  Scenario s;
+  s.camera.width = static_cast<int>(640 * scale);
+  s.camera.height = static_cast<int>(480 * scale);
+  s.camera.fx = 500.0 * scale;
+  s.camera.fy = 505.0 * scale;
+  s.camera.cx = 322.0 * scale;
+  s.camera.cy = 236.5 * scale;
+  s.camera.distortion = {-0.15, 0.04, 0.001, -0.0005};
+  s.mount.pitch = -8.0;
+  s.mount.height = 1.2;
+  LineSet lanes;
+  lanes.name = "lanes";
+  lanes.offsets = {-1.75, 0.0, 1.75};
+  s.line_sets = {lanes};
+  Appearance a;
+  a.supersampling = supersampling;
+  a.texture_amplitude = 0.0;
+  a.ground_grey = 100.0;
+  a.bright_grey = 220.0;
+  a.sky_grey = 180.0;
+  LineSetLook look;
+  look.look.width = 0.15;
+  a.markings["lanes"] = look;
+  s.appearance = a;
+  s.drive.frames = 1;
+  return s;
+}
+
+GroundFromCamera EdgePose() {
+  GroundPose pose;
+  pose.yaw = 2.0;
+  pose.pitch = -8.0;
+  pose.roll = 1.5;
+  pose.height = 1.2;
+  pose.lateral = 0.3;
+  return GroundFromCamera::FromPose(pose);
+}
+
+// The raw column where the ground line Y = y crosses the image row j (bisection along X), or
+// NaN when it does not within [0.5, 200] m ahead. `distorted` false: the pinhole image alone.
+double TrueEdgeColumn(const CameraIntrinsics& camera, const GroundFromCamera& pose, double y,
+                      double j, bool distorted = true) {
+  const auto raw = [&](double x) {
+    const Eigen::Vector2d ideal = *ProjectGroundPoint(camera.K(), pose, Eigen::Vector2d(x, y));
+    return distorted ? DistortPixel(camera, ideal) : ideal;
+  };
+  double near = 0.5, far = 200.0;
+  if (!(raw(near).y() > j && raw(far).y() < j)) return std::nan("");
+  for (int k = 0; k < 80; ++k) {
+    const double mid = 0.5 * (near + far);
+    (raw(mid).y() > j ? near : far) = mid;
+  }
+  return raw(0.5 * (near + far)).x();
+}
+
+// The edge of a marking along row j by the area under the profile, exact for pixels that
+// average their area: from a pixel of pure ground `from` to a pixel of pure marking `to` (either
+// order), the edge lies the covered fraction's sum away from the marking pixel's far side.
+double MeasuredEdge(const GreyImage<float>& image, int j, int from, int to, double ground,
+                    double marking) {
+  const int step = to > from ? 1 : -1;
+  double covered = 0.0;
+  for (int i = from; i != to + step; i += step) {
+    covered += (image.at(i, j) - ground) / (marking - ground);
+  }
+  return step > 0 ? (to + 0.5) - covered : (to - 0.5) + covered;
+}
+
+// 16 x 16 rays per pixel on a 320 x 240 image: the worst edge is 0.017 px off (with 3 x 3 the
+// per-row error is 0.09 px RMS, up to 0.23 px, and its mean over the rows -0.001 px).
+TEST(RenderTest, MarkingEdgesLieOnTheTrueEdgesImage) {
+  const Scenario scenario = EdgeScenario(16, 0.5);
+  const GroundRenderer renderer(scenario);
+  const GroundFromCamera pose = EdgePose();
+  const GreyImage<float> image = renderer.Shade(pose, 0.0);
+  const CameraIntrinsics& camera = scenario.camera;
+  const double half = 0.075;
+  double worst = 0.0, worst_pinhole = 0.0;
+  int edges = 0;
+  for (int j = 0; j < camera.height; ++j) {
+    for (const double offset : scenario.line_sets[0].offsets) {
+      const double left = TrueEdgeColumn(camera, pose, offset + half, j);  // Y left = smaller i
+      const double right = TrueEdgeColumn(camera, pose, offset - half, j);
+      if (!(std::isfinite(left) && std::isfinite(right))) continue;
+      if (right - left < 4.0 || left < 6.0 || right > camera.width - 7.0) continue;
+      const int centre = static_cast<int>(std::lround(0.5 * (left + right)));
+      const double l =
+          MeasuredEdge(image, j, static_cast<int>(std::floor(left)) - 3, centre, 100.0, 220.0);
+      const double r =
+          MeasuredEdge(image, j, static_cast<int>(std::ceil(right)) + 3, centre, 100.0, 220.0);
+      worst = std::max({worst, std::abs(l - left), std::abs(r - right)});
+      const double pinhole = TrueEdgeColumn(camera, pose, offset + half, j, false);
+      if (std::isfinite(pinhole)) worst_pinhole = std::max(worst_pinhole, std::abs(l - pinhole));
+      edges += 2;
+    }
+  }
+  EXPECT_GT(edges, 200);
+  EXPECT_LT(worst, 0.05) << "the rendered edges are off their true image";
+  // The test can tell: the pinhole image of the same edges (distortion ignored) is far off.
+  EXPECT_GT(worst_pinhole, 1.0);
+}
+
+TEST(RenderTest, SkyAboveTheHorizonGroundBelow) {
+  const Scenario scenario = EdgeScenario(2);
+  const GroundRenderer renderer(scenario);
+  const GroundFromCamera pose = EdgePose();
+  const GreyImage<float> image = renderer.Shade(pose, 0.0);
+  const CameraIntrinsics& camera = scenario.camera;
+  int checked = 0;
+  // The horizon: the images of horizontal directions.
+  for (double phi = -40.0; phi <= 40.0; phi += 0.5) {
+    const Eigen::Vector3d d(std::cos(phi * kDegToRad), std::sin(phi * kDegToRad), 0.0);
+    const Eigen::Vector3d c = pose.rotation.transpose() * d;
+    const Eigen::Vector3d h = camera.K() * (c / c.z());
+    const Eigen::Vector2d raw = DistortPixel(camera, h.head<2>());
+    const int i = static_cast<int>(std::lround(raw.x()));
+    if (i < 0 || i >= camera.width || raw.y() < 3.0 || raw.y() > camera.height - 4.0) continue;
+    for (int j = 0; j < camera.height; ++j) {
+      if (j < raw.y() - 2.0) {
+        ASSERT_EQ(image.at(i, j), 180.0f) << "pixel (" << i << ", " << j << ")";
+      } else if (j > raw.y() + 2.0) {
+        ASSERT_NE(image.at(i, j), 180.0f) << "pixel (" << i << ", " << j << ")";
+      }
+    }
+    ++checked;
+  }
+  EXPECT_GT(checked, 50);
+}
+
+std::string ReadBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+Scenario SmallRoad(std::uint64_t seed) {
+  Scenario s = ReadScenarioFile(testing::SourcePath("datasets/scenarios/render_road.json"));
+  s.drive.frames = 2;
+  s.camera.width = 320;
+  s.camera.height = 180;
+  s.camera.fx = s.camera.fy = 250.0;
+  s.camera.cx = 160.0;
+  s.camera.cy = 90.0;
+  s.seed = seed;
+  return s;
+}
+
+TEST(RenderTest, SameScenarioSameBytes) {
+  const fs::path base = fs::path(::testing::TempDir()) / "render_test_same";
+  fs::remove_all(base);
+  RenderScenario(SmallRoad(7), (base / "a").string());
+  RenderScenario(SmallRoad(7), (base / "b").string());
+  RenderScenario(SmallRoad(8), (base / "c").string());
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(base / "a")) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_EQ(ReadBytes(entry.path()), ReadBytes(base / "b" / name)) << name;
+    ++files;
+  }
+  EXPECT_EQ(files, 3);  // two images and the dataset
+  // Another seed: other noise, other texture.
+  EXPECT_NE(ReadBytes(base / "a" / "frame_000000.jpg"), ReadBytes(base / "c" / "frame_000000.jpg"));
+}
+
+TEST(RenderTest, DatasetHasTruthAndImagesNoLines) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "render_test_dataset";
+  fs::remove_all(dir);
+  const Scenario scenario = SmallRoad(3);
+  RenderScenario(scenario, dir.string());
+  const Dataset rendered = ReadDatasetFile((dir / "dataset.json").string());
+  const Dataset simulated = Simulate(scenario);
+  ASSERT_EQ(rendered.frames.size(), 2u);
+  for (std::size_t k = 0; k < rendered.frames.size(); ++k) {
+    const Frame& frame = rendered.frames[k];
+    EXPECT_TRUE(frame.lines.empty());
+    ASSERT_TRUE(frame.image.has_value());
+    EXPECT_EQ(*frame.image, "frame_" + frame.id + ".jpg");
+    ASSERT_TRUE(frame.truth.has_value());
+    EXPECT_EQ(frame.truth->pitch, simulated.frames[k].truth->pitch);
+    EXPECT_EQ(frame.truth->lateral, simulated.frames[k].truth->lateral);
+    const cv::Mat image = cv::imread((dir / *frame.image).string(), cv::IMREAD_UNCHANGED);
+    EXPECT_EQ(image.cols, 320);
+    EXPECT_EQ(image.rows, 180);
+    EXPECT_EQ(image.channels(), 1);
+  }
+  EXPECT_FALSE(ReadBytes(dir / "dataset.json").find("\"lines\"") != std::string::npos);
+}
+
+TEST(RenderTest, FailedRunLeavesNothing) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "render_test_failed";
+  fs::remove_all(dir);
+  Scenario scenario = SmallRoad(3);
+  // A road whose profile drops the camera under the ground plane once the drive is under way
+  // (the output folder made, frames written into it): the run fails, and no folder appears.
+  scenario.road.type = RoadType::kSinusoids;
+  Sinusoid wave;
+  wave.amplitude = 5.0;
+  wave.wavelength = 20.0;
+  wave.phase_deg = 180.0;
+  scenario.road.sinusoids = {wave};
+  EXPECT_THROW(RenderScenario(scenario, dir.string()), InputError);
+  EXPECT_FALSE(fs::exists(dir));
+}
+
+// The board on the floor: OpenCV finds its 9 x 6 inner corners where the truth projects them
+// (board x along X, y along -Y from the first inner corner).
+TEST(RenderTest, ChessboardCornersWhereTheTruthProjectsThem) {
+  const Scenario scenario =
+      ReadScenarioFile(testing::SourcePath("datasets/scenarios/render_board.json"));
+  FrameSimulator simulator(scenario);
+  const GroundRenderer renderer(scenario, simulator.true_offsets());
+  FrameMotion motion;
+  const Frame frame = simulator.Next(&motion);
+  const GroundFromCamera pose =
+      GroundFromCamera::FromPose(*frame.truth, simulator.header().camera_x);
+  GreyImage<std::uint8_t> image = renderer.Render(pose, motion.ground_origin_x, 0);
+  const cv::Mat mat(image.height, image.width, CV_8U, image.values.data());
+  const BoardLook& board = *scenario.appearance->chessboard;
+  std::vector<cv::Point2f> found;
+  ASSERT_TRUE(cv::findChessboardCornersSB(mat, cv::Size(board.columns, board.rows), found,
+                                          cv::CALIB_CB_ACCURACY));
+  ASSERT_EQ(found.size(), 54u);
+  double worst = 0.0;
+  for (int r = 0; r < board.rows; ++r) {
+    for (int c = 0; c < board.columns; ++c) {
+      const Eigen::Vector2d ground =
+          board.origin + Eigen::Vector2d(c * board.square, -r * board.square);
+      const Eigen::Vector2d truth =
+          DistortPixel(scenario.camera,
+                       *ProjectGroundPoint(scenario.camera.K(), pose,
+                                           ground - Eigen::Vector2d(motion.ground_origin_x, 0)));
+      double nearest = 1e9;
+      for (const cv::Point2f& p : found) {
+        nearest = std::min(nearest, (Eigen::Vector2d(p.x, p.y) - truth).norm());
+      }
+      worst = std::max(worst, nearest);
+    }
+  }
+  EXPECT_LT(worst, 0.15);
+}
+
+// ---- the appearance keys ----------------------------------------------------------------------
+
+std::string RoadWith(const std::string& from, const std::string& to) {
+  std::ifstream in(testing::SourcePath("datasets/scenarios/render_road.json"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return text.replace(at, from.size(), to);
+}
+
+std::string ScenarioError(const std::string& text) {
+  std::istringstream in(text);
+  try {
+    ReadScenario(in, "s.json");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(RenderScenarioKeysTest, ErrorsNameTheirPath) {
+  const std::string unknown =
+      ScenarioError(RoadWith("{\"dashed\": true, \"dash\": [3.0, 9.0]}", "{\"dashd\": true}"));
+  EXPECT_EQ(unknown.rfind("s.json: appearance.markings.lanes.lines[1].dashd: unknown key", 0), 0u)
+      << unknown;
+  EXPECT_EQ(ScenarioError(RoadWith("\"blur_sigma\": 0.8", "\"blur_sigma\": -1")),
+            "s.json: appearance.blur_sigma: must be a finite number >= 0, got -1.0");
+  EXPECT_EQ(
+      ScenarioError(RoadWith("\"lanes\": {\"marking_width\"", "\"lane\": {\"marking_width\"")),
+      "s.json: appearance.markings.lane: names no line set of the scenario");
+  EXPECT_EQ(
+      ScenarioError(RoadWith("\"grey\": 225", "\"grey\": 300")),
+      "s.json: appearance.markings.lanes.grey: a grey level must be within [0, 255], got 300.0");
+  EXPECT_EQ(ScenarioError(RoadWith("\"format\": \"jpg\"", "\"format\": \"gif\"")),
+            "s.json: appearance.format: expected one of \"png\", \"jpg\", got string \"gif\"");
+  EXPECT_EQ(ScenarioError(RoadWith("[{}, {\"dashed\"", "[{\"dashed\"")),
+            "s.json: appearance.markings.lanes.lines: needs one entry per offset of the set (4), "
+            "got 3");
+}
+
+TEST(RenderScenarioKeysTest, ShippedScenariosRead) {
+  for (const char* name : {"render_road", "render_floor_grid", "render_track", "render_board"}) {
+    const Scenario s =
+        ReadScenarioFile(testing::SourcePath(std::string("datasets/scenarios/") + name + ".json"));
+    EXPECT_TRUE(s.appearance.has_value()) << name;
+  }
+}
+
+// ---- the dataset's frames from images ---------------------------------------------------------
+
+TEST(DatasetImageTest, FrameWithImageAndNoLinesRoundTrips) {
+  Dataset dataset = Simulate(SmallRoad(3));
+  dataset.frames[0].lines.clear();
+  dataset.frames[0].vanishing_points.clear();
+  dataset.frames[0].image = "frame_000000.png";
+  dataset.frames[1].image = "drive.mp4#120";
+  dataset.frames[1].rejected = "a curve: points 3.2 px off their line";
+  std::ostringstream out;
+  WriteDataset(dataset, out);
+  const std::string text = out.str();
+  std::istringstream in(text);
+  const Dataset read = ReadDataset(in, "d.json");
+  ASSERT_EQ(read.frames.size(), dataset.frames.size());
+  EXPECT_TRUE(read.frames[0].lines.empty());
+  EXPECT_EQ(read.frames[0].image, dataset.frames[0].image);
+  EXPECT_FALSE(read.frames[0].rejected.has_value());
+  EXPECT_EQ(read.frames[1].image, dataset.frames[1].image);
+  EXPECT_EQ(read.frames[1].rejected, dataset.frames[1].rejected);
+  EXPECT_EQ(read.frames[1].lines.size(), dataset.frames[1].lines.size());
+  std::ostringstream again;
+  WriteDataset(read, again);
+  EXPECT_EQ(again.str(), text);
+  // Without an image a frame still needs its lines.
+  dataset.frames[0].image.reset();
+  std::ostringstream no_image;
+  WriteDataset(dataset, no_image);
+  std::string bad = no_image.str();
+  std::istringstream bad_in(bad);
+  EXPECT_NO_THROW(ReadDataset(bad_in, "d.json"));  // written as "lines": []
+  const std::size_t at = bad.find("\"lines\": [],");
+  ASSERT_NE(at, std::string::npos);
+  bad.erase(at, std::string("\"lines\": [],").size());
+  std::istringstream missing(bad);
+  try {
+    ReadDataset(missing, "d.json");
+    ADD_FAILURE() << "a frame without image and lines was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("frames[0].lines: missing required key"),
+              std::string::npos)
+        << e.what();
+  }
+  // An empty image is refused.
+  dataset.frames[0].image = "";
+  EXPECT_THROW(dataset.Check(), InputError);
+}
+
+}  // namespace
+}  // namespace groundcal
