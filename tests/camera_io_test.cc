@@ -181,6 +181,18 @@ TEST(CameraIo, MatrixSizeThatIsNotAnIntegerIsRefused) {
                 "matrix size");
 }
 
+// OpenCV's YAML parser never returns on these (found by the camera harness; the shape check of
+// yaml_shape.h refuses them before it parses).
+TEST(CameraIo, YamlThatOpenCvLoopsOnIsRefused) {
+  const std::string dir = testing::SourcePath("tests/data/fuzz/camera/");
+  for (const char* name :
+       {"yaml-root-indented-opencv-loops-minimal.yml", "yaml-root-indented-opencv-loops.yml"}) {
+    const std::string error = ErrorOf(dir + name);
+    EXPECT_EQ(error.rfind(dir + name + ": line ", 0), 0u) << error;
+    EXPECT_NE(error.find(": the first entry is indented"), std::string::npos) << error;
+  }
+}
+
 // A 3x3 camera matrix of two channels was read as if it had one (every other number).
 TEST(CameraIo, CameraMatrixOfTwoChannelsIsRefused) {
   const std::string path = TempPath("channels.yml");

@@ -158,8 +158,9 @@ expect 2 "no frame has a truth pose" compare_truth compare --dataset notruth.jso
 check "compare refused (no truth, after every method ran): the folder as it was" '[ "$(ls -A cmp_keep)" = notes.txt ]'
 
 # --- internal error ----------------------------------------------------------------------------
-# A checkerboard of 1000 x 1000 corners in 10 views (allowed; 160 MB of corners) under a 100 MB
-# address-space limit: std::bad_alloc, which ended in std::terminate (exit 134).
+# A checkerboard of 1000 x 1000 corners in 10 views (allowed; 160 MB of corners) under an
+# address-space limit 40 MB above what the program needs: std::bad_alloc, which ended in
+# std::terminate (exit 134).
 python3 - <<'PY'
 import json
 s = json.load(open("s.json"))
@@ -171,8 +172,20 @@ PY
 if ldd "$cli" | grep -q 'libasan\|libubsan'; then
   echo "skipped under the sanitizers: simulate out of memory (ulimit -v)"
 else
+  # The limit: 40 MB above the least address space in which this build simulates the ordinary
+  # scenario (the shared libraries alone take 50 to 100 MB, depending on what OpenCV loads).
+  base=0
+  for limit in $(seq 40000 10000 2000000); do
+    if (ulimit -v "$limit" && exec "$cli" simulate --scenario s.json --out base.json) \
+      >/dev/null 2>&1; then
+      base=$limit
+      break
+    fi
+  done
+  rm -f base.json
+  check "simulate runs under some address-space limit" "[ $base -gt 0 ]"
   set +e
-  (ulimit -v 100000 && exec "$cli" simulate --scenario huge_board.json --out big.json) \
+  (ulimit -v $((base + 40000)) && exec "$cli" simulate --scenario huge_board.json --out big.json) \
     >simulate_internal.out 2>simulate_internal.err
   code=$?
   set -e

@@ -26,6 +26,7 @@
 #include "groundcal/camera.h"
 #include "groundcal/error.h"
 #include "json_reader.h"
+#include "yaml_shape.h"
 
 namespace groundcal {
 namespace {
@@ -136,8 +137,11 @@ std::string OpenCvMessage(const cv::Exception& e) {
   return text;
 }
 
-// Opens `text` (within the limits, nesting checked) with cv::FileStorage from memory.
+// Opens `text` (within the limits, nesting checked) with cv::FileStorage from memory. YAML must
+// have the shape of a camera file first: OpenCV's parser loops forever on some others
+// (yaml_shape.h; a ROS file's line numbers then count the header put in front, as OpenCV's do).
 cv::FileStorage OpenStorage(const std::string& path, const std::string& text) {
+  if (internal::LooksLikeYaml(text)) internal::CheckYamlIsOneMapping(path, text);
   cv::FileStorage fs;
   if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY)) {
     throw InputError(path + ": cannot open as an OpenCV calibration file");
