@@ -5,8 +5,9 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
-#include <chrono>
+#include <algorithm>
 #include <cstdint>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -98,10 +99,17 @@ std::string ErrorOf(Read read) {
   return "";
 }
 
+// The CPU time of this thread that `run` takes: unlike wall-clock time, hardly changed by other
+// processes on a loaded machine.
 double SecondsOf(const std::function<void()>& run) {
-  const auto start = std::chrono::steady_clock::now();
+  const auto now = [] {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+  };
+  const double start = now();
   run();
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return now() - start;
 }
 
 Json ParseWith(const std::string& text, const JsonLimits& limits) {
@@ -367,8 +375,10 @@ TEST(JsonLimits, ManyKeysCostLinearTime) {
     });
   };
   read(2000);  // warm up
-  const double small = read(10000);
-  const double large = read(100000);
+  // The fastest of a few runs each: what the reader costs, without the machine's hiccups.
+  double small = read(10000), large = read(100000);
+  for (int k = 0; k < 4; ++k) small = std::min(small, read(10000));
+  for (int k = 0; k < 2; ++k) large = std::min(large, read(100000));
   EXPECT_LT(large, 40.0 * small) << "10^4 keys: " << small << " s, 10^5 keys: " << large << " s";
 
   std::istringstream twice(ManyKeys(100000, "\"x-k77777\": 1"));
