@@ -169,7 +169,9 @@ json.dump(s, open("huge_board.json", "w"))
 PY
 # Not under the sanitizers, whose shadow memory does not fit under ulimit -v (the guard's catch
 # is tested there by cli_guard_test).
-if ldd "$cli" | grep -q 'libasan\|libubsan'; then
+# (The libraries are read first: `ldd | grep -q` fails under pipefail when grep stops early.)
+libraries=$(ldd "$cli")
+if grep -q 'libasan\|libubsan' <<<"$libraries"; then
   echo "skipped under the sanitizers: simulate out of memory (ulimit -v)"
 else
   # The limit: 40 MB above the least address space in which this build simulates the ordinary

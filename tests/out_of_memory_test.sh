@@ -12,7 +12,9 @@ cli=$1
 src=$2
 # shellcheck source=../tests/shell_check.sh
 source "$src/tests/shell_check.sh"
-if ldd "$cli" | grep -q 'libasan\|libubsan'; then
+# (The libraries are read first: `ldd | grep -q` fails under pipefail when grep stops early.)
+libraries=$(ldd "$cli")
+if grep -q 'libasan\|libubsan' <<<"$libraries"; then
   echo "out_of_memory_test: skipped: the sanitizers' shadow memory does not fit under ulimit -v"
   exit 77
 fi
