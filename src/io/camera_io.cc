@@ -143,8 +143,19 @@ std::string OpenCvMessage(const cv::Exception& e) {
 cv::FileStorage OpenStorage(const std::string& path, const std::string& text) {
   if (internal::LooksLikeYaml(text)) internal::CheckYamlIsOneMapping(path, text);
   cv::FileStorage fs;
-  if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY)) {
-    throw InputError(path + ": cannot open as an OpenCV calibration file");
+  try {
+    if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY)) {
+      throw InputError(path + ": cannot open as an OpenCV calibration file");
+    }
+  } catch (const cv::Exception&) {
+    throw;  // the callers word OpenCV's own errors
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    // OpenCV's parser can also fail with a standard exception: an empty YAML key inside a
+    // mapping (`  : x`) made it build a string of negative length (std::length_error; found by
+    // the camera harness).
+    throw InputError(path + ": not a valid camera file: OpenCV's parser failed (" + e.what() + ")");
   }
   return fs;
 }
