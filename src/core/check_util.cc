@@ -104,4 +104,16 @@ void CheckMinimumCount(const std::string& source, const std::string& path, std::
                 (min_size == 1 ? " element" : " elements") + ", got " + std::to_string(size));
 }
 
+void CheckGroundPose(const std::string& source, const std::string& path, const GroundPose& pose) {
+  CheckFiniteInput(source, PathKey(path, "yaw"), pose.yaw);
+  CheckFiniteInput(source, PathKey(path, "pitch"), pose.pitch);
+  CheckFiniteInput(source, PathKey(path, "roll"), pose.roll);
+  CheckFiniteInput(source, PathKey(path, "height"), pose.height);
+  if (!(pose.height > 0.0)) {
+    FailInput(source, PathKey(path, "height"), "must be > 0, got " + FormatDouble(pose.height));
+  }
+  CheckFiniteInput(source, PathKey(path, "lateral"), pose.lateral);
+  if (pose.x) CheckFiniteInput(source, PathKey(path, "x"), *pose.x);
+}
+
 }  // namespace groundcal::internal

@@ -12,6 +12,8 @@
 #include <cstddef>
 #include <string>
 
+#include "groundcal/pose.h"
+
 namespace groundcal::internal {
 
 // The shortest decimal form of `value` that reads back to the same double, in nlohmann's layout
@@ -44,5 +46,9 @@ void CheckFiniteInput(const std::string& source, const std::string& path, double
 // size >= min_size.
 void CheckMinimumCount(const std::string& source, const std::string& path, std::size_t size,
                        std::size_t min_size);
+
+// A pose given as input (a dataset frame's truth, a target's mount_guess): finite numbers and
+// height > 0; fails at `<path>.<number>`.
+void CheckGroundPose(const std::string& source, const std::string& path, const GroundPose& pose);
 
 }  // namespace groundcal::internal

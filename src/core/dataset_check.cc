@@ -22,6 +22,7 @@ namespace groundcal {
 namespace {
 
 using internal::CheckFiniteInput;
+using internal::CheckGroundPose;
 using internal::CheckMinimumCount;
 using internal::FailInput;
 using internal::FormatDouble;
@@ -146,18 +147,6 @@ void CheckOffsetSeparation(const std::string& source, const std::string& path,
                 std::to_string(earlier) + "] (" + FormatDouble(b) +
                 "): offsets of one set must be at least " + FormatDouble(kMinOffsetSeparation) +
                 " m apart (closer lines are one line seen twice)");
-}
-
-void CheckGroundPose(const std::string& source, const std::string& path, const GroundPose& pose) {
-  CheckFiniteInput(source, PathKey(path, "yaw"), pose.yaw);
-  CheckFiniteInput(source, PathKey(path, "pitch"), pose.pitch);
-  CheckFiniteInput(source, PathKey(path, "roll"), pose.roll);
-  CheckFiniteInput(source, PathKey(path, "height"), pose.height);
-  if (!(pose.height > 0.0)) {
-    FailInput(source, PathKey(path, "height"), "must be > 0, got " + FormatDouble(pose.height));
-  }
-  CheckFiniteInput(source, PathKey(path, "lateral"), pose.lateral);
-  if (pose.x) CheckFiniteInput(source, PathKey(path, "x"), *pose.x);
 }
 
 }  // namespace

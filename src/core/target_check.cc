@@ -17,6 +17,7 @@ namespace groundcal {
 namespace {
 
 using internal::CheckFiniteInput;
+using internal::CheckGroundPose;
 using internal::CheckMinimumCount;
 using internal::FailInput;
 using internal::FormatDouble;
@@ -31,19 +32,6 @@ constexpr EnumName<Marking> kMarkingNames[] = {
 void CheckWidth(const std::string& source, const std::string& path, double width) {
   CheckFiniteInput(source, path, width);
   if (width < 0.0) FailInput(source, path, "must be >= 0, got " + FormatDouble(width));
-}
-
-// A mount_guess: finite numbers, height > 0 (the rules of a dataset's truth).
-void CheckGroundPose(const std::string& source, const std::string& path, const GroundPose& pose) {
-  CheckFiniteInput(source, PathKey(path, "yaw"), pose.yaw);
-  CheckFiniteInput(source, PathKey(path, "pitch"), pose.pitch);
-  CheckFiniteInput(source, PathKey(path, "roll"), pose.roll);
-  CheckFiniteInput(source, PathKey(path, "height"), pose.height);
-  if (!(pose.height > 0.0)) {
-    FailInput(source, PathKey(path, "height"), "must be > 0, got " + FormatDouble(pose.height));
-  }
-  CheckFiniteInput(source, PathKey(path, "lateral"), pose.lateral);
-  if (pose.x) CheckFiniteInput(source, PathKey(path, "x"), *pose.x);
 }
 
 void CheckLineSet(const std::string& source, const std::string& path, const TargetLineSet& set) {
