@@ -193,6 +193,29 @@ TEST(CameraIo, YamlThatOpenCvLoopsOnIsRefused) {
   }
 }
 
+// OpenCV's base64 decoder did not return on a `!!binary` value inside a ROS file's matrix data
+// (found by the camera harness: ReadCameraFile, in the Release build too); no camera file holds
+// base64 data, which is refused in every format before OpenCV parses.
+TEST(CameraIo, Base64DataIsRefused) {
+  const std::string dir = testing::SourcePath("tests/data/fuzz/camera/");
+  const std::string ros = dir + "yaml-binary-tag-opencv-loops.yml";
+  const std::string json = TempPath("base64.json");
+  WriteText(json, "{\"camera_matrix\": \"$base64$AAAA\"}");
+  for (const auto& [path, marker] :
+       {std::pair<std::string, std::string>{ros, "!!binary"}, {json, "$base64$"}}) {
+    const std::string expected = path + ": base64 data (" + marker +
+                                 ") is not read: a camera file holds its numbers as text";
+    EXPECT_EQ(ErrorOf(path), expected);
+    try {
+      ReadCameraFile(path);
+      ADD_FAILURE() << path << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.what(), expected);
+    }
+  }
+  std::filesystem::remove(json);
+}
+
 // A 3x3 camera matrix of two channels was read as if it had one (every other number).
 TEST(CameraIo, CameraMatrixOfTwoChannelsIsRefused) {
   const std::string path = TempPath("channels.yml");

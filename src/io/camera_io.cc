@@ -140,8 +140,17 @@ std::string OpenCvMessage(const cv::Exception& e) {
 // Opens `text` (within the limits, nesting checked) with cv::FileStorage from memory. YAML must
 // have the shape of a camera file first: OpenCV's parser loops forever on some others
 // (yaml_shape.h; a ROS file's line numbers then count the header put in front, as OpenCV's do).
+// OpenCV's base64 blocks (YAML's `!!binary`, XML's type_id="binary", JSON's "$base64$" strings)
+// are refused too: no camera file holds one, and its decoder never returned on a `!!binary` inside
+// a matrix's data (found by the camera harness).
 cv::FileStorage OpenStorage(const std::string& path, const std::string& text) {
   if (internal::LooksLikeYaml(text)) internal::CheckYamlIsOneMapping(path, text);
+  for (const char* marker : {"!!binary", "$base64$", "\"binary\"", "'binary'"}) {
+    if (text.find(marker) != std::string::npos) {
+      throw InputError(path + ": base64 data (" + marker +
+                       ") is not read: a camera file holds its numbers as text");
+    }
+  }
   cv::FileStorage fs;
   try {
     if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY)) {
