@@ -37,7 +37,7 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d imgcodecs videoio)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(gflags REQUIRED)
 find_package(glog REQUIRED)
@@ -93,8 +93,16 @@ groundcal_layer(groundcal_refine ${GROUNDCAL_REFINE_SOURCES})
 target_include_directories(groundcal_refine PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/problems)
 target_link_libraries(groundcal_refine PUBLIC groundcal_core PRIVATE Ceres::ceres glog::glog)
 
-set(GROUNDCAL_LAYERS groundcal_core groundcal_io groundcal_sim groundcal_baselines
-  groundcal_refine)
+# Images: the detector (segments, vanishing points, association, sub-pixel edges, frame
+# selection, chessboard corners) and the image sources (files, folders, video). OpenCV private.
+file(GLOB GROUNDCAL_IMAGE_SOURCES CONFIGURE_DEPENDS src/image/*.cc)
+groundcal_layer(groundcal_image ${GROUNDCAL_IMAGE_SOURCES})
+target_include_directories(groundcal_image PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/image)
+target_link_libraries(groundcal_image PUBLIC groundcal_core
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_videoio)
+
+set(GROUNDCAL_LAYERS groundcal_core groundcal_io groundcal_sim groundcal_image
+  groundcal_baselines groundcal_refine)
 
 # Evaluation: a result joined to the dataset's truth, statistics, CSV and Markdown tables (the
 # command line and the benchmarks share them).

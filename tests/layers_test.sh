@@ -25,6 +25,7 @@ forbid src/core 'ceres/|nlohmann/|gflags/|glog/|json_reader\.h|[a-z_]*residuals\
 forbid src/io 'ceres/|[a-z_]*residuals\.h|pose_models\.h|gflags/' 'formats read and write; they do not solve'
 forbid src/sim 'ceres/|[a-z_]*residuals\.h|pose_models\.h|gflags/' 'the simulator makes data; it does not solve'
 forbid src/baselines 'ceres/|nlohmann/|json_reader\.h|gflags/' 'the OpenCV baselines use calib3d and the geometry'
+forbid src/image 'ceres/|nlohmann/|json_reader\.h|gflags/|[a-z_]*residuals\.h|pose_models\.h' 'the image layer finds markings on the geometry alone'
 forbid src/eval 'ceres/|nlohmann/|json_reader\.h|gflags/|opencv2/' 'evaluation joins results to truth and writes tables'
 forbid problems 'nlohmann/|json_reader\.h|opencv2/|gflags/' 'the Ceres side builds problems on the geometry'
 # And nothing in the library reaches into the front ends.

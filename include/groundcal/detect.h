@@ -1,0 +1,122 @@
+// The image layer's detector (groundcal detect): the ground markings of a target found in an
+// image, as the lines of a dataset frame. Part of the image layer (src/image/, OpenCV imgproc and
+// calib3d private).
+//
+// A painted marking of width w > 0 at offset o shows two edges, at o - w/2 and o + w/2 of its
+// set: under perspective the midpoint of the two edges in an image row is not the image of the
+// centre line, so each edge is a line of the dataset in its own right (DetectionLineSets). An
+// `edge` line (a curb, the asphalt's border) and a thin line (w = 0: a tile joint) are one line
+// at o. A chessboard gives its rows and its columns as two sets (ChessboardLineSets).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "groundcal/camera.h"
+#include "groundcal/dataset.h"
+#include "groundcal/pose.h"
+#include "groundcal/target.h"
+
+namespace cv {
+class Mat;
+}
+
+namespace groundcal {
+
+// Which edge of a target's line a dataset line is.
+enum class EdgeSide {
+  kLower = -1,  // the marking's edge at offset - width / 2
+  kLine = 0,    // the line itself: an edge, a thin line, a chessboard's row or column
+  kUpper = 1,   // the marking's edge at offset + width / 2
+};
+
+struct DetectionLine {
+  std::size_t target_line = 0;  // index in the target set's offsets (a chessboard's row/column)
+  EdgeSide side = EdgeSide::kLine;
+  ResolvedLine kind;  // the target line's marking, width and dashes
+};
+
+struct DetectionLineSet {
+  // The dataset's set: the target set's name, direction and offset_sigma; one offset per
+  // detection line, in the order of `lines` (target lines in order, lower edge first).
+  LineSet set;
+  std::vector<DetectionLine> lines;
+};
+
+// The dataset line sets of a target (for a chessboard, ChessboardLineSets with every line
+// kLine). Throws InputError "<source>: line_sets[1]: ..." when two edges of a set fall within
+// kMinOffsetSeparation of each other (markings that touch or overlap).
+std::vector<DetectionLineSet> DetectionLineSets(const Target& target,
+                                                const std::string& source = "<target>");
+
+struct DetectOptions {
+  // Edge points: the least gradient across an edge, grey levels per pixel (8-bit scale).
+  double min_gradient = 6.0;
+  // A point farther than this from its line's consensus fit is an outlier (undistorted px).
+  double outlier_px = 1.5;
+  // Straightness: a frame is refused when a line's inliers lie farther than this from their
+  // fitted line (RMS, undistorted pixels): a curve, a lane change.
+  double max_line_rms_px = 0.6;
+  // Fewer inlier points than this and a line is not used.
+  int min_points_per_line = 12;
+  // Sequence: a frame whose vanishing point lies more than this many robust sigmas (1.4826 x
+  // the median absolute deviation, at least 0.1 deg) from the sequence's median is refused.
+  double vanishing_band_sigmas = 6.0;
+};
+
+// What the detector saw in one image, for --debug-dir and for the pictures of calibrate.
+struct DetectedSegment {
+  Eigen::Vector2d a = Eigen::Vector2d::Zero();  // raw pixels
+  Eigen::Vector2d b = Eigen::Vector2d::Zero();
+  int set = -1;   // index in the detection line sets, -1: no set's vanishing point
+  int line = -1;  // index of the detection line in that set, -1: not associated
+};
+
+struct FrameDetection {
+  // id, image (the caller's), lines (raw pixels, outliers dropped) and, where the frame cannot
+  // be used, `rejected` with the reason.
+  Frame frame;
+  std::vector<DetectedSegment> segments;
+  // Per detection line set: the vanishing point as a unit ray in the camera frame (undistorted,
+  // K^-1 applied), where the frame has it.
+  std::vector<std::optional<Eigen::Vector3d>> vanishing_rays;
+};
+
+class Detector {
+ public:
+  // Checks the target (Target::Check) and the camera (CameraIntrinsics::Check).
+  Detector(const CameraIntrinsics& camera, const Target& target, DetectOptions options = {});
+
+  // The markings in `image`: 8- or 16-bit, 1, 3 or 4 channels (colour as BGR, as cv::imread
+  // gives it), of the camera's size (InputError "<what>: the image is WxH, the camera's WxH"
+  // otherwise). `prior` (the previous frame's pose, or the target's mount_guess when absent)
+  // narrows the search. A frame in which the target is not found is returned with `rejected`.
+  FrameDetection Detect(const cv::Mat& image, const std::string& id,
+                        const std::optional<GroundPose>& prior = std::nullopt) const;
+
+  const std::vector<DetectionLineSet>& line_sets() const { return line_sets_; }
+  // A dataset with the camera, the target's camera_position.x and the detection line sets; no
+  // frames.
+  Dataset DatasetHeader() const;
+
+ private:
+  CameraIntrinsics camera_;
+  Target target_;
+  DetectOptions options_;
+  std::vector<DetectionLineSet> line_sets_;
+};
+
+// Frame selection over a sequence: a frame not yet refused whose vanishing point of a set lies
+// outside the robust band around the sequence's median (DetectOptions::vanishing_band_sigmas) gets
+// `rejected` with both angles. Needs three frames with the set; fewer: nothing refused.
+void SelectFrames(std::vector<FrameDetection>& frames, const DetectOptions& options = {});
+
+// `image` as 8-bit grey: colour (3 channels BGR, 4 BGRA: the alpha is ignored) to grey with
+// OpenCV's weights, 16-bit scaled by 1/257. Throws InputError "<what>: ..." for another depth
+// or channel count.
+cv::Mat ToGrey8(const cv::Mat& image, const std::string& what = "<image>");
+
+}  // namespace groundcal
