@@ -25,10 +25,10 @@ check "the scenario was made small" 'grep -q "\"width\": 160" "$work/grid.json" 
 run render render --scenario "$work/grid.json" --out "$work/a"
 check "render: exit 0" '[ $code -eq 0 ]'
 check "render: two PNG images and the dataset" \
-  '[ -f "$work/a/frame_000000.png" ] && [ -f "$work/a/frame_000001.png" ] && [ -f "$work/a/dataset.json" ] && [ $(ls "$work/a" | wc -l) -eq 3 ]'
-check "render: PNG signature" '[ "$(head -c 4 "$work/a/frame_000000.png" | tail -c 3)" = "PNG" ]'
+  '[ -f "$work/a/000000.png" ] && [ -f "$work/a/000001.png" ] && [ -f "$work/a/dataset.json" ] && [ $(ls "$work/a" | wc -l) -eq 3 ]'
+check "render: PNG signature" '[ "$(head -c 4 "$work/a/000000.png" | tail -c 3)" = "PNG" ]'
 check "render: frames with image and truth, no lines" \
-  'grep -q "\"image\": \"frame_000001.png\"" "$work/a/dataset.json" && grep -q "\"truth\"" "$work/a/dataset.json" && ! grep -q "\"lines\"" "$work/a/dataset.json"'
+  'grep -q "\"image\": \"000001.png\"" "$work/a/dataset.json" && grep -q "\"truth\"" "$work/a/dataset.json" && ! grep -q "\"lines\"" "$work/a/dataset.json"'
 
 run render_again render --scenario "$work/grid.json" --out "$work/b"
 check "render twice: the same bytes" '[ $code -eq 0 ] && diff -r "$work/a" "$work/b" >/dev/null'

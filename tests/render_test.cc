@@ -190,7 +190,7 @@ TEST(RenderTest, SameScenarioSameBytes) {
   }
   EXPECT_EQ(files, 3);  // two images and the dataset
   // Another seed: other noise, other texture.
-  EXPECT_NE(ReadBytes(base / "a" / "frame_000000.jpg"), ReadBytes(base / "c" / "frame_000000.jpg"));
+  EXPECT_NE(ReadBytes(base / "a" / "000000.jpg"), ReadBytes(base / "c" / "000000.jpg"));
 }
 
 TEST(RenderTest, DatasetHasTruthAndImagesNoLines) {
@@ -205,7 +205,7 @@ TEST(RenderTest, DatasetHasTruthAndImagesNoLines) {
     const Frame& frame = rendered.frames[k];
     EXPECT_TRUE(frame.lines.empty());
     ASSERT_TRUE(frame.image.has_value());
-    EXPECT_EQ(*frame.image, "frame_" + frame.id + ".jpg");
+    EXPECT_EQ(*frame.image, frame.id + ".jpg");
     ASSERT_TRUE(frame.truth.has_value());
     EXPECT_EQ(frame.truth->pitch, simulated.frames[k].truth->pitch);
     EXPECT_EQ(frame.truth->lateral, simulated.frames[k].truth->lateral);

@@ -26,7 +26,9 @@ void RenderScenario(const Scenario& scenario, const std::string& out_dir,
     const Frame simulated = simulator.Next(&motion);
     // The image of exactly the pose the dataset gives (as a reader of the dataset builds it).
     const GroundFromCamera camera = GroundFromCamera::FromPose(*simulated.truth, header.camera_x);
-    const std::string name = "frame_" + simulated.id + "." + renderer.Extension();
+    // Named by the frame's id alone: a detector that takes a frame's id from its image file's stem
+    // gives the rendered frames' ids, and `evaluate` joins its result to this dataset's truth.
+    const std::string name = simulated.id + "." + renderer.Extension();
     folder.Write(name, renderer.Encode(renderer.Render(camera, motion.ground_origin_x, i)));
     Frame frame;
     frame.id = simulated.id;
