@@ -17,6 +17,8 @@ set(GROUNDCAL_IO_TESTS geometry_test closed_form_test degenerate_test dataset_io
   output_file_test target_io_test camera_files_test camera_io_test yaml_shape_test)
 set(GROUNDCAL_SIM_TESTS road_test simulator_test simulator_scenario_test render_test)
 set(GROUNDCAL_EVAL_TESTS evaluation_test tables_test)
+# The image layer's tests (videoio for the videos they write).
+set(GROUNDCAL_IMAGE_TESTS image_source_test)
 set(GROUNDCAL_RESIDUAL_TESTS line_residuals_test point_residuals_test prior_residuals_test
   pose_models_test)
 function(groundcal_test_layers name out)
@@ -26,6 +28,8 @@ function(groundcal_test_layers name out)
     set(${out} groundcal_io PARENT_SCOPE)
   elseif(name IN_LIST GROUNDCAL_SIM_TESTS)
     set(${out} groundcal_sim PARENT_SCOPE)
+  elseif(name IN_LIST GROUNDCAL_IMAGE_TESTS)
+    set(${out} groundcal_image opencv_videoio PARENT_SCOPE)
   elseif(name IN_LIST GROUNDCAL_EVAL_TESTS AND TARGET groundcal_eval)
     set(${out} groundcal_eval PARENT_SCOPE)
   elseif(name IN_LIST GROUNDCAL_RESIDUAL_TESTS)
