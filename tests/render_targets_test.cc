@@ -77,7 +77,8 @@ void ExpectTargetOfScenario(const std::string& name) {
 }
 
 TEST(RenderTargetsTest, EachTargetSaysWhatItsScenarioDraws) {
-  for (const char* name : {"render_road", "render_floor_grid", "render_track", "render_board"}) {
+  for (const char* name : {"render_road", "render_floor_grid", "render_track", "render_board",
+                           "render_road_obstacle"}) {
     ExpectTargetOfScenario(name);
   }
 }

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -159,6 +160,115 @@ TEST(RenderTest, SkyAboveTheHorizonGroundBelow) {
   EXPECT_GT(checked, 50);
 }
 
+// ---- obstacles ---------------------------------------------------------------------------------
+
+// The distance along c + lambda d (lambda > 0) to the nearest face of the box that the ray
+// crosses, face by face (the five planes, each point tested against its rectangle), or +inf.
+double NearestFace(const Eigen::Vector3d& c, const Eigen::Vector3d& d, const BoxLook& b) {
+  double nearest = std::numeric_limits<double>::infinity();
+  const auto face = [&](int axis, double plane, int a1, double lo1, double hi1, int a2, double lo2,
+                        double hi2) {
+    if (d[axis] == 0.0) return;
+    const double lambda = (plane - c[axis]) / d[axis];
+    if (!(lambda > 0.0)) return;
+    const Eigen::Vector3d p = c + lambda * d;
+    if (p[a1] >= lo1 && p[a1] <= hi1 && p[a2] >= lo2 && p[a2] <= hi2) {
+      nearest = std::min(nearest, lambda);
+    }
+  };
+  face(0, b.x0, 1, b.y0, b.y1, 2, 0.0, b.height);
+  face(0, b.x1, 1, b.y0, b.y1, 2, 0.0, b.height);
+  face(1, b.y0, 0, b.x0, b.x1, 2, 0.0, b.height);
+  face(1, b.y1, 0, b.x0, b.x1, 2, 0.0, b.height);
+  face(2, b.height, 0, b.x0, b.x1, 1, b.y0, b.y1);
+  return nearest;
+}
+
+// A box (lower than the camera, so that its top shows) over the line at 1.75: every pixel whose
+// rays all meet the box before the ground (by the faces' direct intersection) is the box's grey;
+// every pixel whose rays all miss it is the same as without the box; the box hides parts of the
+// marking and shows its top and its side.
+TEST(RenderTest, ObstacleHidesWhatIsBehindIt) {
+  Scenario plain = EdgeScenario(4, 0.5);
+  Scenario scenario = plain;
+  BoxLook box;
+  box.x0 = 6.0;
+  box.x1 = 30.0;
+  box.y0 = 1.2;
+  box.y1 = 2.6;
+  box.height = 0.8;
+  box.grey = 157.0;  // no mix of the ground's 100, the sky's 180 and the marking's 220 in 16 rays
+  scenario.appearance->obstacles = {box};
+  const GroundFromCamera pose = EdgePose();
+  const GreyImage<float> with = GroundRenderer(scenario).Shade(pose, 0.0);
+  const GreyImage<float> without = GroundRenderer(plain).Shade(pose, 0.0);
+  const CameraIntrinsics& camera = scenario.camera;
+  const Eigen::Vector3d c = pose.translation;
+  int on_box = 0, off_box = 0, over_marking = 0, top = 0, side = 0;
+  constexpr int n = 5;  // n x n points across each pixel, its corners included
+  for (int j = 0; j < camera.height; ++j) {
+    std::vector<Eigen::Vector2d> raw;
+    for (int i = 0; i < camera.width; ++i) {
+      for (int p = 0; p < n; ++p) {
+        for (int q = 0; q < n; ++q) {
+          raw.emplace_back(i - 0.5 + p / (n - 1.0), j - 0.5 + q / (n - 1.0));
+        }
+      }
+    }
+    const std::vector<Eigen::Vector2d> ideal = UndistortPixels(camera, raw);
+    for (int i = 0; i < camera.width; ++i) {
+      int hits = 0;
+      for (int k = 0; k < n * n; ++k) {
+        const Eigen::Vector2d& u = ideal[static_cast<std::size_t>(i) * n * n + k];
+        const Eigen::Vector3d d =
+            pose.rotation *
+            Eigen::Vector3d((u.x() - camera.cx) / camera.fx, (u.y() - camera.cy) / camera.fy, 1.0);
+        const double ground =
+            d.z() < 0.0 ? -c.z() / d.z() : std::numeric_limits<double>::infinity();
+        const double face = NearestFace(c, d, box);
+        if (face < ground) ++hits;
+        if (k == n * n / 2 && face < ground) {
+          const Eigen::Vector3d hit = c + face * d;
+          (std::abs(hit.z() - box.height) < 1e-9 ? top : side) += 1;
+          if (d.z() < 0.0 && std::abs((c + ground * d).y() - 1.75) < 0.075) ++over_marking;
+        }
+      }
+      if (hits == n * n) {
+        ASSERT_EQ(with.at(i, j), 157.0f) << "pixel (" << i << ", " << j << ") on the box";
+        ++on_box;
+      } else if (hits == 0) {
+        ASSERT_EQ(with.at(i, j), without.at(i, j)) << "pixel (" << i << ", " << j << ") off it";
+        ++off_box;
+      }
+    }
+  }
+  EXPECT_GT(on_box, 2000);
+  EXPECT_GT(off_box, 50000);
+  EXPECT_GT(over_marking, 50) << "the box hides the marking behind it";
+  EXPECT_GT(top, 100);
+  EXPECT_GT(side, 100);
+}
+
+TEST(RenderTest, CameraInsideAnObstacleIsRefused) {
+  Scenario scenario = EdgeScenario(1, 0.25);
+  BoxLook box;
+  box.x0 = -1.0;
+  box.x1 = 1.0;
+  box.y0 = -1.0;
+  box.y1 = 1.0;
+  box.height = 2.0;
+  scenario.appearance->obstacles = {box};
+  const GroundRenderer renderer(scenario);
+  try {
+    renderer.Shade(EdgePose(), 0.0);
+    ADD_FAILURE() << "a camera inside a box was rendered";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("appearance.obstacles[0]: the camera is inside", 0), 0u)
+        << e.what();
+  }
+  EXPECT_NO_THROW(renderer.Shade(EdgePose(), 5.0));  // the camera 5 m farther along the road
+}
+
 std::string ReadBytes(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -305,13 +415,37 @@ TEST(RenderScenarioKeysTest, ErrorsNameTheirPath) {
       "s.json: appearance.markings.lanes.grey: a grey level must be within [0, 255], got 300.0");
   EXPECT_EQ(ScenarioError(RoadWith("\"format\": \"jpg\"", "\"format\": \"gif\"")),
             "s.json: appearance.format: expected one of \"png\", \"jpg\", got string \"gif\"");
+  EXPECT_EQ(ScenarioError(RoadWith("\"blur_sigma\": 0.8",
+                                   "\"blur_sigma\": 0.8, \"obstacles\": [{\"x\": [1, 2], "
+                                   "\"y\": [0, 1], \"heigth\": 1}]"))
+                .rfind("s.json: appearance.obstacles[0].height: missing required key", 0),
+            0u);
+  EXPECT_EQ(ScenarioError(RoadWith("\"blur_sigma\": 0.8",
+                                   "\"blur_sigma\": 0.8, \"obstacles\": [{\"x\": [1, 2], "
+                                   "\"y\": [0, 1], \"height\": 1, \"gray\": 3}]"))
+                .rfind("s.json: appearance.obstacles[0].gray: unknown key", 0),
+            0u);
+  EXPECT_EQ(ScenarioError(RoadWith("\"blur_sigma\": 0.8",
+                                   "\"blur_sigma\": 0.8, \"obstacles\": [{\"x\": [1, 2], "
+                                   "\"y\": [0, 1], \"height\": 1}, {\"x\": [3, 3], "
+                                   "\"y\": [0, 1], \"height\": 1}]")),
+            "s.json: appearance.obstacles[1].x: needs [from, to] with from < to, got [3.0, 3.0]");
+  EXPECT_EQ(ScenarioError(RoadWith("\"blur_sigma\": 0.8",
+                                   "\"blur_sigma\": 0.8, \"obstacles\": [{\"x\": [1, 2], "
+                                   "\"y\": [0, 1], \"height\": 0}]")),
+            "s.json: appearance.obstacles[0].height: must be a finite number > 0, got 0.0");
+  EXPECT_EQ(ScenarioError(RoadWith("\"blur_sigma\": 0.8",
+                                   "\"blur_sigma\": 0.8, \"obstacles\": [{\"x\": [1, 2], "
+                                   "\"y\": [0, 1], \"height\": 1, \"grey\": -1}]")),
+            "s.json: appearance.obstacles[0].grey: a grey level must be within [0, 255], got -1.0");
   EXPECT_EQ(ScenarioError(RoadWith("[{}, {\"dashed\"", "[{\"dashed\"")),
             "s.json: appearance.markings.lanes.lines: needs one entry per offset of the set (4), "
             "got 3");
 }
 
 TEST(RenderScenarioKeysTest, ShippedScenariosRead) {
-  for (const char* name : {"render_road", "render_floor_grid", "render_track", "render_board"}) {
+  for (const char* name : {"render_road", "render_floor_grid", "render_track", "render_board",
+                           "render_road_obstacle"}) {
     const Scenario s =
         ReadScenarioFile(testing::SourcePath(std::string("datasets/scenarios/") + name + ".json"));
     EXPECT_TRUE(s.appearance.has_value()) << name;

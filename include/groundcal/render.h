@@ -7,8 +7,9 @@
 // s^2 distinct columns and rows, so that a vertical or horizontal edge's coverage is resolved in
 // steps of 1/s^2). Each ray is the raw sub-pixel undistorted through the camera model
 // (UndistortPixels, camera.h), turned into G by the frame's true pose (R_gc, p_g = R_gc p_c + t)
-// and intersected with the ground plane Z = 0 of G: the sky where it does not go down, else the
-// chessboard, a marking (within width / 2 of a line's centre, dashes along the line) or the
+// and intersected with the ground plane Z = 0 of G: an obstacle's box where the ray enters one
+// first (the appearance's `obstacles`, in the road frame), the sky where it does not go down, else
+// the chessboard, a marking (within width / 2 of a line's centre, dashes along the line) or the
 // ground's texture, all fixed to the road frame. Then the Gaussian blur, the noise, 8 bits.
 #pragma once
 

@@ -180,6 +180,15 @@ struct BoardLook {
   double white = 235.0;
 };
 
+// An obstacle standing on the ground (a parked vehicle, a crate): an opaque axis-aligned box
+// [x0, x1] x [y0, y1] x [0, height] in the road frame, of one grey, hiding what lies behind it.
+struct BoxLook {
+  double x0 = 0.0, x1 = 0.0;  // m, road X (x0 < x1)
+  double y0 = 0.0, y1 = 0.0;  // m, road Y (y0 < y1)
+  double height = 1.0;        // m (> 0)
+  double grey = 60.0;
+};
+
 enum class ImageFormat { kPng, kJpeg };
 
 struct Appearance {
@@ -197,6 +206,7 @@ struct Appearance {
   // Per line set of Scenario::line_sets, by name; a set not listed has MarkingLook's defaults.
   std::map<std::string, LineSetLook> markings;
   std::optional<BoardLook> chessboard;
+  std::vector<BoxLook> obstacles;
 };
 
 struct Scenario {

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -84,6 +85,20 @@ BoardLook ReadBoard(ObjectReader object) {
   return b;
 }
 
+BoxLook ReadBox(ObjectReader object) {
+  BoxLook b;
+  const std::vector<double> x = object.Required("x").AsNumbers(2, 2);
+  const std::vector<double> y = object.Required("y").AsNumbers(2, 2);
+  b.x0 = x[0];
+  b.x1 = x[1];
+  b.y0 = y[0];
+  b.y1 = y[1];
+  b.height = object.Required("height").AsNumber();
+  b.grey = object.NumberOr("grey", b.grey);
+  object.Finish();
+  return b;
+}
+
 void CheckGrey(const std::string& path, double grey) {
   if (!(std::isfinite(grey) && grey >= 0.0 && grey <= 255.0)) {
     Fail(path, "a grey level must be within [0, 255], got " + FormatNumber(grey));
@@ -130,6 +145,10 @@ Appearance ReadAppearance(ObjectReader object) {
   }
   if (const auto board = object.Optional("chessboard"))
     a.chessboard = ReadBoard(ObjectReader(*board));
+  if (const auto obstacles = object.Optional("obstacles")) {
+    for (const JsonCursor& item : obstacles->AsArray(1))
+      a.obstacles.push_back(ReadBox(ObjectReader(item)));
+  }
   object.Finish();
   return a;
 }
@@ -192,6 +211,21 @@ void CheckAppearance(const Scenario& scenario) {
     if (b.border >= 0.0) CheckFinite("appearance.chessboard.border", b.border);
     CheckGrey("appearance.chessboard.black", b.black);
     CheckGrey("appearance.chessboard.white", b.white);
+  }
+  for (std::size_t k = 0; k < a.obstacles.size(); ++k) {
+    const BoxLook& b = a.obstacles[k];
+    const std::string path = JsonPathIndex("appearance.obstacles", k);
+    for (const auto& [key, lo, hi] : {std::tuple{"x", b.x0, b.x1}, std::tuple{"y", b.y0, b.y1}}) {
+      const std::string range = JsonPathKey(path, key);
+      CheckFinite(JsonPathIndex(range, 0), lo);
+      CheckFinite(JsonPathIndex(range, 1), hi);
+      if (!(lo < hi)) {
+        Fail(range, "needs [from, to] with from < to, got [" + FormatNumber(lo) + ", " +
+                        FormatNumber(hi) + "]");
+      }
+    }
+    CheckPositive(JsonPathKey(path, "height"), b.height);
+    CheckGrey(JsonPathKey(path, "grey"), b.grey);
   }
   if (scenario.lines_on_profile) {
     Fail("appearance",

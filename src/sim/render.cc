@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -25,6 +26,7 @@ namespace {
 // A ray that reaches the ground farther than this (m) shows the texture's mean: the lattice's
 // integer coordinates stay small, and so far away the texture is finer than a sub-pixel anyway.
 constexpr double kMaxGroundDistance = 1e6;
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // One line to draw: its offset and look, the grey resolved.
 struct LineToDraw {
@@ -59,6 +61,31 @@ double ValueNoise(std::uint64_t seed, double x, double y) {
   const double a = LatticeValue(seed, ix, iy), b = LatticeValue(seed, ix + 1, iy);
   const double c = LatticeValue(seed, ix, iy + 1), d = LatticeValue(seed, ix + 1, iy + 1);
   return (a + (b - a) * tx) * (1.0 - ty) + (c + (d - c) * tx) * ty;
+}
+
+// The distance along the ray o + lambda d (lambda > 0) at which it enters the box, or +inf when
+// it misses it: the slabs of the three axes intersected (a ray parallel to a slab's planes
+// stays in it or out of it).
+double RayEntersBox(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const BoxLook& b) {
+  const double lo[3] = {b.x0, b.y0, 0.0};
+  const double hi[3] = {b.x1, b.y1, b.height};
+  double enter = 0.0, leave = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    if (d[k] == 0.0) {
+      if (o[k] < lo[k] || o[k] > hi[k]) return std::numeric_limits<double>::infinity();
+      continue;
+    }
+    double t0 = (lo[k] - o[k]) / d[k], t1 = (hi[k] - o[k]) / d[k];
+    if (t0 > t1) std::swap(t0, t1);
+    enter = std::max(enter, t0);
+    leave = std::min(leave, t1);
+  }
+  return enter <= leave ? enter : std::numeric_limits<double>::infinity();
+}
+
+bool Inside(const Eigen::Vector3d& p, const BoxLook& b) {
+  return p.x() >= b.x0 && p.x() <= b.x1 && p.y() >= b.y0 && p.y() <= b.y1 && p.z() >= 0.0 &&
+         p.z() <= b.height;
 }
 
 }  // namespace
@@ -162,9 +189,25 @@ GroundRenderer::~GroundRenderer() = default;
 float GroundRenderer::State::ShadeRay(const Eigen::Matrix3d& r, const Eigen::Vector3d& t,
                                       double origin_x, double x, double y) const {
   const Eigen::Vector3d d = r * Eigen::Vector3d(x, y, 1.0);
-  // Not down towards the ground (or not a ray at all: a point the lens model does not reach).
-  if (!(d.z() < 0.0)) return static_cast<float>(look.sky_grey);
+  // Not a ray at all: a point the lens model does not reach.
+  if (!d.allFinite()) return static_cast<float>(look.sky_grey);
+  // The nearest obstacle the ray enters, in the road frame (the camera outside every box).
+  double nearest = std::numeric_limits<double>::infinity();
+  float obstacle = 0.0f;
+  if (!look.obstacles.empty()) {
+    const Eigen::Vector3d o(t.x() + origin_x, t.y(), t.z());
+    for (const BoxLook& b : look.obstacles) {
+      const double enter = RayEntersBox(o, d, b);
+      if (enter < nearest) {
+        nearest = enter;
+        obstacle = static_cast<float>(b.grey);
+      }
+    }
+  }
+  // Not down towards the ground: the sky, unless an obstacle is in the way.
+  if (!(d.z() < 0.0)) return nearest < kInf ? obstacle : static_cast<float>(look.sky_grey);
   const double lambda = -t.z() / d.z();
+  if (nearest < lambda) return obstacle;
   if (lambda > kMaxGroundDistance) return static_cast<float>(look.ground_grey);
   // The ground point in G, then in the road frame (the X origin of G at road X origin_x).
   const double gx = t.x() + lambda * d.x(), gy = t.y() + lambda * d.y();
@@ -219,6 +262,15 @@ GreyImage<float> GroundRenderer::Shade(const GroundFromCamera& camera,
   const std::size_t per_pixel = static_cast<std::size_t>(st.s) * st.s;
   const Eigen::Matrix3d r = camera.rotation;
   const Eigen::Vector3d t = camera.translation;
+  const Eigen::Vector3d centre(t.x() + ground_origin_x, t.y(), t.z());
+  for (std::size_t k = 0; k < st.look.obstacles.size(); ++k) {
+    if (Inside(centre, st.look.obstacles[k])) {
+      throw InputError("appearance.obstacles[" + std::to_string(k) +
+                       "]: the camera is inside this box (at road X " + std::to_string(centre.x()) +
+                       " m, Y " + std::to_string(centre.y()) + " m, Z " +
+                       std::to_string(centre.z()) + " m)");
+    }
+  }
   cv::parallel_for_(cv::Range(0, st.height), [&](const cv::Range& range) {
     for (int j = range.start; j < range.end; ++j) {
       for (int i = 0; i < st.width; ++i) {
