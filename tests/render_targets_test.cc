@@ -26,7 +26,15 @@ MarkingLook LookOf(const Appearance& a, const std::string& name, std::size_t j) 
 }
 
 Marking TargetMarking(MarkingPaint paint) {
-  return paint == MarkingPaint::kBright ? Marking::kBright : Marking::kDark;
+  switch (paint) {
+    case MarkingPaint::kBright:
+      return Marking::kBright;
+    case MarkingPaint::kDark:
+      return Marking::kDark;
+    case MarkingPaint::kEdge:
+      return Marking::kEdge;
+  }
+  return Marking::kBright;
 }
 
 void ExpectTargetOfScenario(const std::string& name) {
@@ -56,7 +64,10 @@ void ExpectTargetOfScenario(const std::string& name) {
         const ResolvedLine line = target.line_sets[k].Line(j);
         const MarkingLook look = LookOf(a, want.name, j);
         EXPECT_EQ(line.marking, TargetMarking(look.paint)) << want.name << "[" << j << "]";
-        EXPECT_EQ(line.marking_width, look.width) << want.name << "[" << j << "]";
+        // An edge has no width (the target's is 0; the appearance's is not used).
+        if (look.paint != MarkingPaint::kEdge) {
+          EXPECT_EQ(line.marking_width, look.width) << want.name << "[" << j << "]";
+        }
         EXPECT_EQ(line.dashed, look.dashed) << want.name << "[" << j << "]";
       }
     }
@@ -78,7 +89,7 @@ void ExpectTargetOfScenario(const std::string& name) {
 
 TEST(RenderTargetsTest, EachTargetSaysWhatItsScenarioDraws) {
   for (const char* name : {"render_road", "render_floor_grid", "render_track", "render_board",
-                           "render_road_obstacle"}) {
+                           "render_road_obstacle", "render_road_edge"}) {
     ExpectTargetOfScenario(name);
   }
 }

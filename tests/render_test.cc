@@ -133,6 +133,62 @@ TEST(RenderTest, MarkingEdgesLieOnTheTrueEdgesImage) {
   EXPECT_GT(worst_pinhole, 1.0);
 }
 
+// Edges (a curb, the asphalt's border): the lines at -1.75 and 1.75 are edges, the surface beyond
+// each (away from offset 0: Y < -1.75 right of the camera, Y > 1.75 left of it) another grey.
+// Each boundary lies where the camera model puts the ground line, within 0.05 px, as the
+// markings' edges do (16 x 16 rays, 320 x 240).
+TEST(RenderTest, SurfaceEdgesLieOnTheTrueEdgesImage) {
+  Scenario scenario = EdgeScenario(16, 0.5);
+  LineSetLook& look = scenario.appearance->markings["lanes"];
+  MarkingLook right = look.look, left = look.look;
+  right.paint = left.paint = MarkingPaint::kEdge;
+  right.far_grey = 170.0;  // Y < -1.75
+  left.far_grey = 40.0;    // Y > 1.75
+  look.lines = {right, look.look, left};
+  const GroundRenderer renderer(scenario);
+  const GroundFromCamera pose = EdgePose();
+  const GreyImage<float> image = renderer.Shade(pose, 0.0);
+  const CameraIntrinsics& camera = scenario.camera;
+  double worst = 0.0, sum = 0.0;
+  int edges = 0, beyond_right = 0, beyond_left = 0;
+  for (int j = 0; j < camera.height; ++j) {
+    // Rows where the marking at 0 is clear of the edges' windows (near the horizon it is not).
+    const double centre = TrueEdgeColumn(camera, pose, 0.0, j);
+    const auto clear = [&](double column) {
+      return std::isfinite(column) && column > 8.0 && column < camera.width - 9.0 &&
+             !(std::abs(column - centre) < 10.0);
+    };
+    // The right edge (offset -1.75): ground left of it (smaller i), 170 right of it.
+    const double r = TrueEdgeColumn(camera, pose, -1.75, j);
+    if (clear(r)) {
+      const int from = static_cast<int>(std::floor(r)) - 3, to = static_cast<int>(std::ceil(r)) + 3;
+      const double e = MeasuredEdge(image, j, from, to, 100.0, 170.0);
+      worst = std::max(worst, std::abs(e - r));
+      sum += e - r;
+      ++edges;
+      EXPECT_EQ(image.at(to + 2, j), 170.0f) << "beyond the right edge, row " << j;
+      EXPECT_EQ(image.at(from - 2, j), 100.0f) << "before the right edge, row " << j;
+      ++beyond_right;
+    }
+    // The left edge (offset 1.75): 40 left of it, ground right of it.
+    const double l = TrueEdgeColumn(camera, pose, 1.75, j);
+    if (clear(l)) {
+      const int from = static_cast<int>(std::ceil(l)) + 3, to = static_cast<int>(std::floor(l)) - 3;
+      const double e = MeasuredEdge(image, j, from, to, 100.0, 40.0);
+      worst = std::max(worst, std::abs(e - l));
+      sum += e - l;
+      ++edges;
+      EXPECT_EQ(image.at(to - 2, j), 40.0f) << "beyond the left edge, row " << j;
+      ++beyond_left;
+    }
+  }
+  EXPECT_GT(beyond_right, 50);
+  EXPECT_GT(beyond_left, 50);
+  EXPECT_LT(worst, 0.05) << "the rendered boundaries are off their true image";
+  EXPECT_LT(std::abs(sum / edges), 0.01);
+  std::printf("surface edges: %d, worst %.4f px, mean signed %.5f px\n", edges, worst, sum / edges);
+}
+
 TEST(RenderTest, SkyAboveTheHorizonGroundBelow) {
   const Scenario scenario = EdgeScenario(2);
   const GroundRenderer renderer(scenario);
@@ -438,6 +494,24 @@ TEST(RenderScenarioKeysTest, ErrorsNameTheirPath) {
                                    "\"blur_sigma\": 0.8, \"obstacles\": [{\"x\": [1, 2], "
                                    "\"y\": [0, 1], \"height\": 1, \"grey\": -1}]")),
             "s.json: appearance.obstacles[0].grey: a grey level must be within [0, 255], got -1.0");
+  EXPECT_EQ(ScenarioError(RoadWith("\"lines\": [{}, ", "\"lines\": [{\"marking\": \"edge\"}, ")),
+            "s.json: appearance.markings.lanes.lines[0].far_grey: missing: an edge needs the grey "
+            "of the surface beyond it");
+  EXPECT_EQ(ScenarioError(RoadWith("\"lines\": [{}, ", "\"lines\": [{\"far_grey\": 9}, ")),
+            "s.json: appearance.markings.lanes.lines[0].far_grey: only an edge (\"marking\": "
+            "\"edge\") has a surface beyond it");
+  EXPECT_EQ(ScenarioError(RoadWith("{\"dashed\": true, \"dash\": [3.0, 9.0]}",
+                                   "{\"dashed\": true, \"marking\": \"edge\", \"far_grey\": 9}")),
+            "s.json: appearance.markings.lanes.lines[1].dashed: an edge is not dashed");
+  EXPECT_EQ(ScenarioError(RoadWith("\"lines\": [{}, ",
+                                   "\"lines\": [{\"marking\": \"edge\", "
+                                   "\"far_grey\": 256}, ")),
+            "s.json: appearance.markings.lanes.lines[0].far_grey: a grey level must be within "
+            "[0, 255], got 256.0");
+  EXPECT_EQ(ScenarioError(RoadWith("\"marking\": \"bright\", \"grey\": 225",
+                                   "\"marking\": \"edge\", \"grey\": 225")),
+            "s.json: appearance.markings.lanes.marking: \"edge\" is a property of one line (in "
+            "lines[]), not of a set, as in a target");
   EXPECT_EQ(ScenarioError(RoadWith("[{}, {\"dashed\"", "[{\"dashed\"")),
             "s.json: appearance.markings.lanes.lines: needs one entry per offset of the set (4), "
             "got 3");
@@ -445,7 +519,7 @@ TEST(RenderScenarioKeysTest, ErrorsNameTheirPath) {
 
 TEST(RenderScenarioKeysTest, ShippedScenariosRead) {
   for (const char* name : {"render_road", "render_floor_grid", "render_track", "render_board",
-                           "render_road_obstacle"}) {
+                           "render_road_obstacle", "render_road_edge"}) {
     const Scenario s =
         ReadScenarioFile(testing::SourcePath(std::string("datasets/scenarios/") + name + ".json"));
     EXPECT_TRUE(s.appearance.has_value()) << name;

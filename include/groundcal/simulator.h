@@ -149,17 +149,23 @@ struct CheckerboardOptions {
 // How the ground looks, for groundcal render (render.h; the keys in datasets/README.md, section
 // "appearance"). Grey levels are 0..255. Ground positions are in the road frame (fixed to the
 // ground, also when the dataset's G moves with the vehicle).
-enum class MarkingPaint { kBright, kDark };
+// kEdge: no paint, a boundary between two surfaces at the line's offset (a curb, the asphalt's
+// border): the ground beyond it, on the side away from offset 0, has the grey `far_grey`.
+enum class MarkingPaint { kBright, kDark, kEdge };
 
-// One painted line (or tape, or joint), centred on its offset.
+// One painted line (or tape, or joint), centred on its offset; or an edge (kEdge).
 struct MarkingLook {
-  double width = 0.12;  // m, painted width (> 0)
+  double width = 0.12;  // m, painted width (> 0); not used by an edge
   MarkingPaint paint = MarkingPaint::kBright;
   std::optional<double> grey;  // default: bright_grey or dark_grey of the appearance
-  bool dashed = false;         // dashes along the line's direction
-  double dash = 3.0;           // m, length of a dash (> 0)
-  double gap = 9.0;            // m, between dashes (> 0)
-  double dash_phase = 0.0;     // m, where along the line a dash starts
+  // An edge's: the grey of the surface beyond it (across the set's offsets, from the edge's
+  // offset away from 0: increasing offsets for an offset >= 0, decreasing for one < 0), where
+  // the texture goes on as on the ground. Required for an edge, refused for a marking.
+  std::optional<double> far_grey;
+  bool dashed = false;      // dashes along the line's direction
+  double dash = 3.0;        // m, length of a dash (> 0)
+  double gap = 9.0;         // m, between dashes (> 0)
+  double dash_phase = 0.0;  // m, where along the line a dash starts
 };
 
 // The markings of one line set: the set's look, and the lines' own (one per offset, or none).

@@ -21,7 +21,8 @@ using internal::JsonPathKey;
 using internal::ObjectReader;
 
 constexpr EnumName<MarkingPaint> kPaintNames[] = {{MarkingPaint::kBright, "bright"},
-                                                  {MarkingPaint::kDark, "dark"}};
+                                                  {MarkingPaint::kDark, "dark"},
+                                                  {MarkingPaint::kEdge, "edge"}};
 constexpr EnumName<ImageFormat> kFormatNames[] = {{ImageFormat::kPng, "png"},
                                                   {ImageFormat::kJpeg, "jpg"}};
 
@@ -41,6 +42,7 @@ void ReadMarkingKeys(ObjectReader* object, MarkingLook* look) {
   look->width = object->NumberOr("marking_width", look->width);
   if (const auto paint = object->Optional("marking")) look->paint = ReadName(*paint, kPaintNames);
   if (const auto grey = object->OptionalNumber("grey")) look->grey = *grey;
+  if (const auto far = object->OptionalNumber("far_grey")) look->far_grey = *far;
   if (const auto dashed = object->OptionalBool("dashed")) look->dashed = *dashed;
   if (const auto dash = object->Optional("dash")) {
     const std::vector<double> v = dash->AsNumbers(2, 2);
@@ -114,6 +116,17 @@ void CheckAtMost(const std::string& path, double value, double max) {
 void CheckMarking(const std::string& path, const MarkingLook& look) {
   CheckPositive(JsonPathKey(path, "marking_width"), look.width);
   if (look.grey) CheckGrey(JsonPathKey(path, "grey"), *look.grey);
+  if (look.paint == MarkingPaint::kEdge) {
+    if (!look.far_grey) {
+      Fail(JsonPathKey(path, "far_grey"),
+           "missing: an edge needs the grey of the surface beyond it");
+    }
+    if (look.dashed) Fail(JsonPathKey(path, "dashed"), "an edge is not dashed");
+  } else if (look.far_grey) {
+    Fail(JsonPathKey(path, "far_grey"),
+         "only an edge (\"marking\": \"edge\") has a surface beyond it");
+  }
+  if (look.far_grey) CheckGrey(JsonPathKey(path, "far_grey"), *look.far_grey);
   CheckPositive(JsonPathIndex(JsonPathKey(path, "dash"), 0), look.dash);
   CheckPositive(JsonPathIndex(JsonPathKey(path, "dash"), 1), look.gap);
   CheckFinite(JsonPathKey(path, "dash_phase"), look.dash_phase);
@@ -188,6 +201,10 @@ void CheckAppearance(const Scenario& scenario) {
       if (s.name == name) line_set = &s;
     }
     if (line_set == nullptr) Fail(path, "names no line set of the scenario");
+    if (set.look.paint == MarkingPaint::kEdge) {
+      Fail(JsonPathKey(path, "marking"),
+           "\"edge\" is a property of one line (in lines[]), not of a set, as in a target");
+    }
     CheckMarking(path, set.look);
     if (!set.lines.empty() && set.lines.size() != line_set->offsets.size()) {
       Fail(JsonPathKey(path, "lines"), "needs one entry per offset of the set (" +

@@ -37,10 +37,18 @@ struct LineToDraw {
   double dash = 0.0, period = 0.0, phase = 0.0;
 };
 
+// One edge: the surface beyond `offset` on the side `side` (+1: increasing offsets) has `grey`.
+struct EdgeToDraw {
+  double offset = 0.0;
+  double side = 1.0;
+  float grey = 0.0f;
+};
+
 struct SetToDraw {
   Eigen::Vector2d along;   // u = (cos a, sin a)
   Eigen::Vector2d across;  // w = (-sin a, cos a): the offsets' axis
   std::vector<LineToDraw> lines;
+  std::vector<EdgeToDraw> edges;
 };
 
 // A value in [-1, 1] for the lattice point (ix, iy) of the texture's octave `seed`.
@@ -142,6 +150,14 @@ GroundRenderer::GroundRenderer(const Scenario& scenario,
     const LineSetLook set_look = found == a.markings.end() ? LineSetLook{} : found->second;
     for (std::size_t j = 0; j < set.offsets.size(); ++j) {
       const MarkingLook& m = set_look.lines.empty() ? set_look.look : set_look.lines[j];
+      if (m.paint == MarkingPaint::kEdge) {
+        EdgeToDraw edge;
+        edge.offset = line_offsets.at(k).at(j);
+        edge.side = set.offsets[j] < 0.0 ? -1.0 : 1.0;  // away from offset 0 (the listed one)
+        edge.grey = static_cast<float>(*m.far_grey);
+        draw.edges.push_back(edge);
+        continue;
+      }
       LineToDraw line;
       line.offset = line_offsets.at(k).at(j);
       line.half_width = 0.5 * m.width;
@@ -238,6 +254,24 @@ float GroundRenderer::State::ShadeRay(const Eigen::Matrix3d& r, const Eigen::Vec
       return line.grey;
     }
   }
+  // The surface: beyond the outermost edge of the first set that has one on this side, else
+  // the ground.
+  double surface = look.ground_grey;
+  for (const SetToDraw& set : sets) {
+    if (set.edges.empty()) continue;
+    const double across = set.across.x() * rx + set.across.y() * ry;
+    const EdgeToDraw* outermost = nullptr;
+    for (const EdgeToDraw& edge : set.edges) {
+      if (edge.side * (across - edge.offset) > 0.0 &&
+          (outermost == nullptr || edge.side * edge.offset > outermost->side * outermost->offset)) {
+        outermost = &edge;
+      }
+    }
+    if (outermost != nullptr) {
+      surface = outermost->grey;
+      break;
+    }
+  }
   double texture = 0.0;
   if (look.texture_amplitude > 0.0) {
     double scale = look.texture_scale, weight = 1.0, total = 0.0;
@@ -249,7 +283,7 @@ float GroundRenderer::State::ShadeRay(const Eigen::Matrix3d& r, const Eigen::Vec
     }
     texture *= look.texture_amplitude / total;
   }
-  return static_cast<float>(look.ground_grey + texture);
+  return static_cast<float>(surface + texture);
 }
 
 GreyImage<float> GroundRenderer::Shade(const GroundFromCamera& camera,
