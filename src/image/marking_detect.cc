@@ -1,0 +1,856 @@
+// Painted lines, tape, joints and edges (detect.h): line segments (OpenCV's LSD) undistorted, the
+// vanishing point of each set by RANSAC over the segments and least squares, the segments through
+// it grouped into image lines with their polarity, the lines associated with the target's edges
+// by a 1-D projective map from offsets to the pencil (exact under perspective: a pencil of lines
+// meets any other line in points that are a projective image of the offsets), then each line's
+// edge located at sub-pixel along the raw image's gradient and fitted with the consensus fit.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "detect_internal.h"
+#include "groundcal/line_fit.h"
+#include "groundcal/pose.h"
+#include "groundcal/projection.h"
+
+namespace groundcal::internal {
+namespace {
+
+constexpr double kMinSegmentPx = 12.0;     // shorter LSD segments are texture
+constexpr double kSegmentOnLinePx = 1.0;   // a segment's ends within this of a line through v
+constexpr double kClusterPx = 2.0;         // edge points of one image line, at the point
+constexpr double kHorizonMarginPx = 12.0;  // edge points this far below the horizon, at least
+constexpr double kMinDistanceFromVanishingPx = 100.0;
+constexpr double kAssociationPx = 2.5;      // a predicted edge within this of a cluster
+constexpr int kMaxClusters = 28;            // the longest clusters of a set take part
+constexpr double kMinInlierFraction = 0.7;  // fewer: the line is not straight (a curve)
+
+struct Segment {
+  Eigen::Vector2d raw_a = Eigen::Vector2d::Zero();  // raw pixels
+  Eigen::Vector2d raw_b = Eigen::Vector2d::Zero();
+  Eigen::Vector2d a = Eigen::Vector2d::Zero();  // undistorted pixels
+  Eigen::Vector2d b = Eigen::Vector2d::Zero();
+  double length = 0.0;  // undistorted pixels
+  int set = -1;
+  int cluster = -1;
+};
+
+// An image line through a set's vanishing point: segments with one polarity.
+struct Cluster {
+  double t = 0.0;             // pencil coordinate (length-weighted mean of its segments')
+  int polarity = 0;           // brighter towards increasing t: +1, darker: -1
+  double length = 0.0;        // edge points
+  std::vector<int> segments;  // their indices in the edge pixels
+  int detection_line = -1;
+  double tolerance = 0.0;  // in t: kClusterPx at its points (mean)
+};
+
+// Homogeneous line through two points.
+Eigen::Vector3d LineThrough(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return Eigen::Vector3d(a.x(), a.y(), 1.0).cross(Eigen::Vector3d(b.x(), b.y(), 1.0));
+}
+
+// Distance of pixel p to the line through m and the vanishing point v (homogeneous).
+double DistanceToLineThrough(const Eigen::Vector2d& m, const Eigen::Vector3d& v,
+                             const Eigen::Vector2d& p) {
+  const Eigen::Vector3d l = Eigen::Vector3d(m.x(), m.y(), 1.0).cross(v);
+  const double n = l.head<2>().norm();
+  if (!(n > 0.0)) return std::numeric_limits<double>::infinity();
+  return std::abs(l.dot(Eigen::Vector3d(p.x(), p.y(), 1.0))) / n;
+}
+
+// A segment points at v when its ends lie within kSegmentOnLinePx (plus 0.3 % of its length: LSD
+// ends a long segment on the chord of a slightly curved edge) of the line from its midpoint to v.
+bool SegmentThrough(const Segment& s, const Eigen::Vector3d& v) {
+  const Eigen::Vector2d m = 0.5 * (s.a + s.b);
+  const double tolerance = kSegmentOnLinePx + 0.003 * s.length;
+  return DistanceToLineThrough(m, v, s.a) <= tolerance &&
+         DistanceToLineThrough(m, v, s.b) <= tolerance;
+}
+
+// The vanishing point of the most segment length by RANSAC over pairs of segments, among
+// `candidates`, optionally within `max_angle_rad` of a predicted ray; then least squares over
+// its segments, twice. Homogeneous, undistorted pixels; nullopt when no pair agrees.
+std::optional<Eigen::Vector3d> FindVanishingPoint(const std::vector<Segment>& segments,
+                                                  const std::vector<int>& candidates,
+                                                  const Eigen::Matrix3d& K,
+                                                  const std::optional<Eigen::Vector3d>& predicted,
+                                                  double max_angle_rad) {
+  if (candidates.size() < 2) return std::nullopt;
+  const Eigen::Matrix3d K_inv = K.inverse();
+  std::mt19937 random(12345);
+  // Draw segments in proportion to their length.
+  std::vector<double> weights;
+  for (const int c : candidates) weights.push_back(segments[c].length);
+  std::discrete_distribution<int> draw(weights.begin(), weights.end());
+  double best_support = 0.0;
+  std::optional<Eigen::Vector3d> best;
+  const int iterations = 400;
+  for (int it = 0; it < iterations; ++it) {
+    const int p = draw(random), q = draw(random);
+    if (p == q) continue;
+    const Segment& sp = segments[candidates[p]];
+    const Segment& sq = segments[candidates[q]];
+    Eigen::Vector3d v = LineThrough(sp.a, sp.b).cross(LineThrough(sq.a, sq.b));
+    if (!(v.norm() > 0.0)) continue;
+    v.normalize();
+    if (predicted) {
+      Eigen::Vector3d ray = K_inv * v;
+      ray.normalize();
+      const double angle = std::acos(std::min(1.0, std::abs(ray.dot(*predicted))));
+      if (angle > max_angle_rad) continue;
+    }
+    double support = 0.0;
+    for (const int c : candidates)
+      if (SegmentThrough(segments[c], v)) support += segments[c].length;
+    if (support > best_support) {
+      best_support = support;
+      best = v;
+    }
+  }
+  if (!best) return std::nullopt;
+  for (int round = 0; round < 2; ++round) {
+    std::vector<Eigen::Vector3d> lines;
+    for (const int c : candidates)
+      if (SegmentThrough(segments[c], *best))
+        lines.push_back(LineThrough(segments[c].a, segments[c].b));
+    const std::optional<Eigen::Vector3d> ray = VanishingRayOfLines(K, lines);
+    if (!ray) break;
+    best = (K * *ray).normalized();
+  }
+  return best;
+}
+
+// The pencil of lines through v, coordinated by where they meet a reference line: the line
+// through `centre` perpendicular to the direction from v to it (for v at infinity, across v's
+// direction).
+struct Pencil {
+  Eigen::Vector3d v;
+  Eigen::Vector2d centre, across;  // reference line: centre + t * across
+  std::optional<Eigen::Vector2d> vanishing_pixel;
+
+  // `down`: across the horizon towards the ground. With v in the image plane the reference line
+  // is parallel to the horizon, through `c`'s distance below v: every line from v down to the
+  // ground meets it on the ground side, so t grows with the angle and has no pole there.
+  Pencil(const Eigen::Vector3d& vp, const Eigen::Vector2d& c, const Eigen::Vector2d& down)
+      : v(vp), centre(c) {
+    if (std::abs(v.z()) * 1e6 > v.head<2>().norm()) {
+      vanishing_pixel = Eigen::Vector2d(v.x() / v.z(), v.y() / v.z());
+      centre = *vanishing_pixel + std::max(50.0, (c - *vanishing_pixel).dot(down)) * down;
+      across = Eigen::Vector2d(down.y(), -down.x());
+    } else {
+      const Eigen::Vector2d towards = v.head<2>().normalized();
+      across = Eigen::Vector2d(-towards.y(), towards.x());
+    }
+  }
+  // Pencil coordinate of the line through v and p.
+  double T(const Eigen::Vector2d& p) const {
+    const Eigen::Vector3d l = Eigen::Vector3d(p.x(), p.y(), 1.0).cross(v);
+    // l . (centre + t across, 1) = 0
+    const double denominator = l.head<2>().dot(across);
+    if (std::abs(denominator) < 1e-300) return std::numeric_limits<double>::infinity();
+    return -(l.head<2>().dot(centre) + l.z()) / denominator;
+  }
+  Eigen::Vector2d PointAt(double t) const { return centre + t * across; }
+  // Pixels at p per unit of t (how far the line moves at p when t moves by one).
+  // The direction in which p moves when its line's t grows: `across`, or its opposite where the
+  // line meets the reference line beyond v (a line through v more nearly parallel to it).
+  Eigen::Vector2d MotionAt(const Eigen::Vector2d& p) const {
+    if (!vanishing_pixel) return across;
+    const double side = (p - *vanishing_pixel).dot(PointAt(T(p)) - *vanishing_pixel);
+    return side >= 0.0 ? across : Eigen::Vector2d(-across);
+  }
+  double ScaleAt(const Eigen::Vector2d& p) const {
+    if (!vanishing_pixel) return 1.0;
+    const double at_reference = (PointAt(T(p)) - *vanishing_pixel).norm();
+    return at_reference > 0.0 ? (p - *vanishing_pixel).norm() / at_reference : 1.0;
+  }
+  // The homogeneous line of coordinate t.
+  Eigen::Vector3d Line(double t) const {
+    const Eigen::Vector2d p = PointAt(t);
+    return Eigen::Vector3d(p.x(), p.y(), 1.0).cross(v);
+  }
+};
+
+// A detection line's expected polarity along increasing offset: +1 when the ground gets
+// brighter across it, -1 darker, 0 either (an edge of unknown sides, a thin line).
+int ExpectedPolarity(const DetectionLine& line) {
+  if (line.side == EdgeSide::kLine) return 0;
+  const int towards_inside = line.side == EdgeSide::kLower ? 1 : -1;
+  return line.kind.marking == Marking::kDark ? -towards_inside : towards_inside;
+}
+
+// 1-D projective map t = (a o + b) / (c o + 1) through three pairs; nullopt when singular.
+struct Projective1D {
+  double a = 0, b = 0, c = 0;
+  double operator()(double o) const { return (a * o + b) / (c * o + 1.0); }
+};
+std::optional<Projective1D> MapThrough(const double o[3], const double t[3]) {
+  // a o + b - c o t = t
+  Eigen::Matrix3d A;
+  Eigen::Vector3d y;
+  for (int k = 0; k < 3; ++k) {
+    A.row(k) << o[k], 1.0, -o[k] * t[k];
+    y(k) = t[k];
+  }
+  const Eigen::FullPivLU<Eigen::Matrix3d> lu(A);
+  if (!lu.isInvertible()) return std::nullopt;
+  const Eigen::Vector3d x = lu.solve(y);
+  if (!x.allFinite()) return std::nullopt;
+  return Projective1D{x(0), x(1), x(2)};
+}
+
+struct Association {
+  int matched = 0;
+  double length = 0.0;
+  double prior_error = 0.0;
+  std::vector<int> cluster_of_line;  // per detection line (sorted order), -1: none
+};
+
+// Sub-pixel points of one image line (undistorted homogeneous `line`) on the raw image: along
+// rows when the line is steeper than 45 deg, else along columns; the gradient's extremum of
+// the expected sign (`sign_along_scan`, +1: brighter towards increasing i or j) within the
+// window, refined by a parabola. `neighbours`: the set's other lines, which bound the window.
+std::vector<Eigen::Vector2d> EdgePoints(const cv::Mat& grey, const CameraIntrinsics& camera,
+                                        const Eigen::Vector3d& line, int sign_along_scan,
+                                        const std::vector<Eigen::Vector3d>& neighbours,
+                                        const Eigen::Vector2d& from, const Eigen::Vector2d& to,
+                                        double min_gradient) {
+  const bool along_rows = std::abs(line.x()) >= std::abs(line.y());
+  // The undistorted line sampled between `from` and `to` (its ends on the line), distorted.
+  const double span = (to - from).norm();
+  const int samples = std::max(2, static_cast<int>(span / 4.0));
+  std::vector<Eigen::Vector2d> ideal;
+  for (int k = 0; k <= samples; ++k) ideal.push_back(from + (to - from) * (double(k) / samples));
+  const std::vector<Eigen::Vector2d> raw = DistortPixels(camera, ideal);
+  // Neighbours at the same samples, to bound the window.
+  std::vector<std::vector<Eigen::Vector2d>> raw_neighbours;
+  for (const Eigen::Vector3d& n : neighbours) {
+    std::vector<Eigen::Vector2d> points;
+    for (const Eigen::Vector2d& p : ideal) {
+      // The neighbour's point on the same scan line (row or column) as p.
+      if (along_rows) {
+        if (std::abs(n.x()) < 1e-12) {
+          points.clear();
+          break;
+        }
+        points.emplace_back(-(n.y() * p.y() + n.z()) / n.x(), p.y());
+      } else {
+        if (std::abs(n.y()) < 1e-12) {
+          points.clear();
+          break;
+        }
+        points.emplace_back(p.x(), -(n.x() * p.x() + n.z()) / n.y());
+      }
+    }
+    if (!points.empty()) raw_neighbours.push_back(DistortPixels(camera, points));
+  }
+  std::vector<Eigen::Vector2d> out;
+  const int width = grey.cols, height = grey.rows;
+  auto value = [&](int i, int j) { return static_cast<double>(grey.at<std::uint8_t>(j, i)); };
+  // Scan every integer row (or column) between consecutive raw samples.
+  for (int k = 0; k + 1 < static_cast<int>(raw.size()); ++k) {
+    const Eigen::Vector2d p = raw[k], q = raw[k + 1];
+    const double s0 = along_rows ? p.y() : p.x(), s1 = along_rows ? q.y() : q.x();
+    if (s1 == s0) continue;
+    // Half-open, so that a row (column) at a sample is scanned once.
+    const int first = static_cast<int>(std::ceil(std::min(s0, s1)));
+    const int last = static_cast<int>(std::ceil(std::max(s0, s1))) - 1;
+    for (int s = first; s <= last; ++s) {
+      const double f = (s - s0) / (s1 - s0);
+      const double centre = along_rows ? p.x() + f * (q.x() - p.x()) : p.y() + f * (q.y() - p.y());
+      // Half-width: 3 px, less where a neighbour comes closer.
+      double half = 3.0;
+      for (const auto& nb : raw_neighbours) {
+        const Eigen::Vector2d np = nb[k] + f * (nb[k + 1] - nb[k]);
+        const double d = std::abs((along_rows ? np.x() : np.y()) - centre);
+        half = std::min(half, 0.5 * d - 0.5);
+      }
+      if (half < 1.5) continue;
+      const int lo = static_cast<int>(std::floor(centre - half));
+      const int hi = static_cast<int>(std::ceil(centre + half));
+      const int limit = along_rows ? width : height;
+      if (lo < 2 || hi > limit - 3 || s < 0 || s >= (along_rows ? height : width)) continue;
+      double best = 0.0;
+      int at = -1;
+      auto gradient = [&](int u) {
+        return along_rows ? 0.5 * (value(u + 1, s) - value(u - 1, s))
+                          : 0.5 * (value(s, u + 1) - value(s, u - 1));
+      };
+      for (int u = lo; u <= hi; ++u) {
+        const double g = sign_along_scan * gradient(u);
+        if (g > best) {
+          best = g;
+          at = u;
+        }
+      }
+      if (at <= lo || at >= hi || best < min_gradient) continue;
+      const double gm = sign_along_scan * gradient(at - 1), gp = sign_along_scan * gradient(at + 1);
+      const double curvature = gm - 2.0 * best + gp;
+      if (!(curvature < 0.0)) continue;
+      const double delta = 0.5 * (gm - gp) / curvature;
+      if (std::abs(delta) > 1.0) continue;
+      out.push_back(along_rows ? Eigen::Vector2d(at + delta, s) : Eigen::Vector2d(s, at + delta));
+    }
+  }
+  return out;
+}
+
+// The part of the line inside the image and at least `margin_px` below the horizon (`down`: its
+// unit normal towards the ground, from v), in undistorted pixels: the segment to scan. The raw
+// window checks of EdgePoints keep every sample inside the raw image.
+std::optional<std::pair<Eigen::Vector2d, Eigen::Vector2d>> ScanExtent(
+    const Eigen::Vector3d& line, const Pencil& pencil, const CameraIntrinsics& camera,
+    const Eigen::Vector2d& down, double margin_px) {
+  const double w = camera.width - 1.0, h = camera.height - 1.0;
+  std::vector<Eigen::Vector2d> hits;
+  const Eigen::Vector3d borders[4] = {{1, 0, 0}, {1, 0, -w}, {0, 1, 0}, {0, 1, -h}};
+  for (const Eigen::Vector3d& b : borders) {
+    const Eigen::Vector3d x = line.cross(b);
+    if (std::abs(x.z()) < 1e-12) continue;
+    const Eigen::Vector2d p(x.x() / x.z(), x.y() / x.z());
+    if (p.x() >= -1e-6 && p.x() <= w + 1e-6 && p.y() >= -1e-6 && p.y() <= h + 1e-6)
+      hits.push_back(p);
+  }
+  if (hits.size() < 2) return std::nullopt;
+  Eigen::Vector2d a = hits[0], b = hits[1];
+  for (const auto& p : hits)
+    if ((p - a).norm() > (b - a).norm()) b = p;
+  if (!pencil.vanishing_pixel) return std::make_pair(a, b);
+  // Heights below the horizon of both ends; keep the part below the margin.
+  const Eigen::Vector2d v = *pencil.vanishing_pixel;
+  double da = (a - v).dot(down), db = (b - v).dot(down);
+  if (da > db) {
+    std::swap(a, b);
+    std::swap(da, db);
+  }
+  if (db <= margin_px) return std::nullopt;
+  if (da < margin_px) {
+    a = a + (b - a) * ((margin_px - da) / (db - da));
+  }
+  return std::make_pair(a, b);
+}
+
+// An edge pixel: a local maximum of the gradient's magnitude along its direction (Sobel on the
+// raw image), undistorted.
+struct EdgePixel {
+  Eigen::Vector2d raw = Eigen::Vector2d::Zero();
+  Eigen::Vector2d ideal = Eigen::Vector2d::Zero();     // undistorted pixel
+  Eigen::Vector2d gradient = Eigen::Vector2d::Zero();  // grey levels per pixel, raw image
+};
+
+std::vector<EdgePixel> EdgePixels(const cv::Mat& grey, const CameraIntrinsics& camera,
+                                  double min_gradient) {
+  cv::Mat gx, gy;
+  cv::Sobel(grey, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
+  cv::Sobel(grey, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
+  std::vector<Eigen::Vector2d> raw;
+  std::vector<Eigen::Vector2d> gradients;
+  const float threshold = static_cast<float>(min_gradient);
+  for (int j = 1; j + 1 < grey.rows; ++j) {
+    const float* x0 = gx.ptr<float>(j);
+    const float* y0 = gy.ptr<float>(j);
+    for (int i = 1; i + 1 < grey.cols; ++i) {
+      const float ax = std::abs(x0[i]), ay = std::abs(y0[i]);
+      if (ax < threshold && ay < threshold) continue;
+      const float m = std::hypot(x0[i], y0[i]);
+      if (m < threshold) continue;
+      // Neighbours along the gradient, quantised to the nearer axis or diagonal.
+      int di = 0, dj = 0;
+      if (ax > 2.414f * ay) {
+        di = 1;
+      } else if (ay > 2.414f * ax) {
+        dj = 1;
+      } else {
+        di = 1;
+        dj = (x0[i] > 0) == (y0[i] > 0) ? 1 : -1;
+      }
+      const auto magnitude = [&](int ii, int jj) {
+        return std::hypot(gx.at<float>(jj, ii), gy.at<float>(jj, ii));
+      };
+      if (m < magnitude(i + di, j + dj) || m <= magnitude(i - di, j - dj)) continue;
+      raw.emplace_back(i, j);
+      gradients.emplace_back(x0[i], y0[i]);
+    }
+  }
+  const std::vector<Eigen::Vector2d> ideal = UndistortPixels(camera, raw);
+  std::vector<EdgePixel> out(raw.size());
+  for (std::size_t k = 0; k < raw.size(); ++k) out[k] = {raw[k], ideal[k], gradients[k]};
+  return out;
+}
+
+}  // namespace
+
+FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camera,
+                              const Target& target, const std::vector<DetectionLineSet>& sets,
+                              const DetectOptions& options, const std::optional<GroundPose>& prior,
+                              const std::string& id) {
+  FrameDetection detection;
+  detection.frame.id = id;
+  detection.vanishing_rays.resize(sets.size());
+  const Eigen::Matrix3d K = camera.K();
+  const Eigen::Matrix3d K_inv = camera.KInverse();
+
+  // 1. Segments, undistorted.
+  std::vector<cv::Vec4f> found;
+  cv::createLineSegmentDetector(cv::LSD_REFINE_NONE)->detect(grey, found);
+  std::vector<Segment> segments;
+  std::vector<Eigen::Vector2d> ends;
+  for (const cv::Vec4f& f : found) {
+    const Eigen::Vector2d a(f[0], f[1]), b(f[2], f[3]);
+    if ((a - b).norm() < kMinSegmentPx) continue;
+    Segment s;
+    s.raw_a = a;
+    s.raw_b = b;
+    segments.push_back(s);
+    ends.push_back(a);
+    ends.push_back(b);
+  }
+  const std::vector<Eigen::Vector2d> undistorted = UndistortPixels(camera, ends);
+  for (std::size_t k = 0; k < segments.size(); ++k) {
+    segments[k].a = undistorted[2 * k];
+    segments[k].b = undistorted[2 * k + 1];
+    segments[k].length = (segments[k].a - segments[k].b).norm();
+  }
+
+  const std::vector<EdgePixel> edges = EdgePixels(grey, camera, options.min_gradient);
+
+  // 2. Vanishing points: predicted from the prior where there is one.
+  std::optional<GroundFromCamera> prior_pose;
+  if (prior) prior_pose = GroundFromCamera::FromPose(*prior, target.camera_x);
+  std::vector<int> free;
+  for (std::size_t k = 0; k < segments.size(); ++k) free.push_back(static_cast<int>(k));
+  std::vector<std::optional<Eigen::Vector3d>> vanishing(sets.size());
+  // Without a prior, sets are taken in order of how nearly they point along X (direction 0 or
+  // 180 first): the camera looks roughly along X, and that set's pencil is the steepest.
+  std::vector<std::size_t> order(sets.size());
+  for (std::size_t s = 0; s < sets.size(); ++s) order[s] = s;
+  auto off_axis = [&](std::size_t s) {
+    const double a = std::fmod(std::abs(sets[s].set.direction_deg), 180.0);
+    return std::min(a, 180.0 - a);
+  };
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t x, std::size_t y) { return off_axis(x) < off_axis(y); });
+  std::vector<Eigen::Vector3d> unassigned_vps;
+  for (const std::size_t s : order) {
+    std::optional<Eigen::Vector3d> predicted;
+    if (prior_pose) {
+      const Eigen::Vector3d vp = VanishingPoint(K, *prior_pose, sets[s].set.Direction());
+      predicted = (K_inv * vp).normalized();
+    }
+    vanishing[s] = FindVanishingPoint(segments, free, K, predicted, 10.0 * M_PI / 180.0);
+    if (!vanishing[s]) continue;
+    std::vector<int> rest;
+    for (const int c : free) {
+      if (SegmentThrough(segments[c], *vanishing[s])) {
+        segments[c].set = static_cast<int>(s);
+      } else {
+        rest.push_back(c);
+      }
+    }
+    free.swap(rest);
+  }
+  // With two sets and no prior the first VP went to the set nearest X: check that it is the
+  // one nearer the image's centre column (else swap).
+  if (!prior_pose && sets.size() == 2 && vanishing[0] && vanishing[1]) {
+    auto sideways = [&](const Eigen::Vector3d& v) {
+      const Eigen::Vector3d r = K_inv * v;
+      return std::abs(r.x()) / std::max(std::abs(r.z()), 1e-12);
+    };
+    const std::size_t first = order[0], second = order[1];
+    if (sideways(*vanishing[first]) > sideways(*vanishing[second])) {
+      std::swap(vanishing[first], vanishing[second]);
+      for (Segment& seg : segments) {
+        if (seg.set == static_cast<int>(first)) {
+          seg.set = static_cast<int>(second);
+        } else if (seg.set == static_cast<int>(second)) {
+          seg.set = static_cast<int>(first);
+        }
+      }
+    }
+  }
+
+  std::vector<std::string> problems;
+  int usable_sets = 0;
+  for (std::size_t s = 0; s < sets.size(); ++s) {
+    const DetectionLineSet& set = sets[s];
+    if (!vanishing[s]) {
+      problems.push_back("set " + set.set.name + ": no vanishing point (too few segments)");
+      continue;
+    }
+    std::vector<int> members;
+    Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+    double total = 0.0;
+    for (std::size_t k = 0; k < segments.size(); ++k) {
+      if (segments[k].set != static_cast<int>(s)) continue;
+      members.push_back(static_cast<int>(k));
+      centroid += segments[k].length * 0.5 * (segments[k].a + segments[k].b);
+      total += segments[k].length;
+    }
+    if (members.size() < 3) {
+      problems.push_back("set " + set.set.name +
+                         ": fewer than 3 segments through its vanishing point");
+      continue;
+    }
+    centroid /= total;
+    // Down the image, across the horizon, towards the segments.
+    Eigen::Vector2d down(0.0, 1.0);
+    if (prior) {
+      const double roll = prior->roll * M_PI / 180.0;
+      down = Eigen::Vector2d(-std::sin(roll), std::cos(roll));
+    }
+    if (std::abs((*vanishing[s]).z()) > 0.0 &&
+        (centroid - (*vanishing[s]).head<2>() / (*vanishing[s]).z()).dot(down) < 0.0)
+      down = -down;
+    // 3. Clusters: edge points (EdgePixels) whose gradient is across the line through v and
+    // them, grouped by pencil coordinate and polarity. Twice: the segments' vanishing point
+    // smears a line's points over the pencil, so the first pass (4 px) fits a line to each
+    // large cluster and takes their least-squares vanishing point for the second (kClusterPx).
+    const auto cluster = [&](const Pencil& pencil, double tolerance_px) {
+      struct Member {
+        double t;
+        int polarity;
+        double tolerance;  // in t: tolerance_px at the point
+        int edge;
+      };
+      std::vector<Member> list;
+      for (std::size_t k = 0; k < edges.size(); ++k) {
+        const EdgePixel& e = edges[k];
+        const Eigen::Vector3d l = Eigen::Vector3d(e.ideal.x(), e.ideal.y(), 1.0).cross(pencil.v);
+        const double ln = l.head<2>().norm();
+        if (!(ln > 0.0)) continue;
+        // The gradient must be across the line (within ~10 deg).
+        if (std::abs((l.head<2>() / ln).dot(e.gradient)) < 0.985 * e.gradient.norm()) continue;
+        // Below the horizon (through v, level in the image or turned by the prior's roll) on
+        // the segments' side, and at least kMinDistanceFromVanishingPx from v, where a point's
+        // pixel of error is a wide angle of the pencil.
+        if (pencil.vanishing_pixel) {
+          const Eigen::Vector2d r = e.ideal - *pencil.vanishing_pixel;
+          if (r.dot(down) < kHorizonMarginPx || r.norm() < kMinDistanceFromVanishingPx) continue;
+        }
+        const double t = pencil.T(e.ideal);
+        const double scale = pencil.ScaleAt(e.ideal);
+        if (!std::isfinite(t) || !(scale > 0.0)) continue;
+        list.push_back({t, e.gradient.dot(pencil.MotionAt(e.ideal)) > 0.0 ? 1 : -1,
+                        tolerance_px / scale, static_cast<int>(k)});
+      }
+      std::sort(list.begin(), list.end(),
+                [](const Member& x, const Member& y) { return x.t < y.t; });
+      std::vector<Cluster> clusters;
+      for (int polarity : {1, -1}) {
+        Cluster current{0.0, polarity, 0.0, {}, -1};
+        double tolerance_sum = 0.0;
+        const auto close = [&] {
+          current.tolerance = tolerance_sum / current.length * (kClusterPx / tolerance_px);
+          if (current.length >= options.min_points_per_line) clusters.push_back(current);
+          current = Cluster{0.0, polarity, 0.0, {}, -1};
+          tolerance_sum = 0.0;
+        };
+        for (const Member& m : list) {
+          if (m.polarity != polarity) continue;
+          if (current.length > 0.0 && m.t - current.t > m.tolerance) close();
+          current.t = (current.t * current.length + m.t) / (current.length + 1.0);
+          current.length += 1.0;
+          current.segments.push_back(m.edge);
+          tolerance_sum += m.tolerance;
+        }
+        if (current.length > 0.0) close();
+      }
+      return clusters;
+    };
+    Pencil pencil(*vanishing[s], centroid, down);
+    {
+      std::vector<Eigen::Vector3d> lines;
+      for (const Cluster& c : cluster(pencil, 4.0)) {
+        if (c.length < 3 * options.min_points_per_line) continue;
+        std::vector<Eigen::Vector2d> points;
+        for (const int k : c.segments) points.push_back(edges[k].ideal);
+        int kept = 0;
+        try {
+          const Eigen::Vector3d l = FitLineRejectingOutliers(points, nullptr, 1.0, &kept);
+          if (kept >= 0.7 * points.size()) lines.push_back(l);
+        } catch (const std::exception&) {
+        }
+      }
+      const std::optional<Eigen::Vector3d> ray = VanishingRayOfLines(K, lines);
+      if (lines.size() >= 2 && ray) {
+        vanishing[s] = (K * *ray).normalized();
+        pencil = Pencil(*vanishing[s], centroid, down);
+      }
+    }
+    std::vector<Cluster> clusters = cluster(pencil, kClusterPx);
+    // A shallow line's points spread over the pencil (a pixel near v is a wide angle), so the
+    // sweep can cut one line in pieces: neighbours in t of one polarity whose points one line
+    // fits (80 % within 1 px) are merged.
+    {
+      std::stable_sort(clusters.begin(), clusters.end(), [](const Cluster& x, const Cluster& y) {
+        return x.polarity != y.polarity ? x.polarity > y.polarity : x.t < y.t;
+      });
+      std::vector<Cluster> merged;
+      for (Cluster& c : clusters) {
+        if (!merged.empty() && merged.back().polarity == c.polarity) {
+          Cluster& last = merged.back();
+          std::vector<Eigen::Vector2d> points;
+          for (const int k : last.segments) points.push_back(edges[k].ideal);
+          for (const int k : c.segments) points.push_back(edges[k].ideal);
+          // Each piece 80 % within 1 px of the union's consensus line.
+          bool one_line = false;
+          try {
+            const Eigen::Vector3d l = FitLineRejectingOutliers(points, nullptr, 1.0);
+            std::size_t in_last = 0, in_c = 0;
+            for (std::size_t k = 0; k < points.size(); ++k) {
+              if (std::abs(SignedDistanceToLine(l, points[k])) > 1.0) continue;
+              (k < last.segments.size() ? in_last : in_c) += 1;
+            }
+            one_line = in_last >= 0.8 * last.segments.size() && in_c >= 0.8 * c.segments.size();
+          } catch (const std::exception&) {
+          }
+          if (one_line) {
+            last.t = (last.t * last.length + c.t * c.length) / (last.length + c.length);
+            last.tolerance = std::max(last.tolerance, c.tolerance);
+            last.length += c.length;
+            last.segments.insert(last.segments.end(), c.segments.begin(), c.segments.end());
+            continue;
+          }
+        }
+        merged.push_back(std::move(c));
+      }
+      clusters.swap(merged);
+    }
+    // The longest clusters, back in pencil order.
+    std::sort(clusters.begin(), clusters.end(),
+              [](const Cluster& x, const Cluster& y) { return x.length > y.length; });
+    if (clusters.size() > static_cast<std::size_t>(kMaxClusters)) clusters.resize(kMaxClusters);
+    std::sort(clusters.begin(), clusters.end(),
+              [](const Cluster& x, const Cluster& y) { return x.t < y.t; });
+
+    // 4. Association: detection lines sorted by offset; maps offset -> t through three pairs of
+    // near-consecutive clusters and lines, both orientations; the map that predicts the most
+    // lines (then the most segment length) wins. A prior decides between maps that match
+    // alike; without one, two maps that match alike with different lines make the set
+    // ambiguous.
+    const std::size_t n = set.lines.size();
+    std::vector<std::size_t> by_offset(n);
+    for (std::size_t k = 0; k < n; ++k) by_offset[k] = k;
+    std::sort(by_offset.begin(), by_offset.end(), [&](std::size_t x, std::size_t y) {
+      return set.set.offsets[x] < set.set.offsets[y];
+    });
+    std::vector<double> prior_t(n, std::numeric_limits<double>::quiet_NaN());
+    if (prior_pose) {
+      for (std::size_t k = 0; k < n; ++k) {
+        try {
+          const Eigen::Vector3d l =
+              ImageOfGroundLine(K, *prior_pose, set.set.Direction(), set.set.offsets[by_offset[k]]);
+          // Where the predicted line meets the reference line.
+          const Eigen::Vector3d x = l.cross(LineThrough(pencil.PointAt(0.0), pencil.PointAt(1.0)));
+          if (std::abs(x.z()) > 1e-12)
+            prior_t[k] =
+                (Eigen::Vector2d(x.x() / x.z(), x.y() / x.z()) - pencil.centre).dot(pencil.across);
+        } catch (const std::exception&) {
+        }
+      }
+    }
+    const std::size_t m = clusters.size();
+    std::vector<Association> top;  // the maps that match the most lines
+    auto better = [&](const Association& x, const Association& y) {
+      if (x.matched != y.matched) return x.matched > y.matched;
+      if (prior_pose && std::abs(x.prior_error - y.prior_error) > 1e-9)
+        return x.prior_error < y.prior_error;
+      return x.length > y.length;
+    };
+    for (std::size_t i = 0; i < m; ++i)
+      for (std::size_t j = i + 1; j < std::min(m, i + 3); ++j)
+        for (std::size_t k = j + 1; k < std::min(m, j + 3); ++k)
+          for (const int orientation : {1, -1})
+            for (std::size_t p = 0; p < n; ++p)
+              for (std::size_t q = p + 1; q < std::min(n, p + 4); ++q)
+                for (std::size_t r = q + 1; r < std::min(n, q + 4); ++r) {
+                  // Lines p < q < r (by offset) on clusters in t order (orientation +1) or
+                  // reversed.
+                  const std::size_t lp = orientation > 0 ? p : r, lr = orientation > 0 ? r : p;
+                  const double o[3] = {set.set.offsets[by_offset[lp]],
+                                       set.set.offsets[by_offset[q]],
+                                       set.set.offsets[by_offset[lr]]};
+                  const double t[3] = {clusters[i].t, clusters[j].t, clusters[k].t};
+                  const std::optional<Projective1D> map = MapThrough(o, t);
+                  if (!map) continue;
+                  // No pole within the offsets' range.
+                  const double o_min = set.set.offsets[by_offset.front()];
+                  const double o_max = set.set.offsets[by_offset.back()];
+                  if ((map->c * o_min + 1.0) * (map->c * o_max + 1.0) <= 0.0) continue;
+                  Association a;
+                  a.cluster_of_line.assign(n, -1);
+                  std::vector<bool> used(m, false);
+                  int errors = 0;
+                  for (std::size_t line = 0; line < n; ++line) {
+                    const double predicted = (*map)(set.set.offsets[by_offset[line]]);
+                    const int expected =
+                        ExpectedPolarity(set.lines[by_offset[line]]) * (orientation);
+                    int nearest = -1;
+                    double distance = std::numeric_limits<double>::infinity();
+                    for (std::size_t c = 0; c < m; ++c) {
+                      const double d = std::abs(clusters[c].t - predicted);
+                      if (d < distance &&
+                          d <= kAssociationPx / kClusterPx * clusters[c].tolerance && !used[c] &&
+                          (expected == 0 || expected == clusters[c].polarity)) {
+                        distance = d;
+                        nearest = static_cast<int>(c);
+                      }
+                    }
+                    if (nearest < 0) continue;
+                    used[nearest] = true;
+                    a.cluster_of_line[line] = nearest;
+                    ++a.matched;
+                    a.length += clusters[nearest].length;
+                    if (std::isfinite(prior_t[line])) {
+                      a.prior_error += std::abs(clusters[nearest].t - prior_t[line]);
+                      ++errors;
+                    }
+                  }
+                  if (errors > 0) a.prior_error /= errors;
+                  if (a.matched < 3 || (!top.empty() && a.matched < top.front().matched)) continue;
+                  if (!top.empty() && a.matched > top.front().matched) top.clear();
+                  bool seen = false;
+                  for (const Association& x : top)
+                    seen = seen || x.cluster_of_line == a.cluster_of_line;
+                  if (!seen) top.push_back(std::move(a));
+                }
+    if (top.empty()) {
+      problems.push_back("set " + set.set.name + ": fewer than 3 of its lines found");
+      continue;
+    }
+    Association best = top.front();
+    for (const Association& x : top)
+      if (better(x, best)) best = x;
+    // Another map as good that puts a cluster of the best one on another line: the pattern
+    // repeats (equal spacing with a line hidden), and only a prior tells the maps apart.
+    bool ambiguous = false;
+    for (const Association& x : top) {
+      for (std::size_t line = 0; line < n && !ambiguous; ++line) {
+        const int c = best.cluster_of_line[line];
+        if (c < 0) continue;
+        for (std::size_t other = 0; other < n; ++other)
+          if (other != line && x.cluster_of_line[other] == c) ambiguous = true;
+      }
+    }
+    if (!prior_pose && ambiguous) {
+      problems.push_back("set " + set.set.name +
+                         ": the lines match the target in more than one way (give a mount_guess)");
+      continue;
+    }
+
+    // 5. Sub-pixel edges of every associated line, and its consensus fit.
+    std::vector<Eigen::Vector3d> image_lines(n);
+    std::vector<int> associated;
+    for (std::size_t line = 0; line < n; ++line) {
+      const int c = best.cluster_of_line[line];
+      if (c < 0) continue;
+      try {
+        image_lines[line] = NormalizeLine(pencil.Line(clusters[c].t));
+      } catch (const std::exception&) {
+        continue;
+      }
+      associated.push_back(static_cast<int>(line));
+      // For the debug output: the set's segments on this line.
+      for (Segment& seg : segments) {
+        if (seg.set == static_cast<int>(s) &&
+            std::abs(SignedDistanceToLine(image_lines[line], 0.5 * (seg.a + seg.b))) <= 2.0)
+          seg.cluster = static_cast<int>(by_offset[line]);
+      }
+    }
+    std::vector<Eigen::Vector3d> fitted;
+    int lines_used = 0;
+    for (const int line : associated) {
+      const int c = best.cluster_of_line[line];
+      std::vector<Eigen::Vector3d> neighbours;
+      for (const int other : associated)
+        if (other != line) neighbours.push_back(image_lines[other]);
+      const auto extent = ScanExtent(image_lines[line], pencil, camera, down, kHorizonMarginPx);
+      if (!extent) continue;
+      // The sign along the scan: +1 when brighter towards increasing i (rows) or j (columns).
+      const Eigen::Vector3d& l = image_lines[line];
+      const bool along_rows = std::abs(l.x()) >= std::abs(l.y());
+      Eigen::Vector2d normal = l.head<2>().normalized();
+      if (normal.dot(pencil.MotionAt(0.5 * (extent->first + extent->second))) < 0.0)
+        normal = -normal;
+      const double along = along_rows ? normal.x() : normal.y();
+      const int sign = (along >= 0 ? 1 : -1) * clusters[c].polarity;
+      std::vector<Eigen::Vector2d> raw = EdgePoints(
+          grey, camera, l, sign, neighbours, extent->first, extent->second, options.min_gradient);
+      if (static_cast<int>(raw.size()) < options.min_points_per_line) continue;
+      const std::vector<Eigen::Vector2d> ideal = UndistortPixels(camera, raw);
+      int kept = 0;
+      Eigen::Vector3d fit;
+      try {
+        fit = FitLineRejectingOutliers(ideal, nullptr, options.outlier_px, &kept);
+      } catch (const std::exception&) {
+        continue;
+      }
+      const std::size_t target_index = by_offset[line];
+      const std::string name = set.set.name + "[" + std::to_string(target_index) + "]";
+      std::vector<Eigen::Vector2d> inliers;
+      double sum = 0.0;
+      for (std::size_t k = 0; k < ideal.size(); ++k) {
+        const double d = SignedDistanceToLine(fit, ideal[k]);
+        if (std::abs(d) <= options.outlier_px) {
+          inliers.push_back(raw[k]);
+          sum += d * d;
+        }
+      }
+      if (static_cast<int>(inliers.size()) < options.min_points_per_line) continue;
+      const double rms = std::sqrt(sum / inliers.size());
+      const double fraction = static_cast<double>(inliers.size()) / ideal.size();
+      if (rms > options.max_line_rms_px || fraction < kMinInlierFraction) {
+        char text[160];
+        std::snprintf(text, sizeof text,
+                      "line %s is not straight: %.0f%% of its %zu points within %.1f px of one "
+                      "line, RMS %.2f px",
+                      name.c_str(), 100.0 * fraction, ideal.size(), options.outlier_px, rms);
+        problems.push_back(text);
+        lines_used = -1000;
+        break;
+      }
+      LineObservation observation;
+      observation.set = set.set.name;
+      observation.index = static_cast<int>(target_index);
+      observation.points = std::move(inliers);
+      detection.frame.lines.push_back(std::move(observation));
+      fitted.push_back(fit);
+      ++lines_used;
+    }
+    if (lines_used >= 3) {
+      ++usable_sets;
+      detection.vanishing_rays[s] = VanishingRayOfLines(K, fitted);
+    } else if (lines_used >= 0) {
+      problems.push_back("set " + set.set.name + ": " + std::to_string(lines_used) +
+                         " lines with enough edge points (3 are needed)");
+    }
+  }
+  // Debug: every segment, with its set and line.
+  for (const Segment& seg : segments) {
+    detection.segments.push_back({seg.raw_a, seg.raw_b, seg.set, seg.cluster});
+  }
+  // A curved line refuses the frame; otherwise a frame with one usable set is used.
+  bool curved = false;
+  for (const std::string& p : problems)
+    curved = curved || p.find("not straight") != std::string::npos;
+  if (curved || usable_sets == 0) {
+    std::string reason;
+    for (const std::string& p : problems) reason += (reason.empty() ? "" : "; ") + p;
+    if (reason.empty()) reason = "no line set found";
+    detection.frame.rejected = reason;
+  }
+  return detection;
+}
+
+}  // namespace groundcal::internal
