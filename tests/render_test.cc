@@ -189,6 +189,75 @@ TEST(RenderTest, SurfaceEdgesLieOnTheTrueEdgesImage) {
   std::printf("surface edges: %d, worst %.4f px, mean signed %.5f px\n", edges, worst, sum / edges);
 }
 
+// The road bending from X = 3 m on (radius 25 m, towards +Y): the markings' edges lie on the
+// image of their arcs (the line at y the circle of radius 25 - y about (3, 25)), within 0.05 px,
+// and far from the image of their straight continuation. Markings 0.3 m wide, to be 4 px wide
+// far enough along the arcs.
+TEST(RenderTest, CurvedLinesLieOnTheirArcsImage) {
+  Scenario scenario = EdgeScenario(16, 0.5);
+  scenario.appearance->markings["lanes"].look.width = 0.3;
+  const double start = 3.0, radius = 25.0;
+  CurveLook curve;
+  curve.start = start;
+  curve.curvature = 1.0 / radius;
+  scenario.appearance->curve = curve;
+  const GroundRenderer renderer(scenario);
+  const GroundFromCamera pose = EdgePose();
+  const GreyImage<float> image = renderer.Shade(pose, 0.0);
+  const CameraIntrinsics& camera = scenario.camera;
+  // The raw column where the arc of the line at y crosses row j (bisection along X up to 20 m,
+  // where every arc still goes forward), or NaN.
+  const auto arc_column = [&](double y, double j) {
+    const auto raw = [&](double x) {
+      Eigen::Vector2d ground(x, y);
+      if (x > start) {
+        const double rho = radius - y, dx = x - start;
+        ground.y() = radius - std::sqrt(rho * rho - dx * dx);
+      }
+      return DistortPixel(camera, *ProjectGroundPoint(camera.K(), pose, ground));
+    };
+    double near = 0.5, far = 20.0;
+    if (!(raw(near).y() > j && raw(far).y() < j)) return std::nan("");
+    for (int k = 0; k < 80; ++k) {
+      const double mid = 0.5 * (near + far);
+      (raw(mid).y() > j ? near : far) = mid;
+    }
+    return raw(0.5 * (near + far)).x();
+  };
+  const double half = 0.15;
+  double worst = 0.0, worst_straight = 0.0;
+  int edges = 0;
+  for (int j = 0; j < camera.height; ++j) {
+    for (const double offset : scenario.line_sets[0].offsets) {
+      const double left = arc_column(offset + half, j);
+      const double right = arc_column(offset - half, j);
+      if (!(std::isfinite(left) && std::isfinite(right))) continue;
+      if (right - left < 4.0 || left < 6.0 || right > camera.width - 7.0) continue;
+      // Where the arcs turn across the image, an edge crosses a row over more pixels than the
+      // measurement's window (3 px beyond the edge): those rows are left out.
+      const double slope = std::max(
+          std::abs(arc_column(offset + half, j + 0.5) - arc_column(offset + half, j - 0.5)),
+          std::abs(arc_column(offset - half, j + 0.5) - arc_column(offset - half, j - 0.5)));
+      if (!(slope < 2.0)) continue;
+      const int centre = static_cast<int>(std::lround(0.5 * (left + right)));
+      const double l =
+          MeasuredEdge(image, j, static_cast<int>(std::floor(left)) - 3, centre, 100.0, 220.0);
+      const double r =
+          MeasuredEdge(image, j, static_cast<int>(std::ceil(right)) + 3, centre, 100.0, 220.0);
+      worst = std::max({worst, std::abs(l - left), std::abs(r - right)});
+      const double straight = TrueEdgeColumn(camera, pose, offset + half, j);
+      if (std::isfinite(straight))
+        worst_straight = std::max(worst_straight, std::abs(l - straight));
+      edges += 2;
+    }
+  }
+  std::printf("curved edges: %d, worst %.4f px, off the straight lines by up to %.1f px\n", edges,
+              worst, worst_straight);
+  EXPECT_GT(edges, 100);
+  EXPECT_LT(worst, 0.05) << "the rendered edges are off their arcs' image";
+  EXPECT_GT(worst_straight, 5.0) << "the lines do not bend";
+}
+
 TEST(RenderTest, SkyAboveTheHorizonGroundBelow) {
   const Scenario scenario = EdgeScenario(2);
   const GroundRenderer renderer(scenario);
@@ -512,6 +581,31 @@ TEST(RenderScenarioKeysTest, ErrorsNameTheirPath) {
                                    "\"marking\": \"edge\", \"grey\": 225")),
             "s.json: appearance.markings.lanes.marking: \"edge\" is a property of one line (in "
             "lines[]), not of a set, as in a target");
+  EXPECT_EQ(
+      ScenarioError(RoadWith("\"blur_sigma\": 0.8",
+                             "\"blur_sigma\": 0.8, \"curve\": {\"start\": 20, \"curvature\": 0}")),
+      "s.json: appearance.curve.curvature: must be a finite number, not 0, within [-1, 1] "
+      "1/m, got 0.0");
+  EXPECT_EQ(ScenarioError(
+                RoadWith("\"blur_sigma\": 0.8",
+                         "\"blur_sigma\": 0.8, \"curve\": {\"start\": 20, \"curvature\": -0.2}")),
+            "s.json: appearance.curve.curvature: the radius -5.0 m leaves the line at offset -5.25 "
+            "of the set \"lanes\" less than 1 m from the centre");
+  EXPECT_EQ(
+      ScenarioError(RoadWith("\"blur_sigma\": 0.8",
+                             "\"blur_sigma\": 0.8, \"curve\": {\"start\": 20, \"curvatur\": 0.01}"))
+          .rfind("s.json: appearance.curve.curvature: missing required key", 0),
+      0u);
+  {
+    std::string turned = RoadWith("{\"name\": \"lanes\", \"offsets\"",
+                                  "{\"name\": \"lanes\", \"direction_deg\": 180, \"offsets\"");
+    const std::string blur = "\"blur_sigma\": 0.8";
+    turned.replace(turned.find(blur), blur.size(),
+                   blur + ", \"curve\": {\"start\": 20, \"curvature\": 0.01}");
+    EXPECT_EQ(ScenarioError(turned),
+              "s.json: appearance.curve: bends the lines of sets at direction 0 only; the set "
+              "\"lanes\" is at 180.0 deg");
+  }
   EXPECT_EQ(ScenarioError(RoadWith("[{}, {\"dashed\"", "[{\"dashed\"")),
             "s.json: appearance.markings.lanes.lines: needs one entry per offset of the set (4), "
             "got 3");
@@ -519,7 +613,7 @@ TEST(RenderScenarioKeysTest, ErrorsNameTheirPath) {
 
 TEST(RenderScenarioKeysTest, ShippedScenariosRead) {
   for (const char* name : {"render_road", "render_floor_grid", "render_track", "render_board",
-                           "render_road_obstacle", "render_road_edge"}) {
+                           "render_road_obstacle", "render_road_edge", "render_road_curve"}) {
     const Scenario s =
         ReadScenarioFile(testing::SourcePath(std::string("datasets/scenarios/") + name + ".json"));
     EXPECT_TRUE(s.appearance.has_value()) << name;

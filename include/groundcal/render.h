@@ -9,9 +9,10 @@
 // (UndistortPixels, camera.h), turned into G by the frame's true pose (R_gc, p_g = R_gc p_c + t)
 // and intersected with the ground plane Z = 0 of G: an obstacle's box where the ray enters one
 // first (the appearance's `obstacles`, in the road frame), the sky where it does not go down, else
-// the chessboard, a marking (within width / 2 of a line's centre, dashes along the line) or the
-// ground (its grey, or beyond an edge line the far surface's) with its texture, all fixed to the
-// road frame. Then the Gaussian blur, the noise, 8 bits.
+// the chessboard, a marking (within width / 2 of a line's centre, dashes along the line; past the
+// appearance's `curve` start the lines are concentric arcs) or the ground (its grey, or beyond an
+// edge line the far surface's) with its texture, all fixed to the road frame. Then the Gaussian
+// blur, the noise, 8 bits.
 #pragma once
 
 #include <cstdint>

@@ -195,6 +195,14 @@ struct BoxLook {
   double grey = 60.0;
 };
 
+// The road bending from road X `start` on: the lines of the sets at direction 0 follow
+// concentric circles of curvature `curvature` (1/m; > 0 bends towards +Y), the line at offset
+// o the circle of radius 1/curvature - o, so that their spacing stays.
+struct CurveLook {
+  double start = 0.0;      // m, road X where the straight lines go over into the arcs
+  double curvature = 0.0;  // 1/m, non-zero, |1/curvature| beyond every offset
+};
+
 enum class ImageFormat { kPng, kJpeg };
 
 struct Appearance {
@@ -213,6 +221,7 @@ struct Appearance {
   std::map<std::string, LineSetLook> markings;
   std::optional<BoardLook> chessboard;
   std::vector<BoxLook> obstacles;
+  std::optional<CurveLook> curve;
 };
 
 struct Scenario {

@@ -158,6 +158,14 @@ Appearance ReadAppearance(ObjectReader object) {
   }
   if (const auto board = object.Optional("chessboard"))
     a.chessboard = ReadBoard(ObjectReader(*board));
+  if (const auto curve = object.Optional("curve")) {
+    ObjectReader c(*curve);
+    CurveLook look;
+    look.start = c.Required("start").AsNumber();
+    look.curvature = c.Required("curvature").AsNumber();
+    c.Finish();
+    a.curve = look;
+  }
   if (const auto obstacles = object.Optional("obstacles")) {
     for (const JsonCursor& item : obstacles->AsArray(1))
       a.obstacles.push_back(ReadBox(ObjectReader(item)));
@@ -243,6 +251,31 @@ void CheckAppearance(const Scenario& scenario) {
     }
     CheckPositive(JsonPathKey(path, "height"), b.height);
     CheckGrey(JsonPathKey(path, "grey"), b.grey);
+  }
+  if (a.curve) {
+    const CurveLook& c = *a.curve;
+    CheckFinite("appearance.curve.start", c.start);
+    if (!(std::isfinite(c.curvature) && c.curvature != 0.0 && std::abs(c.curvature) <= 1.0)) {
+      Fail("appearance.curve.curvature",
+           "must be a finite number, not 0, within [-1, 1] 1/m, got " + FormatNumber(c.curvature));
+    }
+    const double radius = 1.0 / c.curvature;
+    for (const LineSet& set : scenario.line_sets) {
+      if (set.direction_deg != 0.0) {
+        Fail("appearance.curve", "bends the lines of sets at direction 0 only; the set \"" +
+                                     set.name + "\" is at " + FormatNumber(set.direction_deg) +
+                                     " deg");
+      }
+      for (const double offset : set.offsets) {
+        // Each line's radius, radius - offset, keeps the sign and at least 1 m.
+        if (!((radius - offset) * (radius > 0.0 ? 1.0 : -1.0) >= 1.0)) {
+          Fail("appearance.curve.curvature", "the radius " + FormatNumber(radius) +
+                                                 " m leaves the line at offset " +
+                                                 FormatNumber(offset) + " of the set \"" +
+                                                 set.name + "\" less than 1 m from the centre");
+        }
+      }
+    }
   }
   if (scenario.lines_on_profile) {
     Fail("appearance",

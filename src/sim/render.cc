@@ -112,6 +112,10 @@ struct GroundRenderer::State {
 
   float ShadeRay(const Eigen::Matrix3d& r, const Eigen::Vector3d& t, double origin_x, double x,
                  double y) const;
+  // The road point (rx, ry) in a set's coordinates (along, across): along its lines' direction
+  // and across them, the offsets' axis; past the curve's start, the along coordinate is the arc
+  // length on the circle of offset 0 and across the offset of the point's circle.
+  Eigen::Vector2d LineCoordinates(const SetToDraw& set, double rx, double ry) const;
 };
 
 namespace {
@@ -202,6 +206,20 @@ GroundRenderer::GroundRenderer(const Scenario& scenario,
 
 GroundRenderer::~GroundRenderer() = default;
 
+Eigen::Vector2d GroundRenderer::State::LineCoordinates(const SetToDraw& set, double rx,
+                                                       double ry) const {
+  const double along = set.along.x() * rx + set.along.y() * ry;
+  const double across = set.across.x() * rx + set.across.y() * ry;
+  if (!look.curve || !(along > look.curve->start)) return Eigen::Vector2d(along, across);
+  // The arcs are concentric about (start, radius) in (along, across).
+  const double radius = 1.0 / look.curve->curvature;
+  const double sign = radius > 0.0 ? 1.0 : -1.0;
+  const double dx = along - look.curve->start;
+  const double r = std::hypot(dx, across - radius);
+  const double angle = std::atan2(dx, sign * (radius - across));  // in (0, pi)
+  return Eigen::Vector2d(look.curve->start + std::abs(radius) * angle, radius - sign * r);
+}
+
 float GroundRenderer::State::ShadeRay(const Eigen::Matrix3d& r, const Eigen::Vector3d& t,
                                       double origin_x, double x, double y) const {
   const Eigen::Vector3d d = r * Eigen::Vector3d(x, y, 1.0);
@@ -242,11 +260,11 @@ float GroundRenderer::State::ShadeRay(const Eigen::Matrix3d& r, const Eigen::Vec
     }
   }
   for (const SetToDraw& set : sets) {
-    const double across = set.across.x() * rx + set.across.y() * ry;
+    const Eigen::Vector2d at = LineCoordinates(set, rx, ry);
+    const double along = at.x(), across = at.y();
     for (const LineToDraw& line : set.lines) {
       if (std::abs(across - line.offset) > line.half_width) continue;
       if (line.dashed) {
-        const double along = set.along.x() * rx + set.along.y() * ry;
         double phase = std::fmod(along - line.phase, line.period);
         if (phase < 0.0) phase += line.period;
         if (phase >= line.dash) continue;
@@ -259,7 +277,7 @@ float GroundRenderer::State::ShadeRay(const Eigen::Matrix3d& r, const Eigen::Vec
   double surface = look.ground_grey;
   for (const SetToDraw& set : sets) {
     if (set.edges.empty()) continue;
-    const double across = set.across.x() * rx + set.across.y() * ry;
+    const double across = LineCoordinates(set, rx, ry).y();
     const EdgeToDraw* outermost = nullptr;
     for (const EdgeToDraw& edge : set.edges) {
       if (edge.side * (across - edge.offset) > 0.0 &&
