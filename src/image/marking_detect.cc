@@ -645,20 +645,37 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
     std::sort(by_offset.begin(), by_offset.end(), [&](std::size_t x, std::size_t y) {
       return set.set.offsets[x] < set.set.offsets[y];
     });
+    // Where a pose puts the ground line of an offset on the reference line (NaN: nowhere).
+    const Eigen::Vector3d reference = LineThrough(pencil.PointAt(0.0), pencil.PointAt(1.0));
+    const auto t_of = [&](const GroundFromCamera& pose, double offset) {
+      try {
+        const Eigen::Vector3d x =
+            ImageOfGroundLine(K, pose, set.set.Direction(), offset).cross(reference);
+        if (std::abs(x.z()) > 1e-12)
+          return (Eigen::Vector2d(x.x() / x.z(), x.y() / x.z()) - pencil.centre).dot(pencil.across);
+      } catch (const std::exception&) {
+      }
+      return std::numeric_limits<double>::quiet_NaN();
+    };
     std::vector<double> prior_t(n, std::numeric_limits<double>::quiet_NaN());
     if (prior_pose) {
-      for (std::size_t k = 0; k < n; ++k) {
-        try {
-          const Eigen::Vector3d l =
-              ImageOfGroundLine(K, *prior_pose, set.set.Direction(), set.set.offsets[by_offset[k]]);
-          // Where the predicted line meets the reference line.
-          const Eigen::Vector3d x = l.cross(LineThrough(pencil.PointAt(0.0), pencil.PointAt(1.0)));
-          if (std::abs(x.z()) > 1e-12)
-            prior_t[k] =
-                (Eigen::Vector2d(x.x() / x.z(), x.y() / x.z()) - pencil.centre).dot(pencil.across);
-        } catch (const std::exception&) {
-        }
-      }
+      for (std::size_t k = 0; k < n; ++k)
+        prior_t[k] = t_of(*prior_pose, set.set.offsets[by_offset[k]]);
+    }
+    // The order of the lines across the image: the prior's, or, without one, that of a camera
+    // looking along +X (|yaw| < 90 deg, level): a symmetric pattern matches its mirror image
+    // as well, which is the camera turned round.
+    std::vector<int> orientations = {1, -1};
+    {
+      GroundPose nominal;
+      nominal.pitch = -20.0;
+      nominal.height = 1.0;
+      const GroundFromCamera pose =
+          prior_pose ? *prior_pose : GroundFromCamera::FromPose(nominal, target.camera_x);
+      const double low = t_of(pose, set.set.offsets[by_offset.front()]);
+      const double high = t_of(pose, set.set.offsets[by_offset.back()]);
+      if (std::isfinite(low) && std::isfinite(high) && low != high)
+        orientations = {high > low ? 1 : -1};
     }
     const std::size_t m = clusters.size();
     std::vector<Association> top;  // the maps that match the most lines
@@ -671,7 +688,7 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
     for (std::size_t i = 0; i < m; ++i)
       for (std::size_t j = i + 1; j < std::min(m, i + 3); ++j)
         for (std::size_t k = j + 1; k < std::min(m, j + 3); ++k)
-          for (const int orientation : {1, -1})
+          for (const int orientation : orientations)
             for (std::size_t p = 0; p < n; ++p)
               for (std::size_t q = p + 1; q < std::min(n, p + 4); ++q)
                 for (std::size_t r = q + 1; r < std::min(n, q + 4); ++r) {

@@ -1,0 +1,301 @@
+// The detector (detect.h): a target's dataset line sets, image conversion, and detection on
+// rendered frames (render_road: exact truth) and on opencv-doc's chessboard photographs.
+#include "groundcal/detect.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "groundcal/camera.h"
+#include "groundcal/closed_form.h"
+#include "groundcal/dataset.h"
+#include "groundcal/error.h"
+#include "groundcal/projection.h"
+#include "groundcal/refine.h"
+#include "groundcal/render.h"
+#include "groundcal/simulator.h"
+#include "groundcal/target.h"
+#include "test_util.h"
+
+namespace groundcal {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::SourcePath;
+
+Target RoadTarget() {
+  Target target;
+  TargetLineSet set;
+  set.set.name = "lanes";
+  set.set.offsets = {-5.25, -1.75, 1.75, 5.25};
+  set.marking_width = 0.15;
+  target.line_sets.push_back(set);
+  return target;
+}
+
+TEST(DetectionLineSets, AMarkingIsTwoEdgesAndAnEdgeOrThinLineIsOne) {
+  Target target = RoadTarget();
+  target.line_sets[0].lines.resize(4);
+  target.line_sets[0].lines[3].marking = Marking::kEdge;
+  target.line_sets[0].lines[3].marking_width = 0.0;
+  target.line_sets[0].lines[2].marking_width = 0.0;
+  const std::vector<DetectionLineSet> sets = DetectionLineSets(target);
+  ASSERT_EQ(sets.size(), 1u);
+  EXPECT_EQ(sets[0].set.name, "lanes");
+  EXPECT_EQ(sets[0].set.offsets, (std::vector<double>{-5.325, -5.175, -1.825, -1.675, 1.75, 5.25}));
+  ASSERT_EQ(sets[0].lines.size(), 6u);
+  EXPECT_EQ(sets[0].lines[0].side, EdgeSide::kLower);
+  EXPECT_EQ(sets[0].lines[1].side, EdgeSide::kUpper);
+  EXPECT_EQ(sets[0].lines[1].target_line, 0u);
+  EXPECT_EQ(sets[0].lines[4].side, EdgeSide::kLine);
+  EXPECT_EQ(sets[0].lines[5].kind.marking, Marking::kEdge);
+}
+
+TEST(DetectionLineSets, MarkingsThatTouchAreRefused) {
+  Target target = RoadTarget();
+  target.line_sets[0].set.offsets = {0.0, 0.15, 3.0};
+  try {
+    DetectionLineSets(target, "t.json");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("t.json: line_sets[0]"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("markings that touch or overlap"), std::string::npos);
+  }
+}
+
+TEST(DetectionLineSets, AChessboardIsItsRowsAndColumns) {
+  Target target;
+  target.chessboard = TargetChessboard{9, 6, 0.025};
+  const std::vector<DetectionLineSet> sets = DetectionLineSets(target);
+  ASSERT_EQ(sets.size(), 2u);
+  EXPECT_EQ(sets[0].set.name, "rows");
+  EXPECT_EQ(sets[0].set.offsets.size(), 6u);
+  EXPECT_EQ(sets[1].set.name, "columns");
+  EXPECT_EQ(sets[1].set.offsets.size(), 9u);
+}
+
+TEST(ToGrey8, SixteenBitsAndFourChannelsAreRead) {
+  cv::Mat sixteen(4, 5, CV_16UC1, cv::Scalar(257 * 200));
+  cv::Mat grey = ToGrey8(sixteen);
+  EXPECT_EQ(grey.type(), CV_8UC1);
+  EXPECT_EQ(grey.at<std::uint8_t>(2, 3), 200);
+  cv::Mat bgra(4, 5, CV_8UC4, cv::Scalar(100, 100, 100, 7));
+  grey = ToGrey8(bgra);
+  EXPECT_EQ(grey.type(), CV_8UC1);
+  EXPECT_EQ(grey.at<std::uint8_t>(1, 1), 100);
+  cv::Mat floats(4, 5, CV_32FC1, cv::Scalar(0.5));
+  EXPECT_THROW(ToGrey8(floats, "x.tif"), InputError);
+  cv::Mat two(4, 5, CV_8UC2);
+  EXPECT_THROW(ToGrey8(two), InputError);
+}
+
+TEST(Detector, AnImageOfAnotherSizeIsRefusedWithBothSizes) {
+  const Dataset header = ReadDatasetFile(SourcePath("datasets/examples/undulating_road.json"));
+  const Detector detector(header.camera, RoadTarget());
+  const cv::Mat image(100, 120, CV_8UC1, cv::Scalar(0));
+  try {
+    detector.Detect(image, "000007");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "frame 000007: the image is 120x100, the camera's " +
+                                         std::to_string(header.camera.width) + "x" +
+                                         std::to_string(header.camera.height));
+  }
+}
+
+// render_road (datasets/scenarios/): four lanes, two dashed, 1280x720 with distortion, blur
+// 0.8 px, noise 2.5, JPEG 90; rendered once for the tests below.
+class RenderedRoad : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    folder_ = new fs::path(fs::temp_directory_path() /
+                           ("groundcal_detect_test_" + std::to_string(::getpid())));
+    fs::remove_all(*folder_);
+    const Scenario scenario = ReadScenarioFile(SourcePath("datasets/scenarios/render_road.json"));
+    RenderScenario(scenario, folder_->string());
+    rendered_ = new Dataset(ReadDatasetFile((*folder_ / "dataset.json").string()));
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*folder_);
+    delete folder_;
+    delete rendered_;
+  }
+  static cv::Mat Image(const Frame& frame) {
+    return cv::imread((*folder_ / *frame.image).string(), cv::IMREAD_UNCHANGED);
+  }
+  static fs::path* folder_;
+  static Dataset* rendered_;
+};
+fs::path* RenderedRoad::folder_ = nullptr;
+Dataset* RenderedRoad::rendered_ = nullptr;
+
+TEST_F(RenderedRoad, EveryFrameHasEveryEdgeAndTheClosedFormIsNearTheTruth) {
+  const Target target = ReadTargetFile(SourcePath("datasets/targets/render_road.json"));
+  const Detector detector(rendered_->camera, target);
+  const Dataset header = detector.DatasetHeader();
+  ASSERT_EQ(header.line_sets.size(), 1u);
+  ASSERT_EQ(header.line_sets[0].offsets.size(), 8u);
+  ASSERT_GE(rendered_->frames.size(), 4u);
+  for (const Frame& truth : rendered_->frames) {
+    const FrameDetection d = detector.Detect(Image(truth), truth.id);
+    ASSERT_FALSE(d.frame.rejected) << truth.id << ": " << *d.frame.rejected;
+    std::set<int> indices;
+    for (const LineObservation& line : d.frame.lines) {
+      indices.insert(line.index);
+      EXPECT_GE(line.points.size(), 30u) << truth.id << " line " << line.index;
+    }
+    EXPECT_EQ(indices, (std::set<int>{0, 1, 2, 3, 4, 5, 6, 7})) << truth.id;
+    ASSERT_TRUE(d.vanishing_rays[0]);
+    const GroundPose pose = SolveFrame(header, d.frame).pose.ToPose();
+    EXPECT_NEAR(pose.yaw, truth.truth->yaw, 0.05) << truth.id;
+    EXPECT_NEAR(pose.pitch, truth.truth->pitch, 0.05) << truth.id;
+    EXPECT_NEAR(pose.roll, truth.truth->roll, 0.05) << truth.id;
+    EXPECT_NEAR(pose.height / truth.truth->height, 1.0, 0.003) << truth.id;
+  }
+}
+
+// Under perspective a marking's centre is not the midpoint of its edges, so each edge is a line
+// at o +- w/2: its detected points against the true image of that edge (undistorted), signed,
+// over every point of every frame.
+TEST_F(RenderedRoad, EdgePointsAreUnbiased) {
+  const Target target = ReadTargetFile(SourcePath("datasets/targets/render_road.json"));
+  const Detector detector(rendered_->camera, target);
+  const Dataset header = detector.DatasetHeader();
+  const LineSet& set = header.line_sets[0];
+  double sum = 0.0, sum_squares = 0.0;
+  std::size_t count = 0;
+  for (const Frame& truth : rendered_->frames) {
+    const FrameDetection d = detector.Detect(Image(truth), truth.id);
+    const GroundFromCamera pose = GroundFromCamera::FromPose(*truth.truth, header.camera_x);
+    for (const LineObservation& line : d.frame.lines) {
+      const Eigen::Vector3d image =
+          ImageOfGroundLine(header.camera.K(), pose, set.Direction(), set.offsets[line.index]);
+      // Signed towards increasing offset, so that an outward bias of both edges would show: the
+      // side of a ground point half a metre beyond the edge, 20 m ahead.
+      const std::optional<Eigen::Vector2d> beyond = ProjectGroundPoint(
+          header.camera.K(), pose,
+          Eigen::Vector2d(pose.translation.x() + 20.0, set.offsets[line.index] + 0.5));
+      ASSERT_TRUE(beyond);
+      const double sign = SignedDistanceToLine(image, *beyond) > 0 ? 1.0 : -1.0;
+      for (const Eigen::Vector2d& p : UndistortPixels(header.camera, line.points)) {
+        const double e = sign * SignedDistanceToLine(image, p);
+        sum += e;
+        sum_squares += e * e;
+        ++count;
+      }
+    }
+  }
+  ASSERT_GT(count, 1000u);
+  const double mean = sum / count, rms = std::sqrt(sum_squares / count);
+  std::printf("edge points: %zu, mean signed error %.4f px, RMS %.4f px\n", count, mean, rms);
+  EXPECT_LT(std::abs(mean), 0.05);
+  EXPECT_LT(rms, 0.5);
+}
+
+// Without a mount guess the association has only the pattern to go by: every frame is either
+// associated as with the guess or refused as ambiguous, never associated otherwise.
+TEST_F(RenderedRoad, WithoutAGuessAFrameIsRightOrRefusedNeverWrong) {
+  Target guessed = ReadTargetFile(SourcePath("datasets/targets/render_road.json"));
+  Target bare = guessed;
+  bare.mount_guess.reset();
+  const Detector with_guess(rendered_->camera, guessed), without(rendered_->camera, bare);
+  int right = 0;
+  for (const Frame& truth : rendered_->frames) {
+    const cv::Mat image = Image(truth);
+    const FrameDetection a = with_guess.Detect(image, truth.id);
+    const FrameDetection b = without.Detect(image, truth.id);
+    if (b.frame.rejected) {
+      EXPECT_NE(b.frame.rejected->find("more than one way"), std::string::npos)
+          << *b.frame.rejected;
+      continue;
+    }
+    ASSERT_EQ(a.frame.lines.size(), b.frame.lines.size()) << truth.id;
+    for (std::size_t k = 0; k < a.frame.lines.size(); ++k)
+      EXPECT_EQ(a.frame.lines[k].index, b.frame.lines[k].index) << truth.id;
+    ++right;
+  }
+  std::printf("without a mount guess: %d of %zu frames associated\n", right,
+              rendered_->frames.size());
+  EXPECT_GT(right, 0);
+}
+
+// opencv-doc's chessboard photographs (a board held in front of the camera: "the ground" is the
+// board's plane), from the JPEG files: the rows and the columns, refined per frame, against
+// cv::solvePnP on the same 54 corners.
+TEST(ChessboardMode, OpenCvSamplesAgreeWithSolvePnP) {
+  const std::string dir = "/usr/share/doc/opencv-doc/examples/data/";
+  if (!fs::exists(dir + "left01.jpg") || !fs::exists(dir + "left_intrinsics.yml")) {
+    GTEST_SKIP() << "opencv-doc's sample images are not installed (" << dir << ")";
+  }
+  const CameraIntrinsics camera = ReadCameraFile(dir + "left_intrinsics.yml");
+  Target target;
+  target.chessboard = TargetChessboard{9, 6, 0.025};
+  const Detector detector(camera, target);
+  Dataset dataset = detector.DatasetHeader();
+  std::vector<GroundFromCamera> pnp;
+  for (const char* name : {"left01", "left02", "left03", "left04", "left05", "left06", "left07",
+                           "left08", "left09", "left11", "left12", "left13", "left14"}) {
+    const cv::Mat image = cv::imread(dir + name + ".jpg", cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(image.empty()) << name;
+    FrameDetection d = detector.Detect(image, name);
+    if (d.frame.rejected) {
+      ADD_FAILURE() << name << ": " << *d.frame.rejected;
+      continue;
+    }
+    ASSERT_EQ(d.frame.lines.size(), 15u);
+    // The corners back from the rows: row r, corner c at board (c, r) * square.
+    std::vector<cv::Point3d> board;
+    std::vector<cv::Point2d> pixels;
+    for (const LineObservation& line : d.frame.lines) {
+      if (line.set != "rows") continue;
+      for (std::size_t c = 0; c < line.points.size(); ++c) {
+        board.emplace_back(c * 0.025, line.index * 0.025, 0.0);
+        pixels.emplace_back(line.points[c].x(), line.points[c].y());
+      }
+    }
+    cv::Mat K(3, 3, CV_64F), rvec, tvec;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) K.at<double>(r, c) = camera.K()(r, c);
+    ASSERT_TRUE(cv::solvePnP(board, pixels, K, camera.distortion, rvec, tvec, false,
+                             cv::SOLVEPNP_ITERATIVE));
+    OpenCvExtrinsics extrinsics;
+    extrinsics.rvec = Eigen::Vector3d(rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2));
+    extrinsics.tvec = Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+    pnp.push_back(FromBoardOnGround(extrinsics, Eigen::Vector2d::Zero()));
+    dataset.frames.push_back(d.frame);
+  }
+  ASSERT_GE(dataset.frames.size(), 10u);
+  const Result refined = Refine(dataset);
+  std::vector<double> rotation, height;
+  for (std::size_t k = 0; k < dataset.frames.size(); ++k) {
+    ASSERT_TRUE(refined.frames[k].ok) << refined.frames[k].id << ": " << refined.frames[k].error;
+    const GroundFromCamera ours =
+        GroundFromCamera::FromPose(refined.frames[k].pose, dataset.camera_x);
+    rotation.push_back(RotationDifferenceDeg(ours.rotation, pnp[k].rotation));
+    height.push_back(std::abs(ours.translation.z() / pnp[k].translation.z() - 1.0));
+  }
+  std::sort(rotation.begin(), rotation.end());
+  std::sort(height.begin(), height.end());
+  const double median_rotation = rotation[rotation.size() / 2];
+  const double median_height = height[height.size() / 2];
+  std::printf(
+      "chessboard mode, %zu photographs: rotation vs solvePnP median %.4f deg (max %.4f), "
+      "height median %.4f %% (max %.4f %%)\n",
+      rotation.size(), median_rotation, rotation.back(), 100 * median_height, 100 * height.back());
+  EXPECT_LE(median_rotation, 0.05);
+  EXPECT_LE(median_height, 0.0005);
+}
+
+}  // namespace
+}  // namespace groundcal
