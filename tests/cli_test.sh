@@ -22,11 +22,11 @@ run() {
 run usage
 check "no verb: exit 2, usage on stderr" '[ $code -eq 2 ] && grep -q "^Usage:" "$work/usage.err"'
 run help --help
-check "--help: exit 0, every verb" '[ $code -eq 0 ] && [ $(grep -c "^  groundcal " "$work/help.out") -eq 6 ]'
+check "--help: exit 0, every verb" '[ $code -eq 0 ] && [ $(grep -c "^  groundcal " "$work/help.out") -eq 7 ]'
 run verb frobnicate
 check "unknown verb: exit 2" '[ $code -eq 2 ] && grep -q "unknown verb .frobnicate." "$work/verb.err"'
 
-for verb in simulate solve refine compare evaluate render; do
+for verb in simulate solve refine compare evaluate render detect; do
   for h in --help -h --helpfull; do
     run "help_$verb" "$verb" $h
     check "$verb $h: exit 0, usage and example" \
@@ -47,6 +47,7 @@ check "refine: --max-iterations default 100" 'grep -A1 -- "--max-iterations=int3
 check "refine: --covariance default true" 'grep -A1 -- "--covariance$" "$work/help_refine.out" | grep -q "(default: true)$"'
 check "refine: --temporal-sigma without a default" 'grep -A1 -- "--temporal-sigma=VALUE" "$work/help_refine.out" | tail -1 | grep -vq "default"'
 check "compare: the refine and ground flags too" 'help_has compare "  --methods=VALUE" && help_has compare "  --ground-near=double" && help_has compare "  --linear-solver=VALUE"'
+check "detect: --every default 1, --debug-dir, --quiet" 'grep -A1 -- "--every=int32" "$work/help_detect.out" | grep -q "(default: 1)$" && help_has detect "  --debug-dir=VALUE" && help_has detect "  --quiet"'
 check "evaluate: --ground-far default 20" 'grep -A1 -- "--ground-far=double" "$work/help_evaluate.out" | grep -q "(default: 20)$"'
 
 # Bad usage: exit 2 and the message names the problem.

@@ -29,6 +29,9 @@ struct Verb {
   // After the flags are set; returns the exit code, or throws (RunGuarded in guard.h: Error
   // exits 2, anything else 3).
   int (*run)();
+  // The flag whose list the arguments that are not flags extend (detect: the paths after
+  // `--images`, as a shell's glob gives them), or nullptr: such an argument is refused.
+  const char* positional = nullptr;
 };
 
 // One per file, in tools/groundcal/VERB.cc.
@@ -38,11 +41,14 @@ const Verb& RefineVerb();
 const Verb& CompareVerb();
 const Verb& EvaluateVerb();
 const Verb& RenderVerb();
+const Verb& DetectVerb();
 
 // Sets the verb's flags from argv[2...] (argv[1] is the verb); see flags.cc. Returns nullopt
 // when the verb is to run, or the exit code: kExitOk after printing the verb's help (--help,
 // -h, --helpfull), kExitBadInput after saying on stderr what is wrong with an argument.
 std::optional<int> ParseVerbFlags(const Verb& verb, int argc, char** argv);
+// The arguments that ParseVerbFlags took as the verb's `positional` flag's, in order.
+const std::vector<std::string>& PositionalArguments();
 // Usage, example, and each flag with its description and default.
 void PrintVerbHelp(const Verb& verb, std::ostream& out);
 

@@ -27,8 +27,8 @@
 
 DEFINE_string(dataset, "", "the dataset file (JSON, dataset-format.md)");
 DEFINE_string(out, "",
-              "where to write: a dataset (simulate), a result (solve, refine), a directory "
-              "(compare, render)");
+              "where to write: a dataset (simulate, detect), a result (solve, refine), a "
+              "directory (compare, render)");
 
 namespace groundcal::cli {
 namespace {
@@ -36,6 +36,11 @@ namespace {
 bool Takes(const Verb& verb, const std::string& name) {
   return std::any_of(verb.flags.begin(), verb.flags.end(),
                      [&](const char* f) { return name == f; });
+}
+
+std::vector<std::string>& Positional() {
+  static std::vector<std::string> arguments;
+  return arguments;
 }
 
 bool IsBool(const std::string& name) {
@@ -59,7 +64,11 @@ std::optional<int> ParseVerbFlags(const Verb& verb, int argc, char** argv) {
   };
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a.rfind("--", 0) != 0) return bad("unexpected argument '" + a + "'");
+    if (a.rfind("--", 0) != 0) {
+      if (verb.positional == nullptr) return bad("unexpected argument '" + a + "'");
+      Positional().push_back(a);
+      continue;
+    }
     // --NAME=VALUE, --NAME VALUE, --BOOL, --noBOOL; gflags names use underscores, and users
     // type dashes too (--multi-set): both are taken.
     const std::size_t equals = a.find('=');
@@ -94,6 +103,8 @@ std::optional<int> ParseVerbFlags(const Verb& verb, int argc, char** argv) {
   }
   return std::nullopt;
 }
+
+const std::vector<std::string>& PositionalArguments() { return Positional(); }
 
 void PrintVerbHelp(const Verb& verb, std::ostream& out) {
   out << "Usage: " << verb.usage << "\nExample: " << verb.example << "\n\nFlags:\n";

@@ -1,5 +1,5 @@
 // The groundcal command line: simulate, solve, refine, compare, evaluate,
-// render; one file per verb
+// render, detect; one file per verb
 // (tools/groundcal/VERB.cc), the flags in flags.cc.
 //
 //   groundcal simulate --scenario S --out D
@@ -8,6 +8,7 @@
 //   groundcal compare  --dataset D --out DIR [--methods closed_form,refined,...]
 //   groundcal evaluate --dataset D --result R [--csv] [--poses]
 //   groundcal render   --scenario S --out DIR
+//   groundcal detect   --images PATH... --camera CAM --target T --out D [--every N ...]
 //
 // Exit codes (guard.h): 0 success, 1 some frames could not be solved (the run went through), 2 bad
 // input or usage (flags, files, an output that is an input), 3 internal error (an exception that
@@ -29,7 +30,8 @@ namespace {
 // In the order of the usage.
 const std::vector<const Verb*>& Verbs() {
   static const std::vector<const Verb*> verbs = {&SimulateVerb(), &SolveVerb(),    &RefineVerb(),
-                                                 &CompareVerb(),  &EvaluateVerb(), &RenderVerb()};
+                                                 &CompareVerb(),  &EvaluateVerb(), &RenderVerb(),
+                                                 &DetectVerb()};
   return verbs;
 }
 

@@ -1,0 +1,264 @@
+// groundcal detect: the target's markings (or chessboard) found in images or a video, written
+// as a dataset with `image` in every frame and `rejected` where a frame cannot be used.
+//
+// Everything is read and detected first, then selected (SelectFrames) and written: the dataset
+// whole (WriteDatasetFile, atomic) and the --debug-dir folder whole (OutputFolder), so that a
+// run that fails (exit 2: an unreadable file, an image of another size, a video cut short)
+// writes nothing.
+#include "groundcal/detect.h"
+
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include <cstddef>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cli.h"
+#include "groundcal/camera.h"
+#include "groundcal/closed_form.h"
+#include "groundcal/dataset.h"
+#include "groundcal/error.h"
+#include "groundcal/image_source.h"
+#include "groundcal/output_file.h"
+#include "groundcal/target.h"
+#include "progress.h"
+
+DEFINE_string(images, "",
+              "detect: the images: a directory (its png/jpg/jpeg/bmp/tif/tiff/pgm/ppm files by "
+              "name), a glob ('frames/*.png'), image files, or one video; comma-separated, and "
+              "the arguments after the flags");
+DEFINE_string(camera, "",
+              "detect: the camera file: OpenCV calibration YAML/XML, ROS camera_info YAML, or a "
+              "dataset's camera object (JSON)");
+DEFINE_string(target, "",
+              "detect: the target file (groundcal-target JSON: line sets or a chessboard)");
+DEFINE_int32(every, groundcal::ImageSourceOptions{}.every,
+             "detect: every N-th video frame (or image) from the first");
+DEFINE_double(start, groundcal::ImageSourceOptions{}.start,
+              "detect: video: the first frame's time, s");
+DEFINE_double(end, 0.0, "detect: video: read the frames before this time, s (unset: to the end)");
+DEFINE_string(debug_dir, "",
+              "detect: a folder for ID.json per frame: the segments, each set's vanishing ray, "
+              "the lines' points, the reason a frame is refused");
+DEFINE_bool(quiet, false, "detect: no progress bar (it shows on a terminal only, after 1 s)");
+
+namespace groundcal::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::ordered_json;
+
+// --images and the arguments after the flags. A --images value that names an existing path is
+// one path, commas and all; otherwise it is split at its commas.
+std::vector<std::string> ImagePaths() {
+  std::vector<std::string> paths;
+  const std::string& value = FLAGS_images;
+  std::error_code ec;
+  if (!value.empty() && (fs::exists(value, ec) || value.find(',') == std::string::npos)) {
+    paths.push_back(value);
+  } else if (!value.empty()) {
+    std::size_t begin = 0;
+    while (begin <= value.size()) {
+      const std::size_t comma = std::min(value.find(',', begin), value.size());
+      if (comma > begin) paths.push_back(value.substr(begin, comma - begin));
+      begin = comma + 1;
+    }
+  }
+  for (const std::string& a : PositionalArguments()) paths.push_back(a);
+  return paths;
+}
+
+bool FlagIsSet(const char* name) {
+  gflags::CommandLineFlagInfo info;
+  return gflags::GetCommandLineFlagInfo(name, &info) && !info.is_default;
+}
+
+json Pixel(const Eigen::Vector2d& p) { return json::array({p.x(), p.y()}); }
+
+const char* SideName(EdgeSide side) {
+  switch (side) {
+    case EdgeSide::kLower:
+      return "lower";
+    case EdgeSide::kUpper:
+      return "upper";
+    case EdgeSide::kLine:
+      break;
+  }
+  return "line";
+}
+
+// What --debug-dir keeps of one frame.
+std::string DebugJson(const FrameDetection& detection, const std::vector<DetectionLineSet>& sets) {
+  const Frame& frame = detection.frame;
+  json out = json::object();
+  out["id"] = frame.id;
+  if (frame.image) out["image"] = *frame.image;
+  if (frame.time) out["time"] = *frame.time;
+  out["rejected"] = frame.rejected ? json(*frame.rejected) : json(nullptr);
+  json segments = json::array();
+  for (const DetectedSegment& s : detection.segments) {
+    json segment = {{"a", Pixel(s.a)}, {"b", Pixel(s.b)}};
+    const bool in_set = s.set >= 0 && static_cast<std::size_t>(s.set) < sets.size();
+    segment["set"] = in_set ? json(sets[s.set].set.name) : json(nullptr);
+    segment["line"] = in_set && s.line >= 0 ? json(s.line) : json(nullptr);
+    segments.push_back(segment);
+  }
+  out["segments"] = segments;
+  json line_sets = json::array();
+  for (std::size_t k = 0; k < sets.size(); ++k) {
+    const DetectionLineSet& set = sets[k];
+    json entry = {{"name", set.set.name}};
+    const bool has_ray = k < detection.vanishing_rays.size() && detection.vanishing_rays[k];
+    entry["vanishing_ray"] =
+        has_ray
+            ? json::array({(*detection.vanishing_rays[k]).x(), (*detection.vanishing_rays[k]).y(),
+                           (*detection.vanishing_rays[k]).z()})
+            : json(nullptr);
+    json lines = json::array();
+    for (const LineObservation& line : frame.lines) {
+      if (line.set != set.set.name) continue;
+      json l = {{"index", line.index}};
+      if (line.index >= 0 && static_cast<std::size_t>(line.index) < set.lines.size()) {
+        const DetectionLine& d = set.lines[line.index];
+        l["target_line"] = d.target_line;
+        l["side"] = SideName(d.side);
+        l["offset"] = set.set.offsets[line.index];
+      }
+      json points = json::array();
+      for (const Eigen::Vector2d& p : line.points) points.push_back(Pixel(p));
+      l["points"] = points;
+      lines.push_back(l);
+    }
+    entry["lines"] = lines;
+    line_sets.push_back(entry);
+  }
+  out["line_sets"] = line_sets;
+  return out.dump() + "\n";
+}
+
+// The closed form's pose of a detected frame, for the next frame's search; nullopt when the
+// frame was refused or cannot be solved.
+std::optional<GroundPose> PoseOf(const Dataset& header, const Frame& frame) {
+  if (frame.rejected || frame.lines.empty()) return std::nullopt;
+  try {
+    return SolveFrame(header, frame).Pose();
+  } catch (const Error&) {
+    return std::nullopt;
+  }
+}
+
+int RunDetect() {
+  const std::vector<std::string> paths = ImagePaths();
+  if (paths.empty()) throw InputError("--images is required");
+  RequireFlag(FLAGS_camera, "camera");
+  RequireFlag(FLAGS_target, "target");
+  RequireFlag(FLAGS_out, "out");
+  std::vector<FlagPath> inputs = {{"--camera", FLAGS_camera}, {"--target", FLAGS_target}};
+  for (const std::string& p : paths) inputs.push_back({"--images", p});
+  RefuseOutputOverInput(inputs, {{"--out", FLAGS_out}});
+
+  const CameraIntrinsics camera = ReadCameraFile(FLAGS_camera);
+  const Target target = ReadTargetFile(FLAGS_target);
+  const Detector detector(camera, target);
+  const Dataset header = detector.DatasetHeader();
+
+  ImageSourceOptions options;
+  options.every = FLAGS_every;
+  options.start = FLAGS_start;
+  if (FlagIsSet("end")) options.end = FLAGS_end;
+  const fs::path out_folder = fs::path(FLAGS_out).parent_path();
+  options.relative_to = out_folder.empty() ? "." : out_folder.string();
+  // Before the images are read (minutes, for a long video), not when the dataset is written.
+  std::error_code ec;
+  if (!fs::is_directory(options.relative_to, ec)) {
+    throw InputError(FLAGS_out + ": cannot write: no folder " + options.relative_to);
+  }
+  ImageSource source(paths, options);
+
+  std::optional<OutputFolder> debug;
+  if (!FLAGS_debug_dir.empty()) debug.emplace(FLAGS_debug_dir);
+
+  std::vector<FrameDetection> detections;
+  ProgressBar progress("detect", source.size(), !FLAGS_quiet);
+  std::optional<GroundPose> prior;  // the previous frame's, when it was found
+  SourceFrame frame;
+  while (source.Next(frame)) {
+    FrameDetection detection;
+    if (frame.rejected) {
+      detection.frame.id = frame.id;
+      detection.frame.rejected = frame.rejected;
+      detection.vanishing_rays.resize(detector.line_sets().size());
+    } else {
+      if (frame.width != camera.width || frame.height != camera.height) {
+        throw InputError(frame.file + ": the image is " + std::to_string(frame.width) + "x" +
+                         std::to_string(frame.height) + ", the camera's (" + FLAGS_camera +
+                         ") is " + std::to_string(camera.width) + "x" +
+                         std::to_string(camera.height));
+      }
+      detection = detector.Detect(*frame.grey, frame.id, prior);
+      // A prior that misled the search (a jump between photographs): the whole image again.
+      if (detection.frame.rejected && prior) detection = detector.Detect(*frame.grey, frame.id);
+    }
+    detection.frame.image = frame.image;
+    detection.frame.time = frame.time;
+    prior = PoseOf(header, detection.frame);
+    detections.push_back(std::move(detection));
+    progress.Update(detections.size());
+  }
+  progress.Finish();
+  SelectFrames(detections);
+
+  Dataset dataset = header;
+  std::size_t used = 0;
+  for (const FrameDetection& d : detections) {
+    if (!d.frame.rejected) ++used;
+    dataset.frames.push_back(d.frame);
+  }
+  WriteDatasetFile(dataset, FLAGS_out);
+  if (debug) {
+    for (const FrameDetection& d : detections) {
+      debug->Write(d.frame.id + ".json", DebugJson(d, detector.line_sets()));
+    }
+    debug->Commit();
+  }
+  const std::size_t refused = detections.size() - used;
+  if (used == 0) {
+    std::cerr << "groundcal detect: no frame is usable: all " << detections.size() << " refused\n";
+    for (const FrameDetection& d : detections) {
+      std::cerr << "  " << d.frame.id << ": " << *d.frame.rejected << '\n';
+    }
+    return kExitFramesFailed;
+  }
+  int shown = 0;
+  for (const FrameDetection& d : detections) {
+    if (d.frame.rejected && shown++ < 10) LOG(WARNING) << d.frame.id << ": " << *d.frame.rejected;
+  }
+  if (refused > 10) LOG(WARNING) << "... and " << refused - 10 << " more frames refused";
+  LOG(INFO) << "detected the target in " << used << " of " << detections.size() << " frames ("
+            << refused << " refused) -> " << FLAGS_out;
+  return kExitOk;
+}
+
+}  // namespace
+
+const Verb& DetectVerb() {
+  static const Verb verb = {
+      "detect",
+      "groundcal detect --images PATH... --camera CAM --target T --out D [--every N] "
+      "[--start S] [--end E] [--debug-dir DIR] [--quiet]",
+      "groundcal detect --images '/usr/share/doc/opencv-doc/examples/data/left[01]*.jpg' "
+      "--camera /usr/share/doc/opencv-doc/examples/data/left_intrinsics.yml "
+      "--target tests/data/targets/opencv-left-chessboard.json --out left.json",
+      {"images", "camera", "target", "out", "every", "start", "end", "debug_dir", "quiet"},
+      &RunDetect,
+      "images"};
+  return verb;
+}
+
+}  // namespace groundcal::cli
