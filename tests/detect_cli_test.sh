@@ -6,7 +6,8 @@
 # stderr, the dataset written with them), an undecodable image among others a refused frame;
 # the paths from --images as a comma list and as the arguments after the flags; and on
 # opencv-doc's chessboard photographs (skipped, saying so, without opencv-doc) exit 0, every
-# frame found, a dataset that `groundcal solve` solves, and --debug-dir's files.
+# frame found, a dataset that `groundcal solve` solves, and --debug-dir's files; a video's
+# frames by --every/--start/--end, a video cut short or ending before --start: exit 2.
 # Arguments: <groundcal cli> <source dir> <build dir>.
 set -euo pipefail
 cli=$1
@@ -97,6 +98,26 @@ check "paths after the flags, in their order" \
 run comma detect --camera "$work/cam.json" --target "$board" --out "$work/out/q.json" \
   --images "$work/frames/c.pgm,$work/frames/a.pgm"
 check "a comma-separated --images" '[ $code -eq 1 ] && [ $(grep -c "\"id\"" "$work/out/q.json") -eq 2 ]'
+
+# A video (tests/data/video/grey-ramp.avi: 30 flat frames, 64 x 48, 10 fps, MJPG, written by
+# cv::VideoWriter): frames by --every/--start/--end with their time and VIDEO#k; cut short: exit 2.
+printf '%s\n' '{"width": 64, "height": 48, "fx": 50.0, "fy": 50.0, "cx": 31.5, "cy": 23.5,' \
+  ' "distortion": [0.0, 0.0, 0.0, 0.0, 0.0]}' >"$work/cam64.json"
+cp "$src/tests/data/video/grey-ramp.avi" "$work/ramp.avi"
+run video detect --images "$work/ramp.avi" --camera "$work/cam64.json" --target "$board" \
+  --out "$work/out/v.json" --every 4 --start 0.5 --end 2
+check "video: frames 5, 9, 13, 17 with their times and VIDEO#k (refused: no board)" \
+  '[ $code -eq 1 ] && [ $(grep -c "\"id\"" "$work/out/v.json") -eq 4 ] && grep -q "{\"id\": \"000013\", \"time\": 1.3, \"image\": \"../ramp.avi#13\"" "$work/out/v.json"'
+cp "$work/ramp.avi" "$work/cut.avi"
+truncate -s $(($(stat -c %s "$work/ramp.avi") * 3 / 4)) "$work/cut.avi"
+run cut detect --images "$work/cut.avi" --camera "$work/cam64.json" --target "$board" \
+  --out "$work/out/cut.json" --debug-dir "$work/out/cut-debug"
+check "video cut short: exit 2, where it ended, nothing written" \
+  '[ $code -eq 2 ] && grep -q "cut.avi: the video ended at frame [0-9]* (.* s), its container says 30 frames" "$work/cut.err" && [ ! -e "$work/out/cut.json" ] && [ ! -e "$work/out/cut-debug" ]'
+run late detect --images "$work/ramp.avi" --camera "$work/cam64.json" --target "$board" \
+  --out "$work/out/late.json" --start 4
+check "video: --start after its end: exit 2" \
+  '[ $code -eq 2 ] && grep -q "ramp.avi: the video ends before --start 4 s: 30 frames at 10 fps (3 s)" "$work/late.err"'
 
 # opencv-doc's chessboard photographs (640 x 480, 9 x 6 inner corners, 25 mm).
 data=/usr/share/doc/opencv-doc/examples/data
