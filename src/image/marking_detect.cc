@@ -645,6 +645,11 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
     std::sort(by_offset.begin(), by_offset.end(), [&](std::size_t x, std::size_t y) {
       return set.set.offsets[x] < set.set.offsets[y];
     });
+    // A target line's centre offset.
+    const TargetLineSet* target_set = nullptr;
+    for (const TargetLineSet& t : target.line_sets)
+      if (t.set.name == set.set.name) target_set = &t;
+    const auto target_set_offset = [&](std::size_t tl) { return target_set->set.offsets[tl]; };
     // Where a pose puts the ground line of an offset on the reference line (NaN: nowhere).
     const Eigen::Vector3d reference = LineThrough(pencil.PointAt(0.0), pencil.PointAt(1.0));
     const auto t_of = [&](const GroundFromCamera& pose, double offset) {
@@ -677,87 +682,176 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       if (std::isfinite(low) && std::isfinite(high) && low != high)
         orientations = {high > low ? 1 : -1};
     }
-    const std::size_t m = clusters.size();
-    std::vector<Association> top;  // the maps that match the most lines
-    auto better = [&](const Association& x, const Association& y) {
+    // Features: a marking's two edges (neighbours of opposite polarity much closer to each
+    // other than to the clusters around them) or a single edge. The map is searched on the
+    // target's lines (centre offsets) and the features' centres: three of each, in order, over
+    // every triple (a map through two edges of one marking extrapolates badly), refined by least
+    // squares over what it matches.
+    struct Feature {
+      double t;
+      double tolerance;   // in t
+      int first, second;  // clusters (second -1: a single edge)
+      int polarity;       // a pair: +1 brighter inside, -1 darker; a single: its edge's
+    };
+    std::vector<Feature> features;
+    for (std::size_t c = 0; c < clusters.size(); ++c) {
+      const Cluster& a = clusters[c];
+      if (c + 1 < clusters.size()) {
+        const Cluster& b = clusters[c + 1];
+        const double gap = b.t - a.t;
+        const double before = c > 0 ? a.t - clusters[c - 1].t : 1e300;
+        const double after = c + 2 < clusters.size() ? clusters[c + 2].t - b.t : 1e300;
+        if (a.polarity != b.polarity && gap < 0.35 * std::min(before, after)) {
+          features.push_back({0.5 * (a.t + b.t), std::max(a.tolerance, b.tolerance) + 0.5 * gap,
+                              static_cast<int>(c), static_cast<int>(c + 1), a.polarity});
+          ++c;
+          continue;
+        }
+      }
+      features.push_back({a.t, a.tolerance, static_cast<int>(c), -1, a.polarity});
+    }
+    // The target's lines (centre offsets), sorted, with what each may match.
+    struct Mark {
+      double offset;
+      bool marking;  // a painted marking of width > 0: a pair, or one of its edges
+      int inside;    // +1 bright, -1 dark
+    };
+    std::vector<std::size_t> marks_of_target;  // target line -> index in marks
+    std::vector<Mark> marks;
+    std::vector<std::size_t> target_lines;
+    for (const DetectionLine& line : set.lines)
+      if (std::find(target_lines.begin(), target_lines.end(), line.target_line) ==
+          target_lines.end())
+        target_lines.push_back(line.target_line);
+    std::sort(target_lines.begin(), target_lines.end(), [&](std::size_t x, std::size_t y) {
+      return target_set_offset(x) < target_set_offset(y);
+    });
+    for (const std::size_t tl : target_lines) {
+      const DetectionLine* first = nullptr;
+      for (const DetectionLine& line : set.lines)
+        if (line.target_line == tl) {
+          first = &line;
+          break;
+        }
+      marks.push_back({target_set_offset(tl), first->side != EdgeSide::kLine,
+                       first->kind.marking == Marking::kDark ? -1 : 1});
+    }
+    const std::size_t nm = marks.size(), nf = features.size();
+    const auto compatible = [&](const Mark& mark, const Feature& f) {
+      if (f.second >= 0) return mark.marking && f.polarity == mark.inside;
+      return true;  // a single edge: an edge line, a thin line, or one edge of a marking
+    };
+    std::vector<double> prior_mark_t(nm, std::numeric_limits<double>::quiet_NaN());
+    if (prior_pose)
+      for (std::size_t k = 0; k < nm; ++k) prior_mark_t[k] = t_of(*prior_pose, marks[k].offset);
+    struct MarkAssociation {
+      int matched = 0;
+      double prior_error = 0.0;
+      double residual = 0.0;
+      std::vector<int> feature_of_mark;
+    };
+    const auto score = [&](const Projective1D& map) {
+      MarkAssociation a;
+      a.feature_of_mark.assign(nm, -1);
+      std::vector<bool> used(nf, false);
+      int priors = 0;
+      for (std::size_t k = 0; k < nm; ++k) {
+        const double predicted = map(marks[k].offset);
+        int nearest = -1;
+        double distance = std::numeric_limits<double>::infinity();
+        for (std::size_t f = 0; f < nf; ++f) {
+          const double d = std::abs(features[f].t - predicted);
+          if (d < distance && d <= kAssociationPx / kClusterPx * features[f].tolerance &&
+              !used[f] && compatible(marks[k], features[f])) {
+            distance = d;
+            nearest = static_cast<int>(f);
+          }
+        }
+        if (nearest < 0) continue;
+        used[nearest] = true;
+        a.feature_of_mark[k] = nearest;
+        ++a.matched;
+        a.residual += distance / features[nearest].tolerance;
+        if (std::isfinite(prior_mark_t[k])) {
+          a.prior_error += std::abs(features[nearest].t - prior_mark_t[k]);
+          ++priors;
+        }
+      }
+      if (priors > 0) a.prior_error /= priors;
+      return a;
+    };
+    // Least squares of t (c o + 1) = a o + b over the matched marks.
+    const auto refit = [&](const MarkAssociation& a) -> std::optional<Projective1D> {
+      Eigen::MatrixXd A(a.matched, 3);
+      Eigen::VectorXd y(a.matched);
+      int row = 0;
+      for (std::size_t k = 0; k < nm; ++k) {
+        if (a.feature_of_mark[k] < 0) continue;
+        const double o = marks[k].offset, t = features[a.feature_of_mark[k]].t;
+        const double w = 1.0 / features[a.feature_of_mark[k]].tolerance;
+        A.row(row) << w * o, w, -w * o * t;
+        y(row) = w * t;
+        ++row;
+      }
+      const Eigen::Vector3d x = A.colPivHouseholderQr().solve(y);
+      if (!x.allFinite()) return std::nullopt;
+      return Projective1D{x(0), x(1), x(2)};
+    };
+    const double o_min = marks.front().offset, o_max = marks.back().offset;
+    std::vector<MarkAssociation> top;  // the maps that match the most marks
+    auto better = [&](const MarkAssociation& x, const MarkAssociation& y) {
       if (x.matched != y.matched) return x.matched > y.matched;
       if (prior_pose && std::abs(x.prior_error - y.prior_error) > 1e-9)
         return x.prior_error < y.prior_error;
-      return x.length > y.length;
+      return x.residual < y.residual;
     };
-    for (std::size_t i = 0; i < m; ++i)
-      for (std::size_t j = i + 1; j < std::min(m, i + 3); ++j)
-        for (std::size_t k = j + 1; k < std::min(m, j + 3); ++k)
+    for (std::size_t i = 0; i < nf; ++i)
+      for (std::size_t j = i + 1; j < nf; ++j)
+        for (std::size_t k = j + 1; k < nf; ++k)
           for (const int orientation : orientations)
-            for (std::size_t p = 0; p < n; ++p)
-              for (std::size_t q = p + 1; q < std::min(n, p + 4); ++q)
-                for (std::size_t r = q + 1; r < std::min(n, q + 4); ++r) {
-                  // Lines p < q < r (by offset) on clusters in t order (orientation +1) or
-                  // reversed.
+            for (std::size_t p = 0; p < nm; ++p)
+              for (std::size_t q = p + 1; q < nm; ++q)
+                for (std::size_t r = q + 1; r < nm; ++r) {
                   const std::size_t lp = orientation > 0 ? p : r, lr = orientation > 0 ? r : p;
-                  const double o[3] = {set.set.offsets[by_offset[lp]],
-                                       set.set.offsets[by_offset[q]],
-                                       set.set.offsets[by_offset[lr]]};
-                  const double t[3] = {clusters[i].t, clusters[j].t, clusters[k].t};
-                  const std::optional<Projective1D> map = MapThrough(o, t);
-                  if (!map) continue;
-                  // No pole within the offsets' range.
-                  const double o_min = set.set.offsets[by_offset.front()];
-                  const double o_max = set.set.offsets[by_offset.back()];
-                  if ((map->c * o_min + 1.0) * (map->c * o_max + 1.0) <= 0.0) continue;
-                  Association a;
-                  a.cluster_of_line.assign(n, -1);
-                  std::vector<bool> used(m, false);
-                  int errors = 0;
-                  for (std::size_t line = 0; line < n; ++line) {
-                    const double predicted = (*map)(set.set.offsets[by_offset[line]]);
-                    const int expected =
-                        ExpectedPolarity(set.lines[by_offset[line]]) * (orientation);
-                    int nearest = -1;
-                    double distance = std::numeric_limits<double>::infinity();
-                    for (std::size_t c = 0; c < m; ++c) {
-                      const double d = std::abs(clusters[c].t - predicted);
-                      if (d < distance &&
-                          d <= kAssociationPx / kClusterPx * clusters[c].tolerance && !used[c] &&
-                          (expected == 0 || expected == clusters[c].polarity)) {
-                        distance = d;
-                        nearest = static_cast<int>(c);
-                      }
-                    }
-                    if (nearest < 0) continue;
-                    used[nearest] = true;
-                    a.cluster_of_line[line] = nearest;
-                    ++a.matched;
-                    a.length += clusters[nearest].length;
-                    if (std::isfinite(prior_t[line])) {
-                      a.prior_error += std::abs(clusters[nearest].t - prior_t[line]);
-                      ++errors;
-                    }
+                  if (!compatible(marks[lp], features[i]) || !compatible(marks[q], features[j]) ||
+                      !compatible(marks[lr], features[k]))
+                    continue;
+                  const double o[3] = {marks[lp].offset, marks[q].offset, marks[lr].offset};
+                  const double t[3] = {features[i].t, features[j].t, features[k].t};
+                  std::optional<Projective1D> map = MapThrough(o, t);
+                  if (!map || (map->c * o_min + 1.0) * (map->c * o_max + 1.0) <= 0.0) continue;
+                  MarkAssociation a = score(*map);
+                  if (a.matched < 3) continue;
+                  for (int round = 0; round < 2 && a.matched > 3; ++round) {
+                    const std::optional<Projective1D> fit = refit(a);
+                    if (!fit || (fit->c * o_min + 1.0) * (fit->c * o_max + 1.0) <= 0.0) break;
+                    MarkAssociation b = score(*fit);
+                    if (b.matched < a.matched) break;
+                    a = std::move(b);
                   }
-                  if (errors > 0) a.prior_error /= errors;
-                  if (a.matched < 3 || (!top.empty() && a.matched < top.front().matched)) continue;
+                  if (!top.empty() && a.matched < top.front().matched) continue;
                   if (!top.empty() && a.matched > top.front().matched) top.clear();
                   bool seen = false;
-                  for (const Association& x : top)
-                    seen = seen || x.cluster_of_line == a.cluster_of_line;
+                  for (const MarkAssociation& x : top)
+                    seen = seen || x.feature_of_mark == a.feature_of_mark;
                   if (!seen) top.push_back(std::move(a));
                 }
     if (top.empty()) {
       problems.push_back("set " + set.set.name + ": fewer than 3 of its lines found");
       continue;
     }
-    Association best = top.front();
-    for (const Association& x : top)
-      if (better(x, best)) best = x;
-    // Another map as good that puts a cluster of the best one on another line: the pattern
+    MarkAssociation chosen = top.front();
+    for (const MarkAssociation& x : top)
+      if (better(x, chosen)) chosen = x;
+    // Another map as good that puts a feature of the chosen one on another line: the pattern
     // repeats (equal spacing with a line hidden), and only a prior tells the maps apart.
     bool ambiguous = false;
-    for (const Association& x : top) {
-      for (std::size_t line = 0; line < n && !ambiguous; ++line) {
-        const int c = best.cluster_of_line[line];
-        if (c < 0) continue;
-        for (std::size_t other = 0; other < n; ++other)
-          if (other != line && x.cluster_of_line[other] == c) ambiguous = true;
+    for (const MarkAssociation& x : top) {
+      for (std::size_t k = 0; k < nm && !ambiguous; ++k) {
+        const int f = chosen.feature_of_mark[k];
+        if (f < 0) continue;
+        for (std::size_t other = 0; other < nm; ++other)
+          if (other != k && x.feature_of_mark[other] == f) ambiguous = true;
       }
     }
     if (!prior_pose && ambiguous) {
@@ -765,7 +859,32 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
                          ": the lines match the target in more than one way (give a mount_guess)");
       continue;
     }
-
+    // Marks back to detection lines (in offset order): a pair's edges in t order are the
+    // marking's lower and upper edges (reversed when offsets fall along t); a single edge of a
+    // marking is the edge its polarity says.
+    const int orientation = orientations.size() == 1 ? orientations.front() : 1;
+    Association best;
+    best.cluster_of_line.assign(n, -1);
+    for (std::size_t k = 0; k < nm; ++k) {
+      const int f = chosen.feature_of_mark[k];
+      if (f < 0) continue;
+      const std::size_t tl = target_lines[k];
+      for (std::size_t line = 0; line < n; ++line) {
+        const DetectionLine& d = set.lines[by_offset[line]];
+        if (d.target_line != tl) continue;
+        const Feature& feature = features[f];
+        if (feature.second >= 0) {
+          const bool lower_first = orientation > 0;
+          const int cluster =
+              (d.side == EdgeSide::kLower) == lower_first ? feature.first : feature.second;
+          best.cluster_of_line[line] = d.side == EdgeSide::kLine ? feature.first : cluster;
+        } else {
+          const int expected = ExpectedPolarity(d) * orientation;
+          if (expected == 0 || expected == clusters[feature.first].polarity)
+            best.cluster_of_line[line] = feature.first;
+        }
+      }
+    }
     // 5. Sub-pixel edges of every associated line, and its consensus fit.
     std::vector<Eigen::Vector3d> image_lines(n);
     std::vector<int> associated;
