@@ -186,7 +186,7 @@ int RunDetect() {
 
   std::vector<FrameDetection> detections;
   ProgressBar progress("detect", source.size(), !FLAGS_quiet);
-  std::optional<GroundPose> prior;  // the previous frame's, when it was found
+  std::optional<GroundPose> prior;  // the last frame's in which the target was found
   SourceFrame frame;
   while (source.Next(frame)) {
     FrameDetection detection;
@@ -203,11 +203,14 @@ int RunDetect() {
       }
       detection = detector.Detect(*frame.grey, frame.id, prior);
       // A prior that misled the search (a jump between photographs): the whole image again.
-      if (detection.frame.rejected && prior) detection = detector.Detect(*frame.grey, frame.id);
+      // (A chessboard is searched for in the whole image anyway.)
+      if (detection.frame.rejected && prior && !target.chessboard) {
+        detection = detector.Detect(*frame.grey, frame.id);
+      }
     }
     detection.frame.image = frame.image;
     detection.frame.time = frame.time;
-    prior = PoseOf(header, detection.frame);
+    if (std::optional<GroundPose> pose = PoseOf(header, detection.frame)) prior = pose;
     detections.push_back(std::move(detection));
     progress.Update(detections.size());
   }
