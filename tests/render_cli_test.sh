@@ -24,8 +24,8 @@ check "the scenario was made small" 'grep -q "\"width\": 160" "$work/grid.json" 
 
 run render render --scenario "$work/grid.json" --out "$work/a"
 check "render: exit 0" '[ $code -eq 0 ]'
-check "render: two PNG images and the dataset" \
-  '[ -f "$work/a/000000.png" ] && [ -f "$work/a/000001.png" ] && [ -f "$work/a/dataset.json" ] && [ $(ls "$work/a" | wc -l) -eq 3 ]'
+check "render: two PNG images, the dataset and the camera" \
+  '[ -f "$work/a/000000.png" ] && [ -f "$work/a/000001.png" ] && [ -f "$work/a/dataset.json" ] && [ -f "$work/a/camera.json" ] && [ $(ls "$work/a" | wc -l) -eq 4 ]'
 check "render: PNG signature" '[ "$(head -c 4 "$work/a/000000.png" | tail -c 3)" = "PNG" ]'
 check "render: frames with image and truth, no lines" \
   'grep -q "\"image\": \"000001.png\"" "$work/a/dataset.json" && grep -q "\"truth\"" "$work/a/dataset.json" && ! grep -q "\"lines\"" "$work/a/dataset.json"'

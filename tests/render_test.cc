@@ -423,7 +423,7 @@ TEST(RenderTest, SameScenarioSameBytes) {
     EXPECT_EQ(ReadBytes(entry.path()), ReadBytes(base / "b" / name)) << name;
     ++files;
   }
-  EXPECT_EQ(files, 3);  // two images and the dataset
+  EXPECT_EQ(files, 4);  // two images, the dataset and the camera
   // Another seed: other noise, other texture.
   EXPECT_NE(ReadBytes(base / "a" / "000000.jpg"), ReadBytes(base / "c" / "000000.jpg"));
 }
@@ -450,6 +450,16 @@ TEST(RenderTest, DatasetHasTruthAndImagesNoLines) {
     EXPECT_EQ(image.channels(), 1);
   }
   EXPECT_FALSE(ReadBytes(dir / "dataset.json").find("\"lines\"") != std::string::npos);
+  // The camera file beside them: the scenario's camera, bit for bit.
+  const CameraIntrinsics camera = ReadCameraFile((dir / "camera.json").string());
+  EXPECT_EQ(camera.width, scenario.camera.width);
+  EXPECT_EQ(camera.height, scenario.camera.height);
+  EXPECT_EQ(camera.fx, scenario.camera.fx);
+  EXPECT_EQ(camera.fy, scenario.camera.fy);
+  EXPECT_EQ(camera.cx, scenario.camera.cx);
+  EXPECT_EQ(camera.cy, scenario.camera.cy);
+  EXPECT_EQ(camera.distortion, scenario.camera.distortion);
+  EXPECT_FALSE(camera.distortion.empty());
 }
 
 TEST(RenderTest, FailedRunLeavesNothing) {

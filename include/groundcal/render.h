@@ -66,8 +66,9 @@ class GroundRenderer {
 
 // Renders every frame of `scenario` into the folder `out_dir` (000000.png ..., each image named
 // by its frame's id, so that a detector taking the id from the file's stem gives the same ids;
-// and dataset.json: the simulator's camera, line sets and frames with their truth and `image`, no
-// lines), through OutputFolder: the folder's files appear when every frame is done, and a
+// dataset.json: the simulator's camera, line sets and frames with their truth and `image`, no
+// lines; and camera.json: the camera alone, a camera file for detect's --camera), through
+// OutputFolder: the folder's files appear when every frame is done, and a
 // failure leaves nothing. `progress(done, total)` is called after each frame when given.
 void RenderScenario(const Scenario& scenario, const std::string& out_dir,
                     const std::function<void(int, int)>& progress = {});

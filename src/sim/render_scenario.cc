@@ -1,5 +1,5 @@
 // RenderScenario (render.h): the simulator's drive, each frame rendered from its true pose, the
-// images and the dataset written into one OutputFolder.
+// images, the dataset and the camera file written into one OutputFolder.
 #include <sstream>
 #include <string>
 
@@ -7,6 +7,7 @@
 #include "groundcal/output_file.h"
 #include "groundcal/render.h"
 #include "groundcal/simulator.h"
+#include "json_reader.h"
 
 namespace groundcal {
 
@@ -41,6 +42,13 @@ void RenderScenario(const Scenario& scenario, const std::string& out_dir,
   }
   writer.Finish();
   folder.Write("dataset.json", text.str());
+  // The camera alone, as a camera file (a dataset's camera object) for `detect --camera`: the
+  // dataset's own object, numbers as the dataset writes them.
+  {
+    internal::Json document = internal::ParseJson(text.str(), folder.PathOf("dataset.json"));
+    const internal::ScopedJsonRelease release(document);
+    folder.Write("camera.json", document.at("camera").dump(2) + "\n");
+  }
   folder.Commit();
 }
 
