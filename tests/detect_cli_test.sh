@@ -7,7 +7,8 @@
 # the paths from --images as a comma list and as the arguments after the flags; and on
 # opencv-doc's chessboard photographs (skipped, saying so, without opencv-doc) exit 0, every
 # frame found, a dataset that `groundcal solve` solves, and --debug-dir's files; a video's
-# frames by --every/--start/--end, a video cut short or ending before --start: exit 2.
+# frames by --every/--start/--end, a video cut short or ending before --start: exit 2; the
+# progress bar on a terminal (script(1)) only, and not with --quiet.
 # Arguments: <groundcal cli> <source dir> <build dir>.
 set -euo pipefail
 cli=$1
@@ -131,6 +132,26 @@ if [ -f "$data/left01.jpg" ] && [ -f "$data/left_intrinsics.yml" ]; then
     '[ $code -eq 0 ] && [ $(grep -c "\"id\"" "$work/photos.json") -eq 5 ] && [ $(grep -c "\"rejected\"" "$work/photos.json") -eq 1 ] && grep -q "\"image\": \"photos/left03.jpg\"" "$work/photos.json"'
   check "opencv-doc photographs: --debug-dir with the lines' points" \
     '[ $(ls "$work/photos-debug" | wc -l) -eq 5 ] && grep -q "\"points\"" "$work/photos-debug/left01.json"'
+  check "no progress bar when stderr is not a terminal" '! grep -q "frames/s" "$work/photos.err"'
+  if command -v script >/dev/null; then
+    # On a terminal (script's pseudo-terminal): the bar, ending at 5/5; with --quiet none.
+    tty_run() {
+      script -qec "$(printf '%q ' "$cli" detect --images "$work/photos" --camera "$data/left_intrinsics.yml" --target "$board" "$@")" /dev/null >"$work/tty.out" 2>&1 || true
+    }
+    started=$(date +%s%N)
+    tty_run --out "$work/tty.json"
+    took_ms=$((($(date +%s%N) - started) / 1000000))
+    if [ "$took_ms" -ge 1500 ]; then  # the bar shows after 1 s
+      check "progress bar on a terminal: frames of the total, frames per second, time left" \
+        'tr "\r" "\n" <"$work/tty.out" | grep -q "^detect \[#*\] 5/5 frames, [0-9.]* frames/s, 0 s left"'
+    else
+      echo "SKIPPED: the progress bar (the run took $took_ms ms, under the bar's 1 s)"
+    fi
+    tty_run --out "$work/tty.json" --quiet
+    check "--quiet: no progress bar" '! grep -q "frames/s" "$work/tty.out" && grep -q "detected the target in 4 of 5" "$work/tty.out"'
+  else
+    echo "SKIPPED: the progress bar on a terminal (no script(1))"
+  fi
   run solve solve --dataset "$work/photos.json" --out "$work/photos-result.json"
   # Exit 1 while solve does not skip a `rejected` frame (dataset-format.md says it does): the
   # undecodable image is then a failed frame.
