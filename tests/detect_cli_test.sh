@@ -96,6 +96,11 @@ run positional detect --camera "$work/cam.json" --target "$board" --out "$work/o
   --images "$work/frames/c.pgm" "$work/frames/a.pgm"
 check "paths after the flags, in their order" \
   '[ $code -eq 1 ] && [ $(grep -c "\"id\"" "$work/out/p.json") -eq 2 ] && [ "$(grep -o "\"id\": \"[a-z]\"" "$work/out/p.json" | tr -d "\n")" = "\"id\": \"c\"\"id\": \"a\"" ]'
+# A 16-bit image (PGM of maxval 65535) is read, not refused as undecodable.
+{ printf 'P5\n160 120\n65535\n'; head -c $((160 * 120 * 2)) /dev/zero | tr '\0' '\200'; } >"$work/deep.pgm"
+run deep detect --images "$work/deep.pgm" --camera "$work/cam.json" --target "$board" --out "$work/out/deep.json"
+check "16-bit image: decoded (refused for want of a board, not as undecodable)" \
+  '[ $code -eq 1 ] && grep -q "\"rejected\"" "$work/out/deep.json" && ! grep -q "cannot decode" "$work/out/deep.json" "$work/deep.err"'
 run comma detect --camera "$work/cam.json" --target "$board" --out "$work/out/q.json" \
   --images "$work/frames/c.pgm,$work/frames/a.pgm"
 check "a comma-separated --images" '[ $code -eq 1 ] && [ $(grep -c "\"id\"" "$work/out/q.json") -eq 2 ]'
