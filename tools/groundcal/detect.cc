@@ -211,39 +211,42 @@ int RunDetect() {
     detection.frame.image = frame.image;
     detection.frame.time = frame.time;
     if (std::optional<GroundPose> pose = PoseOf(header, detection.frame)) prior = pose;
+    // The segments are for --debug-dir only: a long video is not held twice over.
+    if (!debug) std::vector<DetectedSegment>().swap(detection.segments);
     detections.push_back(std::move(detection));
     progress.Update(detections.size());
   }
   progress.Finish();
   SelectFrames(detections);
 
-  Dataset dataset = header;
-  std::size_t used = 0;
-  for (const FrameDetection& d : detections) {
-    if (!d.frame.rejected) ++used;
-    dataset.frames.push_back(d.frame);
-  }
-  WriteDatasetFile(dataset, FLAGS_out);
+  // The debug files into the folder's hidden staging area, the dataset (the frames moved into
+  // it), then the folder put in place: a failure on the way leaves neither.
   if (debug) {
     for (const FrameDetection& d : detections) {
       debug->Write(d.frame.id + ".json", DebugJson(d, detector.line_sets()));
     }
-    debug->Commit();
   }
-  const std::size_t refused = detections.size() - used;
+  Dataset dataset = header;
+  dataset.frames.reserve(detections.size());
+  for (FrameDetection& d : detections) dataset.frames.push_back(std::move(d.frame));
+  detections.clear();
+  WriteDatasetFile(dataset, FLAGS_out);
+  if (debug) debug->Commit();
+  std::size_t used = 0;
+  for (const Frame& f : dataset.frames) used += f.rejected ? 0 : 1;
+  const std::size_t refused = dataset.frames.size() - used;
   if (used == 0) {
-    std::cerr << "groundcal detect: no frame is usable: all " << detections.size() << " refused\n";
-    for (const FrameDetection& d : detections) {
-      std::cerr << "  " << d.frame.id << ": " << *d.frame.rejected << '\n';
-    }
+    std::cerr << "groundcal detect: no frame is usable: all " << dataset.frames.size()
+              << " refused\n";
+    for (const Frame& f : dataset.frames) std::cerr << "  " << f.id << ": " << *f.rejected << '\n';
     return kExitFramesFailed;
   }
-  int shown = 0;
-  for (const FrameDetection& d : detections) {
-    if (d.frame.rejected && shown++ < 10) LOG(WARNING) << d.frame.id << ": " << *d.frame.rejected;
+  std::size_t shown = 0;
+  for (const Frame& f : dataset.frames) {
+    if (f.rejected && shown++ < 10) LOG(WARNING) << f.id << ": " << *f.rejected;
   }
   if (refused > 10) LOG(WARNING) << "... and " << refused - 10 << " more frames refused";
-  LOG(INFO) << "detected the target in " << used << " of " << detections.size() << " frames ("
+  LOG(INFO) << "detected the target in " << used << " of " << dataset.frames.size() << " frames ("
             << refused << " refused) -> " << FLAGS_out;
   return kExitOk;
 }
