@@ -44,7 +44,7 @@ Target RoadTarget() {
   return target;
 }
 
-TEST(DetectionLineSets, AMarkingIsTwoEdgesAndAnEdgeOrThinLineIsOne) {
+TEST(DetectionLineSets, AMarkingIsItsEdgesAndCentreAndAnEdgeOrThinLineIsOne) {
   Target target = RoadTarget();
   target.line_sets[0].lines.resize(4);
   target.line_sets[0].lines[3].marking = Marking::kEdge;
@@ -53,13 +53,16 @@ TEST(DetectionLineSets, AMarkingIsTwoEdgesAndAnEdgeOrThinLineIsOne) {
   const std::vector<DetectionLineSet> sets = DetectionLineSets(target);
   ASSERT_EQ(sets.size(), 1u);
   EXPECT_EQ(sets[0].set.name, "lanes");
-  EXPECT_EQ(sets[0].set.offsets, (std::vector<double>{-5.325, -5.175, -1.825, -1.675, 1.75, 5.25}));
-  ASSERT_EQ(sets[0].lines.size(), 6u);
+  EXPECT_EQ(sets[0].set.offsets,
+            (std::vector<double>{-5.325, -5.25, -5.175, -1.825, -1.75, -1.675, 1.75, 5.25}));
+  ASSERT_EQ(sets[0].lines.size(), 8u);
   EXPECT_EQ(sets[0].lines[0].side, EdgeSide::kLower);
-  EXPECT_EQ(sets[0].lines[1].side, EdgeSide::kUpper);
-  EXPECT_EQ(sets[0].lines[1].target_line, 0u);
-  EXPECT_EQ(sets[0].lines[4].side, EdgeSide::kLine);
-  EXPECT_EQ(sets[0].lines[5].kind.marking, Marking::kEdge);
+  EXPECT_EQ(sets[0].lines[1].side, EdgeSide::kLine);
+  EXPECT_EQ(sets[0].lines[2].side, EdgeSide::kUpper);
+  EXPECT_EQ(sets[0].lines[2].target_line, 0u);
+  EXPECT_EQ(sets[0].lines[6].side, EdgeSide::kLine);
+  EXPECT_EQ(sets[0].lines[6].kind.marking_width, 0.0);
+  EXPECT_EQ(sets[0].lines[7].kind.marking, Marking::kEdge);
 }
 
 TEST(DetectionLineSets, MarkingsThatTouchAreRefused) {
@@ -145,7 +148,7 @@ TEST_F(RenderedRoad, EveryFrameHasEveryEdgeAndTheClosedFormIsNearTheTruth) {
   const Detector detector(rendered_->camera, target);
   const Dataset header = detector.DatasetHeader();
   ASSERT_EQ(header.line_sets.size(), 1u);
-  ASSERT_EQ(header.line_sets[0].offsets.size(), 8u);
+  ASSERT_EQ(header.line_sets[0].offsets.size(), 12u);
   ASSERT_GE(rendered_->frames.size(), 4u);
   for (const Frame& truth : rendered_->frames) {
     const FrameDetection d = detector.Detect(Image(truth), truth.id);
@@ -155,7 +158,8 @@ TEST_F(RenderedRoad, EveryFrameHasEveryEdgeAndTheClosedFormIsNearTheTruth) {
       indices.insert(line.index);
       EXPECT_GE(line.points.size(), 30u) << truth.id << " line " << line.index;
     }
-    EXPECT_EQ(indices, (std::set<int>{0, 1, 2, 3, 4, 5, 6, 7})) << truth.id;
+    // Both edges of every marking (lines 0, 2, 3, 5, ...), no centre: 15 cm paint is resolved.
+    EXPECT_EQ(indices, (std::set<int>{0, 2, 3, 5, 6, 8, 9, 11})) << truth.id;
     ASSERT_TRUE(d.vanishing_rays[0]);
     const GroundPose pose = SolveFrame(header, d.frame).pose.ToPose();
     EXPECT_NEAR(pose.yaw, truth.truth->yaw, 0.05) << truth.id;

@@ -4,9 +4,13 @@
 //
 // A painted marking of width w > 0 at offset o shows two edges, at o - w/2 and o + w/2 of its
 // set: under perspective the midpoint of the two edges in an image row is not the image of the
-// centre line, so each edge is a line of the dataset in its own right (DetectionLineSets). An
-// `edge` line (a curb, the asphalt's border) and a thin line (w = 0: a tile joint) are one line
-// at o. A chessboard gives its rows and its columns as two sets (ChessboardLineSets).
+// centre line, so each edge is a line of the dataset in its own right (DetectionLineSets). Where
+// a marking is narrow in the whole image (its edges less than 4 px apart: far tape), its centre
+// o is measured instead, as the ridge of the grey level, where the midpoint's bias is far below
+// 0.01 px; so a marking is three lines of the dataset, of which a frame has the edges or the
+// centre. An `edge` line (a curb, the asphalt's border) and a thin line (w = 0: a tile joint)
+// are one line at o. A chessboard gives its rows and its columns as two sets
+// (ChessboardLineSets).
 #pragma once
 
 #include <Eigen/Core>
@@ -29,7 +33,7 @@ namespace groundcal {
 // Which edge of a target's line a dataset line is.
 enum class EdgeSide {
   kLower = -1,  // the marking's edge at offset - width / 2
-  kLine = 0,    // the line itself: an edge, a thin line, a chessboard's row or column
+  kLine = 0,    // the line itself: an edge, a thin line, a marking's centre, a board's row
   kUpper = 1,   // the marking's edge at offset + width / 2
 };
 
@@ -41,7 +45,8 @@ struct DetectionLine {
 
 struct DetectionLineSet {
   // The dataset's set: the target set's name, direction and offset_sigma; one offset per
-  // detection line, in the order of `lines` (target lines in order, lower edge first).
+  // detection line, in the order of `lines` (target lines in order; a marking's lower edge,
+  // its centre, its upper edge).
   LineSet set;
   std::vector<DetectionLine> lines;
 };

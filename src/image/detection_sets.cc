@@ -43,7 +43,7 @@ std::vector<DetectionLineSet> DetectionLineSets(const Target& target, const std:
         set.set.offsets.push_back(offset);
         continue;
       }
-      for (const EdgeSide side : {EdgeSide::kLower, EdgeSide::kUpper}) {
+      for (const EdgeSide side : {EdgeSide::kLower, EdgeSide::kLine, EdgeSide::kUpper}) {
         line.side = side;
         set.lines.push_back(line);
         set.set.offsets.push_back(offset + static_cast<int>(side) * kind.marking_width / 2.0);

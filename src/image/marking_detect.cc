@@ -146,8 +146,17 @@ struct Pencil {
       : v(vp), centre(c) {
     if (std::abs(v.z()) * 1e6 > v.head<2>().norm()) {
       vanishing_pixel = Eigen::Vector2d(v.x() / v.z(), v.y() / v.z());
-      centre = *vanishing_pixel + std::max(50.0, (c - *vanishing_pixel).dot(down)) * down;
-      across = Eigen::Vector2d(down.y(), -down.x());
+      const Eigen::Vector2d towards = (c - *vanishing_pixel).normalized();
+      if (std::abs(towards.dot(down)) >= 0.5) {
+        centre = *vanishing_pixel + std::max(50.0, (c - *vanishing_pixel).dot(down)) * down;
+        across = Eigen::Vector2d(down.y(), -down.x());
+      } else {
+        // The pencil lies to one side of v, within 30 deg of the horizon (a set across the
+        // view, whose v is far to the side): lines nearly parallel to the horizon would meet
+        // it far away, so the reference is across the direction to the lines instead (they
+        // span a narrow angle: none is parallel to it).
+        across = Eigen::Vector2d(-towards.y(), towards.x());
+      }
     } else {
       const Eigen::Vector2d towards = v.head<2>().normalized();
       across = Eigen::Vector2d(-towards.y(), towards.x());
@@ -221,9 +230,13 @@ struct Association {
 // rows when the line is steeper than 45 deg, else along columns; the gradient's extremum of
 // the expected sign (`sign_along_scan`, +1: brighter towards increasing i or j) within the
 // window, refined by a parabola. `neighbours`: the set's other lines, which bound the window.
+// With `ridge_edges` (a marking's two edge lines) the centre of a narrow marking instead: where
+// its edges are less than 4 px apart, the extremum of the grey level (`sign_along_scan` +1: a
+// bright ridge, -1 a dark one); the midpoint's perspective bias there is far below 0.01 px.
 std::vector<Eigen::Vector2d> EdgePoints(const cv::Mat& grey, const CameraIntrinsics& camera,
                                         const Eigen::Vector3d& line, int sign_along_scan,
                                         const std::vector<Eigen::Vector3d>& neighbours,
+                                        const std::vector<Eigen::Vector3d>* ridge_edges,
                                         const Eigen::Vector2d& from, const Eigen::Vector2d& to,
                                         double min_gradient) {
   const bool along_rows = std::abs(line.x()) >= std::abs(line.y());
@@ -233,27 +246,36 @@ std::vector<Eigen::Vector2d> EdgePoints(const cv::Mat& grey, const CameraIntrins
   std::vector<Eigen::Vector2d> ideal;
   for (int k = 0; k <= samples; ++k) ideal.push_back(from + (to - from) * (double(k) / samples));
   const std::vector<Eigen::Vector2d> raw = DistortPixels(camera, ideal);
-  // Neighbours at the same samples, to bound the window.
-  std::vector<std::vector<Eigen::Vector2d>> raw_neighbours;
-  for (const Eigen::Vector3d& n : neighbours) {
-    std::vector<Eigen::Vector2d> points;
-    for (const Eigen::Vector2d& p : ideal) {
-      // The neighbour's point on the same scan line (row or column) as p.
-      if (along_rows) {
-        if (std::abs(n.x()) < 1e-12) {
-          points.clear();
-          break;
+  // Lines at the same samples, on the same scan line (row or column), raw.
+  const auto on_scan = [&](const std::vector<Eigen::Vector3d>& lines) {
+    std::vector<std::vector<Eigen::Vector2d>> out;
+    for (const Eigen::Vector3d& n : lines) {
+      std::vector<Eigen::Vector2d> points;
+      for (const Eigen::Vector2d& p : ideal) {
+        // The neighbour's point on the same scan line (row or column) as p.
+        if (along_rows) {
+          if (std::abs(n.x()) < 1e-12) {
+            points.clear();
+            break;
+          }
+          points.emplace_back(-(n.y() * p.y() + n.z()) / n.x(), p.y());
+        } else {
+          if (std::abs(n.y()) < 1e-12) {
+            points.clear();
+            break;
+          }
+          points.emplace_back(p.x(), -(n.x() * p.x() + n.z()) / n.y());
         }
-        points.emplace_back(-(n.y() * p.y() + n.z()) / n.x(), p.y());
-      } else {
-        if (std::abs(n.y()) < 1e-12) {
-          points.clear();
-          break;
-        }
-        points.emplace_back(p.x(), -(n.x() * p.x() + n.z()) / n.y());
       }
+      if (!points.empty()) out.push_back(DistortPixels(camera, points));
     }
-    if (!points.empty()) raw_neighbours.push_back(DistortPixels(camera, points));
+    return out;
+  };
+  const std::vector<std::vector<Eigen::Vector2d>> raw_neighbours = on_scan(neighbours);
+  std::vector<std::vector<Eigen::Vector2d>> raw_edges;
+  if (ridge_edges) {
+    raw_edges = on_scan(*ridge_edges);
+    if (raw_edges.size() != 2) return {};
   }
   std::vector<Eigen::Vector2d> out;
   const int width = grey.cols, height = grey.rows;
@@ -277,24 +299,36 @@ std::vector<Eigen::Vector2d> EdgePoints(const cv::Mat& grey, const CameraIntrins
         half = std::min(half, 0.5 * d - 0.5);
       }
       if (half < 1.5) continue;
+      if (ridge_edges) {
+        // The ridge only where the marking's edges are too close to be told apart (4 px).
+        const Eigen::Vector2d a = raw_edges[0][k] + f * (raw_edges[0][k + 1] - raw_edges[0][k]);
+        const Eigen::Vector2d b = raw_edges[1][k] + f * (raw_edges[1][k + 1] - raw_edges[1][k]);
+        if (std::abs(along_rows ? a.x() - b.x() : a.y() - b.y()) >= 4.0) continue;
+      }
       const int lo = static_cast<int>(std::floor(centre - half));
       const int hi = static_cast<int>(std::ceil(centre + half));
       const int limit = along_rows ? width : height;
       if (lo < 2 || hi > limit - 3 || s < 0 || s >= (along_rows ? height : width)) continue;
       double best = 0.0;
       int at = -1;
+      // An edge: the gradient along the scan; a ridge: the grey level itself.
       auto gradient = [&](int u) {
+        if (ridge_edges) return along_rows ? value(u, s) : value(s, u);
         return along_rows ? 0.5 * (value(u + 1, s) - value(u - 1, s))
                           : 0.5 * (value(s, u + 1) - value(s, u - 1));
       };
+      double least = std::numeric_limits<double>::infinity();
+      best = -std::numeric_limits<double>::infinity();
       for (int u = lo; u <= hi; ++u) {
         const double g = sign_along_scan * gradient(u);
+        least = std::min(least, g);
         if (g > best) {
           best = g;
           at = u;
         }
       }
-      if (at <= lo || at >= hi || best < min_gradient) continue;
+      if (at <= lo || at >= hi) continue;
+      if (ridge_edges ? best - least < 2.0 * min_gradient : best < min_gradient) continue;
       const double gm = sign_along_scan * gradient(at - 1), gp = sign_along_scan * gradient(at + 1);
       const double curvature = gm - 2.0 * best + gp;
       if (!(curvature < 0.0)) continue;
@@ -863,36 +897,46 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
     // marking's lower and upper edges (reversed when offsets fall along t); a single edge of a
     // marking is the edge its polarity says.
     const int orientation = orientations.size() == 1 ? orientations.front() : 1;
-    Association best;
-    best.cluster_of_line.assign(n, -1);
+    // Per detection line (offset order): its pencil coordinate and the sign of what the scan
+    // looks for (an edge's polarity along t; a marking's centre: +1 bright ridge, -1 dark).
+    std::vector<double> line_t(n, std::numeric_limits<double>::quiet_NaN());
+    std::vector<int> line_polarity(n, 0);
     for (std::size_t k = 0; k < nm; ++k) {
       const int f = chosen.feature_of_mark[k];
       if (f < 0) continue;
-      const std::size_t tl = target_lines[k];
+      const Feature& feature = features[f];
       for (std::size_t line = 0; line < n; ++line) {
         const DetectionLine& d = set.lines[by_offset[line]];
-        if (d.target_line != tl) continue;
-        const Feature& feature = features[f];
+        if (d.target_line != target_lines[k]) continue;
+        const bool centre = d.side == EdgeSide::kLine && d.kind.marking_width > 0.0;
         if (feature.second >= 0) {
+          if (centre) {
+            line_t[line] = feature.t;
+            line_polarity[line] = feature.polarity;
+            continue;
+          }
           const bool lower_first = orientation > 0;
           const int cluster =
               (d.side == EdgeSide::kLower) == lower_first ? feature.first : feature.second;
-          best.cluster_of_line[line] = d.side == EdgeSide::kLine ? feature.first : cluster;
-        } else {
+          line_t[line] = clusters[cluster].t;
+          line_polarity[line] = clusters[cluster].polarity;
+        } else if (!centre) {
           const int expected = ExpectedPolarity(d) * orientation;
-          if (expected == 0 || expected == clusters[feature.first].polarity)
-            best.cluster_of_line[line] = feature.first;
+          if (expected == 0 || expected == clusters[feature.first].polarity) {
+            line_t[line] = clusters[feature.first].t;
+            line_polarity[line] = clusters[feature.first].polarity;
+          }
         }
       }
     }
-    // 5. Sub-pixel edges of every associated line, and its consensus fit.
+    // 5. Sub-pixel edges (and narrow markings' centres) of every associated line, and its
+    // consensus fit.
     std::vector<Eigen::Vector3d> image_lines(n);
     std::vector<int> associated;
     for (std::size_t line = 0; line < n; ++line) {
-      const int c = best.cluster_of_line[line];
-      if (c < 0) continue;
+      if (!std::isfinite(line_t[line])) continue;
       try {
-        image_lines[line] = NormalizeLine(pencil.Line(clusters[c].t));
+        image_lines[line] = NormalizeLine(pencil.Line(line_t[line]));
       } catch (const std::exception&) {
         continue;
       }
@@ -906,11 +950,34 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
     }
     std::vector<Eigen::Vector3d> fitted;
     int lines_used = 0;
+    // Edges first: a marking's centre is measured only when neither of its edges could be (a
+    // marking that is narrow in the whole image: far tape, a thin joint seen from afar).
+    std::stable_sort(associated.begin(), associated.end(), [&](int x, int y) {
+      const auto is_centre = [&](int line) {
+        const DetectionLine& d = set.lines[by_offset[line]];
+        return d.side == EdgeSide::kLine && d.kind.marking_width > 0.0;
+      };
+      return !is_centre(x) && is_centre(y);
+    });
+    std::vector<bool> edge_found(target_set->set.offsets.size(), false);
     for (const int line : associated) {
-      const int c = best.cluster_of_line[line];
-      std::vector<Eigen::Vector3d> neighbours;
-      for (const int other : associated)
-        if (other != line) neighbours.push_back(image_lines[other]);
+      const DetectionLine& dl = set.lines[by_offset[line]];
+      const bool centre = dl.side == EdgeSide::kLine && dl.kind.marking_width > 0.0;
+      if (centre && edge_found[dl.target_line]) continue;
+      // The other lines bound the scan's window; a marking's centre is no bound for its edges,
+      // and its edges are, for the centre, where the ridge is looked for (`partners`).
+      std::vector<Eigen::Vector3d> neighbours, partners;
+      for (const int other : associated) {
+        if (other == line) continue;
+        const DetectionLine& od = set.lines[by_offset[other]];
+        const bool sibling = od.target_line == dl.target_line;
+        const bool other_centre = od.side == EdgeSide::kLine && od.kind.marking_width > 0.0;
+        if (sibling && centre) {
+          partners.push_back(image_lines[other]);
+        } else if (!(sibling && other_centre)) {
+          neighbours.push_back(image_lines[other]);
+        }
+      }
       const auto extent = ScanExtent(image_lines[line], pencil, camera, down, kHorizonMarginPx);
       if (!extent) continue;
       // The sign along the scan: +1 when brighter towards increasing i (rows) or j (columns).
@@ -920,9 +987,10 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       if (normal.dot(pencil.MotionAt(0.5 * (extent->first + extent->second))) < 0.0)
         normal = -normal;
       const double along = along_rows ? normal.x() : normal.y();
-      const int sign = (along >= 0 ? 1 : -1) * clusters[c].polarity;
-      std::vector<Eigen::Vector2d> raw = EdgePoints(
-          grey, camera, l, sign, neighbours, extent->first, extent->second, options.min_gradient);
+      const int sign = centre ? line_polarity[line] : (along >= 0 ? 1 : -1) * line_polarity[line];
+      std::vector<Eigen::Vector2d> raw =
+          EdgePoints(grey, camera, l, sign, neighbours, centre ? &partners : nullptr, extent->first,
+                     extent->second, options.min_gradient);
       if (static_cast<int>(raw.size()) < options.min_points_per_line) continue;
       const std::vector<Eigen::Vector2d> ideal = UndistortPixels(camera, raw);
       int kept = 0;
@@ -961,6 +1029,7 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       observation.index = static_cast<int>(target_index);
       observation.points = std::move(inliers);
       detection.frame.lines.push_back(std::move(observation));
+      if (!centre) edge_found[dl.target_line] = true;
       fitted.push_back(fit);
       ++lines_used;
     }
