@@ -234,6 +234,45 @@ TEST_F(RenderedRoad, WithoutAGuessAFrameIsRightOrRefusedNeverWrong) {
   EXPECT_GT(right, 0);
 }
 
+// The floor grid (two directions, dark tape 25 mm, 640x480) and the sports track (five lines):
+// every frame the detector uses is near the truth (it refuses, with the reason, a frame whose
+// lines do not agree on one pose), and it uses most of them.
+void ExpectUsedFramesNearTheTruth(const std::string& name, std::size_t min_used) {
+  const fs::path folder =
+      fs::temp_directory_path() / ("groundcal_detect_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(folder);
+  RenderScenario(ReadScenarioFile(SourcePath("datasets/scenarios/" + name + ".json")),
+                 folder.string());
+  const Dataset rendered = ReadDatasetFile((folder / "dataset.json").string());
+  const Detector detector(rendered.camera,
+                          ReadTargetFile(SourcePath("datasets/targets/" + name + ".json")));
+  std::size_t used = 0;
+  for (const Frame& truth : rendered.frames) {
+    const FrameDetection d = detector.Detect(
+        cv::imread((folder / *truth.image).string(), cv::IMREAD_UNCHANGED), truth.id);
+    if (d.frame.rejected) {
+      std::printf("%s %s refused: %s\n", name.c_str(), truth.id.c_str(), d.frame.rejected->c_str());
+      continue;
+    }
+    ++used;
+    ASSERT_TRUE(d.closed_form);
+    EXPECT_NEAR(d.closed_form->yaw, truth.truth->yaw, 0.05) << name << " " << truth.id;
+    EXPECT_NEAR(d.closed_form->pitch, truth.truth->pitch, 0.05) << name << " " << truth.id;
+    EXPECT_NEAR(d.closed_form->roll, truth.truth->roll, 0.05) << name << " " << truth.id;
+    EXPECT_NEAR(d.closed_form->height / truth.truth->height, 1.0, 0.003) << name << " " << truth.id;
+  }
+  fs::remove_all(folder);
+  EXPECT_GE(used, min_used) << name;
+}
+
+TEST(Rendered, FloorGridFramesUsedAreNearTheTruth) {
+  ExpectUsedFramesNearTheTruth("render_floor_grid", 3);
+}
+
+TEST(Rendered, TrackFramesAreAllUsedAndNearTheTruth) {
+  ExpectUsedFramesNearTheTruth("render_track", 4);
+}
+
 // opencv-doc's chessboard photographs (a board held in front of the camera: "the ground" is the
 // board's plane), from the JPEG files: the rows and the columns, refined per frame, against
 // cv::solvePnP on the same 54 corners.

@@ -67,6 +67,9 @@ struct DetectOptions {
   double max_line_rms_px = 0.6;
   // Fewer inlier points than this and a line is not used.
   int min_points_per_line = 12;
+  // A frame whose lines the closed form cannot put on one pose within this RMS (pixels) is
+  // refused: some line is associated with the wrong offset (or is no marking at all).
+  double max_frame_rms_px = 1.0;
   // Sequence: a frame whose vanishing point lies more than this many robust sigmas (1.4826 x
   // the median absolute deviation, at least 0.1 deg) from the sequence's median is refused.
   double vanishing_band_sigmas = 6.0;
@@ -88,6 +91,10 @@ struct FrameDetection {
   // Per detection line set: the vanishing point as a unit ray in the camera frame (undistorted,
   // K^-1 applied), where the frame has it.
   std::vector<std::optional<Eigen::Vector3d>> vanishing_rays;
+  // The closed form of the frame's lines (SolveFrame), where the frame is used: the prior for
+  // the next frame, and the check that the lines agree on one pose.
+  std::optional<GroundPose> closed_form;
+  double closed_form_rms_px = 0.0;
 };
 
 class Detector {

@@ -1,9 +1,11 @@
 // Detector: the checks, the dataset header and the choice between the chessboard and the
 // markings detector.
+#include <cstdio>
 #include <opencv2/core.hpp>
 #include <string>
 
 #include "detect_internal.h"
+#include "groundcal/closed_form.h"
 #include "groundcal/detect.h"
 #include "groundcal/error.h"
 
@@ -39,6 +41,26 @@ FrameDetection Detector::Detect(const cv::Mat& image, const std::string& id,
                                                     prior ? prior : target_.mount_guess, id);
   detection.frame.id = id;
   detection.vanishing_rays.resize(line_sets_.size());
+  if (detection.frame.rejected) return detection;
+  // The lines must agree on one pose: a line associated with the wrong offset (or no marking
+  // at all) shows as a closed form that does not fit them.
+  const Dataset header = DatasetHeader();
+  try {
+    const ClosedFormSolution solution = SolveFrame(header, detection.frame);
+    if (solution.rms_px > options_.max_frame_rms_px) {
+      char text[160];
+      std::snprintf(text, sizeof text,
+                    "the lines do not agree on one pose (closed form RMS %.2f px, more than "
+                    "%.2f): a line is associated with the wrong offset",
+                    solution.rms_px, options_.max_frame_rms_px);
+      detection.frame.rejected = text;
+      return detection;
+    }
+    detection.closed_form = solution.pose.ToPose(solution.x_observed);
+    detection.closed_form_rms_px = solution.rms_px;
+  } catch (const Error& e) {
+    detection.frame.rejected = std::string("the closed form cannot solve the lines: ") + e.what();
+  }
   return detection;
 }
 
