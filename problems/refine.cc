@@ -38,7 +38,22 @@ Result RefineWith(const Dataset& dataset, const std::vector<std::optional<Ground
     }
   }
   const auto start = std::chrono::steady_clock::now();
-  RefineProblem problem(dataset, options);
+  // Frames a detector refused are left out (WithoutRejectedFrames), with their seeds.
+  Dataset storage;
+  const Dataset& used = WithoutRejectedFrames(dataset, &storage);
+  std::vector<std::optional<GroundPose>> used_initial;
+  if (initial && &used != &dataset) {
+    for (std::size_t k = 0; k < dataset.frames.size(); ++k)
+      if (!dataset.frames[k].rejected) used_initial.push_back((*initial)[k]);
+    initial = &used_initial;
+  }
+  if (used.frames.empty()) {
+    Result result;
+    result.dataset = dataset_name;
+    result.method = "refined";
+    return result;
+  }
+  RefineProblem problem(used, options);
   SeedFrames(initial, &problem);
   SetWhitening(&problem);
   BuildProblem(&problem);

@@ -158,10 +158,9 @@ if [ -f "$data/left01.jpg" ] && [ -f "$data/left_intrinsics.yml" ]; then
     echo "SKIPPED: the progress bar on a terminal (no script(1))"
   fi
   run solve solve --dataset "$work/photos.json" --out "$work/photos-result.json"
-  # Exit 1 while solve does not skip a `rejected` frame (dataset-format.md says it does): the
-  # undecodable image is then a failed frame.
-  check "solve reads detect's dataset: the four photographs solved" \
-    '[ $code -le 1 ] && [ $(grep -c "\"status\": \"ok\"" "$work/photos-result.json") -eq 4 ]'
+  # The undecodable image is a `rejected` frame, which solve leaves out (and says so).
+  check "solve reads detect's dataset: the four photographs solved, the rejected frame left out" \
+    '[ $code -eq 0 ] && [ $(grep -c "\"status\": \"ok\"" "$work/photos-result.json") -eq 4 ] && ! grep -q "\"status\": \"error\"" "$work/photos-result.json" && grep -q "1 of 5 frames are marked rejected" "$work/solve.err"'
   run glob detect --images "$data/left1*.jpg" --camera "$data/left_intrinsics.yml" --target "$board" \
     --out "$work/glob.json" --quiet
   check "opencv-doc photographs by a glob: left11 ... left14" \

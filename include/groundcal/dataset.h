@@ -151,6 +151,13 @@ class FrameSequenceCheck {
   std::size_t last_timed_ = 0;
 };
 
+// The frames that solve and refine use: a frame with `rejected` (a detector's refused frame,
+// kept in the file for a person to see) is left out, and is not in their result. Returns
+// `dataset` itself when no frame is rejected (no copy), else a copy without those frames in
+// `*storage`. `rejected`, when given, receives their number.
+const Dataset& WithoutRejectedFrames(const Dataset& dataset, Dataset* storage,
+                                     std::size_t* rejected = nullptr);
+
 // Readers parse (JSON syntax, types, required and unknown keys), then call Dataset::Check, and
 // throw InputError with the JSON path of the first problem (`frames[3].lines[1].points[7]:
 // ...`). `source` names the input in messages.

@@ -14,6 +14,23 @@ const LineSet* Dataset::FindLineSet(const std::string& name) const {
   return nullptr;
 }
 
+const Dataset& WithoutRejectedFrames(const Dataset& dataset, Dataset* storage,
+                                     std::size_t* rejected) {
+  std::size_t count = 0;
+  for (const Frame& frame : dataset.frames) count += frame.rejected ? 1 : 0;
+  if (rejected) *rejected = count;
+  if (count == 0) return dataset;
+  storage->camera = dataset.camera;
+  storage->camera_x = dataset.camera_x;
+  storage->line_sets = dataset.line_sets;
+  storage->checkerboard = dataset.checkerboard;
+  storage->frames.clear();
+  storage->frames.reserve(dataset.frames.size() - count);
+  for (const Frame& frame : dataset.frames)
+    if (!frame.rejected) storage->frames.push_back(frame);
+  return *storage;
+}
+
 void Result::UpdateCounts() {
   summary.frames = static_cast<int>(frames.size());
   summary.ok = 0;

@@ -243,9 +243,11 @@ Result SolveDataset(const Dataset& dataset, const ClosedFormOptions& options,
                     const std::string& dataset_name) {
   options.Check();
   dataset.Check(dataset_name.empty() ? "<dataset>" : dataset_name);
+  Dataset storage;
+  const Dataset& used = WithoutRejectedFrames(dataset, &storage);
   return internal::SolveEachFrame(
-      dataset, "closed_form", dataset_name, [&](const Frame& frame, FrameResult* fr) {
-        const ClosedFormSolution s = SolveFrame(dataset, frame, options);
+      used, "closed_form", dataset_name, [&](const Frame& frame, FrameResult* fr) {
+        const ClosedFormSolution s = SolveFrame(used, frame, options);
         fr->pose = s.Pose();
         fr->rms_px = s.rms_px;
         fr->warnings = s.warnings;

@@ -69,6 +69,10 @@ void RefuseOutputOverInput(const std::vector<FlagPath>& inputs,
                            const std::vector<FlagPath>& outputs, bool stdout_is_output = false);
 // The reasons of the first failed frames, on stderr.
 void WarnAboutFailedFrames(const Result& result);
+// Says how many frames of `dataset` are marked `rejected` (left out by solve and refine), and
+// returns kExitFramesFailed with a message when `result` has no frame at all (every frame was
+// rejected), else -1.
+int ReportRejectedFrames(const Dataset& dataset, const Result& result);
 
 // The refinement's flags (refine.cc), which compare takes too, and the options they give
 // (checked: throws InputError).

@@ -161,4 +161,18 @@ void WarnAboutFailedFrames(const Result& result) {
   if (shown > 10) LOG(WARNING) << "... and " << shown - 10 << " more frames failed";
 }
 
+int ReportRejectedFrames(const Dataset& dataset, const Result& result) {
+  std::size_t rejected = 0;
+  for (const Frame& frame : dataset.frames) rejected += frame.rejected ? 1 : 0;
+  if (rejected > 0) {
+    LOG(INFO) << rejected << " of " << dataset.frames.size()
+              << " frames are marked rejected (by detect) and are left out";
+  }
+  if (result.frames.empty()) {
+    LOG(ERROR) << "no frame to solve: every frame of the dataset is marked rejected";
+    return kExitFramesFailed;
+  }
+  return -1;
+}
+
 }  // namespace groundcal::cli

@@ -135,6 +135,7 @@ int RunRefine() {
   const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
   const Result result = RefineOrFailedFrames(dataset, options);
   WriteResultFile(result, FLAGS_out);
+  if (const int code = ReportRejectedFrames(dataset, result); code >= 0) return code;
   LOG(INFO) << "refined " << result.summary.ok << " of " << result.summary.frames << " frames ("
             << RefineModelName(options.model) << " model, " << result.summary.failed
             << " failed) in " << result.summary.seconds << " s -> " << FLAGS_out;

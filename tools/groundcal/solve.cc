@@ -36,6 +36,7 @@ int RunSolve() {
   const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
   const Result result = SolveDataset(dataset, options, FLAGS_dataset);
   WriteResultFile(result, FLAGS_out);
+  if (const int code = ReportRejectedFrames(dataset, result); code >= 0) return code;
   WarnAboutFailedFrames(result);
   LOG(INFO) << "solved " << result.summary.ok << " of " << result.summary.frames
             << " frames in closed form (" << result.summary.failed << " failed) in "
