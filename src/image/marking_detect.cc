@@ -749,6 +749,7 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       double offset;
       bool marking;  // a painted marking of width > 0: a pair, or one of its edges
       int inside;    // +1 bright, -1 dark
+      double width;  // m
     };
     std::vector<std::size_t> marks_of_target;  // target line -> index in marks
     std::vector<Mark> marks;
@@ -768,16 +769,28 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
           break;
         }
       marks.push_back({target_set_offset(tl), first->side != EdgeSide::kLine,
-                       first->kind.marking == Marking::kDark ? -1 : 1});
+                       first->kind.marking == Marking::kDark ? -1 : 1, first->kind.marking_width});
     }
     const std::size_t nm = marks.size(), nf = features.size();
     const auto compatible = [&](const Mark& mark, const Feature& f) {
       if (f.second >= 0) return mark.marking && f.polarity == mark.inside;
       return true;  // a single edge: an edge line, a thin line, or one edge of a marking
     };
-    std::vector<double> prior_mark_t(nm, std::numeric_limits<double>::quiet_NaN());
-    if (prior_pose)
-      for (std::size_t k = 0; k < nm; ++k) prior_mark_t[k] = t_of(*prior_pose, marks[k].offset);
+    // The prior's word on a map: where it puts the camera across the lines. The ground line of
+    // the set through the camera's foot point has the offset w . c (c the centre, w the set's
+    // normal) and its image is the line through v and the nadir; a map puts it at
+    // map^-1(t_nadir). A rough guess of the mount (degrees, a tenth of the height off) tells a
+    // pattern shifted by a line apart by this alone, where the lines' own predicted positions,
+    // scaled by the guessed pitch and height, do not.
+    double t_nadir = std::numeric_limits<double>::quiet_NaN();
+    double prior_foot = 0.0;
+    if (prior_pose) {
+      const Eigen::Vector3d nadir =
+          K * (prior_pose->rotation.transpose() * Eigen::Vector3d(0, 0, -1));
+      if (nadir.z() > 1e-12)
+        t_nadir = pencil.T(Eigen::Vector2d(nadir.x() / nadir.z(), nadir.y() / nadir.z()));
+      prior_foot = set.set.Normal().dot(prior_pose->translation);
+    }
     struct MarkAssociation {
       int matched = 0;
       double prior_error = 0.0;
@@ -788,15 +801,28 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       MarkAssociation a;
       a.feature_of_mark.assign(nm, -1);
       std::vector<bool> used(nf, false);
-      int priors = 0;
       for (std::size_t k = 0; k < nm; ++k) {
         const double predicted = map(marks[k].offset);
         int nearest = -1;
         double distance = std::numeric_limits<double>::infinity();
         for (std::size_t f = 0; f < nf; ++f) {
-          const double d = std::abs(features[f].t - predicted);
-          if (d < distance && d <= kAssociationPx / kClusterPx * features[f].tolerance &&
-              !used[f] && compatible(marks[k], features[f])) {
+          if (used[f] || !compatible(marks[k], features[f])) continue;
+          double d = std::abs(features[f].t - predicted);
+          bool within = d <= kAssociationPx / kClusterPx * features[f].tolerance;
+          if (within && features[f].second >= 0) {
+            // A pair's edges where the map puts the marking's: its width checks the scale of
+            // the map (an obstacle's or a shadow's pair of edges is seldom a marking's width).
+            const double lower = map(marks[k].offset - 0.5 * marks[k].width);
+            const double upper = map(marks[k].offset + 0.5 * marks[k].width);
+            const Cluster& a = clusters[features[f].first];
+            const Cluster& b = clusters[features[f].second];
+            const double first = std::min(lower, upper), second = std::max(lower, upper);
+            const double da = std::abs(a.t - first), db = std::abs(b.t - second);
+            within = da <= kAssociationPx / kClusterPx * a.tolerance &&
+                     db <= kAssociationPx / kClusterPx * b.tolerance;
+            d = std::max(d, std::max(da, db));
+          }
+          if (within && d < distance) {
             distance = d;
             nearest = static_cast<int>(f);
           }
@@ -806,12 +832,15 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
         a.feature_of_mark[k] = nearest;
         ++a.matched;
         a.residual += distance / features[nearest].tolerance;
-        if (std::isfinite(prior_mark_t[k])) {
-          a.prior_error += std::abs(features[nearest].t - prior_mark_t[k]);
-          ++priors;
-        }
       }
-      if (priors > 0) a.prior_error /= priors;
+      if (std::isfinite(t_nadir)) {
+        // o = (t - b) / (a - c t)
+        const double denominator = map.a - map.c * t_nadir;
+        a.prior_error = std::abs(denominator) > 1e-300
+                            ? std::abs((t_nadir - map.b) / denominator - prior_foot)
+                            : std::numeric_limits<double>::infinity();
+        if (!std::isfinite(a.prior_error)) a.prior_error = std::numeric_limits<double>::max();
+      }
       return a;
     };
     // Least squares of t (c o + 1) = a o + b over the matched marks.
