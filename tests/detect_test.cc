@@ -237,7 +237,9 @@ TEST_F(RenderedRoad, WithoutAGuessAFrameIsRightOrRefusedNeverWrong) {
 // The floor grid (two directions, dark tape 25 mm, 640x480) and the sports track (five lines):
 // every frame the detector uses is near the truth (it refuses, with the reason, a frame whose
 // lines do not agree on one pose), and it uses most of them.
-void ExpectUsedFramesNearTheTruth(const std::string& name, std::size_t min_used) {
+void ExpectUsedFramesNearTheTruth(const std::string& name, std::size_t min_used,
+                                  double max_deg = 0.05, std::size_t max_used = 1000,
+                                  double max_height = 0.003) {
   const fs::path folder =
       fs::temp_directory_path() / ("groundcal_detect_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(folder);
@@ -256,13 +258,15 @@ void ExpectUsedFramesNearTheTruth(const std::string& name, std::size_t min_used)
     }
     ++used;
     ASSERT_TRUE(d.closed_form);
-    EXPECT_NEAR(d.closed_form->yaw, truth.truth->yaw, 0.05) << name << " " << truth.id;
-    EXPECT_NEAR(d.closed_form->pitch, truth.truth->pitch, 0.05) << name << " " << truth.id;
-    EXPECT_NEAR(d.closed_form->roll, truth.truth->roll, 0.05) << name << " " << truth.id;
-    EXPECT_NEAR(d.closed_form->height / truth.truth->height, 1.0, 0.003) << name << " " << truth.id;
+    EXPECT_NEAR(d.closed_form->yaw, truth.truth->yaw, max_deg) << name << " " << truth.id;
+    EXPECT_NEAR(d.closed_form->pitch, truth.truth->pitch, max_deg) << name << " " << truth.id;
+    EXPECT_NEAR(d.closed_form->roll, truth.truth->roll, max_deg) << name << " " << truth.id;
+    EXPECT_NEAR(d.closed_form->height / truth.truth->height, 1.0, max_height)
+        << name << " " << truth.id;
   }
   fs::remove_all(folder);
   EXPECT_GE(used, min_used) << name;
+  EXPECT_LE(used, max_used) << name;
 }
 
 TEST(Rendered, FloorGridFramesUsedAreNearTheTruth) {
@@ -271,6 +275,24 @@ TEST(Rendered, FloorGridFramesUsedAreNearTheTruth) {
 
 TEST(Rendered, TrackFramesAreAllUsedAndNearTheTruth) {
   ExpectUsedFramesNearTheTruth("render_track", 4);
+}
+
+// A box over the left outer line: the frames where it hides the line are used with three
+// lines or refused, never associated with a shifted pattern (its long edges pass through the
+// vanishing point like a marking's). The closed form of one frame, whose lines the box cuts
+// short, is 0.11 deg / 0.4 % off (the worst-frame limit after refine is 0.1 deg / 0.5 %).
+TEST(Rendered, ObstacleFramesUsedAreNearTheTruth) {
+  ExpectUsedFramesNearTheTruth("render_road_obstacle", 3, 0.15, 1000, 0.005);
+}
+
+// A curb and the asphalt's border (`marking: edge`) beside painted lines.
+TEST(Rendered, RoadEdgeFramesUsedAreNearTheTruth) {
+  ExpectUsedFramesNearTheTruth("render_road_edge", 3, 0.1, 1000, 0.005);
+}
+
+// The road bends: no frame is used.
+TEST(Rendered, CurveFramesAreRefused) {
+  ExpectUsedFramesNearTheTruth("render_road_curve", 0, 0.05, 0);
 }
 
 // opencv-doc's chessboard photographs (a board held in front of the camera: "the ground" is the

@@ -15,6 +15,7 @@
 #include <opencv2/imgproc.hpp>
 #include <optional>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -774,7 +775,9 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
     const std::size_t nm = marks.size(), nf = features.size();
     const auto compatible = [&](const Mark& mark, const Feature& f) {
       if (f.second >= 0) return mark.marking && f.polarity == mark.inside;
-      return true;  // a single edge: an edge line, a thin line, or one edge of a marking
+      // A single edge is an edge line or a thin line, not half a marking: an obstacle's or a
+      // curb's long edge through v passes for one edge of a hidden marking all too well.
+      return !mark.marking;
     };
     // The prior's word on a map: where it puts the camera across the lines. The ground line of
     // the set through the camera's foot point has the offset w . c (c the centre, w the set's
@@ -1062,12 +1065,17 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       fitted.push_back(fit);
       ++lines_used;
     }
-    if (lines_used >= 3) {
+    // Three of the target's lines (a marking's edges are one of them): two markings' four
+    // edges leave roll and height to the marking width alone.
+    std::set<std::size_t> targets_seen;
+    for (const LineObservation& o : detection.frame.lines)
+      if (o.set == set.set.name) targets_seen.insert(set.lines[o.index].target_line);
+    if (lines_used >= 3 && targets_seen.size() >= 3) {
       ++usable_sets;
       detection.vanishing_rays[s] = VanishingRayOfLines(K, fitted);
     } else if (lines_used >= 0) {
-      problems.push_back("set " + set.set.name + ": " + std::to_string(lines_used) +
-                         " lines with enough edge points (3 are needed)");
+      problems.push_back("set " + set.set.name + ": " + std::to_string(targets_seen.size()) +
+                         " of its lines found with enough edge points (3 are needed)");
     }
   }
   // Debug: every segment, with its set and line.
