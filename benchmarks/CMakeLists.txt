@@ -17,6 +17,13 @@ target_include_directories(speed PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(speed PRIVATE groundcal benchmark::benchmark opencv_core opencv_calib3d)
 target_compile_options(speed PRIVATE ${GROUNDCAL_WARNINGS})
 
+# The image front end: detect on a rendered road frame, next to OpenCV's LSD.
+add_executable(detect_benchmark detect_benchmark.cc)
+target_compile_definitions(detect_benchmark PRIVATE GROUNDCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(detect_benchmark PRIVATE groundcal benchmark::benchmark opencv_core
+  opencv_imgproc opencv_imgcodecs)
+target_compile_options(detect_benchmark PRIVATE ${GROUNDCAL_WARNINGS})
+
 # Accuracy: the paper's experiments and their extensions (CSV + Markdown; plot.py draws).
 add_library(groundcal_bench_support STATIC bench_support.cc)
 target_compile_definitions(groundcal_bench_support PRIVATE

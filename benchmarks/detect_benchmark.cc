@@ -1,0 +1,92 @@
+// Speed of `groundcal detect` on one rendered 1280x720 road frame (render_road: four lanes, two
+// dashed, distortion, blur, noise, JPEG 90), next to OpenCV's line segment detector on the same
+// image. One thread (cv::setNumThreads(1)): the figure is one core's.
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <string>
+
+#include "groundcal/dataset.h"
+#include "groundcal/detect.h"
+#include "groundcal/render.h"
+#include "groundcal/simulator.h"
+#include "groundcal/target.h"
+
+namespace groundcal {
+namespace {
+
+struct RoadFrame {
+  Dataset rendered;
+  Target target;
+  cv::Mat image;
+};
+
+const RoadFrame& Road() {
+  static const RoadFrame frame = [] {
+    cv::setNumThreads(1);
+    const std::string source = GROUNDCAL_SOURCE_DIR;
+    const std::filesystem::path folder =
+        std::filesystem::temp_directory_path() /
+        ("groundcal_detect_benchmark_" + std::to_string(::getpid()));
+    RenderScenario(ReadScenarioFile(source + "/datasets/scenarios/render_road.json"),
+                   folder.string());
+    RoadFrame f;
+    f.rendered = ReadDatasetFile((folder / "dataset.json").string());
+    f.target = ReadTargetFile(source + "/datasets/targets/render_road.json");
+    f.image = cv::imread((folder / *f.rendered.frames[0].image).string(), cv::IMREAD_UNCHANGED);
+    std::filesystem::remove_all(folder);
+    return f;
+  }();
+  return frame;
+}
+
+// With the target's mount guess as the prior (what the first frame of a run has).
+void BM_DetectRoadFrame(benchmark::State& state) {
+  const RoadFrame& road = Road();
+  const Detector detector(road.rendered.camera, road.target);
+  for (auto _ : state) {
+    FrameDetection d = detector.Detect(road.image, "000000");
+    if (d.frame.rejected) state.SkipWithError(d.frame.rejected->c_str());
+    benchmark::DoNotOptimize(d);
+  }
+}
+BENCHMARK(BM_DetectRoadFrame)->Unit(benchmark::kMillisecond);
+
+// With the previous frame's pose (the closed form of this frame, as `detect` passes it on).
+void BM_DetectRoadFrameWithPreviousPose(benchmark::State& state) {
+  const RoadFrame& road = Road();
+  const Detector detector(road.rendered.camera, road.target);
+  const std::optional<GroundPose> previous = detector.Detect(road.image, "000000").closed_form;
+  for (auto _ : state) {
+    FrameDetection d = detector.Detect(road.image, "000001", previous);
+    benchmark::DoNotOptimize(d);
+  }
+}
+BENCHMARK(BM_DetectRoadFrameWithPreviousPose)->Unit(benchmark::kMillisecond);
+
+// OpenCV's LSD alone, as the issue measured it (standard refinement) and as detect runs it
+// (no refinement: its segments only seed the vanishing point).
+void BM_LineSegmentDetector(benchmark::State& state) {
+  const RoadFrame& road = Road();
+  const cv::Mat grey = ToGrey8(road.image);
+  const cv::Ptr<cv::LineSegmentDetector> lsd =
+      cv::createLineSegmentDetector(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    std::vector<cv::Vec4f> lines;
+    lsd->detect(grey, lines);
+    benchmark::DoNotOptimize(lines);
+  }
+}
+BENCHMARK(BM_LineSegmentDetector)
+    ->Arg(cv::LSD_REFINE_STD)
+    ->Arg(cv::LSD_REFINE_NONE)
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace groundcal
+
+BENCHMARK_MAIN();
