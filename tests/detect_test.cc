@@ -295,6 +295,49 @@ TEST(Rendered, CurveFramesAreRefused) {
   ExpectUsedFramesNearTheTruth("render_road_curve", 0, 0.05, 0);
 }
 
+// KITTI's road frame test um_000000 (../shared/realdata/, with the camera-to-road plane from the
+// LiDAR): the right curb, the dashed centre line and the left road edge. Either the frame is used
+// and its closed form is near the plane (pitch and roll within 0.5 deg, height within 3 %), or it
+// is refused with the reason; never a pose far from it. (Today it is refused: rails and a grass
+// border through the vanishing point are taken for the centre line and the left edge, and the
+// closed form of those lines turns the camera round, 180 deg from the mount guess.)
+TEST(RealRoad, KittiFrameIsNearTheLidarPlaneOrRefused) {
+  const std::string dir = SourcePath("../shared/realdata/kitti-road-um/");
+  if (!fs::exists(dir + "images/test_um_000000.png")) {
+    GTEST_SKIP() << "the real road frames are not here (" << dir << ")";
+  }
+  CameraIntrinsics camera;
+  camera.width = 1242;
+  camera.height = 375;
+  camera.fx = camera.fy = 721.5377;
+  camera.cx = 609.5593;
+  camera.cy = 172.854;
+  Target target;
+  TargetLineSet set;
+  set.set.name = "road";
+  set.set.offsets = {-3.016, 0.0, 3.49};
+  set.marking_width = 0.12;
+  set.lines.resize(3);
+  set.lines[0].marking = Marking::kEdge;
+  set.lines[1].dashed = true;
+  set.lines[2].marking = Marking::kEdge;
+  target.line_sets.push_back(set);
+  target.mount_guess = GroundPose{0.0, 0.0, 0.0, 1.65, -1.2, std::nullopt};
+  const Detector detector(camera, target);
+  const FrameDetection d = detector.Detect(
+      cv::imread(dir + "images/test_um_000000.png", cv::IMREAD_UNCHANGED), "test_um_000000");
+  if (d.frame.rejected) {
+    std::printf("KITTI test um_000000 refused: %s\n", d.frame.rejected->c_str());
+    EXPECT_FALSE(d.frame.rejected->empty());
+    return;
+  }
+  ASSERT_TRUE(d.closed_form);
+  // The plane's pose (PROVENANCE.md): pitch 0.512, roll 1.234 deg, height 1.5631 m.
+  EXPECT_NEAR(d.closed_form->pitch, 0.512, 0.5);
+  EXPECT_NEAR(d.closed_form->roll, 1.234, 0.5);
+  EXPECT_NEAR(d.closed_form->height / 1.5631, 1.0, 0.03);
+}
+
 // opencv-doc's chessboard photographs (a board held in front of the camera: "the ground" is the
 // board's plane), from the JPEG files: the rows and the columns, refined per frame, against
 // cv::solvePnP on the same 54 corners.

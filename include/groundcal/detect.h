@@ -64,12 +64,18 @@ struct DetectOptions {
   double outlier_px = 1.5;
   // Straightness: a frame is refused when a line's inliers lie farther than this from their
   // fitted line (RMS, undistorted pixels): a curve, a lane change.
-  double max_line_rms_px = 0.6;
+  double max_line_rms_px = 1.0;
   // Fewer inlier points than this and a line is not used.
   int min_points_per_line = 12;
   // A frame whose lines the closed form cannot put on one pose within this RMS (pixels) is
   // refused: some line is associated with the wrong offset (or is no marking at all).
   double max_frame_rms_px = 1.0;
+  // With a mount_guess, a frame whose closed form turns the camera more than this from the
+  // guess (yaw, pitch or roll), or puts it higher or lower by more than this factor, is refused:
+  // three lines always fit some pose, and lines through the vanishing point that are no
+  // markings (rails, a fence's base) make one that is far off.
+  double max_guess_angle_deg = 20.0;
+  double max_guess_height_ratio = 1.5;
   // Sequence: a frame whose vanishing point lies more than this many robust sigmas (1.4826 x
   // the median absolute deviation, at least 0.1 deg) from the sequence's median is refused.
   double vanishing_band_sigmas = 6.0;

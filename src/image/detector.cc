@@ -1,5 +1,7 @@
 // Detector: the checks, the dataset header and the choice between the chessboard and the
 // markings detector.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <opencv2/core.hpp>
 #include <string>
@@ -56,7 +58,28 @@ FrameDetection Detector::Detect(const cv::Mat& image, const std::string& id,
       detection.frame.rejected = text;
       return detection;
     }
-    detection.closed_form = solution.pose.ToPose(solution.x_observed);
+    const GroundPose pose = solution.pose.ToPose(solution.x_observed);
+    if (target_.mount_guess) {
+      const GroundPose& guess = *target_.mount_guess;
+      const auto turn = [](double a, double b) { return std::abs(std::remainder(a - b, 360.0)); };
+      const double worst = std::max(
+          {turn(pose.yaw, guess.yaw), turn(pose.pitch, guess.pitch), turn(pose.roll, guess.roll)});
+      const double ratio = pose.height / guess.height;
+      if (worst > options_.max_guess_angle_deg ||
+          !(ratio <= options_.max_guess_height_ratio &&
+            ratio >= 1.0 / options_.max_guess_height_ratio)) {
+        char text[240];
+        std::snprintf(text, sizeof text,
+                      "the lines put the camera far from the mount guess (yaw %.1f, pitch %.1f, "
+                      "roll %.1f deg, height %.2f m against %.1f, %.1f, %.1f, %.2f): lines that "
+                      "are no markings were taken for the target's",
+                      pose.yaw, pose.pitch, pose.roll, pose.height, guess.yaw, guess.pitch,
+                      guess.roll, guess.height);
+        detection.frame.rejected = text;
+        return detection;
+      }
+    }
+    detection.closed_form = pose;
     detection.closed_form_rms_px = solution.rms_px;
   } catch (const Error& e) {
     detection.frame.rejected = std::string("the closed form cannot solve the lines: ") + e.what();
