@@ -52,8 +52,7 @@ struct Cluster {
   int polarity = 0;           // brighter towards increasing t: +1, darker: -1
   double length = 0.0;        // edge points
   std::vector<int> segments;  // their indices in the edge pixels
-  int detection_line = -1;
-  double tolerance = 0.0;  // in t: kClusterPx at its points (mean)
+  double tolerance = 0.0;     // in t: kClusterPx at its points (mean)
 };
 
 // Homogeneous line through two points.
@@ -219,13 +218,6 @@ std::optional<Projective1D> MapThrough(const double o[3], const double t[3]) {
   if (!x.allFinite()) return std::nullopt;
   return Projective1D{x(0), x(1), x(2)};
 }
-
-struct Association {
-  int matched = 0;
-  double length = 0.0;
-  double prior_error = 0.0;
-  std::vector<int> cluster_of_line;  // per detection line (sorted order), -1: none
-};
 
 // Sub-pixel points of one image line (undistorted homogeneous `line`) on the raw image: along
 // rows when the line is steeper than 45 deg, else along columns; the gradient's extremum of
@@ -583,12 +575,12 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
                 [](const Member& x, const Member& y) { return x.t < y.t; });
       std::vector<Cluster> clusters;
       for (int polarity : {1, -1}) {
-        Cluster current{0.0, polarity, 0.0, {}, -1};
+        Cluster current{0.0, polarity, 0.0, {}};
         double tolerance_sum = 0.0;
         const auto close = [&] {
           current.tolerance = tolerance_sum / current.length * (kClusterPx / tolerance_px);
           if (current.length >= options.min_points_per_line) clusters.push_back(current);
-          current = Cluster{0.0, polarity, 0.0, {}, -1};
+          current = Cluster{0.0, polarity, 0.0, {}};
           tolerance_sum = 0.0;
         };
         for (const Member& m : list) {
@@ -752,7 +744,6 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       int inside;    // +1 bright, -1 dark
       double width;  // m
     };
-    std::vector<std::size_t> marks_of_target;  // target line -> index in marks
     std::vector<Mark> marks;
     std::vector<std::size_t> target_lines;
     for (const DetectionLine& line : set.lines)
