@@ -323,6 +323,43 @@ TEST(DatasetCheck, OffsetsMustBeAMillimetreApart) {
             std::string::npos);
 }
 
+// Every ground length within kMaxGroundDistance: camera_position.x of 1.797e308 once passed as
+// finite and overflowed a frame's closed-form x to -inf in Refine's result (the fuzz regression
+// tests/data/fuzz/solve/camera-position-x-dbl-max.json).
+TEST(DatasetCheck, GroundLengthsWithinAThousandKilometres) {
+  const Dataset good = Minimal();
+  const std::string beyond = " m is beyond 1000000.0 m, the limit of every ground length";
+  Dataset d = good;
+  d.camera_x = DBL_MAX;
+  EXPECT_EQ(CheckError([&] { d.Check(); }),
+            "<dataset>: camera_position.x: a ground length of 1.7976931348623157e+308" + beyond +
+                " (a unit error?)");
+  d.camera_x = -kMaxGroundDistance;
+  EXPECT_NO_THROW(d.Check());
+  const std::vector<std::pair<std::function<void(Dataset*)>, std::string>> cases = {
+      {[](Dataset* e) { e->line_sets[0].offsets[1] = 1e6 + 1.0; }, "line_sets[0].offsets[1]"},
+      {[](Dataset* e) { e->frames[0].lateral = -2e6; }, "frames[0].lateral"},
+      {[](Dataset* e) {
+         e->frames[0].ground_points.push_back({{1.0, 1e300}, {10.0, 10.0}});
+       },
+       "frames[0].ground_points[0].ground[1]"},
+      {[](Dataset* e) { e->frames[0].truth = GroundPose{0, -5, 0, 1e7, 0, std::nullopt}; },
+       "frames[0].truth.height"},
+      {[](Dataset* e) {
+         e->frames[0].truth = GroundPose{0, -5, 0, 1.2, 0, std::nullopt};
+         e->frames[0].truth->x = -DBL_MAX;
+       },
+       "frames[0].truth.x"},
+  };
+  for (const auto& [edit, path] : cases) {
+    d = good;
+    edit(&d);
+    const std::string message = CheckError([&] { d.Check(); });
+    EXPECT_EQ(message.rfind("<dataset>: " + path + ": a ground length of ", 0), 0u) << message;
+    EXPECT_NE(message.find(beyond), std::string::npos) << message;
+  }
+}
+
 // The closed form's own message, for views built by hand: both offsets, every digit.
 TEST(DatasetCheck, SolverNamesBothEqualOffsets) {
   LineSetView view;

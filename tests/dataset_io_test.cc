@@ -372,9 +372,13 @@ Dataset AwkwardDataset() {
   d.line_sets[0].direction_deg = 1.0 / 3.0;
   // The offsets of a set lie at least kMinOffsetSeparation apart: of the tiny numbers (1e-300,
   // 5e-324, DBL_MIN, -0.0), which the distortion and the points hold, only -0.0 is an offset.
+  // Ground lengths lie within kMaxGroundDistance: the huge ones (DBL_MAX, 1e23, ...) are the
+  // time's and the roll's.
   d.line_sets[0].offsets.clear();
   for (const double o : kAwkward) {
-    if (std::abs(o) >= kMinOffsetSeparation) d.line_sets[0].offsets.push_back(o);
+    if (std::abs(o) >= kMinOffsetSeparation && std::abs(o) <= kMaxGroundDistance) {
+      d.line_sets[0].offsets.push_back(o);
+    }
   }
   d.line_sets[0].offsets.push_back(-0.0);
   d.line_sets[0].offset_sigma = 5e-324;
@@ -387,7 +391,7 @@ Dataset AwkwardDataset() {
                        {-640.0, 960.0},
                        {2.0 / 3.0 * 100.0, 5e-324}};
   f.vanishing_points[0].point = {1000000.1, -999999.9};
-  f.ground_points[0].ground = {DBL_MAX, -DBL_MAX};
+  f.ground_points[0].ground = {std::nextafter(kMaxGroundDistance, 0.0), -kMaxGroundDistance};
   f.truth->yaw = 1.0 / 3.0;
   f.truth->pitch = -0.0;
   f.truth->roll = 1e23;

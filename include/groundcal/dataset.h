@@ -24,6 +24,11 @@ struct Dataset;
 // metres) and the roll and height it gives are noise. No painted marking, tape or tile joint lies
 // within 1 mm of the next; the closed form itself needs 1e-9 m (and min_offset_span overall).
 constexpr double kMinOffsetSeparation = 0.001;
+// Every length on the ground that an input gives (offsets, camera_position.x, a frame's lateral,
+// ground points, a truth's height, lateral and x, a checkerboard's square and origin) lies within
+// this many metres of the origin: 1000 km, beyond any robot's site. A larger number is a unit or
+// typing error, and near the double's limit (1e308) the solvers' sums overflow to infinity.
+constexpr double kMaxGroundDistance = 1e6;
 
 // The checks below throw InputError with the readers' message, "<source>: <path>: <what>", where
 // <path> is the JSON path of the problem in a dataset file (`frames[3].lines[1].index`) and
@@ -43,8 +48,8 @@ struct LineSet {
   Eigen::Vector3d Direction() const;  // u
   Eigen::Vector3d Normal() const;     // w
 
-  // A non-empty name, a finite direction, >= 2 finite offsets at least kMinOffsetSeparation
-  // apart (the message names both), a finite offset_sigma >= 0.
+  // A non-empty name, a finite direction, >= 2 offsets within kMaxGroundDistance, at least
+  // kMinOffsetSeparation apart (the message names both), a finite offset_sigma >= 0.
   void Check(const std::string& source = "<dataset>", const std::string& path = "line_set") const;
 };
 

@@ -7,6 +7,7 @@
 #include <string>
 #include <system_error>
 
+#include "groundcal/dataset.h"
 #include "groundcal/error.h"
 
 namespace groundcal::internal {
@@ -96,6 +97,16 @@ void CheckFiniteInput(const std::string& source, const std::string& path, double
   if (!std::isfinite(value)) FailInput(source, path, "must be finite, got " + FormatDouble(value));
 }
 
+void CheckGroundDistance(const std::string& source, const std::string& path, double value) {
+  CheckFiniteInput(source, path, value);
+  if (std::abs(value) > kMaxGroundDistance) {
+    FailInput(source, path,
+              "a ground length of " + FormatDouble(value) + " m is beyond " +
+                  FormatDouble(kMaxGroundDistance) +
+                  " m, the limit of every ground length (a unit " + "error?)");
+  }
+}
+
 void CheckMinimumCount(const std::string& source, const std::string& path, std::size_t size,
                        std::size_t min_size) {
   if (size >= min_size) return;
@@ -108,12 +119,12 @@ void CheckGroundPose(const std::string& source, const std::string& path, const G
   CheckFiniteInput(source, PathKey(path, "yaw"), pose.yaw);
   CheckFiniteInput(source, PathKey(path, "pitch"), pose.pitch);
   CheckFiniteInput(source, PathKey(path, "roll"), pose.roll);
-  CheckFiniteInput(source, PathKey(path, "height"), pose.height);
+  CheckGroundDistance(source, PathKey(path, "height"), pose.height);
   if (!(pose.height > 0.0)) {
     FailInput(source, PathKey(path, "height"), "must be > 0, got " + FormatDouble(pose.height));
   }
-  CheckFiniteInput(source, PathKey(path, "lateral"), pose.lateral);
-  if (pose.x) CheckFiniteInput(source, PathKey(path, "x"), *pose.x);
+  CheckGroundDistance(source, PathKey(path, "lateral"), pose.lateral);
+  if (pose.x) CheckGroundDistance(source, PathKey(path, "x"), *pose.x);
 }
 
 }  // namespace groundcal::internal

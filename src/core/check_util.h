@@ -42,13 +42,17 @@ std::string PathIndex(const std::string& parent, std::size_t index);
 // Fails with "must be finite, got nan" unless `value` is finite.
 void CheckFiniteInput(const std::string& source, const std::string& path, double value);
 
+// Fails unless `value` is finite and within kMaxGroundDistance (dataset.h) of 0: a length on the
+// ground, in metres.
+void CheckGroundDistance(const std::string& source, const std::string& path, double value);
+
 // Fails with the readers' "expected an array of at least 2 elements, got 1" unless
 // size >= min_size.
 void CheckMinimumCount(const std::string& source, const std::string& path, std::size_t size,
                        std::size_t min_size);
 
-// A pose given as input (a dataset frame's truth, a target's mount_guess): finite numbers and
-// height > 0; fails at `<path>.<number>`.
+// A pose given as input (a dataset frame's truth, a target's mount_guess): finite numbers,
+// height > 0, height, lateral and x within kMaxGroundDistance; fails at `<path>.<number>`.
 void CheckGroundPose(const std::string& source, const std::string& path, const GroundPose& pose);
 
 }  // namespace groundcal::internal

@@ -22,6 +22,7 @@ namespace groundcal {
 namespace {
 
 using internal::CheckFiniteInput;
+using internal::CheckGroundDistance;
 using internal::CheckGroundPose;
 using internal::CheckMinimumCount;
 using internal::FailInput;
@@ -83,10 +84,11 @@ void CheckPixels(const std::string& source, const std::string& parent,
   }
 }
 
-void CheckFinitePair(const std::string& source, const std::string& path,
+// A point on the ground, [x, y] m.
+void CheckGroundPair(const std::string& source, const std::string& path,
                      const Eigen::Vector2d& pair) {
-  CheckFiniteInput(source, PathIndex(path, 0), pair.x());
-  CheckFiniteInput(source, PathIndex(path, 1), pair.y());
+  CheckGroundDistance(source, PathIndex(path, 0), pair.x());
+  CheckGroundDistance(source, PathIndex(path, 1), pair.y());
 }
 
 // The line set that `name` names, or a failure at `path` listing the dataset's sets.
@@ -157,8 +159,8 @@ void LineSet::Check(const std::string& source, const std::string& path) const {
   const std::string offsets_path = PathKey(path, "offsets");
   CheckMinimumCount(source, offsets_path, offsets.size(), 2);
   for (std::size_t k = 0; k < offsets.size(); ++k) {
-    if (!std::isfinite(offsets[k]))
-      CheckFiniteInput(source, PathIndex(offsets_path, k), offsets[k]);
+    if (!(std::abs(offsets[k]) <= kMaxGroundDistance))
+      CheckGroundDistance(source, PathIndex(offsets_path, k), offsets[k]);
   }
   CheckOffsetSeparation(source, path, offsets);
   CheckFiniteInput(source, PathKey(path, "offset_sigma"), offset_sigma);
@@ -224,11 +226,11 @@ void Frame::Check(const Dataset& dataset, const std::string& source,
     }
   }
 
-  if (lateral) CheckFiniteInput(source, PathKey(path, "lateral"), *lateral);
+  if (lateral) CheckGroundDistance(source, PathKey(path, "lateral"), *lateral);
   const std::string ground_path = PathKey(path, "ground_points");
   for (std::size_t k = 0; k < ground_points.size(); ++k) {
     const std::string point_path = PathIndex(ground_path, k);
-    CheckFinitePair(source, PathKey(point_path, "ground"), ground_points[k].ground);
+    CheckGroundPair(source, PathKey(point_path, "ground"), ground_points[k].ground);
     CheckPixel(source, PathKey(point_path, "pixel"), ground_points[k].pixel, camera);
   }
   if (truth) CheckGroundPose(source, PathKey(path, "truth"), *truth);
@@ -244,7 +246,7 @@ void Checkerboard::Check(const CameraIntrinsics& camera, const std::string& sour
                     std::to_string(sizes[k]));
     }
   }
-  CheckFiniteInput(source, PathKey(path, "square"), square);
+  CheckGroundDistance(source, PathKey(path, "square"), square);
   if (!(square > 0.0)) {
     FailInput(source, PathKey(path, "square"), "must be > 0, got " + FormatDouble(square));
   }
@@ -269,12 +271,12 @@ void Checkerboard::Check(const CameraIntrinsics& camera, const std::string& sour
             (views.size() == 1 ? "is 1 view" : "are " + std::to_string(views.size()) + " views") +
             " (0 to " + std::to_string(views.size() - 1) + ")");
   }
-  CheckFinitePair(source, PathKey(path, "board_origin_on_ground"), board_origin_on_ground);
+  CheckGroundPair(source, PathKey(path, "board_origin_on_ground"), board_origin_on_ground);
 }
 
 void Dataset::CheckHeader(const std::string& source) const {
   camera.Check(source, "camera");
-  CheckFiniteInput(source, "camera_position.x", camera_x);
+  CheckGroundDistance(source, "camera_position.x", camera_x);
 
   CheckMinimumCount(source, "line_sets", line_sets.size(), 1);
   std::map<std::string, std::size_t> set_of_name;

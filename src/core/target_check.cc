@@ -16,7 +16,7 @@
 namespace groundcal {
 namespace {
 
-using internal::CheckFiniteInput;
+using internal::CheckGroundDistance;
 using internal::CheckGroundPose;
 using internal::CheckMinimumCount;
 using internal::FailInput;
@@ -30,7 +30,7 @@ constexpr EnumName<Marking> kMarkingNames[] = {
 
 // A painted width: finite and >= 0 (0: a thin line).
 void CheckWidth(const std::string& source, const std::string& path, double width) {
-  CheckFiniteInput(source, path, width);
+  CheckGroundDistance(source, path, width);
   if (width < 0.0) FailInput(source, path, "must be >= 0, got " + FormatDouble(width));
 }
 
@@ -77,7 +77,7 @@ void CheckChessboard(const std::string& source, const std::string& path,
     }
   }
   const std::string square_path = PathKey(path, "square");
-  CheckFiniteInput(source, square_path, board.square);
+  CheckGroundDistance(source, square_path, board.square);
   if (!(board.square > 0.0)) {
     FailInput(source, square_path, "must be > 0, got " + FormatDouble(board.square));
   }
@@ -160,11 +160,11 @@ void Target::Check(const std::string& source) const {
       }
     }
   }
-  CheckFiniteInput(source, "camera_position.x", camera_x);
+  CheckGroundDistance(source, "camera_position.x", camera_x);
   if (mount_guess) CheckGroundPose(source, "mount_guess", *mount_guess);
   if (roi) {
-    CheckFiniteInput(source, "roi.near", roi->near);
-    CheckFiniteInput(source, "roi.far", roi->far);
+    CheckGroundDistance(source, "roi.near", roi->near);
+    CheckGroundDistance(source, "roi.far", roi->far);
     if (!(roi->near > 0.0)) {
       FailInput(source, "roi.near", "must be > 0, got " + FormatDouble(roi->near));
     }

@@ -17,15 +17,16 @@
 #include <vector>
 
 #include "groundcal/camera.h"
+#include "groundcal/dataset.h"
 #include "groundcal/error.h"
 #include "random_streams.h"
 
 namespace groundcal {
 namespace {
 
-// A ray that reaches the ground farther than this (m) shows the texture's mean: the lattice's
-// integer coordinates stay small, and so far away the texture is finer than a sub-pixel anyway.
-constexpr double kMaxGroundDistance = 1e6;
+// A ray that reaches the ground farther than kMaxGroundDistance (dataset.h) shows the texture's
+// mean: the lattice's integer coordinates stay small, and so far away the texture is finer than a
+// sub-pixel anyway.
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // One line to draw: its offset and look, the grey resolved.
