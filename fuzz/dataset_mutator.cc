@@ -9,15 +9,23 @@
 // huge or tiny gaps, and the solver configuration (`x-fuzz-config`, solve_config.h).
 // Anything that does not parse (or nests deeper than the readers allow) gets libFuzzer's byte
 // mutations instead.
+//
+// A mutant that the dataset reader refuses tests only the reader (which the dataset harness
+// fuzzes on its own), so up to kAttempts sets of edits are tried on the input until one gives
+// a dataset that reads; the last is returned when none does. Reading costs a small part of a
+// run of the solvers, and about three mutants in four reach them instead of one in three.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "dataset_edits.h"
+#include "groundcal/dataset.h"
+#include "groundcal/error.h"
 
 extern "C" std::size_t LLVMFuzzerMutate(std::uint8_t* data, std::size_t size, std::size_t max_size);
 
@@ -26,6 +34,7 @@ using namespace groundcal::fuzz;  // the edits (dataset_edits.h)
 namespace {
 
 constexpr int kMaxDepth = 60;  // below the readers' limit (64), and the parser's stack is safe
+constexpr int kAttempts = 4;   // sets of edits tried for a mutant that reads as a dataset
 
 // The deepest nesting of brackets outside strings.
 int Depth(const std::uint8_t* data, std::size_t size) {
@@ -54,21 +63,19 @@ int Depth(const std::uint8_t* data, std::size_t size) {
 
 using Edit = bool (*)(Rng&, Json&);
 
-std::size_t ByteMutate(std::uint8_t* data, std::size_t size, std::size_t max_size) {
-  return LLVMFuzzerMutate(data, size, max_size);
+// Whether the dataset reader accepts `text`.
+bool ReadsAsDataset(const std::string& text) {
+  try {
+    std::istringstream in(text);
+    groundcal::ReadDataset(in, "mutant");
+    return true;
+  } catch (const groundcal::Error&) {
+    return false;
+  }
 }
 
-}  // namespace
-
-extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t size,
-                                               std::size_t max_size, unsigned int seed) {
-  Rng rng(seed);
-  if (size == 0 || Depth(data, size) > kMaxDepth || Chance(rng, 16)) {
-    return ByteMutate(data, size, max_size);
-  }
-  Json doc = Json::parse(data, data + size, nullptr, /*allow_exceptions=*/false);
-  if (doc.is_discarded() || !doc.is_object()) return ByteMutate(data, size, max_size);
-
+// One to three edits on `doc`; whether any changed it.
+bool ApplyEdits(Rng& rng, Json& doc, std::size_t max_size) {
   static constexpr Edit kEdits[] = {Coincident,
                                     Horizon,
                                     OutsideImage,
@@ -91,9 +98,34 @@ extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t s
       changed |= kEdits[which](rng, doc);
     }
   }
-  if (!changed) return ByteMutate(data, size, max_size);
-  const std::string text = doc.dump();
-  if (text.size() > max_size) return ByteMutate(data, size, max_size);
+  return changed;
+}
+
+std::size_t ByteMutate(std::uint8_t* data, std::size_t size, std::size_t max_size) {
+  return LLVMFuzzerMutate(data, size, max_size);
+}
+
+}  // namespace
+
+extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t size,
+                                               std::size_t max_size, unsigned int seed) {
+  Rng rng(seed);
+  if (size == 0 || Depth(data, size) > kMaxDepth || Chance(rng, 16)) {
+    return ByteMutate(data, size, max_size);
+  }
+  const Json original = Json::parse(data, data + size, nullptr, /*allow_exceptions=*/false);
+  if (original.is_discarded() || !original.is_object()) return ByteMutate(data, size, max_size);
+
+  std::string text;
+  for (int attempt = 0; attempt < kAttempts; ++attempt) {
+    Json doc = original;
+    if (!ApplyEdits(rng, doc, max_size)) continue;
+    std::string mutant = doc.dump();
+    if (mutant.size() > max_size) continue;
+    text = std::move(mutant);
+    if (ReadsAsDataset(text)) break;
+  }
+  if (text.empty()) return ByteMutate(data, size, max_size);
   std::memcpy(data, text.data(), text.size());
   // Now and then a few byte mutations on top, for what the edits cannot make.
   if (Chance(rng, 10)) return ByteMutate(data, text.size(), max_size);
