@@ -235,8 +235,8 @@ TEST_F(RenderedRoad, WithoutAGuessAFrameIsRightOrRefusedNeverWrong) {
 }
 
 // The floor grid (two directions, dark tape 25 mm, 640x480) and the sports track (five lines):
-// every frame the detector uses is near the truth (it refuses, with the reason, a frame whose
-// lines do not agree on one pose), and it uses most of them.
+// every frame the detector uses (Detect, then SelectFrames) is near the truth (it refuses, with
+// the reason, a frame whose lines do not agree on one pose), and it uses at least `min_used`.
 void ExpectUsedFramesNearTheTruth(const std::string& name, std::size_t min_used,
                                   double max_deg = 0.05, std::size_t max_used = 1000,
                                   double max_height = 0.003) {
@@ -248,10 +248,17 @@ void ExpectUsedFramesNearTheTruth(const std::string& name, std::size_t min_used,
   const Dataset rendered = ReadDatasetFile((folder / "dataset.json").string());
   const Detector detector(rendered.camera,
                           ReadTargetFile(SourcePath("datasets/targets/" + name + ".json")));
-  std::size_t used = 0;
+  // As `detect` does: each frame, then the selection over the sequence.
+  std::vector<FrameDetection> detections;
   for (const Frame& truth : rendered.frames) {
-    const FrameDetection d = detector.Detect(
-        cv::imread((folder / *truth.image).string(), cv::IMREAD_UNCHANGED), truth.id);
+    detections.push_back(detector.Detect(
+        cv::imread((folder / *truth.image).string(), cv::IMREAD_UNCHANGED), truth.id));
+  }
+  SelectFrames(detections);
+  std::size_t used = 0;
+  for (std::size_t k = 0; k < rendered.frames.size(); ++k) {
+    const Frame& truth = rendered.frames[k];
+    const FrameDetection& d = detections[k];
     if (d.frame.rejected) {
       std::printf("%s %s refused: %s\n", name.c_str(), truth.id.c_str(), d.frame.rejected->c_str());
       continue;
@@ -269,20 +276,24 @@ void ExpectUsedFramesNearTheTruth(const std::string& name, std::size_t min_used,
   EXPECT_LE(used, max_used) << name;
 }
 
-TEST(Rendered, FloorGridFramesUsedAreNearTheTruth) {
-  ExpectUsedFramesNearTheTruth("render_floor_grid", 3);
+// Frame 000000 was refused by the selection when a set's vanishing point came from its lines
+// alone (0.6 deg off, the pose right to 0.005 deg): the pose's vanishing point is used now.
+TEST(Rendered, FloorGridFramesAreAllUsedAndNearTheTruth) {
+  ExpectUsedFramesNearTheTruth("render_floor_grid", 4);
 }
 
 TEST(Rendered, TrackFramesAreAllUsedAndNearTheTruth) {
   ExpectUsedFramesNearTheTruth("render_track", 4);
 }
 
-// A box over the left outer line: the frames where it hides the line are used with three
-// lines or refused, never associated with a shifted pattern (its long edges pass through the
-// vanishing point like a marking's). The closed form of one frame, whose lines the box cuts
-// short, is 0.11 deg / 0.4 % off (the worst-frame limit after refine is 0.1 deg / 0.5 %).
-TEST(Rendered, ObstacleFramesUsedAreNearTheTruth) {
-  ExpectUsedFramesNearTheTruth("render_road_obstacle", 3, 0.15, 1000, 0.005);
+// A box over the left outer line: every frame is used, those where it hides the line with the
+// three others, never associated with a shifted pattern (its long edges pass through the
+// vanishing point like a marking's). In frame 000001 the base of the box was taken for the
+// hidden line (closed form RMS 8.7 px): the frame is solved without the one target line whose
+// removal lets the others agree. The closed form of one frame, whose lines the box cuts short,
+// is 0.11 deg / 0.4 % off (the worst-frame limit after refine is 0.1 deg / 0.5 %).
+TEST(Rendered, ObstacleFramesAreAllUsedAndNearTheTruth) {
+  ExpectUsedFramesNearTheTruth("render_road_obstacle", 4, 0.15, 1000, 0.005);
 }
 
 // A curb and the asphalt's border (`marking: edge`) beside painted lines.

@@ -95,7 +95,9 @@ struct FrameDetection {
   Frame frame;
   std::vector<DetectedSegment> segments;
   // Per detection line set: the vanishing point as a unit ray in the camera frame (undistorted,
-  // K^-1 applied), where the frame has it.
+  // K^-1 applied, z >= 0), where the frame has it: in a frame that is used, the ray of the set's
+  // direction under the closed-form pose (all lines fitted at once), else the least-squares
+  // point of the set's lines.
   std::vector<std::optional<Eigen::Vector3d>> vanishing_rays;
   // The closed form of the frame's lines (SolveFrame), where the frame is used: the prior for
   // the next frame, and the check that the lines agree on one pose.

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <opencv2/core.hpp>
+#include <set>
 #include <string>
 
 #include "detect_internal.h"
@@ -28,6 +30,51 @@ Dataset Detector::DatasetHeader() const {
   return dataset;
 }
 
+namespace {
+
+// The frame's closed form without the target line (of a set with four or more of them in the
+// frame) whose removal fits the others best, when that fit is within `max_rms_px`; `frame` then
+// loses that line's observations. nullopt (and `frame` unchanged) otherwise.
+std::optional<ClosedFormSolution> WithoutOneTargetLine(
+    const Dataset& header, const std::vector<DetectionLineSet>& line_sets, double max_rms_px,
+    Frame* frame) {
+  // The target lines of each set in the frame (a marking's edges are one target line).
+  std::map<std::string, std::set<std::size_t>> targets_of_set;
+  const auto target_line = [&](const LineObservation& o) {
+    for (const DetectionLineSet& set : line_sets)
+      if (set.set.name == o.set) return set.lines[static_cast<std::size_t>(o.index)].target_line;
+    return std::size_t{0};  // not reached: the detector names only its own sets
+  };
+  for (const LineObservation& o : frame->lines) targets_of_set[o.set].insert(target_line(o));
+  std::optional<ClosedFormSolution> best;
+  Frame best_frame;
+  for (const auto& [set, targets] : targets_of_set) {
+    if (targets.size() < 4) continue;  // three target lines must remain
+    for (const std::size_t dropped : targets) {
+      Frame candidate = *frame;
+      candidate.lines.erase(std::remove_if(candidate.lines.begin(), candidate.lines.end(),
+                                           [&](const LineObservation& o) {
+                                             return o.set == set && target_line(o) == dropped;
+                                           }),
+                            candidate.lines.end());
+      try {
+        ClosedFormSolution solution = SolveFrame(header, candidate);
+        if (!best || solution.rms_px < best->rms_px) {
+          best = std::move(solution);
+          best_frame = std::move(candidate);
+        }
+      } catch (const Error&) {
+        // This line was needed: the frame without it cannot be solved.
+      }
+    }
+  }
+  if (!best || best->rms_px > max_rms_px) return std::nullopt;
+  frame->lines = std::move(best_frame.lines);
+  return best;
+}
+
+}  // namespace
+
 FrameDetection Detector::Detect(const cv::Mat& image, const std::string& id,
                                 const std::optional<GroundPose>& prior) const {
   const std::string what = "frame " + id;
@@ -48,7 +95,14 @@ FrameDetection Detector::Detect(const cv::Mat& image, const std::string& id,
   // at all) shows as a closed form that does not fit them.
   const Dataset header = DatasetHeader();
   try {
-    const ClosedFormSolution solution = SolveFrame(header, detection.frame);
+    ClosedFormSolution solution = SolveFrame(header, detection.frame);
+    if (solution.rms_px > options_.max_frame_rms_px) {
+      // One line that is no marking (the base of an obstacle standing on the ground, a seam
+      // through the vanishing point) among lines that agree: the frame without it.
+      std::optional<ClosedFormSolution> without =
+          WithoutOneTargetLine(header, line_sets_, options_.max_frame_rms_px, &detection.frame);
+      if (without) solution = *without;
+    }
     if (solution.rms_px > options_.max_frame_rms_px) {
       char text[160];
       std::snprintf(text, sizeof text,
@@ -81,6 +135,15 @@ FrameDetection Detector::Detect(const cv::Mat& image, const std::string& id,
     }
     detection.closed_form = pose;
     detection.closed_form_rms_px = solution.rms_px;
+    // The vanishing point of each set found, as the pose puts it: one fit to every line of the
+    // frame (the least-squares point of a set's lines alone was 0.6 deg off in a floor grid
+    // whose pose was right to 0.005 deg, and frame selection refused the frame for it).
+    for (std::size_t s = 0; s < line_sets_.size(); ++s) {
+      if (!detection.vanishing_rays[s]) continue;
+      Eigen::Vector3d ray = solution.pose.rotation.transpose() * line_sets_[s].set.Direction();
+      if (ray.z() < 0.0) ray = -ray;
+      detection.vanishing_rays[s] = ray;
+    }
   } catch (const Error& e) {
     detection.frame.rejected = std::string("the closed form cannot solve the lines: ") + e.what();
   }
