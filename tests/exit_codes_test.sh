@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Every verb's exit codes (README, "Exit codes"): 0 success; 1 a run whose frames partly failed
+# Every verb's exit codes (README, "Exit codes"; detect's and render's other cases are in
+# detect_cli_test.sh and render_cli_test.sh): 0 success; 1 a run whose frames partly failed
 # (or, in compare, a method that cannot run on the dataset: left out with a note); 2 usage or
 # input errors: a flag value that does not parse, an unknown flag, a missing file, a malformed
 # file, an output that is one of the inputs (by identity: `./`, symbolic and hard links, `>>`);
@@ -101,10 +102,12 @@ expect 2 "--outlier_threshold: 'abc' is not a valid double" solve_value solve --
 expect 2 "--threads: 'x' is not a valid int32" refine_value refine --dataset d.json --out x.json --threads=x
 expect 2 "--methods: 'magic'" compare_value compare --dataset d.json --out x_cmp --methods closed_form,magic
 expect 2 "--ground_far: 'far' is not a valid double" evaluate_value evaluate --dataset d.json --result r.json --ground-far far
+expect 2 "--every: 'x' is not a valid int32" detect_value detect --images d.json --camera d.json --target s.json --out x.json --every=x
+expect 2 "--out is required" render_value render --scenario s.json --out=
 check "bad flag values: nothing written" '[ ! -e x.json ] && [ ! -e x_cmp ]'
 
 # --- unknown flag ------------------------------------------------------------------------------
-for verb in simulate solve refine compare evaluate; do
+for verb in simulate solve refine compare evaluate detect render; do
   expect 2 "unknown flag --bogus" "${verb}_unknown" $verb --bogus
 done
 
