@@ -48,8 +48,9 @@ std::optional<ClosedFormSolution> WithoutOneTargetLine(
   for (const LineObservation& o : frame->lines) targets_of_set[o.set].insert(target_line(o));
   std::optional<ClosedFormSolution> best;
   Frame best_frame;
-  for (const auto& [set, targets] : targets_of_set) {
-    if (targets.size() < 4) continue;  // three target lines must remain
+  for (const auto& [set_name, targets] : targets_of_set) {
+    if (targets.size() < 4) continue;   // three target lines must remain
+    const std::string& set = set_name;  // a lambda cannot capture a structured binding in C++17
     for (const std::size_t dropped : targets) {
       Frame candidate = *frame;
       candidate.lines.erase(std::remove_if(candidate.lines.begin(), candidate.lines.end(),
