@@ -3,14 +3,67 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "groundcal/detect.h"
 
 namespace groundcal::internal {
+
+constexpr double kHorizonMarginPx = 12.0;   // edge points this far below the horizon, at least
+constexpr double kMinInlierFraction = 0.7;  // fewer: the line is not straight (a curve)
+
+// ---- measuring one image line (edge_scan.cc) --------------------------------------------------
+
+// Sub-pixel points of one image line (undistorted homogeneous `line`) on the raw image: along
+// rows when the line is steeper than 45 deg, else along columns; the gradient's extremum of
+// the expected sign (`sign_along_scan`, +1: brighter towards increasing i or j) within the
+// window, refined by a parabola; an extremum at the window's border is no point. The window:
+// `half_width_px` either side of the line, less where `neighbours` (the set's other lines) come
+// nearer than twice that; none narrower than 1.5 px. With `ridge_edges` (a marking's two edge
+// lines) the centre of a narrow marking instead: where its edges are less than 4 px apart, the
+// extremum of the grey level (`sign_along_scan` +1: a bright ridge, -1 a dark one); the
+// midpoint's perspective bias there is far below 0.01 px. Raw pixels.
+std::vector<Eigen::Vector2d> EdgePoints(const cv::Mat& grey, const CameraIntrinsics& camera,
+                                        const Eigen::Vector3d& line, int sign_along_scan,
+                                        const std::vector<Eigen::Vector3d>& neighbours,
+                                        const std::vector<Eigen::Vector3d>* ridge_edges,
+                                        const Eigen::Vector2d& from, const Eigen::Vector2d& to,
+                                        double min_gradient, double half_width_px = 3.0);
+
+// The part of `line` inside the image and at least `margin_px` below the horizon (through
+// `vanishing_pixel`; `down`: the horizon's unit normal towards the ground), in undistorted
+// pixels: the segment to scan. Without a vanishing pixel (v at infinity) the whole part inside
+// the image. The raw window checks of EdgePoints keep every sample inside the raw image.
+std::optional<std::pair<Eigen::Vector2d, Eigen::Vector2d>> ScanExtent(
+    const Eigen::Vector3d& line, const std::optional<Eigen::Vector2d>& vanishing_pixel,
+    const CameraIntrinsics& camera, const Eigen::Vector2d& down, double margin_px);
+
+// A line's edge points fitted: the consensus fit (FitLineRejectingOutliers, DetectOptions::
+// outlier_px) in undistorted pixels, the points within outlier_px of it (raw pixels), and how
+// straight they lie.
+struct FittedEdge {
+  Eigen::Vector3d line = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector2d> inliers;
+  std::size_t points = 0;  // before the outliers were dropped
+  double rms_px = 0.0;     // of the inliers, undistorted
+  double inlier_fraction = 0.0;
+};
+// nullopt: fewer points, or fewer inliers, than DetectOptions::min_points_per_line (the line is
+// not used).
+std::optional<FittedEdge> FitEdge(const CameraIntrinsics& camera,
+                                  const std::vector<Eigen::Vector2d>& raw,
+                                  const DetectOptions& options);
+// The reason a fitted line is refused as not straight ("line <name> is not straight: ..."), or
+// nullopt: inliers' RMS within max_line_rms_px and at least kMinInlierFraction of the points.
+std::optional<std::string> NotStraight(const FittedEdge& edge, const std::string& name,
+                                       const DetectOptions& options);
+
+// ---- the detectors ----------------------------------------------------------------------------
 
 // The vanishing point of lines given in undistorted pixels (homogeneous, any scale) as a unit
 // ray K^-1 v in the camera frame: the least-squares point of the lines scaled to unit normals

@@ -27,14 +27,12 @@
 namespace groundcal::internal {
 namespace {
 
-constexpr double kMinSegmentPx = 12.0;     // shorter LSD segments are texture
-constexpr double kSegmentOnLinePx = 1.0;   // a segment's ends within this of a line through v
-constexpr double kClusterPx = 2.0;         // edge points of one image line, at the point
-constexpr double kHorizonMarginPx = 12.0;  // edge points this far below the horizon, at least
+constexpr double kMinSegmentPx = 12.0;    // shorter LSD segments are texture
+constexpr double kSegmentOnLinePx = 1.0;  // a segment's ends within this of a line through v
+constexpr double kClusterPx = 2.0;        // edge points of one image line, at the point
 constexpr double kMinDistanceFromVanishingPx = 100.0;
-constexpr double kAssociationPx = 2.5;      // a predicted edge within this of a cluster
-constexpr int kMaxClusters = 28;            // the longest clusters of a set take part
-constexpr double kMinInlierFraction = 0.7;  // fewer: the line is not straight (a curve)
+constexpr double kAssociationPx = 2.5;  // a predicted edge within this of a cluster
+constexpr int kMaxClusters = 28;        // the longest clusters of a set take part
 
 struct Segment {
   Eigen::Vector2d raw_a = Eigen::Vector2d::Zero();  // raw pixels
@@ -217,155 +215,6 @@ std::optional<Projective1D> MapThrough(const double o[3], const double t[3]) {
   const Eigen::Vector3d x = lu.solve(y);
   if (!x.allFinite()) return std::nullopt;
   return Projective1D{x(0), x(1), x(2)};
-}
-
-// Sub-pixel points of one image line (undistorted homogeneous `line`) on the raw image: along
-// rows when the line is steeper than 45 deg, else along columns; the gradient's extremum of
-// the expected sign (`sign_along_scan`, +1: brighter towards increasing i or j) within the
-// window, refined by a parabola. `neighbours`: the set's other lines, which bound the window.
-// With `ridge_edges` (a marking's two edge lines) the centre of a narrow marking instead: where
-// its edges are less than 4 px apart, the extremum of the grey level (`sign_along_scan` +1: a
-// bright ridge, -1 a dark one); the midpoint's perspective bias there is far below 0.01 px.
-std::vector<Eigen::Vector2d> EdgePoints(const cv::Mat& grey, const CameraIntrinsics& camera,
-                                        const Eigen::Vector3d& line, int sign_along_scan,
-                                        const std::vector<Eigen::Vector3d>& neighbours,
-                                        const std::vector<Eigen::Vector3d>* ridge_edges,
-                                        const Eigen::Vector2d& from, const Eigen::Vector2d& to,
-                                        double min_gradient) {
-  const bool along_rows = std::abs(line.x()) >= std::abs(line.y());
-  // The undistorted line sampled between `from` and `to` (its ends on the line), distorted.
-  const double span = (to - from).norm();
-  const int samples = std::max(2, static_cast<int>(span / 4.0));
-  std::vector<Eigen::Vector2d> ideal;
-  for (int k = 0; k <= samples; ++k) ideal.push_back(from + (to - from) * (double(k) / samples));
-  const std::vector<Eigen::Vector2d> raw = DistortPixels(camera, ideal);
-  // Lines at the same samples, on the same scan line (row or column), raw.
-  const auto on_scan = [&](const std::vector<Eigen::Vector3d>& lines) {
-    std::vector<std::vector<Eigen::Vector2d>> out;
-    for (const Eigen::Vector3d& n : lines) {
-      std::vector<Eigen::Vector2d> points;
-      for (const Eigen::Vector2d& p : ideal) {
-        // The neighbour's point on the same scan line (row or column) as p.
-        if (along_rows) {
-          if (std::abs(n.x()) < 1e-12) {
-            points.clear();
-            break;
-          }
-          points.emplace_back(-(n.y() * p.y() + n.z()) / n.x(), p.y());
-        } else {
-          if (std::abs(n.y()) < 1e-12) {
-            points.clear();
-            break;
-          }
-          points.emplace_back(p.x(), -(n.x() * p.x() + n.z()) / n.y());
-        }
-      }
-      if (!points.empty()) out.push_back(DistortPixels(camera, points));
-    }
-    return out;
-  };
-  const std::vector<std::vector<Eigen::Vector2d>> raw_neighbours = on_scan(neighbours);
-  std::vector<std::vector<Eigen::Vector2d>> raw_edges;
-  if (ridge_edges) {
-    raw_edges = on_scan(*ridge_edges);
-    if (raw_edges.size() != 2) return {};
-  }
-  std::vector<Eigen::Vector2d> out;
-  const int width = grey.cols, height = grey.rows;
-  auto value = [&](int i, int j) { return static_cast<double>(grey.at<std::uint8_t>(j, i)); };
-  // Scan every integer row (or column) between consecutive raw samples.
-  for (int k = 0; k + 1 < static_cast<int>(raw.size()); ++k) {
-    const Eigen::Vector2d p = raw[k], q = raw[k + 1];
-    const double s0 = along_rows ? p.y() : p.x(), s1 = along_rows ? q.y() : q.x();
-    if (s1 == s0) continue;
-    // Half-open, so that a row (column) at a sample is scanned once.
-    const int first = static_cast<int>(std::ceil(std::min(s0, s1)));
-    const int last = static_cast<int>(std::ceil(std::max(s0, s1))) - 1;
-    for (int s = first; s <= last; ++s) {
-      const double f = (s - s0) / (s1 - s0);
-      const double centre = along_rows ? p.x() + f * (q.x() - p.x()) : p.y() + f * (q.y() - p.y());
-      // Half-width: 3 px, less where a neighbour comes closer.
-      double half = 3.0;
-      for (const auto& nb : raw_neighbours) {
-        const Eigen::Vector2d np = nb[k] + f * (nb[k + 1] - nb[k]);
-        const double d = std::abs((along_rows ? np.x() : np.y()) - centre);
-        half = std::min(half, 0.5 * d - 0.5);
-      }
-      if (half < 1.5) continue;
-      if (ridge_edges) {
-        // The ridge only where the marking's edges are too close to be told apart (4 px).
-        const Eigen::Vector2d a = raw_edges[0][k] + f * (raw_edges[0][k + 1] - raw_edges[0][k]);
-        const Eigen::Vector2d b = raw_edges[1][k] + f * (raw_edges[1][k + 1] - raw_edges[1][k]);
-        if (std::abs(along_rows ? a.x() - b.x() : a.y() - b.y()) >= 4.0) continue;
-      }
-      const int lo = static_cast<int>(std::floor(centre - half));
-      const int hi = static_cast<int>(std::ceil(centre + half));
-      const int limit = along_rows ? width : height;
-      if (lo < 2 || hi > limit - 3 || s < 0 || s >= (along_rows ? height : width)) continue;
-      double best = 0.0;
-      int at = -1;
-      // An edge: the gradient along the scan; a ridge: the grey level itself.
-      auto gradient = [&](int u) {
-        if (ridge_edges) return along_rows ? value(u, s) : value(s, u);
-        return along_rows ? 0.5 * (value(u + 1, s) - value(u - 1, s))
-                          : 0.5 * (value(s, u + 1) - value(s, u - 1));
-      };
-      double least = std::numeric_limits<double>::infinity();
-      best = -std::numeric_limits<double>::infinity();
-      for (int u = lo; u <= hi; ++u) {
-        const double g = sign_along_scan * gradient(u);
-        least = std::min(least, g);
-        if (g > best) {
-          best = g;
-          at = u;
-        }
-      }
-      if (at <= lo || at >= hi) continue;
-      if (ridge_edges ? best - least < 2.0 * min_gradient : best < min_gradient) continue;
-      const double gm = sign_along_scan * gradient(at - 1), gp = sign_along_scan * gradient(at + 1);
-      const double curvature = gm - 2.0 * best + gp;
-      if (!(curvature < 0.0)) continue;
-      const double delta = 0.5 * (gm - gp) / curvature;
-      if (std::abs(delta) > 1.0) continue;
-      out.push_back(along_rows ? Eigen::Vector2d(at + delta, s) : Eigen::Vector2d(s, at + delta));
-    }
-  }
-  return out;
-}
-
-// The part of the line inside the image and at least `margin_px` below the horizon (`down`: its
-// unit normal towards the ground, from v), in undistorted pixels: the segment to scan. The raw
-// window checks of EdgePoints keep every sample inside the raw image.
-std::optional<std::pair<Eigen::Vector2d, Eigen::Vector2d>> ScanExtent(
-    const Eigen::Vector3d& line, const Pencil& pencil, const CameraIntrinsics& camera,
-    const Eigen::Vector2d& down, double margin_px) {
-  const double w = camera.width - 1.0, h = camera.height - 1.0;
-  std::vector<Eigen::Vector2d> hits;
-  const Eigen::Vector3d borders[4] = {{1, 0, 0}, {1, 0, -w}, {0, 1, 0}, {0, 1, -h}};
-  for (const Eigen::Vector3d& b : borders) {
-    const Eigen::Vector3d x = line.cross(b);
-    if (std::abs(x.z()) < 1e-12) continue;
-    const Eigen::Vector2d p(x.x() / x.z(), x.y() / x.z());
-    if (p.x() >= -1e-6 && p.x() <= w + 1e-6 && p.y() >= -1e-6 && p.y() <= h + 1e-6)
-      hits.push_back(p);
-  }
-  if (hits.size() < 2) return std::nullopt;
-  Eigen::Vector2d a = hits[0], b = hits[1];
-  for (const auto& p : hits)
-    if ((p - a).norm() > (b - a).norm()) b = p;
-  if (!pencil.vanishing_pixel) return std::make_pair(a, b);
-  // Heights below the horizon of both ends; keep the part below the margin.
-  const Eigen::Vector2d v = *pencil.vanishing_pixel;
-  double da = (a - v).dot(down), db = (b - v).dot(down);
-  if (da > db) {
-    std::swap(a, b);
-    std::swap(da, db);
-  }
-  if (db <= margin_px) return std::nullopt;
-  if (da < margin_px) {
-    a = a + (b - a) * ((margin_px - da) / (db - da));
-  }
-  return std::make_pair(a, b);
 }
 
 // An edge pixel: a local maximum of the gradient's magnitude along its direction (Sobel on the
@@ -1001,7 +850,8 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
           neighbours.push_back(image_lines[other]);
         }
       }
-      const auto extent = ScanExtent(image_lines[line], pencil, camera, down, kHorizonMarginPx);
+      const auto extent =
+          ScanExtent(image_lines[line], pencil.vanishing_pixel, camera, down, kHorizonMarginPx);
       if (!extent) continue;
       // The sign along the scan: +1 when brighter towards increasing i (rows) or j (columns).
       const Eigen::Vector3d& l = image_lines[line];
@@ -1011,49 +861,26 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
         normal = -normal;
       const double along = along_rows ? normal.x() : normal.y();
       const int sign = centre ? line_polarity[line] : (along >= 0 ? 1 : -1) * line_polarity[line];
-      std::vector<Eigen::Vector2d> raw =
-          EdgePoints(grey, camera, l, sign, neighbours, centre ? &partners : nullptr, extent->first,
-                     extent->second, options.min_gradient);
-      if (static_cast<int>(raw.size()) < options.min_points_per_line) continue;
-      const std::vector<Eigen::Vector2d> ideal = UndistortPixels(camera, raw);
-      int kept = 0;
-      Eigen::Vector3d fit;
-      try {
-        fit = FitLineRejectingOutliers(ideal, nullptr, options.outlier_px, &kept);
-      } catch (const std::exception&) {
-        continue;
-      }
+      const std::optional<FittedEdge> edge =
+          FitEdge(camera,
+                  EdgePoints(grey, camera, l, sign, neighbours, centre ? &partners : nullptr,
+                             extent->first, extent->second, options.min_gradient),
+                  options);
+      if (!edge) continue;
       const std::size_t target_index = by_offset[line];
       const std::string name = set.set.name + "[" + std::to_string(target_index) + "]";
-      std::vector<Eigen::Vector2d> inliers;
-      double sum = 0.0;
-      for (std::size_t k = 0; k < ideal.size(); ++k) {
-        const double d = SignedDistanceToLine(fit, ideal[k]);
-        if (std::abs(d) <= options.outlier_px) {
-          inliers.push_back(raw[k]);
-          sum += d * d;
-        }
-      }
-      if (static_cast<int>(inliers.size()) < options.min_points_per_line) continue;
-      const double rms = std::sqrt(sum / inliers.size());
-      const double fraction = static_cast<double>(inliers.size()) / ideal.size();
-      if (rms > options.max_line_rms_px || fraction < kMinInlierFraction) {
-        char text[160];
-        std::snprintf(text, sizeof text,
-                      "line %s is not straight: %.0f%% of its %zu points within %.1f px of one "
-                      "line, RMS %.2f px",
-                      name.c_str(), 100.0 * fraction, ideal.size(), options.outlier_px, rms);
-        problems.push_back(text);
+      if (const std::optional<std::string> bent = NotStraight(*edge, name, options)) {
+        problems.push_back(*bent);
         lines_used = -1000;
         break;
       }
       LineObservation observation;
       observation.set = set.set.name;
       observation.index = static_cast<int>(target_index);
-      observation.points = std::move(inliers);
+      observation.points = edge->inliers;
       detection.frame.lines.push_back(std::move(observation));
       if (!centre) edge_found[dl.target_line] = true;
-      fitted.push_back(fit);
+      fitted.push_back(edge->line);
       ++lines_used;
     }
     // Three of the target's lines (a marking's edges are one of them): two markings' four
