@@ -22,7 +22,8 @@ namespace {
 struct RoadFrame {
   Dataset rendered;
   Target target;
-  cv::Mat image;
+  cv::Mat image;  // frame 0
+  cv::Mat next;   // frame 1, 1.5 m further (15 m/s, 10 frames a second)
 };
 
 const RoadFrame& Road() {
@@ -38,6 +39,7 @@ const RoadFrame& Road() {
     f.rendered = ReadDatasetFile((folder / "dataset.json").string());
     f.target = ReadTargetFile(source + "/datasets/targets/render_road.json");
     f.image = cv::imread((folder / *f.rendered.frames[0].image).string(), cv::IMREAD_UNCHANGED);
+    f.next = cv::imread((folder / *f.rendered.frames[1].image).string(), cv::IMREAD_UNCHANGED);
     std::filesystem::remove_all(folder);
     return f;
   }();
@@ -67,6 +69,23 @@ void BM_DetectRoadFrameWithPreviousPose(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_DetectRoadFrameWithPreviousPose)->Unit(benchmark::kMillisecond);
+
+// The next frame searched in bands around the previous frame's lines (Detector::DetectNear, what
+// `detect` does on 9 frames of 10 of a sequence). Fails when the band search fell back on the
+// whole image: the figure would not be the band search's.
+void BM_DetectNextRoadFrameInBands(benchmark::State& state) {
+  const RoadFrame& road = Road();
+  const Detector detector(road.rendered.camera, road.target);
+  const FrameDetection previous = detector.Detect(road.image, "000000");
+  for (auto _ : state) {
+    FrameDetection d = detector.DetectNear(road.next, "000001", previous);
+    if (d.frame.rejected) state.SkipWithError(d.frame.rejected->c_str());
+    if (!d.band_search) state.SkipWithError("the band search fell back on the whole image");
+    benchmark::DoNotOptimize(d);
+  }
+}
+BENCHMARK(BM_DetectNextRoadFrameInBands)->Unit(benchmark::kMillisecond);
+
 
 // OpenCV's LSD alone, as the issue measured it (standard refinement) and as detect runs it
 // (no refinement: its segments only seed the vanishing point).

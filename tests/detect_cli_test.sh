@@ -2,13 +2,14 @@
 # groundcal detect: exit 2 with a message naming the file for a bad camera or target file (the
 # key's path), an image of another size than the camera's (both sizes), a missing image, an empty
 # directory, a glob matching nothing, a missing --out folder, an output that is an input, bad
-# --every/--start, with nothing written; exit 1 when every frame is refused (each reason on
+# --every/--start/--whole-image-every, with nothing written; exit 1 when every frame is refused (each reason on
 # stderr, the dataset written with them), an undecodable image among others a refused frame;
 # the paths from --images as a comma list and as the arguments after the flags; and on
 # opencv-doc's chessboard photographs (skipped, saying so, without opencv-doc) exit 0, every
 # frame found, a dataset that `groundcal solve` solves, and --debug-dir's files; a video's
 # frames by --every/--start/--end, a video cut short or ending before --start: exit 2; the
-# progress bar on a terminal (script(1)) only, and not with --quiet.
+# progress bar on a terminal (script(1)) only, and not with --quiet; the band search after the
+# first frame of the rendered road, and --whole-image-every 1.
 # Arguments: <groundcal cli> <source dir> <build dir>.
 set -euo pipefail
 cli=$1
@@ -78,6 +79,8 @@ run overimage detect --images "$work/frames/a.pgm" --camera "$work/cam.json" --t
 check "--out equal to an image: exit 2" '[ $code -eq 2 ] && grep -q "is the same file as --images" "$work/overimage.err"'
 run every detect --images "$work/frames" --camera "$work/cam.json" --target "$board" --out "$work/out/d.json" --every 0
 check "--every 0: exit 2" '[ $code -eq 2 ] && grep -q -- "--every 0: must be 1 or more" "$work/every.err"'
+run whole detect --images "$work/frames" --camera "$work/cam.json" --target "$board" --out "$work/out/d.json" --whole-image-every 0
+check "--whole-image-every 0: exit 2" '[ $code -eq 2 ] && grep -q -- "--whole-image-every 0: must be 1 or more" "$work/whole.err" && [ ! -e "$work/out/d.json" ]'
 run start detect --images "$work/frames" --camera "$work/cam.json" --target "$board" --out "$work/out/d.json" --start 1
 check "--start on images: exit 2" '[ $code -eq 2 ] && grep -q -- "--start and --end are for a video" "$work/start.err"'
 run noimages detect --camera "$work/cam.json" --target "$board" --out "$work/out/d.json"
@@ -124,6 +127,24 @@ run late detect --images "$work/ramp.avi" --camera "$work/cam64.json" --target "
   --out "$work/out/late.json" --start 4
 check "video: --start after its end: exit 2" \
   '[ $code -eq 2 ] && grep -q "ramp.avi: the video ends before --start 4 s: 30 frames at 10 fps (3 s)" "$work/late.err"'
+
+# The shipped rendered road, three frames: after the first, each frame is searched in bands
+# around the last one's lines ("search": "bands" in --debug-dir, no segments); with
+# --whole-image-every 1 every frame is searched whole, with its segments; the same lines found.
+sed -e 's/"frames": 4/"frames": 3/' "$src/datasets/scenarios/render_road.json" >"$work/road.json"
+run road_render render --scenario "$work/road.json" --out "$work/road"
+check "the rendered road: three frames" '[ $code -eq 0 ] && [ -f "$work/road/000002.jpg" ] && [ ! -e "$work/road/000003.jpg" ]'
+road_target="$src/datasets/targets/render_road.json"
+run bands detect --images "$work/road" --camera "$work/road/camera.json" --target "$road_target" \
+  --out "$work/bands.json" --debug-dir "$work/bands-debug" --quiet
+check "road: frames 000001 and 000002 searched in bands, 000000 whole" \
+  '[ $code -eq 0 ] && grep -q "\"search\":\"image\"" "$work/bands-debug/000000.json" && grep -q "\"search\":\"bands\"" "$work/bands-debug/000001.json" && grep -q "\"search\":\"bands\"" "$work/bands-debug/000002.json" && grep -q "\"segments\":\[\]" "$work/bands-debug/000002.json" && ! grep -q "\"segments\":\[\]" "$work/bands-debug/000000.json"'
+run whole1 detect --images "$work/road" --camera "$work/road/camera.json" --target "$road_target" \
+  --out "$work/whole.json" --debug-dir "$work/whole-debug" --whole-image-every 1 --quiet
+check "road, --whole-image-every 1: every frame searched whole" \
+  '[ $code -eq 0 ] && [ $(grep -l "\"search\":\"image\"" "$work/whole-debug"/*.json | wc -l) -eq 3 ] && ! grep -q "\"segments\":\[\]" "$work/whole-debug/000002.json"'
+check "road: the same lines found in bands as in the whole image" \
+  '[ "$(grep -o "\"index\": [0-9]*" "$work/bands.json")" = "$(grep -o "\"index\": [0-9]*" "$work/whole.json")" ] && [ $(grep -c "\"index\"" "$work/bands.json") -eq 24 ]'
 
 # opencv-doc's chessboard photographs (640 x 480, 9 x 6 inner corners, 25 mm).
 data=/usr/share/doc/opencv-doc/examples/data

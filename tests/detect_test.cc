@@ -207,6 +207,117 @@ TEST_F(RenderedRoad, EdgePointsAreUnbiased) {
   EXPECT_LT(rms, 0.5);
 }
 
+// Each frame searched in bands near the one before (DetectNear, as `detect` does on a sequence):
+// the band search is taken, it finds the lines the whole-image search finds, and its pose is as
+// near the truth.
+TEST_F(RenderedRoad, TheBandSearchFindsWhatTheWholeImageSearchFinds) {
+  const Target target = ReadTargetFile(SourcePath("datasets/targets/render_road.json"));
+  const Detector detector(rendered_->camera, target);
+  FrameDetection previous = detector.Detect(Image(rendered_->frames[0]), "000000");
+  ASSERT_FALSE(previous.frame.rejected);
+  for (std::size_t k = 1; k < rendered_->frames.size(); ++k) {
+    const Frame& truth = rendered_->frames[k];
+    const cv::Mat image = Image(truth);
+    const FrameDetection whole = detector.Detect(image, truth.id);
+    FrameDetection near = detector.DetectNear(image, truth.id, previous);
+    ASSERT_FALSE(near.frame.rejected) << truth.id << ": " << *near.frame.rejected;
+    EXPECT_TRUE(near.band_search) << truth.id;
+    EXPECT_FALSE(whole.band_search) << truth.id;
+    EXPECT_TRUE(near.segments.empty());
+    std::set<int> near_lines, whole_lines;
+    for (const LineObservation& line : near.frame.lines) {
+      near_lines.insert(line.index);
+      EXPECT_GE(line.points.size(), 30u) << truth.id << " line " << line.index;
+    }
+    for (const LineObservation& line : whole.frame.lines) whole_lines.insert(line.index);
+    EXPECT_EQ(near_lines, whole_lines) << truth.id;
+    ASSERT_TRUE(near.closed_form && near.vanishing_rays[0]);
+    EXPECT_NEAR(near.closed_form->yaw, truth.truth->yaw, 0.05) << truth.id;
+    EXPECT_NEAR(near.closed_form->pitch, truth.truth->pitch, 0.05) << truth.id;
+    EXPECT_NEAR(near.closed_form->roll, truth.truth->roll, 0.05) << truth.id;
+    EXPECT_NEAR(near.closed_form->height / truth.truth->height, 1.0, 0.003) << truth.id;
+    previous = std::move(near);
+  }
+}
+
+// The band search's edge points against the true image of their edge, as EdgePointsAreUnbiased
+// measures the whole-image search's: it measures edges down to 3 px apart (the whole-image search
+// 4 px), where the other edge's blur could pull the step's peak.
+TEST_F(RenderedRoad, BandSearchEdgePointsAreUnbiased) {
+  const Target target = ReadTargetFile(SourcePath("datasets/targets/render_road.json"));
+  const Detector detector(rendered_->camera, target);
+  const Dataset header = detector.DatasetHeader();
+  const LineSet& set = header.line_sets[0];
+  FrameDetection previous = detector.Detect(Image(rendered_->frames[0]), "000000");
+  double sum = 0.0, sum_squares = 0.0;
+  std::size_t count = 0;
+  for (std::size_t k = 1; k < rendered_->frames.size(); ++k) {
+    const Frame& truth = rendered_->frames[k];
+    FrameDetection d = detector.DetectNear(Image(truth), truth.id, previous);
+    ASSERT_TRUE(d.band_search) << truth.id;
+    const GroundFromCamera pose = GroundFromCamera::FromPose(*truth.truth, header.camera_x);
+    for (const LineObservation& line : d.frame.lines) {
+      const Eigen::Vector3d image =
+          ImageOfGroundLine(header.camera.K(), pose, set.Direction(), set.offsets[line.index]);
+      const std::optional<Eigen::Vector2d> beyond = ProjectGroundPoint(
+          header.camera.K(), pose,
+          Eigen::Vector2d(pose.translation.x() + 20.0, set.offsets[line.index] + 0.5));
+      ASSERT_TRUE(beyond);
+      const double sign = SignedDistanceToLine(image, *beyond) > 0 ? 1.0 : -1.0;
+      for (const Eigen::Vector2d& p : UndistortPixels(header.camera, line.points)) {
+        const double e = sign * SignedDistanceToLine(image, p);
+        sum += e;
+        sum_squares += e * e;
+        ++count;
+      }
+    }
+    previous = std::move(d);
+  }
+  ASSERT_GT(count, 1000u);
+  const double mean = sum / count, rms = std::sqrt(sum_squares / count);
+  std::printf("band search edge points: %zu, mean signed error %.4f px, RMS %.4f px\n", count, mean,
+              rms);
+  EXPECT_LT(std::abs(mean), 0.05);
+  EXPECT_LT(rms, 0.5);
+}
+
+// A previous frame whose pose is far off (here: 3 deg of pitch and 10 cm of lateral) leaves the
+// band search nothing that agrees: the whole image is searched, and finds the frame's lines.
+TEST_F(RenderedRoad, ABandSearchThatMissesFallsBackOnTheWholeImage) {
+  const Target target = ReadTargetFile(SourcePath("datasets/targets/render_road.json"));
+  const Detector detector(rendered_->camera, target);
+  FrameDetection previous = detector.Detect(Image(rendered_->frames[0]), "000000");
+  ASSERT_TRUE(previous.closed_form);
+  previous.closed_form->pitch += 3.0;
+  previous.closed_form->lateral += 0.1;
+  const Frame& truth = rendered_->frames[1];
+  const FrameDetection d = detector.DetectNear(Image(truth), truth.id, previous);
+  ASSERT_FALSE(d.frame.rejected) << *d.frame.rejected;
+  EXPECT_FALSE(d.band_search);
+  ASSERT_TRUE(d.closed_form);
+  EXPECT_NEAR(d.closed_form->pitch, truth.truth->pitch, 0.05);
+}
+
+// A bend after a straight road: the band search does not take the curved lines for straight
+// ones (it falls back on the whole image, which refuses the frame).
+TEST_F(RenderedRoad, ACurveAfterAStraightRoadIsRefusedInBandsToo) {
+  const Target target = ReadTargetFile(SourcePath("datasets/targets/render_road.json"));
+  const Detector detector(rendered_->camera, target);
+  const FrameDetection previous = detector.Detect(Image(rendered_->frames[0]), "000000");
+  ASSERT_FALSE(previous.frame.rejected);
+  const fs::path folder = *folder_ / "curve";
+  Scenario curve = ReadScenarioFile(SourcePath("datasets/scenarios/render_road_curve.json"));
+  curve.drive.frames = 1;
+  RenderScenario(curve, folder.string());
+  const Dataset rendered = ReadDatasetFile((folder / "dataset.json").string());
+  ASSERT_EQ(rendered.camera.width, rendered_->camera.width);
+  const FrameDetection d = detector.DetectNear(
+      cv::imread((folder / *rendered.frames[0].image).string(), cv::IMREAD_UNCHANGED), "curve",
+      previous);
+  EXPECT_TRUE(d.frame.rejected);
+  EXPECT_FALSE(d.band_search);
+}
+
 // Without a mount guess the association has only the pattern to go by: every frame is either
 // associated as with the guess or refused as ambiguous, never associated otherwise.
 TEST_F(RenderedRoad, WithoutAGuessAFrameIsRightOrRefusedNeverWrong) {
@@ -248,10 +359,12 @@ void ExpectUsedFramesNearTheTruth(const std::string& name, std::size_t min_used,
   const Dataset rendered = ReadDatasetFile((folder / "dataset.json").string());
   const Detector detector(rendered.camera,
                           ReadTargetFile(SourcePath("datasets/targets/" + name + ".json")));
-  // As `detect` does: each frame, then the selection over the sequence.
+  // As `detect` does: each frame (in bands near the last frame used where it can), then the
+  // selection over the sequence.
+  SequenceDetector sequence(detector);
   std::vector<FrameDetection> detections;
   for (const Frame& truth : rendered.frames) {
-    detections.push_back(detector.Detect(
+    detections.push_back(sequence.Next(
         cv::imread((folder / *truth.image).string(), cv::IMREAD_UNCHANGED), truth.id));
   }
   SelectFrames(detections);

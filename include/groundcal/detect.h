@@ -103,6 +103,9 @@ struct FrameDetection {
   // the next frame, and the check that the lines agree on one pose.
   std::optional<GroundPose> closed_form;
   double closed_form_rms_px = 0.0;
+  // Found by Detector::DetectNear's band search (no segments: no vanishing point was searched
+  // for), not by a search of the whole image.
+  bool band_search = false;
 };
 
 class Detector {
@@ -117,16 +120,54 @@ class Detector {
   FrameDetection Detect(const cv::Mat& image, const std::string& id,
                         const std::optional<GroundPose>& prior = std::nullopt) const;
 
+  // The markings in the next image of a sequence, searched for near `previous` (this detector's
+  // detection of an earlier frame): each of its lines only in a band of 12 px around where its
+  // closed form puts it, without the segments, vanishing points and association of Detect, and
+  // measured at sub-pixel as Detect measures them; the frame then passes Detect's checks. Where
+  // a line of `previous` is not found, or is not straight, or the lines do not agree on one pose
+  // within DetectOptions::max_frame_rms_px: Detect(image, id, previous.closed_form), as also when
+  // `previous` was refused or the target is a chessboard. Lines that `previous` lacked are not
+  // looked for: a caller searches the whole image now and then (SequenceDetector) to find lines
+  // that come into view.
+  FrameDetection DetectNear(const cv::Mat& image, const std::string& id,
+                            const FrameDetection& previous) const;
+
   const std::vector<DetectionLineSet>& line_sets() const { return line_sets_; }
+  bool IsChessboard() const { return target_.chessboard.has_value(); }
   // A dataset with the camera, the target's camera_position.x and the detection line sets; no
   // frames.
   Dataset DatasetHeader() const;
 
  private:
+  // The image's size checked and the image made 8-bit grey.
+  cv::Mat Grey(const cv::Mat& image, const std::string& id) const;
+  // The checks of a detection's lines against one pose (closed form RMS, the mount guess): the
+  // closed form and the vanishing rays set, or `rejected`. Returns false when the frame needed
+  // a line dropped (WithoutOneTargetLine) or was refused.
+  bool SolveAndCheck(FrameDetection& detection) const;
+
   CameraIntrinsics camera_;
   Target target_;
   DetectOptions options_;
   std::vector<DetectionLineSet> line_sets_;
+};
+
+// The frames of a sequence in order, as `groundcal detect` searches them: each near the last
+// frame used (Detector::DetectNear), the whole image every `whole_image_every`-th frame (lines
+// that come into view, an obstacle passed, are found again there) and where the band search
+// fails; a frame refused with the last frame's pose as the prior is searched again without it (a
+// jump between photographs).
+class SequenceDetector {
+ public:
+  static constexpr int kWholeImageEvery = 10;
+  explicit SequenceDetector(const Detector& detector, int whole_image_every = kWholeImageEvery);
+  FrameDetection Next(const cv::Mat& image, const std::string& id);
+
+ private:
+  const Detector& detector_;
+  int whole_image_every_;
+  std::optional<FrameDetection> last_used_;  // without its segments
+  int in_bands_ = 0;                         // frames searched in bands since the whole image
 };
 
 // Frame selection over a sequence: a frame not yet refused whose vanishing point of a set lies

@@ -24,7 +24,8 @@ constexpr double kMinInlierFraction = 0.7;  // fewer: the line is not straight (
 // the expected sign (`sign_along_scan`, +1: brighter towards increasing i or j) within the
 // window, refined by a parabola; an extremum at the window's border is no point. The window:
 // `half_width_px` either side of the line, less where `neighbours` (the set's other lines) come
-// nearer than twice that; none narrower than 1.5 px. With `ridge_edges` (a marking's two edge
+// nearer than twice that (d / 2 - 0.5 px for a neighbour d px away); where it would be narrower
+// than `min_half_width_px` the scan line is skipped. With `ridge_edges` (a marking's two edge
 // lines) the centre of a narrow marking instead: where its edges are less than 4 px apart, the
 // extremum of the grey level (`sign_along_scan` +1: a bright ridge, -1 a dark one); the
 // midpoint's perspective bias there is far below 0.01 px. Raw pixels.
@@ -33,7 +34,8 @@ std::vector<Eigen::Vector2d> EdgePoints(const cv::Mat& grey, const CameraIntrins
                                         const std::vector<Eigen::Vector3d>& neighbours,
                                         const std::vector<Eigen::Vector3d>* ridge_edges,
                                         const Eigen::Vector2d& from, const Eigen::Vector2d& to,
-                                        double min_gradient, double half_width_px = 3.0);
+                                        double min_gradient, double half_width_px = 3.0,
+                                        double min_half_width_px = 1.5);
 
 // The part of `line` inside the image and at least `margin_px` below the horizon (through
 // `vanishing_pixel`; `down`: the horizon's unit normal towards the ground), in undistorted
@@ -63,6 +65,14 @@ std::optional<FittedEdge> FitEdge(const CameraIntrinsics& camera,
 std::optional<std::string> NotStraight(const FittedEdge& edge, const std::string& name,
                                        const DetectOptions& options);
 
+// A detection line's expected polarity along increasing offset: +1 when the ground gets
+// brighter across it, -1 darker, 0 either (an edge of unknown sides, a thin line).
+inline int ExpectedPolarity(const DetectionLine& line) {
+  if (line.side == EdgeSide::kLine) return 0;
+  const int towards_inside = line.side == EdgeSide::kLower ? 1 : -1;
+  return line.kind.marking == Marking::kDark ? -towards_inside : towards_inside;
+}
+
 // ---- the detectors ----------------------------------------------------------------------------
 
 // The vanishing point of lines given in undistorted pixels (homogeneous, any scale) as a unit
@@ -85,5 +95,17 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
                               const Target& target, const std::vector<DetectionLineSet>& sets,
                               const DetectOptions& options, const std::optional<GroundPose>& prior,
                               const std::string& id);
+
+// The band search (band_search.cc): each line of `previous` (a used frame) scanned only in a
+// band around where `previous_pose` (its closed form) puts it, fitted, and scanned again around
+// that fit as the markings detector scans. nullopt when a line of `previous` is not found with
+// enough points or is not straight, or `previous` names a line the sets do not have: the whole
+// image must be searched. The result has no segments and `band_search` set; its lines are not
+// yet checked against one pose.
+std::optional<FrameDetection> DetectInBands(const cv::Mat& grey, const CameraIntrinsics& camera,
+                                            const Target& target,
+                                            const std::vector<DetectionLineSet>& sets,
+                                            const DetectOptions& options, const Frame& previous,
+                                            const GroundPose& previous_pose, const std::string& id);
 
 }  // namespace groundcal::internal

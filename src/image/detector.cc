@@ -76,25 +76,45 @@ std::optional<ClosedFormSolution> WithoutOneTargetLine(
 
 }  // namespace
 
-FrameDetection Detector::Detect(const cv::Mat& image, const std::string& id,
-                                const std::optional<GroundPose>& prior) const {
+cv::Mat Detector::Grey(const cv::Mat& image, const std::string& id) const {
   const std::string what = "frame " + id;
   if (image.cols != camera_.width || image.rows != camera_.height) {
     throw InputError(what + ": the image is " + std::to_string(image.cols) + "x" +
                      std::to_string(image.rows) + ", the camera's " +
                      std::to_string(camera_.width) + "x" + std::to_string(camera_.height));
   }
-  const cv::Mat grey = ToGrey8(image, what);
+  return ToGrey8(image, what);
+}
+
+FrameDetection Detector::Detect(const cv::Mat& image, const std::string& id,
+                                const std::optional<GroundPose>& prior) const {
+  const cv::Mat grey = Grey(image, id);
   FrameDetection detection =
       target_.chessboard ? internal::DetectChessboard(grey, *target_.chessboard, id)
                          : internal::DetectMarkings(grey, camera_, target_, line_sets_, options_,
                                                     prior ? prior : target_.mount_guess, id);
   detection.frame.id = id;
   detection.vanishing_rays.resize(line_sets_.size());
-  if (detection.frame.rejected) return detection;
+  if (!detection.frame.rejected) SolveAndCheck(detection);
+  return detection;
+}
+
+FrameDetection Detector::DetectNear(const cv::Mat& image, const std::string& id,
+                                    const FrameDetection& previous) const {
+  if (target_.chessboard || previous.frame.rejected || !previous.closed_form)
+    return Detect(image, id, previous.closed_form);
+  const cv::Mat grey = Grey(image, id);
+  std::optional<FrameDetection> near = internal::DetectInBands(
+      grey, camera_, target_, line_sets_, options_, previous.frame, *previous.closed_form, id);
+  if (near && SolveAndCheck(*near)) return std::move(*near);
+  return Detect(image, id, previous.closed_form);
+}
+
+bool Detector::SolveAndCheck(FrameDetection& detection) const {
   // The lines must agree on one pose: a line associated with the wrong offset (or no marking
   // at all) shows as a closed form that does not fit them.
   const Dataset header = DatasetHeader();
+  bool dropped = false;
   try {
     ClosedFormSolution solution = SolveFrame(header, detection.frame);
     if (solution.rms_px > options_.max_frame_rms_px) {
@@ -102,7 +122,10 @@ FrameDetection Detector::Detect(const cv::Mat& image, const std::string& id,
       // through the vanishing point) among lines that agree: the frame without it.
       std::optional<ClosedFormSolution> without =
           WithoutOneTargetLine(header, line_sets_, options_.max_frame_rms_px, &detection.frame);
-      if (without) solution = *without;
+      if (without) {
+        solution = *without;
+        dropped = true;
+      }
     }
     if (solution.rms_px > options_.max_frame_rms_px) {
       char text[160];
@@ -111,7 +134,7 @@ FrameDetection Detector::Detect(const cv::Mat& image, const std::string& id,
                     "%.2f): a line is associated with the wrong offset",
                     solution.rms_px, options_.max_frame_rms_px);
       detection.frame.rejected = text;
-      return detection;
+      return false;
     }
     const GroundPose pose = solution.pose.ToPose(solution.x_observed);
     if (target_.mount_guess) {
@@ -131,7 +154,7 @@ FrameDetection Detector::Detect(const cv::Mat& image, const std::string& id,
                       pose.yaw, pose.pitch, pose.roll, pose.height, guess.yaw, guess.pitch,
                       guess.roll, guess.height);
         detection.frame.rejected = text;
-        return detection;
+        return false;
       }
     }
     detection.closed_form = pose;
@@ -147,6 +170,29 @@ FrameDetection Detector::Detect(const cv::Mat& image, const std::string& id,
     }
   } catch (const Error& e) {
     detection.frame.rejected = std::string("the closed form cannot solve the lines: ") + e.what();
+    return false;
+  }
+  return !dropped;
+}
+
+SequenceDetector::SequenceDetector(const Detector& detector, int whole_image_every)
+    : detector_(detector), whole_image_every_(whole_image_every) {}
+
+FrameDetection SequenceDetector::Next(const cv::Mat& image, const std::string& id) {
+  std::optional<GroundPose> prior;
+  if (last_used_) prior = last_used_->closed_form;
+  FrameDetection detection = last_used_ && in_bands_ + 1 < whole_image_every_
+                                 ? detector_.DetectNear(image, id, *last_used_)
+                                 : detector_.Detect(image, id, prior);
+  in_bands_ = detection.band_search ? in_bands_ + 1 : 0;
+  // A prior that misled the search (a jump between photographs): the whole image again. (A
+  // chessboard is searched for in the whole image anyway.)
+  if (detection.frame.rejected && prior && !detector_.IsChessboard()) {
+    detection = detector_.Detect(image, id);
+  }
+  if (!detection.frame.rejected && detection.closed_form) {
+    last_used_ = detection;
+    std::vector<DetectedSegment>().swap(last_used_->segments);
   }
   return detection;
 }

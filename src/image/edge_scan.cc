@@ -24,7 +24,8 @@ std::vector<Eigen::Vector2d> EdgePoints(const cv::Mat& grey, const CameraIntrins
                                         const std::vector<Eigen::Vector3d>& neighbours,
                                         const std::vector<Eigen::Vector3d>* ridge_edges,
                                         const Eigen::Vector2d& from, const Eigen::Vector2d& to,
-                                        double min_gradient, double half_width_px) {
+                                        double min_gradient, double half_width_px,
+                                        double min_half_width_px) {
   const bool along_rows = std::abs(line.x()) >= std::abs(line.y());
   // The undistorted line sampled between `from` and `to` (its ends on the line), distorted.
   const double span = (to - from).norm();
@@ -84,7 +85,7 @@ std::vector<Eigen::Vector2d> EdgePoints(const cv::Mat& grey, const CameraIntrins
         const double d = std::abs((along_rows ? np.x() : np.y()) - centre);
         half = std::min(half, 0.5 * d - 0.5);
       }
-      if (half < 1.5) continue;
+      if (half < min_half_width_px) continue;
       if (ridge_edges) {
         // The ridge only where the marking's edges are too close to be told apart (4 px).
         const Eigen::Vector2d a = raw_edges[0][k] + f * (raw_edges[0][k + 1] - raw_edges[0][k]);

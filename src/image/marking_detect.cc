@@ -189,14 +189,6 @@ struct Pencil {
   }
 };
 
-// A detection line's expected polarity along increasing offset: +1 when the ground gets
-// brighter across it, -1 darker, 0 either (an edge of unknown sides, a thin line).
-int ExpectedPolarity(const DetectionLine& line) {
-  if (line.side == EdgeSide::kLine) return 0;
-  const int towards_inside = line.side == EdgeSide::kLower ? 1 : -1;
-  return line.kind.marking == Marking::kDark ? -towards_inside : towards_inside;
-}
-
 // 1-D projective map t = (a o + b) / (c o + 1) through three pairs; nullopt when singular.
 struct Projective1D {
   double a = 0, b = 0, c = 0;

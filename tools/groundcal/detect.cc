@@ -47,6 +47,10 @@ DEFINE_string(debug_dir, "",
               "detect: a folder for ID.json per frame: the segments, each set's vanishing ray, "
               "the lines' points, the reason a frame is refused");
 DEFINE_bool(quiet, false, "detect: no progress bar (it shows on a terminal only, after 1 s)");
+DEFINE_int32(whole_image_every, groundcal::SequenceDetector::kWholeImageEvery,
+             "detect: search the whole image every N-th frame; the frames between, only in bands "
+             "around the last used frame's lines (1: every frame whole, with its segments for "
+             "--debug-dir)");
 
 namespace groundcal::cli {
 namespace {
@@ -101,6 +105,9 @@ std::string DebugJson(const FrameDetection& detection, const std::vector<Detecti
   if (frame.image) out["image"] = *frame.image;
   if (frame.time) out["time"] = *frame.time;
   out["rejected"] = frame.rejected ? json(*frame.rejected) : json(nullptr);
+  // "bands": searched for only near the previous frame's lines (no segments); "image": the
+  // whole image.
+  out["search"] = detection.band_search ? "bands" : "image";
   json segments = json::array();
   for (const DetectedSegment& s : detection.segments) {
     json segment = {{"a", Pixel(s.a)}, {"b", Pixel(s.b)}};
@@ -142,17 +149,6 @@ std::string DebugJson(const FrameDetection& detection, const std::vector<Detecti
   return out.dump() + "\n";
 }
 
-// The closed form's pose of a detected frame, for the next frame's search; nullopt when the
-// frame was refused or cannot be solved.
-std::optional<GroundPose> PoseOf(const Dataset& header, const Frame& frame) {
-  if (frame.rejected || frame.lines.empty()) return std::nullopt;
-  try {
-    return SolveFrame(header, frame).Pose();
-  } catch (const Error&) {
-    return std::nullopt;
-  }
-}
-
 int RunDetect() {
   const std::vector<std::string> paths = ImagePaths();
   if (paths.empty()) throw InputError("--images is required");
@@ -186,7 +182,11 @@ int RunDetect() {
 
   std::vector<FrameDetection> detections;
   ProgressBar progress("detect", source.size(), !FLAGS_quiet);
-  std::optional<GroundPose> prior;  // the last frame's in which the target was found
+  if (FLAGS_whole_image_every < 1) {
+    throw InputError("--whole-image-every " + std::to_string(FLAGS_whole_image_every) +
+                     ": must be 1 or more");
+  }
+  SequenceDetector sequence(detector, FLAGS_whole_image_every);
   SourceFrame frame;
   while (source.Next(frame)) {
     FrameDetection detection;
@@ -201,16 +201,10 @@ int RunDetect() {
                          ") is " + std::to_string(camera.width) + "x" +
                          std::to_string(camera.height));
       }
-      detection = detector.Detect(*frame.grey, frame.id, prior);
-      // A prior that misled the search (a jump between photographs): the whole image again.
-      // (A chessboard is searched for in the whole image anyway.)
-      if (detection.frame.rejected && prior && !target.chessboard) {
-        detection = detector.Detect(*frame.grey, frame.id);
-      }
+      detection = sequence.Next(*frame.grey, frame.id);
     }
     detection.frame.image = frame.image;
     detection.frame.time = frame.time;
-    if (std::optional<GroundPose> pose = PoseOf(header, detection.frame)) prior = pose;
     // The segments are for --debug-dir only: a long video is not held twice over.
     if (!debug) std::vector<DetectedSegment>().swap(detection.segments);
     detections.push_back(std::move(detection));
@@ -257,11 +251,12 @@ const Verb& DetectVerb() {
   static const Verb verb = {
       "detect",
       "groundcal detect --images PATH... --camera CAM --target T --out D [--every N] "
-      "[--start S] [--end E] [--debug-dir DIR] [--quiet]",
+      "[--start S] [--end E] [--debug-dir DIR] [--whole-image-every N] [--quiet]",
       "groundcal detect --images '/usr/share/doc/opencv-doc/examples/data/left[01]*.jpg' "
       "--camera /usr/share/doc/opencv-doc/examples/data/left_intrinsics.yml "
       "--target tests/data/targets/opencv-left-chessboard.json --out left.json",
-      {"images", "camera", "target", "out", "every", "start", "end", "debug_dir", "quiet"},
+      {"images", "camera", "target", "out", "every", "start", "end", "debug_dir",
+       "whole_image_every", "quiet"},
       &RunDetect,
       "images"};
   return verb;
