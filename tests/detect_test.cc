@@ -318,6 +318,45 @@ TEST_F(RenderedRoad, ACurveAfterAStraightRoadIsRefusedInBandsToo) {
   EXPECT_FALSE(d.band_search);
 }
 
+// The target's roi: every point kept lies, under the frame's true pose, within the range ahead
+// (to the few centimetres by which the closed form's pose differs), and points were left out.
+TEST_F(RenderedRoad, PointsOutsideTheRoiAreLeftOut) {
+  Target target = ReadTargetFile(SourcePath("datasets/targets/render_road.json"));
+  target.roi = GroundRoi{8.0, 30.0};
+  const Detector detector(rendered_->camera, target);
+  Target wide = target;
+  wide.roi.reset();
+  const Detector everywhere(rendered_->camera, wide);
+  const Frame& truth = rendered_->frames[0];
+  const cv::Mat image = Image(truth);
+  const FrameDetection d = detector.Detect(image, truth.id);
+  const FrameDetection all = everywhere.Detect(image, truth.id);
+  ASSERT_FALSE(d.frame.rejected) << *d.frame.rejected;
+  ASSERT_FALSE(all.frame.rejected) << *all.frame.rejected;
+  const GroundFromCamera pose = GroundFromCamera::FromPose(*truth.truth, target.camera_x);
+  std::size_t kept = 0, found = 0;
+  double nearest = 1e9, farthest = 0.0;
+  for (const LineObservation& line : d.frame.lines) {
+    for (const Eigen::Vector2d& p : UndistortPixels(rendered_->camera, line.points)) {
+      const std::optional<Eigen::Vector3d> ground =
+          BackProjectToGround(rendered_->camera.K(), pose, p);
+      ASSERT_TRUE(ground);
+      nearest = std::min(nearest, ground->x() - pose.translation.x());
+      farthest = std::max(farthest, ground->x() - pose.translation.x());
+      ++kept;
+    }
+  }
+  for (const LineObservation& line : all.frame.lines) found += line.points.size();
+  std::printf("roi 8 to 30 m: %zu of %zu points kept, from %.2f to %.2f m ahead\n", kept, found,
+              nearest, farthest);
+  EXPECT_GT(nearest, 7.9);
+  EXPECT_LT(farthest, 30.5);
+  EXPECT_LT(kept, found * 9 / 10);
+  ASSERT_TRUE(d.closed_form);
+  EXPECT_NEAR(d.closed_form->pitch, truth.truth->pitch, 0.05);
+  EXPECT_NEAR(d.closed_form->height / truth.truth->height, 1.0, 0.005);
+}
+
 // Without a mount guess the association has only the pattern to go by: every frame is either
 // associated as with the guess or refused as ambiguous, never associated otherwise.
 TEST_F(RenderedRoad, WithoutAGuessAFrameIsRightOrRefusedNeverWrong) {

@@ -145,6 +145,10 @@ class Detector {
   // closed form and the vanishing rays set, or `rejected`. Returns false when the frame needed
   // a line dropped (WithoutOneTargetLine) or was refused.
   bool SolveAndCheck(FrameDetection& detection) const;
+  // The target's roi on a frame's lines under `pose`: the points whose ground point is not
+  // within roi.near..far ahead of the camera (along X) left out, and the lines left with fewer
+  // than DetectOptions::min_points_per_line. True when a point was left out.
+  bool WithinRoi(const GroundFromCamera& pose, Frame* frame) const;
 
   CameraIntrinsics camera_;
   Target target_;

@@ -12,6 +12,7 @@
 #include "groundcal/closed_form.h"
 #include "groundcal/detect.h"
 #include "groundcal/error.h"
+#include "groundcal/projection.h"
 
 namespace groundcal {
 
@@ -110,6 +111,27 @@ FrameDetection Detector::DetectNear(const cv::Mat& image, const std::string& id,
   return Detect(image, id, previous.closed_form);
 }
 
+bool Detector::WithinRoi(const GroundFromCamera& pose, Frame* frame) const {
+  const Eigen::Matrix3d K = camera_.K();
+  bool changed = false;
+  std::vector<LineObservation> kept;
+  for (LineObservation& line : frame->lines) {
+    const std::vector<Eigen::Vector2d> ideal = UndistortPixels(camera_, line.points);
+    std::vector<Eigen::Vector2d> inside;
+    for (std::size_t k = 0; k < ideal.size(); ++k) {
+      const std::optional<Eigen::Vector3d> ground = BackProjectToGround(K, pose, ideal[k]);
+      const double ahead = ground ? ground->x() - pose.translation.x() : -1.0;
+      if (ahead >= target_.roi->near && ahead <= target_.roi->far) inside.push_back(line.points[k]);
+    }
+    if (inside.size() != line.points.size()) changed = true;
+    if (static_cast<int>(inside.size()) < options_.min_points_per_line) continue;
+    line.points = std::move(inside);
+    kept.push_back(std::move(line));
+  }
+  frame->lines = std::move(kept);
+  return changed;
+}
+
 bool Detector::SolveAndCheck(FrameDetection& detection) const {
   // The lines must agree on one pose: a line associated with the wrong offset (or no marking
   // at all) shows as a closed form that does not fit them.
@@ -126,6 +148,12 @@ bool Detector::SolveAndCheck(FrameDetection& detection) const {
         solution = *without;
         dropped = true;
       }
+    }
+    // The target's roi: the points whose ground point, as the frame's pose puts it, lies
+    // outside the range ahead of the camera are left out, and the frame solved again.
+    if (target_.roi && solution.rms_px <= options_.max_frame_rms_px &&
+        WithinRoi(solution.pose, &detection.frame)) {
+      solution = SolveFrame(header, detection.frame);
     }
     if (solution.rms_px > options_.max_frame_rms_px) {
       char text[160];
