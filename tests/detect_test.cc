@@ -355,6 +355,12 @@ TEST_F(RenderedRoad, PointsOutsideTheRoiAreLeftOut) {
   ASSERT_TRUE(d.closed_form);
   EXPECT_NEAR(d.closed_form->pitch, truth.truth->pitch, 0.05);
   EXPECT_NEAR(d.closed_form->height / truth.truth->height, 1.0, 0.005);
+  // A roi beyond every point: refused, saying so.
+  target.roi = GroundRoi{300.0, 400.0};
+  const FrameDetection none = Detector(rendered_->camera, target).Detect(image, truth.id);
+  ASSERT_TRUE(none.frame.rejected);
+  EXPECT_EQ(*none.frame.rejected,
+            "no line has points within the roi (the target's roi, 300.0 to 400.0 m ahead)");
 }
 
 // Without a mount guess the association has only the pattern to go by: every frame is either

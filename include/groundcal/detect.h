@@ -149,6 +149,9 @@ class Detector {
   // within roi.near..far ahead of the camera (along X) left out, and the lines left with fewer
   // than DetectOptions::min_points_per_line. True when a point was left out.
   bool WithinRoi(const GroundFromCamera& pose, Frame* frame) const;
+  // The reason a frame's pose is refused against the target's mount_guess (more than
+  // DetectOptions::max_guess_angle_deg or max_guess_height_ratio off), or nullopt.
+  std::optional<std::string> FarFromTheMountGuess(const GroundPose& pose) const;
 
   CameraIntrinsics camera_;
   Target target_;

@@ -132,6 +132,26 @@ bool Detector::WithinRoi(const GroundFromCamera& pose, Frame* frame) const {
   return changed;
 }
 
+std::optional<std::string> Detector::FarFromTheMountGuess(const GroundPose& pose) const {
+  if (!target_.mount_guess) return std::nullopt;
+  const GroundPose& guess = *target_.mount_guess;
+  const auto turn = [](double a, double b) { return std::abs(std::remainder(a - b, 360.0)); };
+  const double worst = std::max(
+      {turn(pose.yaw, guess.yaw), turn(pose.pitch, guess.pitch), turn(pose.roll, guess.roll)});
+  const double ratio = pose.height / guess.height;
+  if (worst <= options_.max_guess_angle_deg && ratio <= options_.max_guess_height_ratio &&
+      ratio >= 1.0 / options_.max_guess_height_ratio)
+    return std::nullopt;
+  char text[240];
+  std::snprintf(text, sizeof text,
+                "the lines put the camera far from the mount guess (yaw %.1f, pitch %.1f, roll "
+                "%.1f deg, height %.2f m against %.1f, %.1f, %.1f, %.2f): lines that are no "
+                "markings were taken for the target's",
+                pose.yaw, pose.pitch, pose.roll, pose.height, guess.yaw, guess.pitch, guess.roll,
+                guess.height);
+  return std::string(text);
+}
+
 bool Detector::SolveAndCheck(FrameDetection& detection) const {
   // The lines must agree on one pose: a line associated with the wrong offset (or no marking
   // at all) shows as a closed form that does not fit them.
@@ -149,12 +169,6 @@ bool Detector::SolveAndCheck(FrameDetection& detection) const {
         dropped = true;
       }
     }
-    // The target's roi: the points whose ground point, as the frame's pose puts it, lies
-    // outside the range ahead of the camera are left out, and the frame solved again.
-    if (target_.roi && solution.rms_px <= options_.max_frame_rms_px &&
-        WithinRoi(solution.pose, &detection.frame)) {
-      solution = SolveFrame(header, detection.frame);
-    }
     if (solution.rms_px > options_.max_frame_rms_px) {
       char text[160];
       std::snprintf(text, sizeof text,
@@ -164,27 +178,43 @@ bool Detector::SolveAndCheck(FrameDetection& detection) const {
       detection.frame.rejected = text;
       return false;
     }
-    const GroundPose pose = solution.pose.ToPose(solution.x_observed);
-    if (target_.mount_guess) {
-      const GroundPose& guess = *target_.mount_guess;
-      const auto turn = [](double a, double b) { return std::abs(std::remainder(a - b, 360.0)); };
-      const double worst = std::max(
-          {turn(pose.yaw, guess.yaw), turn(pose.pitch, guess.pitch), turn(pose.roll, guess.roll)});
-      const double ratio = pose.height / guess.height;
-      if (worst > options_.max_guess_angle_deg ||
-          !(ratio <= options_.max_guess_height_ratio &&
-            ratio >= 1.0 / options_.max_guess_height_ratio)) {
+    if (std::optional<std::string> far = FarFromTheMountGuess(solution.Pose())) {
+      detection.frame.rejected = *far;
+      return false;
+    }
+    // The target's roi: the points whose ground point, as the frame's pose puts it, lies
+    // outside the range ahead of the camera are left out, and the frame solved again.
+    if (target_.roi && WithinRoi(solution.pose, &detection.frame)) {
+      char where[96];
+      std::snprintf(where, sizeof where, " (the target's roi, %.1f to %.1f m ahead)",
+                    target_.roi->near, target_.roi->far);
+      if (detection.frame.lines.empty()) {
+        detection.frame.rejected = std::string("no line has points within the roi") + where;
+        return false;
+      }
+      try {
+        solution = SolveFrame(header, detection.frame);
+      } catch (const Error& e) {
+        detection.frame.rejected =
+            std::string("the closed form cannot solve the lines within the roi") + where + ": " +
+            e.what();
+        return false;
+      }
+      if (solution.rms_px > options_.max_frame_rms_px) {
         char text[240];
         std::snprintf(text, sizeof text,
-                      "the lines put the camera far from the mount guess (yaw %.1f, pitch %.1f, "
-                      "roll %.1f deg, height %.2f m against %.1f, %.1f, %.1f, %.2f): lines that "
-                      "are no markings were taken for the target's",
-                      pose.yaw, pose.pitch, pose.roll, pose.height, guess.yaw, guess.pitch,
-                      guess.roll, guess.height);
+                      "the lines within the roi%s do not agree on one pose (closed form RMS "
+                      "%.2f px, more than %.2f)",
+                      where, solution.rms_px, options_.max_frame_rms_px);
         detection.frame.rejected = text;
         return false;
       }
+      if (std::optional<std::string> far = FarFromTheMountGuess(solution.Pose())) {
+        detection.frame.rejected = *far;
+        return false;
+      }
     }
+    const GroundPose pose = solution.Pose();
     detection.closed_form = pose;
     detection.closed_form_rms_px = solution.rms_px;
     // The vanishing point of each set found, as the pose puts it: one fit to every line of the
