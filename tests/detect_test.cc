@@ -454,6 +454,36 @@ TEST(Rendered, ObstacleFramesAreAllUsedAndNearTheTruth) {
   ExpectUsedFramesNearTheTruth("render_road_obstacle", 4, 0.15, 1000, 0.005);
 }
 
+// In frame 000001 of the obstacle scene the box's base is left out (above): its segments are no
+// longer labelled as a line of the target (--debug-dir showed them as the hidden line's).
+TEST(Rendered, ALeftOutLinesSegmentsAreNotAssociated) {
+  const fs::path folder =
+      fs::temp_directory_path() / ("groundcal_detect_left_out_" + std::to_string(::getpid()));
+  fs::remove_all(folder);
+  Scenario scenario = ReadScenarioFile(SourcePath("datasets/scenarios/render_road_obstacle.json"));
+  scenario.drive.frames = 2;
+  RenderScenario(scenario, folder.string());
+  const Dataset rendered = ReadDatasetFile((folder / "dataset.json").string());
+  const Detector detector(rendered.camera,
+                          ReadTargetFile(SourcePath("datasets/targets/render_road_obstacle.json")));
+  const FrameDetection d = detector.Detect(
+      cv::imread((folder / *rendered.frames[1].image).string(), cv::IMREAD_UNCHANGED), "000001");
+  fs::remove_all(folder);
+  ASSERT_FALSE(d.frame.rejected) << *d.frame.rejected;
+  const DetectionLineSet& set = detector.line_sets()[0];
+  std::set<std::size_t> measured;  // target lines
+  for (const LineObservation& o : d.frame.lines) measured.insert(set.lines[o.index].target_line);
+  EXPECT_EQ(measured.size(), 3u);  // the hidden line's target line left out
+  std::size_t associated = 0;
+  for (const DetectedSegment& segment : d.segments) {
+    if (segment.line < 0) continue;
+    ++associated;
+    EXPECT_TRUE(measured.count(set.lines[segment.line].target_line))
+        << "a segment labelled line " << segment.line << ", whose target line is not measured";
+  }
+  EXPECT_GT(associated, 0u);
+}
+
 // A curb and the asphalt's border (`marking: edge`) beside painted lines.
 TEST(Rendered, RoadEdgeFramesUsedAreNearTheTruth) {
   ExpectUsedFramesNearTheTruth("render_road_edge", 3, 0.1, 1000, 0.005);

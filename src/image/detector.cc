@@ -7,6 +7,7 @@
 #include <opencv2/core.hpp>
 #include <set>
 #include <string>
+#include <utility>
 
 #include "detect_internal.h"
 #include "groundcal/closed_form.h"
@@ -162,11 +163,30 @@ bool Detector::SolveAndCheck(FrameDetection& detection) const {
     if (solution.rms_px > options_.max_frame_rms_px) {
       // One line that is no marking (the base of an obstacle standing on the ground, a seam
       // through the vanishing point) among lines that agree: the frame without it.
+      std::set<std::pair<std::string, int>> before;
+      for (const LineObservation& o : detection.frame.lines) before.insert({o.set, o.index});
       std::optional<ClosedFormSolution> without =
           WithoutOneTargetLine(header, line_sets_, options_.max_frame_rms_px, &detection.frame);
       if (without) {
         solution = *without;
         dropped = true;
+        // The left-out target line's segments (its edges' and centre's) are no longer
+        // associated (--debug-dir).
+        for (const LineObservation& o : detection.frame.lines) before.erase({o.set, o.index});
+        std::set<std::pair<std::string, std::size_t>> left_out;
+        for (const auto& [set, index] : before) {
+          for (const DetectionLineSet& s : line_sets_)
+            if (s.set.name == set) left_out.insert({set, s.lines[index].target_line});
+        }
+        for (DetectedSegment& segment : detection.segments) {
+          if (segment.set < 0 || static_cast<std::size_t>(segment.set) >= line_sets_.size() ||
+              segment.line < 0)
+            continue;
+          const DetectionLineSet& s = line_sets_[segment.set];
+          if (static_cast<std::size_t>(segment.line) < s.lines.size() &&
+              left_out.count({s.set.name, s.lines[segment.line].target_line}))
+            segment.line = -1;
+        }
       }
     }
     if (solution.rms_px > options_.max_frame_rms_px) {
