@@ -393,17 +393,15 @@ TEST_F(RenderedRoad, WithoutAGuessAFrameIsRightOrRefusedNeverWrong) {
 // The floor grid (two directions, dark tape 25 mm, 640x480) and the sports track (five lines):
 // every frame the detector uses (Detect, then SelectFrames) is near the truth (it refuses, with
 // the reason, a frame whose lines do not agree on one pose), and it uses at least `min_used`.
-void ExpectUsedFramesNearTheTruth(const std::string& name, std::size_t min_used,
-                                  double max_deg = 0.05, std::size_t max_used = 1000,
-                                  double max_height = 0.003) {
+void ExpectUsedFramesNearTheTruth(const std::string& name, const Scenario& scenario,
+                                  const Target& target, std::size_t min_used, double max_deg = 0.05,
+                                  std::size_t max_used = 1000, double max_height = 0.003) {
   const fs::path folder =
       fs::temp_directory_path() / ("groundcal_detect_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(folder);
-  RenderScenario(ReadScenarioFile(SourcePath("datasets/scenarios/" + name + ".json")),
-                 folder.string());
+  RenderScenario(scenario, folder.string());
   const Dataset rendered = ReadDatasetFile((folder / "dataset.json").string());
-  const Detector detector(rendered.camera,
-                          ReadTargetFile(SourcePath("datasets/targets/" + name + ".json")));
+  const Detector detector(rendered.camera, target);
   // As `detect` does: each frame (in bands near the last frame used where it can), then the
   // selection over the sequence.
   SequenceDetector sequence(detector);
@@ -434,10 +432,34 @@ void ExpectUsedFramesNearTheTruth(const std::string& name, std::size_t min_used,
   EXPECT_LE(used, max_used) << name;
 }
 
+// A shipped scenario with its shipped target (datasets/scenarios/, datasets/targets/).
+void ExpectUsedFramesNearTheTruth(const std::string& name, std::size_t min_used,
+                                  double max_deg = 0.05, std::size_t max_used = 1000,
+                                  double max_height = 0.003) {
+  ExpectUsedFramesNearTheTruth(name,
+                               ReadScenarioFile(SourcePath("datasets/scenarios/" + name + ".json")),
+                               ReadTargetFile(SourcePath("datasets/targets/" + name + ".json")),
+                               min_used, max_deg, max_used, max_height);
+}
+
 // Frame 000000 was refused by the selection when a set's vanishing point came from its lines
 // alone (0.6 deg off, the pose right to 0.005 deg): the pose's vanishing point is used now.
 TEST(Rendered, FloorGridFramesAreAllUsedAndNearTheTruth) {
   ExpectUsedFramesNearTheTruth("render_floor_grid", 4);
+}
+
+// Tile joints: the floor grid's tape 5 mm wide (2 px at most in the image), and a target that
+// calls them thin lines (marking_width 0: a width the detector need not know). A joint the image
+// resolves is a pair of opposite edges; each is measured as the ridge of the grey level. (They
+// were refused: a thin line could match a single edge only.) The closed form of one frame is
+// 0.37 % off in height (refined: 0.07 %; a joint has less contrast than tape).
+TEST(Rendered, FloorJointsAsThinLinesAreAllUsedAndNearTheTruth) {
+  Scenario scenario = ReadScenarioFile(SourcePath("datasets/scenarios/render_floor_grid.json"));
+  ASSERT_TRUE(scenario.appearance);
+  for (auto& [name, look] : scenario.appearance->markings) look.look.width = 0.005;
+  Target target = ReadTargetFile(SourcePath("datasets/targets/render_floor_grid.json"));
+  for (TargetLineSet& set : target.line_sets) set.marking_width = 0.0;
+  ExpectUsedFramesNearTheTruth("render_floor_joints", scenario, target, 4, 0.05, 1000, 0.005);
 }
 
 TEST(Rendered, TrackFramesAreAllUsedAndNearTheTruth) {

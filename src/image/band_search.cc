@@ -99,10 +99,11 @@ std::optional<FrameDetection> DetectInBands(const cv::Mat& grey, const CameraInt
       return neighbours;
     };
     // A marking's centre is looked for where its edges, as the pose puts them, are less than
-    // 4 px apart (`partners`, EdgePoints).
+    // 4 px apart (`partners`, EdgePoints); a thin line's all along it (its edges are one line).
     std::vector<std::vector<Eigen::Vector3d>> partners(indices.size());
     for (std::size_t k = 0; k < indices.size(); ++k) {
       const std::size_t self = static_cast<std::size_t>(indices[k]);
+      if (IsThinLine(set.lines[self])) partners[k] = {image_of[self], image_of[self]};
       if (!is_centre(self)) continue;
       for (std::size_t j = 0; j < set.lines.size(); ++j)
         if (j != self && set.lines[j].target_line == set.lines[self].target_line)
@@ -112,7 +113,7 @@ std::optional<FrameDetection> DetectInBands(const cv::Mat& grey, const CameraInt
                           const std::vector<Eigen::Vector3d>& neighbours, double half_width_px,
                           double min_half_width_px) -> std::optional<FittedEdge> {
       const DetectionLine& line = set.lines[static_cast<std::size_t>(indices[k])];
-      const bool centre = line.side == EdgeSide::kLine && line.kind.marking_width > 0.0;
+      const bool centre = MeasuredAsRidge(line);  // a marking's centre, a thin line
       const auto span = ScanExtent(around, vanishing_pixel, camera, down, kHorizonMarginPx);
       if (!span) return std::nullopt;
       return FitEdge(camera,
@@ -127,7 +128,7 @@ std::optional<FrameDetection> DetectInBands(const cv::Mat& grey, const CameraInt
     std::vector<int> sign_of(indices.size(), 0);
     for (std::size_t k = 0; k < indices.size(); ++k) {
       const DetectionLine& line = set.lines[static_cast<std::size_t>(indices[k])];
-      const bool centre = line.side == EdgeSide::kLine && line.kind.marking_width > 0.0;
+      const bool centre = MeasuredAsRidge(line);  // a marking's centre, a thin line
       const auto extent = ScanExtent(predicted[k], vanishing_pixel, camera, down, kHorizonMarginPx);
       if (!extent) return std::nullopt;
       // The sign along the scan of a step up in grey level towards increasing offsets.

@@ -73,6 +73,16 @@ inline int ExpectedPolarity(const DetectionLine& line) {
   return line.kind.marking == Marking::kDark ? -towards_inside : towards_inside;
 }
 
+// A detection line measured as the ridge of the grey level (EdgePoints with `ridge_edges`): a
+// marking's centre (w > 0, where its edges are too close), or a thin line (w = 0: a joint, a
+// tape too narrow to give its width), bright or dark; not an edge.
+inline bool MeasuredAsRidge(const DetectionLine& line) {
+  return line.side == EdgeSide::kLine && line.kind.marking != Marking::kEdge;
+}
+inline bool IsThinLine(const DetectionLine& line) {
+  return MeasuredAsRidge(line) && !(line.kind.marking_width > 0.0);
+}
+
 // ---- the detectors ----------------------------------------------------------------------------
 
 // The vanishing point of lines given in undistorted pixels (homogeneous, any scale) as a unit

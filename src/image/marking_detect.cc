@@ -584,6 +584,7 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       bool marking;  // a painted marking of width > 0: a pair, or one of its edges
       int inside;    // +1 bright, -1 dark
       double width;  // m
+      bool thin;     // a thin line (w = 0, not an edge): a pair of any width, or a single edge
     };
     std::vector<Mark> marks;
     std::vector<std::size_t> target_lines;
@@ -602,11 +603,14 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
           break;
         }
       marks.push_back({target_set_offset(tl), first->side != EdgeSide::kLine,
-                       first->kind.marking == Marking::kDark ? -1 : 1, first->kind.marking_width});
+                       first->kind.marking == Marking::kDark ? -1 : 1, first->kind.marking_width,
+                       IsThinLine(*first)});
     }
     const std::size_t nm = marks.size(), nf = features.size();
     const auto compatible = [&](const Mark& mark, const Feature& f) {
-      if (f.second >= 0) return mark.marking && f.polarity == mark.inside;
+      // A pair is a marking, or a thin line that the image resolves (a joint 2 px wide), of its
+      // brightness.
+      if (f.second >= 0) return (mark.marking || mark.thin) && f.polarity == mark.inside;
       // A single edge is an edge line or a thin line, not half a marking: an obstacle's or a
       // curb's long edge through v passes for one edge of a hidden marking all too well.
       return !mark.marking;
@@ -644,7 +648,7 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
           if (used[f] || !compatible(marks[k], features[f])) continue;
           double d = std::abs(features[f].t - predicted);
           bool within = d <= kAssociationPx / kClusterPx * features[f].tolerance;
-          if (within && features[f].second >= 0) {
+          if (within && features[f].second >= 0 && marks[k].marking) {
             // A pair's edges where the map puts the marking's: its width checks the scale of
             // the map (an obstacle's or a shadow's pair of edges is seldom a marking's width).
             const double lower = map(marks[k].offset - 0.5 * marks[k].width);
@@ -772,7 +776,7 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       for (std::size_t line = 0; line < n; ++line) {
         const DetectionLine& d = set.lines[by_offset[line]];
         if (d.target_line != target_lines[k]) continue;
-        const bool centre = d.side == EdgeSide::kLine && d.kind.marking_width > 0.0;
+        const bool centre = MeasuredAsRidge(d);  // a marking's centre, a thin line
         if (feature.second >= 0) {
           if (centre) {
             line_t[line] = feature.t;
@@ -784,6 +788,10 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
               (d.side == EdgeSide::kLower) == lower_first ? feature.first : feature.second;
           line_t[line] = clusters[cluster].t;
           line_polarity[line] = clusters[cluster].polarity;
+        } else if (IsThinLine(d)) {
+          // A thin line seen as one edge (its other edge within the blur): its ridge.
+          line_t[line] = clusters[feature.first].t;
+          line_polarity[line] = d.kind.marking == Marking::kDark ? -1 : 1;
         } else if (!centre) {
           const int expected = ExpectedPolarity(d) * orientation;
           if (expected == 0 || expected == clusters[feature.first].polarity) {
@@ -819,14 +827,14 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
     std::stable_sort(associated.begin(), associated.end(), [&](int x, int y) {
       const auto is_centre = [&](int line) {
         const DetectionLine& d = set.lines[by_offset[line]];
-        return d.side == EdgeSide::kLine && d.kind.marking_width > 0.0;
+        return MeasuredAsRidge(d);
       };
       return !is_centre(x) && is_centre(y);
     });
     std::vector<bool> edge_found(target_set->set.offsets.size(), false);
     for (const int line : associated) {
       const DetectionLine& dl = set.lines[by_offset[line]];
-      const bool centre = dl.side == EdgeSide::kLine && dl.kind.marking_width > 0.0;
+      const bool centre = MeasuredAsRidge(dl);
       if (centre && edge_found[dl.target_line]) continue;
       // The other lines bound the scan's window; a marking's centre is no bound for its edges,
       // and its edges are, for the centre, where the ridge is looked for (`partners`).
@@ -835,13 +843,15 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
         if (other == line) continue;
         const DetectionLine& od = set.lines[by_offset[other]];
         const bool sibling = od.target_line == dl.target_line;
-        const bool other_centre = od.side == EdgeSide::kLine && od.kind.marking_width > 0.0;
+        const bool other_centre = MeasuredAsRidge(od);
         if (sibling && centre) {
           partners.push_back(image_lines[other]);
         } else if (!(sibling && other_centre)) {
           neighbours.push_back(image_lines[other]);
         }
       }
+      // A thin line's ridge is looked for all along it: its two edges are one line.
+      if (IsThinLine(dl)) partners = {image_lines[line], image_lines[line]};
       const auto extent =
           ScanExtent(image_lines[line], pencil.vanishing_pixel, camera, down, kHorizonMarginPx);
       if (!extent) continue;
