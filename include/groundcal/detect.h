@@ -10,8 +10,8 @@
 // 0.01 px; so a marking is three lines of the dataset, of which a frame has the edges or the
 // centre. An `edge` line (a curb, the asphalt's border) and a thin line (w = 0: a tile joint)
 // are one line at o; a thin line is measured as the ridge of the grey level (found as a narrow
-// pair of opposite edges, or as one edge where the image does not resolve it). A chessboard gives its rows and its columns as two sets
-// (ChessboardLineSets).
+// pair of opposite edges, or as one edge where the image does not resolve it). A chessboard
+// gives its rows and its columns as two sets (ChessboardLineSets).
 #pragma once
 
 #include <Eigen/Core>
