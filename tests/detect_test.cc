@@ -511,9 +511,26 @@ TEST(Rendered, RoadEdgeFramesUsedAreNearTheTruth) {
   ExpectUsedFramesNearTheTruth("render_road_edge", 3, 0.1, 1000, 0.005);
 }
 
-// The road bends: no frame is used.
+// The road bends: no frame is used, and the reason says the lines bend.
 TEST(Rendered, CurveFramesAreRefused) {
   ExpectUsedFramesNearTheTruth("render_road_curve", 0, 0.05, 0);
+}
+
+TEST(Rendered, ACurveIsRefusedForBending) {
+  const fs::path folder =
+      fs::temp_directory_path() / ("groundcal_detect_bend_" + std::to_string(::getpid()));
+  fs::remove_all(folder);
+  Scenario scenario = ReadScenarioFile(SourcePath("datasets/scenarios/render_road_curve.json"));
+  scenario.drive.frames = 1;
+  RenderScenario(scenario, folder.string());
+  const Dataset rendered = ReadDatasetFile((folder / "dataset.json").string());
+  const Detector detector(rendered.camera,
+                          ReadTargetFile(SourcePath("datasets/targets/render_road_curve.json")));
+  const FrameDetection d = detector.Detect(
+      cv::imread((folder / *rendered.frames[0].image).string(), cv::IMREAD_UNCHANGED), "000000");
+  fs::remove_all(folder);
+  ASSERT_TRUE(d.frame.rejected);
+  EXPECT_NE(d.frame.rejected->find("bend: a curve?"), std::string::npos) << *d.frame.rejected;
 }
 
 // KITTI's road frame test um_000000 (../shared/realdata/, with the camera-to-road plane from the

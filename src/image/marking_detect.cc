@@ -437,6 +437,9 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       return clusters;
     };
     Pencil pencil(*vanishing[s], centroid, down);
+    // Long groups of edge points that bend (more than a tenth of their points beyond 1 px of
+    // their consensus line; a straight marking's keep all), for the reason a frame is refused.
+    int bent_groups = 0;
     {
       std::vector<Eigen::Vector3d> lines;
       for (const Cluster& c : cluster(pencil, 4.0)) {
@@ -447,6 +450,7 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
         try {
           const Eigen::Vector3d l = FitLineRejectingOutliers(points, nullptr, 1.0, &kept);
           if (kept >= 0.7 * points.size()) lines.push_back(l);
+          if (points.size() >= 100 && kept < 0.9 * points.size()) ++bent_groups;
         } catch (const std::exception&) {
         }
       }
@@ -739,7 +743,12 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
                   if (!seen) top.push_back(std::move(a));
                 }
     if (top.empty()) {
-      problems.push_back("set " + set.set.name + ": fewer than 3 of its lines found");
+      std::string problem = "set " + set.set.name + ": fewer than 3 of its lines found";
+      if (bent_groups >= 2) {
+        problem += " (" + std::to_string(bent_groups) +
+                   " long groups of edge points through its vanishing point bend: a curve?)";
+      }
+      problems.push_back(problem);
       continue;
     }
     MarkAssociation chosen = top.front();
