@@ -536,9 +536,10 @@ TEST(Rendered, ACurveIsRefusedForBending) {
 // KITTI's road frame test um_000000 (../shared/realdata/, with the camera-to-road plane from the
 // LiDAR): the right curb, the dashed centre line and the left road edge. Either the frame is used
 // and its closed form is near the plane (pitch and roll within 0.5 deg, height within 3 %), or it
-// is refused with the reason; never a pose far from it. (Today it is refused: rails and a grass
-// border through the vanishing point are taken for the centre line and the left edge, and the
-// closed form of those lines turns the camera round, 180 deg from the mount guess.)
+// is refused with the reason; never a pose far from it. (Today it is refused: with three target
+// lines any three features fit a map, and the mount guess's word — where it puts the camera
+// across the lines — picks rails beyond the curb for the centre line and the left edge, whose
+// closed form fits the three lines to 2.3 px only.)
 TEST(RealRoad, KittiFrameIsNearTheLidarPlaneOrRefused) {
   const std::string dir = SourcePath("../shared/realdata/kitti-road-um/");
   if (!fs::exists(dir + "images/test_um_000000.png")) {

@@ -628,10 +628,15 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
     double t_nadir = std::numeric_limits<double>::quiet_NaN();
     double prior_foot = 0.0;
     if (prior_pose) {
+      // The line through v and the nadir, homogeneous: the nadir is a point at infinity for a
+      // level camera (KITTI's), where its pixel would not exist.
       const Eigen::Vector3d nadir =
           K * (prior_pose->rotation.transpose() * Eigen::Vector3d(0, 0, -1));
-      if (nadir.z() > 1e-12)
-        t_nadir = pencil.T(Eigen::Vector2d(nadir.x() / nadir.z(), nadir.y() / nadir.z()));
+      const Eigen::Vector3d x = pencil.v.cross(nadir).cross(reference);
+      if (std::abs(x.z()) > 1e-12 * x.head<2>().norm()) {
+        t_nadir =
+            (Eigen::Vector2d(x.x() / x.z(), x.y() / x.z()) - pencil.centre).dot(pencil.across);
+      }
       prior_foot = set.set.Normal().dot(prior_pose->translation);
     }
     struct MarkAssociation {
