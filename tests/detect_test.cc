@@ -538,8 +538,8 @@ TEST(Rendered, ACurveIsRefusedForBending) {
 // and its closed form is near the plane (pitch and roll within 0.5 deg, height within 3 %), or it
 // is refused with the reason; never a pose far from it. (Today it is refused: with three target
 // lines any three features fit a map, and the mount guess's word — where it puts the camera
-// across the lines — is not enough to keep the tram track's rails and border, right of the
-// curb, out: the lines picked are refused, one as not straight.)
+// across the lines — picks rails beyond the curb for the centre line and the left edge, whose
+// closed form fits the three lines to 2.3 px only.)
 TEST(RealRoad, KittiFrameIsNearTheLidarPlaneOrRefused) {
   const std::string dir = SourcePath("../shared/realdata/kitti-road-um/");
   if (!fs::exists(dir + "images/test_um_000000.png")) {

@@ -140,18 +140,12 @@ struct Pencil {
   // `down`: across the horizon towards the ground. With v in the image plane the reference line
   // is parallel to the horizon, through `c`'s distance below v: every line from v down to the
   // ground meets it on the ground side, so t grows with the angle and has no pole there.
-  // `foot`: the image's bottom centre, the ground nearest the camera.
-  Pencil(const Eigen::Vector3d& vp, const Eigen::Vector2d& c, const Eigen::Vector2d& down,
-         const Eigen::Vector2d& foot)
+  Pencil(const Eigen::Vector3d& vp, const Eigen::Vector2d& c, const Eigen::Vector2d& down)
       : v(vp), centre(c) {
     if (std::abs(v.z()) * 1e6 > v.head<2>().norm()) {
       vanishing_pixel = Eigen::Vector2d(v.x() / v.z(), v.y() / v.z());
       const Eigen::Vector2d towards = (c - *vanishing_pixel).normalized();
-      // Below v when the segments' centroid is, or the image's foot (a road's v inside the image
-      // with clutter to one side pulling the centroid towards the horizon: KITTI's rails).
-      const bool below = std::abs(towards.dot(down)) >= 0.5 ||
-                         std::abs((foot - *vanishing_pixel).normalized().dot(down)) >= 0.5;
-      if (below) {
+      if (std::abs(towards.dot(down)) >= 0.5) {
         centre = *vanishing_pixel + std::max(50.0, (c - *vanishing_pixel).dot(down)) * down;
         across = Eigen::Vector2d(down.y(), -down.x());
       } else {
@@ -442,8 +436,7 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       }
       return clusters;
     };
-    const Eigen::Vector2d foot(0.5 * (camera.width - 1.0), camera.height - 1.0);
-    Pencil pencil(*vanishing[s], centroid, down, foot);
+    Pencil pencil(*vanishing[s], centroid, down);
     // Long groups of edge points that bend (more than a tenth of their points beyond 1 px of
     // their consensus line; a straight marking's keep all), for the reason a frame is refused.
     int bent_groups = 0;
@@ -464,7 +457,7 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       const std::optional<Eigen::Vector3d> ray = VanishingRayOfLines(K, lines);
       if (lines.size() >= 2 && ray) {
         vanishing[s] = (K * *ray).normalized();
-        pencil = Pencil(*vanishing[s], centroid, down, foot);
+        pencil = Pencil(*vanishing[s], centroid, down);
       }
     }
     std::vector<Cluster> clusters = cluster(pencil, kClusterPx);
