@@ -1,9 +1,13 @@
 // Speed of `groundcal detect` on one rendered 1280x720 road frame (render_road: four lanes, two
 // dashed, distortion, blur, noise, JPEG 90), next to OpenCV's line segment detector on the same
-// image. One thread (cv::setNumThreads(1)): the figure is one core's.
+// image. One thread (cv::setNumThreads(1)): the figure is one core's. Freed buffers kept for the
+// next frame (KeepFrameBuffersAllocated), as the command line keeps them: with glibc's defaults
+// (GROUNDCAL_DEFAULT_MALLOC=1 in the environment) the whole-image search takes 2.5 times LSD's
+// time without refinement instead of 1.2 times.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -29,6 +33,7 @@ struct RoadFrame {
 const RoadFrame& Road() {
   static const RoadFrame frame = [] {
     cv::setNumThreads(1);
+    if (!std::getenv("GROUNDCAL_DEFAULT_MALLOC")) KeepFrameBuffersAllocated();
     const std::string source = GROUNDCAL_SOURCE_DIR;
     const std::filesystem::path folder =
         std::filesystem::temp_directory_path() /
@@ -85,7 +90,6 @@ void BM_DetectNextRoadFrameInBands(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_DetectNextRoadFrameInBands)->Unit(benchmark::kMillisecond);
-
 
 // OpenCV's LSD alone, as the issue measured it (standard refinement) and as detect runs it
 // (no refinement: its segments only seed the vanishing point).

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <map>
 #include <opencv2/core.hpp>
 #include <set>
@@ -251,6 +254,14 @@ bool Detector::SolveAndCheck(FrameDetection& detection) const {
     return false;
   }
   return !dropped;
+}
+
+void KeepFrameBuffersAllocated() {
+#if defined(__GLIBC__)
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TOP_PAD, 64 << 20);
+#endif
 }
 
 SequenceDetector::SequenceDetector(const Detector& detector, int whole_image_every)
