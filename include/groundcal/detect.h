@@ -187,7 +187,7 @@ void SelectFrames(std::vector<FrameDetection>& frames, const DetectOptions& opti
 // defaults, mapped and unmapped at every frame and their pages faulted in afresh, which took
 // twice the whole-image search's own time. This keeps freed memory in the process for the next
 // frame (mallopt: trim threshold 256 MB, mmap threshold 32 MB, top pad 64 MB; a few MB more
-// resident). Process-wide, so the caller's choice: groundcal's command line makes it at start.
+// resident). Process-wide, so the caller's choice: `groundcal detect` makes it at start.
 // Does nothing without glibc.
 void KeepFrameBuffersAllocated();
 

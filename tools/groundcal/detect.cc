@@ -150,6 +150,10 @@ std::string DebugJson(const FrameDetection& detection, const std::vector<Detecti
 }
 
 int RunDetect() {
+  // Freed frame buffers kept for the next frame: the whole-image search 2.4x faster. (Here, not
+  // in main: it raises the memory a verb needs to start by the heap's top pad, and the other
+  // verbs gain nothing.)
+  KeepFrameBuffersAllocated();
   const std::vector<std::string> paths = ImagePaths();
   if (paths.empty()) throw InputError("--images is required");
   RequireFlag(FLAGS_camera, "camera");

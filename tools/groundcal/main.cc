@@ -21,7 +21,6 @@
 #include <vector>
 
 #include "cli.h"
-#include "groundcal/detect.h"
 #include "groundcal/error.h"
 #include "guard.h"
 
@@ -73,8 +72,6 @@ int Main(int argc, char** argv) {
 }  // namespace groundcal::cli
 
 int main(int argc, char** argv) {
-  // Freed frame buffers kept for the next frame (detect: the whole-image search 2.5x faster).
-  groundcal::KeepFrameBuffersAllocated();
   google::InitGoogleLogging(argv[0]);
   FLAGS_logtostderr = true;
   // Main guards the verbs; this catches what the usage and the verb lookup could throw.
