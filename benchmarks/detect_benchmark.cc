@@ -1,9 +1,9 @@
 // Speed of `groundcal detect` on one rendered 1280x720 road frame (render_road: four lanes, two
 // dashed, distortion, blur, noise, JPEG 90), next to OpenCV's line segment detector on the same
 // image. One thread (cv::setNumThreads(1)): the figure is one core's. Freed buffers kept for the
-// next frame (KeepFrameBuffersAllocated), as the command line keeps them: with glibc's defaults
-// (GROUNDCAL_DEFAULT_MALLOC=1 in the environment) the whole-image search takes 2.5 times LSD's
-// time without refinement instead of 1.2 times.
+// next frame (KeepFrameBuffersAllocated), as `groundcal detect` keeps them: with glibc's defaults
+// (GROUNDCAL_DEFAULT_MALLOC=1 in the environment) the whole-image search took 2.65 times LSD's
+// time without refinement, instead of 1.1 times, in one run.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
