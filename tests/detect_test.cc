@@ -169,6 +169,29 @@ TEST_F(RenderedRoad, EveryFrameHasEveryEdgeAndTheClosedFormIsNearTheTruth) {
   }
 }
 
+// The signed distances of a frame's detected edge points (undistorted) to the true image of
+// their edge, added up: signed towards increasing offset, so that an outward bias of both edges
+// would show (the side of a ground point half a metre beyond the edge, 20 m ahead).
+void AddEdgeErrors(const Dataset& header, const GroundFromCamera& pose, const Frame& frame,
+                   double* sum, double* sum_squares, std::size_t* count) {
+  const LineSet& set = header.line_sets[0];
+  for (const LineObservation& line : frame.lines) {
+    const Eigen::Vector3d image =
+        ImageOfGroundLine(header.camera.K(), pose, set.Direction(), set.offsets[line.index]);
+    const std::optional<Eigen::Vector2d> beyond = ProjectGroundPoint(
+        header.camera.K(), pose,
+        Eigen::Vector2d(pose.translation.x() + 20.0, set.offsets[line.index] + 0.5));
+    ASSERT_TRUE(beyond);
+    const double sign = SignedDistanceToLine(image, *beyond) > 0 ? 1.0 : -1.0;
+    for (const Eigen::Vector2d& p : UndistortPixels(header.camera, line.points)) {
+      const double e = sign * SignedDistanceToLine(image, p);
+      *sum += e;
+      *sum_squares += e * e;
+      ++*count;
+    }
+  }
+}
+
 // Under perspective a marking's centre is not the midpoint of its edges, so each edge is a line
 // at o +- w/2: its detected points against the true image of that edge (undistorted), signed,
 // over every point of every frame.
@@ -176,29 +199,12 @@ TEST_F(RenderedRoad, EdgePointsAreUnbiased) {
   const Target target = ReadTargetFile(SourcePath("datasets/targets/render_road.json"));
   const Detector detector(rendered_->camera, target);
   const Dataset header = detector.DatasetHeader();
-  const LineSet& set = header.line_sets[0];
   double sum = 0.0, sum_squares = 0.0;
   std::size_t count = 0;
   for (const Frame& truth : rendered_->frames) {
     const FrameDetection d = detector.Detect(Image(truth), truth.id);
     const GroundFromCamera pose = GroundFromCamera::FromPose(*truth.truth, header.camera_x);
-    for (const LineObservation& line : d.frame.lines) {
-      const Eigen::Vector3d image =
-          ImageOfGroundLine(header.camera.K(), pose, set.Direction(), set.offsets[line.index]);
-      // Signed towards increasing offset, so that an outward bias of both edges would show: the
-      // side of a ground point half a metre beyond the edge, 20 m ahead.
-      const std::optional<Eigen::Vector2d> beyond = ProjectGroundPoint(
-          header.camera.K(), pose,
-          Eigen::Vector2d(pose.translation.x() + 20.0, set.offsets[line.index] + 0.5));
-      ASSERT_TRUE(beyond);
-      const double sign = SignedDistanceToLine(image, *beyond) > 0 ? 1.0 : -1.0;
-      for (const Eigen::Vector2d& p : UndistortPixels(header.camera, line.points)) {
-        const double e = sign * SignedDistanceToLine(image, p);
-        sum += e;
-        sum_squares += e * e;
-        ++count;
-      }
-    }
+    AddEdgeErrors(header, pose, d.frame, &sum, &sum_squares, &count);
   }
   ASSERT_GT(count, 1000u);
   const double mean = sum / count, rms = std::sqrt(sum_squares / count);
@@ -247,7 +253,6 @@ TEST_F(RenderedRoad, BandSearchEdgePointsAreUnbiased) {
   const Target target = ReadTargetFile(SourcePath("datasets/targets/render_road.json"));
   const Detector detector(rendered_->camera, target);
   const Dataset header = detector.DatasetHeader();
-  const LineSet& set = header.line_sets[0];
   FrameDetection previous = detector.Detect(Image(rendered_->frames[0]), "000000");
   double sum = 0.0, sum_squares = 0.0;
   std::size_t count = 0;
@@ -256,21 +261,7 @@ TEST_F(RenderedRoad, BandSearchEdgePointsAreUnbiased) {
     FrameDetection d = detector.DetectNear(Image(truth), truth.id, previous);
     ASSERT_TRUE(d.band_search) << truth.id;
     const GroundFromCamera pose = GroundFromCamera::FromPose(*truth.truth, header.camera_x);
-    for (const LineObservation& line : d.frame.lines) {
-      const Eigen::Vector3d image =
-          ImageOfGroundLine(header.camera.K(), pose, set.Direction(), set.offsets[line.index]);
-      const std::optional<Eigen::Vector2d> beyond = ProjectGroundPoint(
-          header.camera.K(), pose,
-          Eigen::Vector2d(pose.translation.x() + 20.0, set.offsets[line.index] + 0.5));
-      ASSERT_TRUE(beyond);
-      const double sign = SignedDistanceToLine(image, *beyond) > 0 ? 1.0 : -1.0;
-      for (const Eigen::Vector2d& p : UndistortPixels(header.camera, line.points)) {
-        const double e = sign * SignedDistanceToLine(image, p);
-        sum += e;
-        sum_squares += e * e;
-        ++count;
-      }
-    }
+    AddEdgeErrors(header, pose, d.frame, &sum, &sum_squares, &count);
     previous = std::move(d);
   }
   ASSERT_GT(count, 1000u);
