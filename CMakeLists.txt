@@ -37,7 +37,7 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d imgcodecs videoio)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d imgcodecs videoio ximgproc)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(gflags REQUIRED)
 find_package(glog REQUIRED)
@@ -99,7 +99,7 @@ file(GLOB GROUNDCAL_IMAGE_SOURCES CONFIGURE_DEPENDS src/image/*.cc)
 groundcal_layer(groundcal_image ${GROUNDCAL_IMAGE_SOURCES})
 target_include_directories(groundcal_image PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/image)
 target_link_libraries(groundcal_image PUBLIC groundcal_core
-  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_videoio)
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_videoio opencv_ximgproc)
 
 set(GROUNDCAL_LAYERS groundcal_core groundcal_io groundcal_sim groundcal_image
   groundcal_baselines groundcal_refine)

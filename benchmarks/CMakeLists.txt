@@ -21,7 +21,7 @@ target_compile_options(speed PRIVATE ${GROUNDCAL_WARNINGS})
 add_executable(detect_benchmark detect_benchmark.cc)
 target_compile_definitions(detect_benchmark PRIVATE GROUNDCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(detect_benchmark PRIVATE groundcal benchmark::benchmark opencv_core
-  opencv_imgproc opencv_imgcodecs)
+  opencv_imgproc opencv_imgcodecs opencv_ximgproc)
 target_compile_options(detect_benchmark PRIVATE ${GROUNDCAL_WARNINGS})
 
 # Accuracy: the paper's experiments and their extensions (CSV + Markdown; plot.py draws).

@@ -1,9 +1,9 @@
 // Speed of `groundcal detect` on one rendered 1280x720 road frame (render_road: four lanes, two
-// dashed, distortion, blur, noise, JPEG 90), next to OpenCV's line segment detector on the same
-// image. One thread (cv::setNumThreads(1)): the figure is one core's. Freed buffers kept for the
-// next frame (KeepFrameBuffersAllocated), as `groundcal detect` keeps them: with glibc's defaults
-// (GROUNDCAL_DEFAULT_MALLOC=1 in the environment) the whole-image search took 2.65 times LSD's
-// time without refinement, instead of 1.1 times, in one run.
+// dashed, distortion, blur, noise, JPEG 90), next to OpenCV's line segment detector and its fast
+// line detector (which detect runs) on the same image. One thread (cv::setNumThreads(1)): the
+// figure is one core's. Freed buffers kept for the next frame (KeepFrameBuffersAllocated), as
+// `groundcal detect` keeps them: with glibc's defaults (GROUNDCAL_DEFAULT_MALLOC=1 in the
+// environment) the whole-image search took 4.3 times as long (32.7 against 7.6 ms), in one run.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc/fast_line_detector.hpp>
 #include <string>
 
 #include "groundcal/dataset.h"
@@ -91,8 +92,8 @@ void BM_DetectNextRoadFrameInBands(benchmark::State& state) {
 }
 BENCHMARK(BM_DetectNextRoadFrameInBands)->Unit(benchmark::kMillisecond);
 
-// OpenCV's LSD alone, as the issue measured it (standard refinement) and as detect runs it
-// (no refinement: its segments only seed the vanishing point).
+// OpenCV's LSD alone, as the issue measured it (standard refinement) and without refinement (as
+// detect ran it before the fast line detector).
 void BM_LineSegmentDetector(benchmark::State& state) {
   const RoadFrame& road = Road();
   const cv::Mat grey = ToGrey8(road.image);
@@ -108,6 +109,21 @@ BENCHMARK(BM_LineSegmentDetector)
     ->Arg(cv::LSD_REFINE_STD)
     ->Arg(cv::LSD_REFINE_NONE)
     ->Unit(benchmark::kMillisecond);
+
+// OpenCV's fast line detector (ximgproc), as detect runs it: segments of 12 px or more, fitted to
+// Canny's edges at 50.
+void BM_FastLineDetector(benchmark::State& state) {
+  const RoadFrame& road = Road();
+  const cv::Mat grey = ToGrey8(road.image);
+  const cv::Ptr<cv::ximgproc::FastLineDetector> fld =
+      cv::ximgproc::createFastLineDetector(12, 1.414f, 50.0, 50.0, 3, false);
+  for (auto _ : state) {
+    std::vector<cv::Vec4f> lines;
+    fld->detect(grey, lines);
+    benchmark::DoNotOptimize(lines);
+  }
+}
+BENCHMARK(BM_FastLineDetector)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace groundcal

@@ -183,9 +183,9 @@ class SequenceDetector {
 // `rejected` with both angles. Needs three frames with the set; fewer: nothing refused.
 void SelectFrames(std::vector<FrameDetection>& frames, const DetectOptions& options = {});
 
-// A frame's buffers (OpenCV's line segment detector's, the gradients': tens of MB) are, by glibc's
-// defaults, mapped and unmapped at every frame and their pages faulted in afresh, which took
-// twice the whole-image search's own time. This keeps freed memory in the process for the next
+// A frame's buffers (the gradients', Canny's: tens of MB) are, by glibc's defaults, mapped and
+// unmapped at every frame and their pages faulted in afresh, which took three times the
+// whole-image search's own time. This keeps freed memory in the process for the next
 // frame (mallopt: trim threshold 256 MB, mmap threshold 32 MB, top pad 64 MB; a few MB more
 // resident). Process-wide, so the caller's choice: `groundcal detect` makes it at start.
 // Does nothing without glibc.

@@ -62,6 +62,10 @@ std::optional<FittedEdge> FitEdge(const CameraIntrinsics& camera,
                                   const DetectOptions& options);
 // The reason a fitted line is refused as not straight ("line <name> is not straight: ..."), or
 // nullopt: inliers' RMS within max_line_rms_px and at least kMinInlierFraction of the points.
+// How far the parabola across `line` through `points` bows from its chord over their extent
+// (the sagitta), in the points' units: a straight line's is noise, a curve's grows with length.
+double BowPx(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& line);
+
 std::optional<std::string> NotStraight(const FittedEdge& edge, const std::string& name,
                                        const DetectOptions& options);
 

@@ -185,6 +185,27 @@ std::optional<FittedEdge> FitEdge(const CameraIntrinsics& camera,
   return out;
 }
 
+double BowPx(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& line) {
+  const double n = line.head<2>().norm();
+  if (points.size() < 3 || !(n > 0.0)) return 0.0;
+  const Eigen::Vector2d normal = line.head<2>() / n;
+  const Eigen::Vector2d along(-normal.y(), normal.x());
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo, mean = 0.0;
+  for (const Eigen::Vector2d& p : points) mean += p.dot(along) / points.size();
+  Eigen::MatrixXd a(points.size(), 3);
+  Eigen::VectorXd b(points.size());
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const double u = points[k].dot(along) - mean;
+    lo = std::min(lo, u);
+    hi = std::max(hi, u);
+    a.row(k) << 1.0, u, u * u;
+    b(k) = SignedDistanceToLine(line, points[k]);
+  }
+  const Eigen::Vector3d c = a.colPivHouseholderQr().solve(b);
+  const double half = 0.5 * (hi - lo);
+  return std::abs(c(2)) * half * half;
+}
+
 std::optional<std::string> NotStraight(const FittedEdge& edge, const std::string& name,
                                        const DetectOptions& options) {
   if (edge.rms_px <= options.max_line_rms_px && edge.inlier_fraction >= kMinInlierFraction)

@@ -1,9 +1,10 @@
-// Painted lines, tape, joints and edges (detect.h): line segments (OpenCV's LSD) undistorted, the
-// vanishing point of each set by RANSAC over the segments and least squares, the segments through
-// it grouped into image lines with their polarity, the lines associated with the target's edges
-// by a 1-D projective map from offsets to the pencil (exact under perspective: a pencil of lines
-// meets any other line in points that are a projective image of the offsets), then each line's
-// edge located at sub-pixel along the raw image's gradient and fitted with the consensus fit.
+// Painted lines, tape, joints and edges (detect.h): line segments (OpenCV's fast line detector)
+// undistorted, the vanishing point of each set by RANSAC over the segments and least squares, the
+// edge pixels through it grouped into image lines with their polarity, the lines associated with
+// the target's edges by a 1-D projective map from offsets to the pencil (exact under perspective:
+// a pencil of lines meets any other line in points that are a projective image of the offsets),
+// then each line's edge located at sub-pixel along the raw image's gradient and fitted with the
+// consensus fit.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -13,6 +14,7 @@
 #include <map>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc/fast_line_detector.hpp>
 #include <optional>
 #include <random>
 #include <set>
@@ -27,7 +29,10 @@
 namespace groundcal::internal {
 namespace {
 
-constexpr double kMinSegmentPx = 12.0;    // shorter LSD segments are texture
+constexpr double kMinSegmentPx = 12.0;    // shorter segments are texture
+constexpr float kSegmentFitPx = 1.414f;   // the fast line detector's fit to an edge chain
+constexpr double kCannyThreshold = 50.0;  // its edges (both Canny thresholds)
+constexpr double kBentBowPx = 0.6;        // a long group of edge points bowing more bends
 constexpr double kSegmentOnLinePx = 1.0;  // a segment's ends within this of a line through v
 constexpr double kClusterPx = 2.0;        // edge points of one image line, at the point
 constexpr double kMinDistanceFromVanishingPx = 100.0;
@@ -67,8 +72,8 @@ double DistanceToLineThrough(const Eigen::Vector2d& m, const Eigen::Vector3d& v,
   return std::abs(l.dot(Eigen::Vector3d(p.x(), p.y(), 1.0))) / n;
 }
 
-// A segment points at v when its ends lie within kSegmentOnLinePx (plus 0.3 % of its length: LSD
-// ends a long segment on the chord of a slightly curved edge) of the line from its midpoint to v.
+// A segment points at v when its ends lie within kSegmentOnLinePx (plus 0.3 % of its length: a
+// long segment ends on the chord of a slightly curved edge) of the line from its midpoint to v.
 bool SegmentThrough(const Segment& s, const Eigen::Vector3d& v) {
   const Eigen::Vector2d m = 0.5 * (s.a + s.b);
   const double tolerance = kSegmentOnLinePx + 0.003 * s.length;
@@ -189,6 +194,23 @@ struct Pencil {
   }
 };
 
+// The pixel (undistorted) of the ground point on the middle of the set's lines nearest the point
+// three heights ahead of the camera's foot, along its optical axis; nullopt when the camera looks
+// straight down or the point is not in front of it.
+std::optional<Eigen::Vector2d> PointAheadOnTheLines(const Eigen::Matrix3d& K,
+                                                    const GroundFromCamera& pose,
+                                                    const LineSet& set) {
+  Eigen::Vector2d forward = pose.rotation.col(2).head<2>();
+  if (!(forward.norm() > 1e-6)) return std::nullopt;
+  forward.normalize();
+  const auto [low, high] = std::minmax_element(set.offsets.begin(), set.offsets.end());
+  const Eigen::Vector2d w = set.Normal().head<2>();
+  Eigen::Vector2d ground =
+      pose.translation.head<2>() + 3.0 * std::abs(pose.translation.z()) * forward;
+  ground += (0.5 * (*low + *high) - w.dot(ground)) * w;
+  return ProjectGroundPoint(K, pose, ground);
+}
+
 // 1-D projective map t = (a o + b) / (c o + 1) through three pairs; nullopt when singular.
 struct Projective1D {
   double a = 0, b = 0, c = 0;
@@ -269,9 +291,14 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
   const Eigen::Matrix3d K = camera.K();
   const Eigen::Matrix3d K_inv = camera.KInverse();
 
-  // 1. Segments, undistorted.
+  // 1. Segments, undistorted: OpenCV's fast line detector (lines fitted to Canny's edge chains,
+  // ximgproc), some 20 times quicker here than cv::createLineSegmentDetector and as good for
+  // what segments do: seed the vanishing points and tell the sets apart. Every point measured
+  // comes from the edge pixels below.
   std::vector<cv::Vec4f> found;
-  cv::createLineSegmentDetector(cv::LSD_REFINE_NONE)->detect(grey, found);
+  cv::ximgproc::createFastLineDetector(static_cast<int>(kMinSegmentPx), kSegmentFitPx,
+                                       kCannyThreshold, kCannyThreshold, 3, false)
+      ->detect(grey, found);
   std::vector<Segment> segments;
   std::vector<Eigen::Vector2d> ends;
   for (const cv::Vec4f& f : found) {
@@ -436,11 +463,23 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       }
       return clusters;
     };
-    Pencil pencil(*vanishing[s], centroid, down);
+    // The pencil's reference: with a prior, the prior's image of a ground point ahead on the
+    // middle of the target's lines. The segments' centroid can lie far to one side (a verge,
+    // rails: KITTI's), and the reference across the direction to it then put the lines on the
+    // other side of v near its pole, out of order.
+    Eigen::Vector2d reference_point = centroid;
+    if (prior_pose) {
+      if (const std::optional<Eigen::Vector2d> p = PointAheadOnTheLines(K, *prior_pose, set.set))
+        reference_point = *p;
+    }
+    Pencil pencil(*vanishing[s], reference_point, down);
     // Long groups of edge points that bend (more than a tenth of their points beyond 1 px of
-    // their consensus line; a straight marking's keep all), for the reason a frame is refused.
+    // their consensus line, or bowing more than kBentBowPx from it; a straight marking's keep
+    // all, and bow 0.4 px at most), for the reason a frame is refused. The 4 px pass runs twice:
+    // the segments' vanishing point can be tens of pixels off, and the first pass's lines bring
+    // it near enough for the second's to settle it.
     int bent_groups = 0;
-    {
+    for (int pass = 0; pass < 2; ++pass) {
       std::vector<Eigen::Vector3d> lines;
       for (const Cluster& c : cluster(pencil, 4.0)) {
         if (c.length < 3 * options.min_points_per_line) continue;
@@ -450,14 +489,16 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
         try {
           const Eigen::Vector3d l = FitLineRejectingOutliers(points, nullptr, 1.0, &kept);
           if (kept >= 0.7 * points.size()) lines.push_back(l);
-          if (points.size() >= 100 && kept < 0.9 * points.size()) ++bent_groups;
+          if (pass == 0 && points.size() >= 100 &&
+              (kept < 0.9 * points.size() || BowPx(points, l) > kBentBowPx))
+            ++bent_groups;
         } catch (const std::exception&) {
         }
       }
       const std::optional<Eigen::Vector3d> ray = VanishingRayOfLines(K, lines);
       if (lines.size() >= 2 && ray) {
         vanishing[s] = (K * *ray).normalized();
-        pencil = Pencil(*vanishing[s], centroid, down);
+        pencil = Pencil(*vanishing[s], reference_point, down);
       }
     }
     std::vector<Cluster> clusters = cluster(pencil, kClusterPx);
@@ -499,13 +540,6 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       }
       clusters.swap(merged);
     }
-    // The longest clusters, back in pencil order.
-    std::sort(clusters.begin(), clusters.end(),
-              [](const Cluster& x, const Cluster& y) { return x.length > y.length; });
-    if (clusters.size() > static_cast<std::size_t>(kMaxClusters)) clusters.resize(kMaxClusters);
-    std::sort(clusters.begin(), clusters.end(),
-              [](const Cluster& x, const Cluster& y) { return x.t < y.t; });
-
     // 4. Association: detection lines sorted by offset; maps offset -> t through three pairs of
     // near-consecutive clusters and lines, both orientations; the map that predicts the most
     // lines (then the most segment length) wins. A prior decides between maps that match
@@ -539,6 +573,31 @@ FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camer
       for (std::size_t k = 0; k < n; ++k)
         prior_t[k] = t_of(*prior_pose, set.set.offsets[by_offset[k]]);
     }
+    // With a prior, clusters beyond the lines it predicts by more than half their span are left
+    // out before the longest are taken: a verge's or rails' long edges beside the road would
+    // crowd the target's lines out. (A guess tens of percent off moves the lines less.)
+    if (prior_pose) {
+      double low = std::numeric_limits<double>::infinity(), high = -low;
+      for (const double t : prior_t) {
+        if (!std::isfinite(t)) continue;
+        low = std::min(low, t);
+        high = std::max(high, t);
+      }
+      if (high > low) {
+        const double margin = 0.5 * (high - low);
+        clusters.erase(std::remove_if(clusters.begin(), clusters.end(),
+                                      [&](const Cluster& c) {
+                                        return c.t < low - margin || c.t > high + margin;
+                                      }),
+                       clusters.end());
+      }
+    }
+    // The longest clusters, back in pencil order.
+    std::sort(clusters.begin(), clusters.end(),
+              [](const Cluster& x, const Cluster& y) { return x.length > y.length; });
+    if (clusters.size() > static_cast<std::size_t>(kMaxClusters)) clusters.resize(kMaxClusters);
+    std::sort(clusters.begin(), clusters.end(),
+              [](const Cluster& x, const Cluster& y) { return x.t < y.t; });
     // The order of the lines across the image: the prior's, or, without one, that of a camera
     // looking along +X (|yaw| < 90 deg, level): a symmetric pattern matches its mirror image
     // as well, which is the camera turned round.
