@@ -126,6 +126,7 @@ add_executable(groundcal_cli ${GROUNDCAL_CLI_SOURCES})
 set_target_properties(groundcal_cli PROPERTIES OUTPUT_NAME groundcal)
 target_link_libraries(groundcal_cli PRIVATE groundcal gflags glog::glog)
 target_compile_options(groundcal_cli PRIVATE ${GROUNDCAL_WARNINGS})
+target_compile_definitions(groundcal_cli PRIVATE GROUNDCAL_VERSION="${PROJECT_VERSION}")
 
 # --- install and package config ----------------------------------------------
 install(TARGETS groundcal ${GROUNDCAL_LAYERS} EXPORT groundcalTargets

@@ -104,10 +104,11 @@ expect 2 "--methods: 'magic'" compare_value compare --dataset d.json --out x_cmp
 expect 2 "--ground_far: 'far' is not a valid double" evaluate_value evaluate --dataset d.json --result r.json --ground-far far
 expect 2 "--every: 'x' is not a valid int32" detect_value detect --images d.json --camera d.json --target s.json --out x.json --every=x
 expect 2 "--out is required" render_value render --scenario s.json --out=
-check "bad flag values: nothing written" '[ ! -e x.json ] && [ ! -e x_cmp ]'
+expect 2 "--every: 'x' is not a valid int32" calibrate_value calibrate --images d.json --camera d.json --target s.json --out x_cal --every=x
+check "bad flag values: nothing written" '[ ! -e x.json ] && [ ! -e x_cmp ] && [ ! -e x_cal ]'
 
 # --- unknown flag ------------------------------------------------------------------------------
-for verb in simulate solve refine compare evaluate detect render; do
+for verb in simulate solve refine compare evaluate detect render calibrate; do
   expect 2 "unknown flag --bogus" "${verb}_unknown" $verb --bogus
 done
 

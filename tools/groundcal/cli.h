@@ -9,7 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "groundcal/camera.h"
+#include "groundcal/dataset.h"
 #include "groundcal/metrics.h"
+#include "groundcal/output_file.h"
 #include "groundcal/refine.h"
 #include "groundcal/result.h"
 #include "guard.h"  // the exit codes
@@ -42,11 +45,14 @@ const Verb& CompareVerb();
 const Verb& EvaluateVerb();
 const Verb& RenderVerb();
 const Verb& DetectVerb();
+const Verb& CalibrateVerb();
 
 // Sets the verb's flags from argv[2...] (argv[1] is the verb); see flags.cc. Returns nullopt
 // when the verb is to run, or the exit code: kExitOk after printing the verb's help (--help,
 // -h, --helpfull), kExitBadInput after saying on stderr what is wrong with an argument.
 std::optional<int> ParseVerbFlags(const Verb& verb, int argc, char** argv);
+// The command line ParseVerbFlags was given (program, verb, arguments), quoted for a shell.
+const std::string& CommandLine();
 // The arguments that ParseVerbFlags took as the verb's `positional` flag's, in order.
 const std::vector<std::string>& PositionalArguments();
 // Usage, example, and each flag with its description and default.
@@ -74,10 +80,30 @@ void WarnAboutFailedFrames(const Result& result);
 // rejected), else -1.
 int ReportRejectedFrames(const Dataset& dataset, const Result& result);
 
+// Whether the user gave the flag (not its default).
+bool FlagIsSet(const char* name);
+
+// detect's flags (detect.cc), which calibrate takes too: --images and the arguments after the
+// flags, checked with --camera and --target (throws InputError "--images is required"...); the
+// files they name, for RefuseOutputOverInput.
+std::vector<std::string> DetectImagePaths();
+std::vector<FlagPath> DetectInputs();
+// Detects the target in every frame of the images (a progress bar unless --quiet) and selects
+// the frames: a dataset whose frames' `image` is relative to `relative_to`. The --debug-dir files
+// go into `debug` when given (not committed); `camera_used` receives the camera read.
+Dataset DetectFromFlags(const std::string& relative_to, OutputFolder* debug,
+                        CameraIntrinsics* camera_used = nullptr);
+// "  ID: reason" for the first `shown` refused frames of `dataset`, then "... and N more".
+std::string RefusedFramesText(const Dataset& dataset, std::size_t shown);
+
 // The refinement's flags (refine.cc), which compare takes too, and the options they give
 // (checked: throws InputError).
 const std::vector<const char*>& RefineFlags();
 RefineOptions RefineOptionsFromFlags();
+// Refine(), or, when the refinement cannot run on this dataset (DegenerateError), a result in
+// which every frame failed for that reason. `source` names the dataset in messages.
+Result RefineOrFailedFrames(const Dataset& dataset, const RefineOptions& options,
+                            const std::string& source);
 
 // --ground_near, --ground_far (evaluate.cc), which compare takes too, and the ground points
 // they give (checked: throws InputError).

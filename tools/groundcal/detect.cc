@@ -78,11 +78,6 @@ std::vector<std::string> ImagePaths() {
   return paths;
 }
 
-bool FlagIsSet(const char* name) {
-  gflags::CommandLineFlagInfo info;
-  return gflags::GetCommandLineFlagInfo(name, &info) && !info.is_default;
-}
-
 json Pixel(const Eigen::Vector2d& p) { return json::array({p.x(), p.y()}); }
 
 const char* SideName(EdgeSide side) {
@@ -149,47 +144,52 @@ std::string DebugJson(const FrameDetection& detection, const std::vector<Detecti
   return out.dump() + "\n";
 }
 
-int RunDetect() {
-  // Freed frame buffers kept for the next frame: the whole-image search 2.4x faster. (Here, not
-  // in main: it raises the memory a verb needs to start by the heap's top pad, and the other
-  // verbs gain nothing.)
-  KeepFrameBuffersAllocated();
-  const std::vector<std::string> paths = ImagePaths();
+}  // namespace
+
+bool FlagIsSet(const char* name) {
+  gflags::CommandLineFlagInfo info;
+  return gflags::GetCommandLineFlagInfo(name, &info) && !info.is_default;
+}
+
+std::vector<std::string> DetectImagePaths() {
+  std::vector<std::string> paths = ImagePaths();
   if (paths.empty()) throw InputError("--images is required");
   RequireFlag(FLAGS_camera, "camera");
   RequireFlag(FLAGS_target, "target");
-  RequireFlag(FLAGS_out, "out");
-  std::vector<FlagPath> inputs = {{"--camera", FLAGS_camera}, {"--target", FLAGS_target}};
-  for (const std::string& p : paths) inputs.push_back({"--images", p});
-  RefuseOutputOverInput(inputs, {{"--out", FLAGS_out}});
+  return paths;
+}
 
+std::vector<FlagPath> DetectInputs() {
+  std::vector<FlagPath> inputs = {{"--camera", FLAGS_camera}, {"--target", FLAGS_target}};
+  for (const std::string& p : ImagePaths()) inputs.push_back({"--images", p});
+  return inputs;
+}
+
+Dataset DetectFromFlags(const std::string& relative_to, OutputFolder* debug,
+                        CameraIntrinsics* camera_used) {
+  // Freed frame buffers kept for the next frame: the whole-image search 4x faster. (Here, not
+  // in main: it raises the memory a verb needs to start by the heap's top pad, and the other
+  // verbs gain nothing.)
+  KeepFrameBuffersAllocated();
+  const std::vector<std::string> paths = DetectImagePaths();
+  if (FLAGS_whole_image_every < 1) {
+    throw InputError("--whole-image-every " + std::to_string(FLAGS_whole_image_every) +
+                     ": must be 1 or more");
+  }
   const CameraIntrinsics camera = ReadCameraFile(FLAGS_camera);
+  if (camera_used) *camera_used = camera;
   const Target target = ReadTargetFile(FLAGS_target);
   const Detector detector(camera, target);
-  const Dataset header = detector.DatasetHeader();
 
   ImageSourceOptions options;
   options.every = FLAGS_every;
   options.start = FLAGS_start;
   if (FlagIsSet("end")) options.end = FLAGS_end;
-  const fs::path out_folder = fs::path(FLAGS_out).parent_path();
-  options.relative_to = out_folder.empty() ? "." : out_folder.string();
-  // Before the images are read (minutes, for a long video), not when the dataset is written.
-  std::error_code ec;
-  if (!fs::is_directory(options.relative_to, ec)) {
-    throw InputError(FLAGS_out + ": cannot write: no folder " + options.relative_to);
-  }
+  options.relative_to = relative_to;
   ImageSource source(paths, options);
-
-  std::optional<OutputFolder> debug;
-  if (!FLAGS_debug_dir.empty()) debug.emplace(FLAGS_debug_dir);
 
   std::vector<FrameDetection> detections;
   ProgressBar progress("detect", source.size(), !FLAGS_quiet);
-  if (FLAGS_whole_image_every < 1) {
-    throw InputError("--whole-image-every " + std::to_string(FLAGS_whole_image_every) +
-                     ": must be 1 or more");
-  }
   SequenceDetector sequence(detector, FLAGS_whole_image_every);
   SourceFrame frame;
   while (source.Next(frame)) {
@@ -217,17 +217,47 @@ int RunDetect() {
   progress.Finish();
   SelectFrames(detections);
 
-  // The debug files into the folder's hidden staging area, the dataset (the frames moved into
-  // it), then the folder put in place: a failure on the way leaves neither.
   if (debug) {
     for (const FrameDetection& d : detections) {
       debug->Write(d.frame.id + ".json", DebugJson(d, detector.line_sets()));
     }
   }
-  Dataset dataset = header;
+  Dataset dataset = detector.DatasetHeader();
   dataset.frames.reserve(detections.size());
   for (FrameDetection& d : detections) dataset.frames.push_back(std::move(d.frame));
-  detections.clear();
+  return dataset;
+}
+
+std::string RefusedFramesText(const Dataset& dataset, std::size_t shown) {
+  std::string text;
+  std::size_t refused = 0;
+  for (const Frame& f : dataset.frames) {
+    if (!f.rejected) continue;
+    if (refused++ < shown) text += "  " + f.id + ": " + *f.rejected + "\n";
+  }
+  if (refused > shown) text += "  ... and " + std::to_string(refused - shown) + " more\n";
+  return text;
+}
+
+namespace {
+
+int RunDetect() {
+  DetectImagePaths();
+  RequireFlag(FLAGS_out, "out");
+  RefuseOutputOverInput(DetectInputs(), {{"--out", FLAGS_out}});
+  const fs::path out_folder = fs::path(FLAGS_out).parent_path();
+  const std::string relative_to = out_folder.empty() ? "." : out_folder.string();
+  // Before the images are read (minutes, for a long video), not when the dataset is written.
+  std::error_code ec;
+  if (!fs::is_directory(relative_to, ec)) {
+    throw InputError(FLAGS_out + ": cannot write: no folder " + relative_to);
+  }
+  std::optional<OutputFolder> debug;
+  if (!FLAGS_debug_dir.empty()) debug.emplace(FLAGS_debug_dir);
+
+  // The debug files into the folder's hidden staging area, the dataset, then the folder put in
+  // place: a failure on the way leaves neither.
+  const Dataset dataset = DetectFromFlags(relative_to, debug ? &*debug : nullptr);
   WriteDatasetFile(dataset, FLAGS_out);
   if (debug) debug->Commit();
   std::size_t used = 0;
@@ -235,8 +265,8 @@ int RunDetect() {
   const std::size_t refused = dataset.frames.size() - used;
   if (used == 0) {
     std::cerr << "groundcal detect: no frame is usable: all " << dataset.frames.size()
-              << " refused\n";
-    for (const Frame& f : dataset.frames) std::cerr << "  " << f.id << ": " << *f.rejected << '\n';
+              << " refused\n"
+              << RefusedFramesText(dataset, dataset.frames.size());
     return kExitFramesFailed;
   }
   std::size_t shown = 0;

@@ -50,7 +50,30 @@ bool IsBool(const std::string& name) {
 
 }  // namespace
 
+namespace {
+std::string& CommandLineText() {
+  static std::string text;
+  return text;
+}
+}  // namespace
+
+const std::string& CommandLine() { return CommandLineText(); }
+
 std::optional<int> ParseVerbFlags(const Verb& verb, int argc, char** argv) {
+  // The command line as a shell would take it back: arguments with anything but letters,
+  // digits and -_./=,:+ single-quoted.
+  std::string& line = CommandLineText();
+  line.clear();
+  for (int i = 0; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool plain = !a.empty() && a.find_first_not_of(
+                                         "abcdefghijklmnopqrstuvwxyz"
+                                         "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                         "0123456789-_./=,:+") == std::string::npos;
+    std::string quoted = "'";
+    for (const char c : a) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    line += (i ? " " : "") + (plain ? a : quoted + "'");
+  }
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h" || a == "--helpfull") {

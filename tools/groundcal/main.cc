@@ -31,7 +31,7 @@ namespace {
 const std::vector<const Verb*>& Verbs() {
   static const std::vector<const Verb*> verbs = {&SimulateVerb(), &SolveVerb(),    &RefineVerb(),
                                                  &CompareVerb(),  &EvaluateVerb(), &RenderVerb(),
-                                                 &DetectVerb()};
+                                                 &DetectVerb(),   &CalibrateVerb()};
   return verbs;
 }
 

@@ -102,38 +102,13 @@ double ParseSigma(const std::string& value, const char* flag) {
   throw InputError(std::string("--") + flag + ": '" + value + "' is not a number or none");
 }
 
-// Refine(), or, when the refinement cannot run on this dataset (DegenerateError: Ceres failed), a
-// result in which every frame failed for that reason, as `solve` writes its failed frames, so
-// that both exit 1 on such a dataset. (A dataset where the closed form seeds no frame gives
-// Refine's own result of failed frames.)
-Result RefineOrFailedFrames(const Dataset& dataset, const RefineOptions& options) {
-  try {
-    Result result = Refine(dataset, options, FLAGS_dataset);
-    WarnAboutFailedFrames(result);
-    return result;
-  } catch (const DegenerateError& e) {
-    LOG(WARNING) << "every frame failed: " << e.what();
-    Result result;
-    result.dataset = FLAGS_dataset;
-    result.method = "refined";
-    for (const Frame& frame : dataset.frames) {
-      FrameResult f;
-      f.id = frame.id;
-      f.error = e.what();
-      result.frames.push_back(std::move(f));
-    }
-    result.UpdateCounts();
-    return result;
-  }
-}
-
 int RunRefine() {
   RequireFlag(FLAGS_dataset, "dataset");
   RequireFlag(FLAGS_out, "out");
   RefuseOutputOverInput({{"--dataset", FLAGS_dataset}}, {{"--out", FLAGS_out}});
   const RefineOptions options = RefineOptionsFromFlags();
   const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
-  const Result result = RefineOrFailedFrames(dataset, options);
+  const Result result = RefineOrFailedFrames(dataset, options, FLAGS_dataset);
   WriteResultFile(result, FLAGS_out);
   if (const int code = ReportRejectedFrames(dataset, result); code >= 0) return code;
   LOG(INFO) << "refined " << result.summary.ok << " of " << result.summary.frames << " frames ("
@@ -148,6 +123,32 @@ int RunRefine() {
 }
 
 }  // namespace
+
+// Refine(), or, when the refinement cannot run on this dataset (DegenerateError: Ceres failed), a
+// result in which every frame failed for that reason, as `solve` writes its failed frames, so
+// that both exit 1 on such a dataset. (A dataset where the closed form seeds no frame gives
+// Refine's own result of failed frames.)
+Result RefineOrFailedFrames(const Dataset& dataset, const RefineOptions& options,
+                            const std::string& source) {
+  try {
+    Result result = Refine(dataset, options, source);
+    WarnAboutFailedFrames(result);
+    return result;
+  } catch (const DegenerateError& e) {
+    LOG(WARNING) << "every frame failed: " << e.what();
+    Result result;
+    result.dataset = source;
+    result.method = "refined";
+    for (const Frame& frame : dataset.frames) {
+      FrameResult f;
+      f.id = frame.id;
+      f.error = e.what();
+      result.frames.push_back(std::move(f));
+    }
+    result.UpdateCounts();
+    return result;
+  }
+}
 
 const std::vector<const char*>& RefineFlags() {
   static const std::vector<const char*> flags = {"model",

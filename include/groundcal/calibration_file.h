@@ -1,0 +1,43 @@
+// calibration.yaml, the file `groundcal calibrate` writes for a robot's software to load: the
+// camera-to-ground transform with its 1-sigma, as pose numbers, as a 4x4 matrix and as a
+// quaternion and translation, the intrinsics used, the frames used and refused, and how it was
+// made. OpenCV's YAML (cv::FileStorage reads it in one call); datasets/README.md, "Calibration".
+#pragma once
+
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "groundcal/camera.h"
+#include "groundcal/pose.h"
+
+namespace groundcal {
+
+struct Calibration {
+  std::string model;  // the refinement's model: mount or per_frame
+  // The camera-to-ground pose and its 1 sigma (deg, m). The mount model's static mount; the
+  // per-frame model's median of the frames' poses, with sigma 1.4826 MAD / sqrt(frames).
+  GroundPose pose;
+  std::optional<GroundPose> sigma;
+  std::string pose_from;                  // "mount" or "median of N per-frame poses"
+  std::vector<std::string> unobservable;  // pose numbers held at their seed, without a sigma
+  double camera_x = 0.0;                  // X of the optical centre where the pose has none
+  CameraIntrinsics camera;                // the intrinsics the poses are for
+  std::optional<double> rms_px;           // residual RMS over the frames used
+  int frames = 0;                         // in the recording
+  std::vector<std::string> used;          // frame ids
+  std::vector<std::pair<std::string, std::string>> refused;  // id, reason
+  std::string version;                                       // groundcal's
+  std::string command_line;
+};
+
+// The YAML text (cv::FileStorage's writer): format "groundcal-calibration", version 1.
+std::string CalibrationYaml(const Calibration& calibration);
+
+// The per-frame model's summary pose: each number's median over `poses`, and 1.4826 times its
+// median absolute deviation over sqrt(poses) as its sigma. Throws InputError when `poses` is
+// empty.
+std::pair<GroundPose, GroundPose> MedianPose(const std::vector<GroundPose>& poses);
+
+}  // namespace groundcal

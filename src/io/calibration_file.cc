@@ -1,0 +1,128 @@
+// calibration.yaml (calibration_file.h), written with cv::FileStorage into memory.
+#include "groundcal/calibration_file.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "groundcal/error.h"
+
+namespace groundcal {
+namespace {
+
+// The pose numbers in the project's one order.
+constexpr const char* kNames[] = {"yaw", "pitch", "roll", "height", "lateral"};
+
+double Number(const GroundPose& p, int k) {
+  const double v[] = {p.yaw, p.pitch, p.roll, p.height, p.lateral};
+  return v[k];
+}
+
+void SetNumber(GroundPose& p, int k, double value) {
+  double* v[] = {&p.yaw, &p.pitch, &p.roll, &p.height, &p.lateral};
+  *v[k] = value;
+}
+
+bool Unobservable(const Calibration& c, const char* name) {
+  return std::find(c.unobservable.begin(), c.unobservable.end(), name) != c.unobservable.end();
+}
+
+}  // namespace
+
+std::string CalibrationYaml(const Calibration& c) {
+  cv::FileStorage fs(
+      ".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+  fs << "format"
+     << "groundcal-calibration";
+  fs << "version" << 1;
+  fs << "groundcal_version" << c.version;
+  fs << "command_line" << c.command_line;
+  fs << "model" << c.model;
+  fs << "pose_from" << c.pose_from;
+  // Angles in degrees, lengths in metres (dataset-format.md, "Result").
+  fs << "pose"
+     << "{";
+  for (int k = 0; k < 5; ++k) fs << kNames[k] << Number(c.pose, k);
+  fs << "x" << c.pose.x.value_or(c.camera_x);
+  fs << "}";
+  if (c.sigma) {
+    fs << "sigma"
+       << "{";
+    for (int k = 0; k < 5; ++k) {
+      if (!Unobservable(c, kNames[k])) fs << kNames[k] << Number(*c.sigma, k);
+    }
+    if (c.pose.x && c.sigma->x) fs << "x" << *c.sigma->x;
+    fs << "}";
+  }
+  fs << "unobservable"
+     << "[";
+  for (const std::string& name : c.unobservable) fs << name;
+  fs << "]";
+  // The same as a transform: p_ground = R p_camera + t (camera: x right, y down, z along the
+  // optical axis; ground: X forward, Y left, Z up).
+  const GroundFromCamera g = GroundFromCamera::FromPose(c.pose, c.camera_x);
+  cv::Mat m = cv::Mat::eye(4, 4, CV_64F);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) m.at<double>(i, j) = g.rotation(i, j);
+    m.at<double>(i, 3) = g.translation(i);
+  }
+  fs << "ground_from_camera" << m;
+  Eigen::Quaterniond q(g.rotation);
+  if (q.w() < 0.0) q.coeffs() = -q.coeffs();  // the same rotation, w >= 0
+  fs << "rotation_quaternion_wxyz"
+     << "[" << q.w() << q.x() << q.y() << q.z() << "]";
+  fs << "translation"
+     << "[" << g.translation.x() << g.translation.y() << g.translation.z() << "]";
+  // The intrinsics, as OpenCV's calibration files give them.
+  fs << "image_width" << c.camera.width;
+  fs << "image_height" << c.camera.height;
+  cv::Mat k = (cv::Mat_<double>(3, 3) << c.camera.fx, 0.0, c.camera.cx, 0.0, c.camera.fy,
+               c.camera.cy, 0.0, 0.0, 1.0);
+  fs << "camera_matrix" << k;
+  cv::Mat d(1, static_cast<int>(c.camera.distortion.size()), CV_64F);
+  for (std::size_t i = 0; i < c.camera.distortion.size(); ++i) {
+    d.at<double>(0, static_cast<int>(i)) = c.camera.distortion[i];
+  }
+  fs << "distortion_coefficients" << d;
+  if (c.rms_px) fs << "rms_px" << *c.rms_px;
+  fs << "frames" << c.frames;
+  fs << "frames_used" << static_cast<int>(c.used.size());
+  fs << "frames_refused" << static_cast<int>(c.refused.size());
+  fs << "used"
+     << "[";
+  for (const std::string& id : c.used) fs << id;
+  fs << "]";
+  fs << "refused"
+     << "[";
+  for (const auto& [id, reason] : c.refused)
+    fs << "{"
+       << "id" << id << "reason" << reason << "}";
+  fs << "]";
+  return fs.releaseAndGetString();
+}
+
+std::pair<GroundPose, GroundPose> MedianPose(const std::vector<GroundPose>& poses) {
+  if (poses.empty()) throw InputError("no pose to take the median of");
+  GroundPose median, sigma;
+  const auto median_of = [](std::vector<double> v) {
+    const std::size_t h = v.size() / 2;
+    std::nth_element(v.begin(), v.begin() + h, v.end());
+    double m = v[h];
+    if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + h));
+    return m;
+  };
+  for (int k = 0; k < 5; ++k) {
+    std::vector<double> values;
+    for (const GroundPose& p : poses) values.push_back(Number(p, k));
+    const double m = median_of(values);
+    for (double& v : values) v = std::abs(v - m);
+    SetNumber(median, k, m);
+    SetNumber(sigma, k, 1.4826 * median_of(values) / std::sqrt(static_cast<double>(poses.size())));
+  }
+  return {median, sigma};
+}
+
+}  // namespace groundcal

@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# groundcal calibrate: on the rendered road (4 frames), exit 0, the four files in --out
+# (dataset.json, closed_form.json, refined.json, calibration.yaml in OpenCV's YAML), the mount's
+# pitch, roll and height within 3 sigma of the truth, the per-frame model's median; every frame
+# refused: exit 1, the reasons counted, the detections kept and no calibration.yaml; bad usage
+# and an output that is an input: exit 2, nothing written; opencv-doc's chessboard photographs
+# with the per-frame model (skipped, saying so, without opencv-doc).
+# Arguments: <groundcal cli> <source dir> <build dir>.
+set -euo pipefail
+cli=$1
+src=$2
+# shellcheck source=../tests/shell_check.sh
+source "$src/tests/shell_check.sh"
+run() {
+  local name=$1; shift
+  set +e
+  "$cli" "$@" >"$work/$name.out" 2>"$work/$name.err"
+  code=$?
+  set -e
+}
+# within VALUE TRUTH SIGMA K: |VALUE - TRUTH| <= K SIGMA
+within() { awk -v v="$1" -v t="$2" -v s="$3" -v k="$4" 'BEGIN { d = v - t; if (d < 0) d = -d; exit !(d <= k * s) }'; }
+# number NAME FILE: the value and the sigma printed as "NAME V ± S"
+value() { sed -n "s/^ *$1 \([-0-9.]*\) ± \([0-9.]*\) .*/\1/p" "$2"; }
+sigma() { sed -n "s/^ *$1 \([-0-9.]*\) ± \([0-9.]*\) .*/\2/p" "$2"; }
+
+"$cli" render --scenario "$src/datasets/scenarios/render_road.json" --out "$work/road" 2>/dev/null
+target="$src/datasets/targets/render_road.json"
+
+run mount calibrate --images "$work/road" --camera "$work/road/camera.json" --target "$target" \
+  --out "$work/cal" --quiet
+check "calibrate exits 0" '[ $code -eq 0 ]'
+for f in dataset.json closed_form.json refined.json calibration.yaml; do
+  check "writes $f" '[ -s "$work/cal/$f" ]'
+done
+check "calibration.yaml is OpenCV's YAML" \
+  '[ "$(head -1 "$work/cal/calibration.yaml")" = "%YAML:1.0" ] && grep -q "^format: groundcal-calibration" "$work/cal/calibration.yaml"'
+check "the matrix is an opencv-matrix" 'grep -q "^ground_from_camera: !!opencv-matrix" "$work/cal/calibration.yaml"'
+check "prints the mount and the frames" 'grep -q "(mount, 1 sigma)" "$work/mount.out" && grep -q "frames: 4 of 4 used, 0 refused" "$work/mount.out"'
+# render_road's mount: pitch -6, roll 0.7, height 1.35.
+check "pitch within 3 sigma of the truth" 'within "$(value pitch "$work/mount.out")" -6.0 "$(sigma pitch "$work/mount.out")" 3'
+check "roll within 3 sigma of the truth" 'within "$(value roll "$work/mount.out")" 0.7 "$(sigma roll "$work/mount.out")" 3'
+check "height within 3 sigma of the truth" 'within "$(value height "$work/mount.out")" 1.35 "$(sigma height "$work/mount.out")" 3'
+check "the held numbers say so" 'grep -q "yaw .* (not observed: held at its seed)" "$work/mount.out"'
+check "the images are relative to --out" 'grep -q "\"image\": \"../road/000000.jpg\"" "$work/cal/dataset.json"'
+run evaluate evaluate --dataset "$work/road/dataset.json" --result "$work/cal/refined.json"
+check "refined.json is a result evaluate reads" '[ $code -eq 0 ]'
+check "the command line is kept" 'grep -q "^command_line: .*calibrate --images" "$work/cal/calibration.yaml"'
+
+run per_frame calibrate --images "$work/road" --camera "$work/road/camera.json" --target "$target" \
+  --out "$work/cal2" --quiet --model per_frame
+check "per_frame exits 0" '[ $code -eq 0 ]'
+check "per_frame gives the median" 'grep -q "median of 4 per-frame poses" "$work/per_frame.out" && grep -q "^pose_from: median of 4 per-frame poses" "$work/cal2/calibration.yaml"'
+check "per_frame pitch near the truth" 'within "$(value pitch "$work/per_frame.out")" -6.0 0.01 1'
+
+# Every frame refused: flat grey images.
+mkdir -p "$work/grey"
+for i in 0 1 2; do
+  { printf 'P5\n1280 720\n255\n'; head -c $((1280 * 720)) /dev/zero | tr '\0' '\200'; } >"$work/grey/$i.pgm"
+done
+run refused calibrate --images "$work/grey" --camera "$work/road/camera.json" --target "$target" \
+  --out "$work/cal3" --quiet
+check "all refused exits 1" '[ $code -eq 1 ]'
+check "says no calibration, the reasons counted" 'grep -q "no calibration: all 3 frames refused" "$work/refused.err" && grep -q "^  3 x " "$work/refused.err"'
+check "keeps the detections" '[ -s "$work/cal3/dataset.json" ]'
+check "no calibration.yaml" '[ ! -e "$work/cal3/calibration.yaml" ]'
+
+# Bad usage.
+run nocamera calibrate --images "$work/road" --target "$target" --out "$work/cal4"
+check "no --camera exits 2" '[ $code -eq 2 ] && grep -q -- "--camera is required" "$work/nocamera.err"'
+check "nothing written" '[ ! -e "$work/cal4" ]'
+run badmodel calibrate --images "$work/road" --camera "$work/road/camera.json" --target "$target" \
+  --out "$work/cal5" --model nonsense
+check "a bad --model exits 2" '[ $code -eq 2 ] && [ ! -e "$work/cal5" ]'
+cp "$work/road/camera.json" "$work/cam.json"
+mkdir -p "$work/cal6"
+cp "$work/cam.json" "$work/cal6/calibration.yaml"
+run overinput calibrate --images "$work/road" --camera "$work/cal6/calibration.yaml" \
+  --target "$target" --out "$work/cal6"
+check "an output that is an input exits 2" '[ $code -eq 2 ] && cmp -s "$work/cam.json" "$work/cal6/calibration.yaml"'
+
+# opencv-doc's chessboard photographs, per frame.
+data=/usr/share/doc/opencv-doc/examples/data
+if ls "$data"/left0[1-9].jpg >/dev/null 2>&1; then
+  run board calibrate --images "$data/left0[1-9].jpg" --camera "$data/left_intrinsics.yml" \
+    --target "$src/tests/data/targets/opencv-left-chessboard.json" --out "$work/board" \
+    --model per_frame --quiet
+  check "the chessboard photographs calibrate (exit 0 or 1)" '[ $code -le 1 ] && [ -s "$work/board/calibration.yaml" ]'
+  check "and say how many were used" 'grep -q "^frames: [0-9]* of [0-9]* used" "$work/board.out"'
+else
+  echo "opencv-doc's chessboard photographs are not installed: their part is skipped"
+fi
+finish calibrate

@@ -1,0 +1,116 @@
+// calibration.yaml (calibration_file.h): read back with cv::FileStorage, as an OpenCV user loads
+// it, and its matrix, quaternion and translation the same transform as the pose numbers; the
+// per-frame model's median pose and its robust sigma.
+#include "groundcal/calibration_file.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "groundcal/error.h"
+#include "groundcal/pose.h"
+
+namespace groundcal {
+namespace {
+
+Calibration Example() {
+  Calibration c;
+  c.model = "mount";
+  c.pose_from = "mount";
+  c.pose = GroundPose{1.2, -6.0, 0.7, 1.35, 0.4, std::nullopt};
+  c.sigma = GroundPose{0.0, 0.05, 0.04, 0.002, 0.0, std::nullopt};
+  c.unobservable = {"yaw", "lateral"};
+  c.camera_x = 1.8;
+  c.camera.width = 1280;
+  c.camera.height = 720;
+  c.camera.fx = c.camera.fy = 1000.0;
+  c.camera.cx = 641.5;
+  c.camera.cy = 358.0;
+  c.camera.distortion = {-0.12, 0.03, 0.0005, -0.0003};
+  c.rms_px = 0.19;
+  c.frames = 3;
+  c.used = {"000000", "000002"};
+  c.refused = {{"000001", "set lanes: fewer than 3 of its lines found"}};
+  c.version = "0.1.0";
+  c.command_line = "groundcal calibrate --images 'my frames' --out cal";
+  return c;
+}
+
+TEST(CalibrationYaml, OpenCvReadsTheTransformAndTheIntrinsics) {
+  const Calibration c = Example();
+  cv::FileStorage fs(CalibrationYaml(c), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  ASSERT_TRUE(fs.isOpened());
+  EXPECT_EQ(static_cast<std::string>(fs["format"]), "groundcal-calibration");
+  EXPECT_EQ(static_cast<int>(fs["version"]), 1);
+  EXPECT_EQ(static_cast<std::string>(fs["command_line"]), c.command_line);
+  EXPECT_DOUBLE_EQ(static_cast<double>(fs["pose"]["pitch"]), -6.0);
+  EXPECT_DOUBLE_EQ(static_cast<double>(fs["pose"]["height"]), 1.35);
+  EXPECT_DOUBLE_EQ(static_cast<double>(fs["pose"]["x"]), 1.8);  // the camera's, no x of its own
+  // The numbers held at their seed have no sigma.
+  EXPECT_TRUE(fs["sigma"]["yaw"].empty());
+  EXPECT_TRUE(fs["sigma"]["lateral"].empty());
+  EXPECT_DOUBLE_EQ(static_cast<double>(fs["sigma"]["roll"]), 0.04);
+  ASSERT_EQ(fs["unobservable"].size(), 2u);
+
+  const GroundFromCamera g = GroundFromCamera::FromPose(c.pose, c.camera_x);
+  cv::Mat m;
+  fs["ground_from_camera"] >> m;
+  ASSERT_EQ(m.rows, 4);
+  ASSERT_EQ(m.cols, 4);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) EXPECT_NEAR(m.at<double>(i, j), g.rotation(i, j), 1e-15);
+    EXPECT_NEAR(m.at<double>(i, 3), g.translation(i), 1e-15);
+  }
+  EXPECT_EQ(m.at<double>(3, 3), 1.0);
+  std::vector<double> q, t;
+  fs["rotation_quaternion_wxyz"] >> q;
+  fs["translation"] >> t;
+  ASSERT_EQ(q.size(), 4u);
+  ASSERT_EQ(t.size(), 3u);
+  EXPECT_GE(q[0], 0.0);
+  const Eigen::Matrix3d from_q = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).toRotationMatrix();
+  EXPECT_LT((from_q - g.rotation).norm(), 1e-12);
+  EXPECT_LT((Eigen::Vector3d(t[0], t[1], t[2]) - g.translation).norm(), 1e-15);
+  // A camera point on the optical axis lands ahead of the camera, below it: the matrix maps
+  // camera coordinates to ground coordinates.
+  const Eigen::Vector3d ahead = g.rotation * Eigen::Vector3d(0, 0, 10) + g.translation;
+  EXPECT_GT(ahead.x(), 1.8 + 9.0);
+  EXPECT_LT(ahead.z(), 1.35);
+
+  cv::Mat k, d;
+  fs["camera_matrix"] >> k;
+  fs["distortion_coefficients"] >> d;
+  EXPECT_EQ(static_cast<int>(fs["image_width"]), 1280);
+  EXPECT_DOUBLE_EQ(k.at<double>(0, 2), 641.5);
+  EXPECT_DOUBLE_EQ(k.at<double>(1, 1), 1000.0);
+  ASSERT_EQ(d.total(), 4u);
+  EXPECT_DOUBLE_EQ(d.at<double>(0, 0), -0.12);
+  EXPECT_EQ(static_cast<int>(fs["frames_used"]), 2);
+  ASSERT_EQ(fs["refused"].size(), 1u);
+  EXPECT_EQ(static_cast<std::string>(fs["refused"][0]["id"]), "000001");
+  EXPECT_EQ(static_cast<std::string>(fs["refused"][0]["reason"]), c.refused[0].second);
+}
+
+TEST(MedianPose, EachNumbersMedianAndItsRobustSpread) {
+  std::vector<GroundPose> poses;
+  for (const double pitch : {-6.0, -5.9, -6.1, -6.2, 40.0}) {  // one wild frame
+    poses.push_back(GroundPose{1.0, pitch, 0.5, 1.3, 0.2, std::nullopt});
+  }
+  const auto [median, sigma] = MedianPose(poses);
+  EXPECT_DOUBLE_EQ(median.pitch, -6.0);
+  // |x - median| = 0, 0.1, 0.1, 0.2, 46: their median 0.1.
+  EXPECT_NEAR(sigma.pitch, 1.4826 * 0.1 / std::sqrt(5.0), 1e-12);
+  EXPECT_DOUBLE_EQ(median.height, 1.3);
+  EXPECT_DOUBLE_EQ(sigma.height, 0.0);
+  // An even count: the mean of the two middle values.
+  poses.pop_back();
+  EXPECT_NEAR(MedianPose(poses).first.pitch, -6.05, 1e-12);
+  EXPECT_THROW(MedianPose({}), InputError);
+}
+
+}  // namespace
+}  // namespace groundcal

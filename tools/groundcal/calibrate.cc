@@ -1,0 +1,223 @@
+// groundcal calibrate: a recording to a calibration in one command. detect, the closed form and
+// the refinement (the mount model with a Cauchy loss unless told otherwise), written into one
+// folder that appears whole (OutputFolder): dataset.json, closed_form.json, refined.json and
+// calibration.yaml (calibration_file.h).
+#include <glog/logging.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "cli.h"
+#include "groundcal/calibration_file.h"
+#include "groundcal/closed_form.h"
+#include "groundcal/dataset.h"
+#include "groundcal/error.h"
+#include "groundcal/output_file.h"
+#include "groundcal/refine.h"
+#include "groundcal/result.h"
+
+DECLARE_string(debug_dir);
+
+namespace groundcal::cli {
+namespace {
+
+constexpr const char* kOutputs[] = {"dataset.json", "closed_form.json", "refined.json",
+                                    "calibration.yaml"};
+
+// "N x reason" for each distinct reason of the refused frames, the commonest first.
+std::string ReasonsCounted(const Dataset& dataset, const Result* refined) {
+  std::map<std::string, int> count;
+  for (const Frame& f : dataset.frames) {
+    if (f.rejected) ++count[*f.rejected];
+  }
+  if (refined) {
+    for (const FrameResult& f : refined->frames) {
+      if (!f.ok) ++count[f.error];
+    }
+  }
+  std::vector<std::pair<int, std::string>> sorted;
+  for (const auto& [reason, n] : count) sorted.emplace_back(-n, reason);
+  std::sort(sorted.begin(), sorted.end());
+  std::string text;
+  for (const auto& [n, reason] : sorted) text += "  " + std::to_string(-n) + " x " + reason + "\n";
+  return text;
+}
+
+std::string Text(const Dataset& dataset) {
+  std::ostringstream out;
+  WriteDataset(dataset, out);
+  return out.str();
+}
+
+std::string Text(const Result& result) {
+  std::ostringstream out;
+  WriteResult(result, out);
+  return out.str();
+}
+
+// "pitch -6.004 ± 0.053 deg": the sigma to two significant digits (at least `digits` decimals),
+// the value to as many decimals.
+std::string Number(const char* name, double value, std::optional<double> sigma, const char* unit,
+                   int digits) {
+  char text[128];
+  if (sigma) {
+    if (*sigma > 0.0 && std::isfinite(*sigma)) {
+      digits = std::max(digits, 1 - static_cast<int>(std::floor(std::log10(*sigma))));
+    }
+    std::snprintf(text, sizeof text, "%s %.*f ± %.*f %s", name, digits, value, digits, *sigma,
+                  unit);
+  } else {
+    std::snprintf(text, sizeof text, "%s %.*f %s (not observed: held at its seed)", name, digits,
+                  value, unit);
+  }
+  return text;
+}
+
+int RunCalibrate() {
+  DetectImagePaths();
+  RequireFlag(FLAGS_out, "out");
+  std::vector<FlagPath> outputs = {{"--out", FLAGS_out}};
+  for (const char* name : kOutputs) outputs.push_back({"--out", FLAGS_out + "/" + name});
+  RefuseOutputOverInput(DetectInputs(), outputs);
+  RefineOptions options = RefineOptionsFromFlags();
+  // The defaults of a calibration from a drive: one static mount with the body's motion per
+  // frame, and a robust loss (refine_test: at the Cramér-Rao bound with 10 % outliers).
+  if (!FlagIsSet("model")) options.model = RefineModel::kMount;
+  if (!FlagIsSet("loss")) options.loss = LossType::kCauchy;
+  options.Check();
+
+  OutputFolder folder(FLAGS_out);
+  std::optional<OutputFolder> debug;
+  if (!FLAGS_debug_dir.empty()) debug.emplace(FLAGS_debug_dir);
+  CameraIntrinsics camera;
+  const Dataset dataset = DetectFromFlags(FLAGS_out, debug ? &*debug : nullptr, &camera);
+  folder.Write("dataset.json", Text(dataset));
+  const std::string source = folder.PathOf("dataset.json");
+  std::size_t detected = 0;
+  for (const Frame& f : dataset.frames) detected += f.rejected ? 0 : 1;
+  if (detected == 0) {
+    folder.Commit();
+    if (debug) debug->Commit();
+    std::cerr << "groundcal calibrate: no calibration: all " << dataset.frames.size()
+              << " frames refused (the detections: " << source << "):\n"
+              << ReasonsCounted(dataset, nullptr);
+    return kExitFramesFailed;
+  }
+
+  const Result closed_form = SolveDataset(dataset, ClosedFormOptions{}, source);
+  folder.Write("closed_form.json", Text(closed_form));
+  const Result refined = RefineOrFailedFrames(dataset, options, source);
+  folder.Write("refined.json", Text(refined));
+  if (refined.summary.ok == 0) {
+    folder.Commit();
+    if (debug) debug->Commit();
+    std::cerr << "groundcal calibrate: no calibration: no frame could be refined (" << source
+              << "):\n"
+              << ReasonsCounted(dataset, &refined);
+    return kExitFramesFailed;
+  }
+
+  Calibration c;
+  c.model = RefineModelName(options.model);
+  std::vector<GroundPose> poses;
+  double squares = 0.0;
+  int with_rms = 0;
+  for (const FrameResult& f : refined.frames) {
+    if (!f.ok) {
+      c.refused.emplace_back(f.id, f.error);
+      continue;
+    }
+    c.used.push_back(f.id);
+    poses.push_back(f.pose);
+    if (f.rms_px) {
+      squares += *f.rms_px * *f.rms_px;
+      ++with_rms;
+    }
+  }
+  for (const Frame& f : dataset.frames) {
+    if (f.rejected) c.refused.emplace_back(f.id, *f.rejected);
+  }
+  if (with_rms > 0) c.rms_px = std::sqrt(squares / with_rms);
+  if (refined.mount) {
+    c.pose = *refined.mount;
+    c.sigma = refined.mount_sigma;
+    c.pose_from = "mount";
+    c.unobservable = refined.mount_unobservable;
+  } else {
+    const auto [median, sigma] = MedianPose(poses);
+    c.pose = median;
+    c.sigma = sigma;
+    c.pose_from = "median of " + std::to_string(poses.size()) + " per-frame poses";
+  }
+  c.camera_x = dataset.camera_x;
+  c.camera = camera;
+  if (refined.intrinsics) {
+    c.camera.fx = refined.intrinsics->fx;
+    c.camera.fy = refined.intrinsics->fy;
+    c.camera.cx = refined.intrinsics->cx;
+    c.camera.cy = refined.intrinsics->cy;
+  }
+  c.frames = static_cast<int>(dataset.frames.size());
+  c.version = GROUNDCAL_VERSION;
+  c.command_line = CommandLine();
+  folder.Write("calibration.yaml", CalibrationYaml(c));
+  folder.Commit();
+  if (debug) debug->Commit();
+
+  const auto sigma_of = [&](double GroundPose::*member, const char* name) -> std::optional<double> {
+    if (!c.sigma) return std::nullopt;
+    for (const std::string& u : c.unobservable)
+      if (u == name) return std::nullopt;
+    return (*c.sigma).*member;
+  };
+  std::cout << "camera to ground (" << c.pose_from << ", 1 sigma):\n  "
+            << Number("yaw", c.pose.yaw, sigma_of(&GroundPose::yaw, "yaw"), "deg", 3) << "\n  "
+            << Number("pitch", c.pose.pitch, sigma_of(&GroundPose::pitch, "pitch"), "deg", 3)
+            << "\n  " << Number("roll", c.pose.roll, sigma_of(&GroundPose::roll, "roll"), "deg", 3)
+            << "\n  "
+            << Number("height", c.pose.height, sigma_of(&GroundPose::height, "height"), "m", 4)
+            << "\n  "
+            << Number("lateral", c.pose.lateral, sigma_of(&GroundPose::lateral, "lateral"), "m", 4)
+            << "\n";
+  std::cout << "frames: " << c.used.size() << " of " << c.frames << " used, " << c.refused.size()
+            << " refused";
+  if (c.rms_px) std::printf("; residual RMS %.2f px", *c.rms_px);
+  std::cout << "\n-> " << folder.PathOf("calibration.yaml") << std::endl;
+  if (!c.refused.empty()) {
+    std::cerr << "refused frames, by reason:\n" << ReasonsCounted(dataset, &refined);
+    return kExitFramesFailed;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+const Verb& CalibrateVerb() {
+  static const Verb verb = [] {
+    Verb v = {
+        "calibrate",
+        "groundcal calibrate --images PATH... --camera CAM --target T --out DIR "
+        "[detect's flags] [refine's flags: --model mount (default) | per_frame, ...]",
+        "groundcal calibrate --images '/usr/share/doc/opencv-doc/examples/data/left0[1-9].jpg' "
+        "--camera /usr/share/doc/opencv-doc/examples/data/left_intrinsics.yml "
+        "--target tests/data/targets/opencv-left-chessboard.json --out left-calibration "
+        "--model per_frame",
+        {"images", "camera", "target", "out", "every", "start", "end", "debug_dir",
+         "whole_image_every", "quiet"},
+        &RunCalibrate,
+        "images"};
+    v.flags.insert(v.flags.end(), RefineFlags().begin(), RefineFlags().end());
+    return v;
+  }();
+  return verb;
+}
+
+}  // namespace groundcal::cli
