@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # groundcal calibrate: on the rendered road (4 frames), exit 0, the four files in --out
-# (dataset.json, closed_form.json, refined.json, calibration.yaml in OpenCV's YAML), the mount's
+# (dataset.json, closed_form.json, refined.json, calibration.yaml in OpenCV's YAML) and the
+# pictures (overlays/, bev/; the overlay and bev verbs draw the same), the mount's
 # pitch, roll and height within 3 sigma of the truth, the per-frame model's median; every frame
 # refused: exit 1, the reasons counted, the detections kept and no calibration.yaml; bad usage
 # and an output that is an input: exit 2, nothing written; opencv-doc's chessboard photographs
@@ -21,6 +22,14 @@ run() {
 # within VALUE TRUTH SIGMA K: |VALUE - TRUTH| <= K SIGMA
 within() { awk -v v="$1" -v t="$2" -v s="$3" -v k="$4" 'BEGIN { d = v - t; if (d < 0) d = -d; exit !(d <= k * s) }'; }
 # number NAME FILE: the value and the sigma printed as "NAME V ± S"
+# png_size FILE: "WIDTH x HEIGHT" from the PNG's header (its IHDR chunk).
+png_size() {
+  [ "$(head -c 8 "$1" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] || return 1
+  local w h
+  w=$(od -An -tu1 -j16 -N4 "$1" | awk '{print (($1 * 256 + $2) * 256 + $3) * 256 + $4}')
+  h=$(od -An -tu1 -j20 -N4 "$1" | awk '{print (($1 * 256 + $2) * 256 + $3) * 256 + $4}')
+  echo "$w x $h"
+}
 value() { sed -n "s/^ *$1 \([-0-9.]*\) ± \([0-9.]*\) .*/\1/p" "$2"; }
 sigma() { sed -n "s/^ *$1 \([-0-9.]*\) ± \([0-9.]*\) .*/\2/p" "$2"; }
 
@@ -47,11 +56,23 @@ run evaluate evaluate --dataset "$work/road/dataset.json" --result "$work/cal/re
 check "refined.json is a result evaluate reads" '[ $code -eq 0 ]'
 check "the command line is kept" 'grep -q "^command_line: .*calibrate --images" "$work/cal/calibration.yaml"'
 
+check "an overlay and a bird's-eye view per frame" '[ $(ls "$work/cal/overlays" | grep -c "^00000[0-3].png$") -eq 4 ] && [ $(ls "$work/cal/bev" | grep -c "\.png$") -eq 4 ]'
+check "the overlay is a PNG of the photo's size" '[ "$(png_size "$work/cal/overlays/000000.png")" = "1280 x 720" ]'
+check "the bird's-eye view is 2 to 40 m by 16 m at 2 cm" '[ "$(png_size "$work/cal/bev/000000.png")" = "800 x 1900" ]'
+run overlay overlay --dataset "$work/cal/dataset.json" --result "$work/cal/refined.json" --out "$work/ov" --quiet
+check "overlay on calibrate's output" '[ $code -eq 0 ] && cmp -s "$work/ov/000002.png" "$work/cal/overlays/000002.png"'
+run bev bev --dataset "$work/cal/dataset.json" --result "$work/cal/refined.json" --out "$work/bev" \
+  --bev-far 20 --bev-resolution 0.05 --quiet
+check "bev with its own range" '[ $code -eq 0 ] && [ "$(png_size "$work/bev/000000.png")" = "320 x 360" ]'
+run badbev bev --dataset "$work/cal/dataset.json" --result "$work/cal/refined.json" --out "$work/bev2" --bev-resolution 0
+check "a bad bev range exits 2, nothing written" '[ $code -eq 2 ] && [ ! -e "$work/bev2" ]'
+
 run per_frame calibrate --images "$work/road" --camera "$work/road/camera.json" --target "$target" \
-  --out "$work/cal2" --quiet --model per_frame
+  --out "$work/cal2" --quiet --model per_frame --pictures-every 0
 check "per_frame exits 0" '[ $code -eq 0 ]'
 check "per_frame gives the median" 'grep -q "median of 4 per-frame poses" "$work/per_frame.out" && grep -q "^pose_from: median of 4 per-frame poses" "$work/cal2/calibration.yaml"'
 check "per_frame pitch near the truth" 'within "$(value pitch "$work/per_frame.out")" -6.0 0.01 1'
+check "--pictures-every 0: no pictures" '[ ! -e "$work/cal2/overlays" ] && [ ! -e "$work/cal2/bev" ]'
 
 # Every frame refused: flat grey images.
 mkdir -p "$work/grey"

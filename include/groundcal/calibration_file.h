@@ -17,7 +17,8 @@ namespace groundcal {
 struct Calibration {
   std::string model;  // the refinement's model: mount or per_frame
   // The camera-to-ground pose and its 1 sigma (deg, m). The mount model's static mount; the
-  // per-frame model's median of the frames' poses, with sigma 1.4826 MAD / sqrt(frames).
+  // per-frame model's median of the frames' poses, with sigma 1.4826 MAD / sqrt(frames), or the
+  // frames' median sigma / sqrt(frames) where that is larger (few frames).
   GroundPose pose;
   std::optional<GroundPose> sigma;
   std::string pose_from;                  // "mount" or "median of N per-frame poses"

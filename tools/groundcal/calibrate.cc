@@ -1,7 +1,8 @@
 // groundcal calibrate: a recording to a calibration in one command. detect, the closed form and
 // the refinement (the mount model with a Cauchy loss unless told otherwise), written into one
 // folder that appears whole (OutputFolder): dataset.json, closed_form.json, refined.json and
-// calibration.yaml (calibration_file.h).
+// calibration.yaml (calibration_file.h); then overlays/ and bev/, the pictures (views.h), each
+// folder whole.
 #include <glog/logging.h>
 
 #include <algorithm>
@@ -93,6 +94,7 @@ int RunCalibrate() {
   if (!FlagIsSet("model")) options.model = RefineModel::kMount;
   if (!FlagIsSet("loss")) options.loss = LossType::kCauchy;
   options.Check();
+  const ViewOptions views = ViewOptionsFromFlags();
 
   OutputFolder folder(FLAGS_out);
   std::optional<OutputFolder> debug;
@@ -152,7 +154,19 @@ int RunCalibrate() {
     c.pose_from = "mount";
     c.unobservable = refined.mount_unobservable;
   } else {
-    const auto [median, sigma] = MedianPose(poses);
+    auto [median, sigma] = MedianPose(poses);
+    // With few frames their spread says little (one frame: none): the sigma is at least the
+    // frames' own median sigma over sqrt(frames).
+    std::vector<GroundPose> sigmas;
+    for (const FrameResult& f : refined.frames)
+      if (f.ok && f.sigma) sigmas.push_back(*f.sigma);
+    if (!sigmas.empty()) {
+      const GroundPose typical = MedianPose(sigmas).first;
+      const double root = std::sqrt(static_cast<double>(poses.size()));
+      for (double GroundPose::*m : {&GroundPose::yaw, &GroundPose::pitch, &GroundPose::roll,
+                                    &GroundPose::height, &GroundPose::lateral})
+        sigma.*m = std::max(sigma.*m, typical.*m / root);
+    }
     c.pose = median;
     c.sigma = sigma;
     c.pose_from = "median of " + std::to_string(poses.size()) + " per-frame poses";
@@ -171,6 +185,11 @@ int RunCalibrate() {
   folder.Write("calibration.yaml", CalibrationYaml(c));
   folder.Commit();
   if (debug) debug->Commit();
+  // The pictures, each folder whole, once the calibration is in place.
+  const int overlays = WriteViews(dataset, folder.PathOf("dataset.json"), refined,
+                                  folder.PathOf("overlays"), ViewKind::kOverlay, views);
+  const int bevs = WriteViews(dataset, folder.PathOf("dataset.json"), refined, folder.PathOf("bev"),
+                              ViewKind::kBirdsEye, views);
 
   const auto sigma_of = [&](double GroundPose::*member, const char* name) -> std::optional<double> {
     if (!c.sigma) return std::nullopt;
@@ -190,7 +209,12 @@ int RunCalibrate() {
   std::cout << "frames: " << c.used.size() << " of " << c.frames << " used, " << c.refused.size()
             << " refused";
   if (c.rms_px) std::printf("; residual RMS %.2f px", *c.rms_px);
-  std::cout << "\n-> " << folder.PathOf("calibration.yaml") << std::endl;
+  std::cout << "\n-> " << folder.PathOf("calibration.yaml");
+  if (overlays + bevs > 0) {
+    std::cout << "; " << overlays << " overlays in " << folder.PathOf("overlays") << ", " << bevs
+              << " bird's-eye views in " << folder.PathOf("bev");
+  }
+  std::cout << std::endl;
   if (!c.refused.empty()) {
     std::cerr << "refused frames, by reason:\n" << ReasonsCounted(dataset, &refined);
     return kExitFramesFailed;
@@ -215,6 +239,7 @@ const Verb& CalibrateVerb() {
         &RunCalibrate,
         "images"};
     v.flags.insert(v.flags.end(), RefineFlags().begin(), RefineFlags().end());
+    v.flags.insert(v.flags.end(), ViewFlags().begin(), ViewFlags().end());
     return v;
   }();
   return verb;

@@ -15,6 +15,7 @@
 #include "groundcal/output_file.h"
 #include "groundcal/refine.h"
 #include "groundcal/result.h"
+#include "groundcal/views.h"
 #include "guard.h"  // the exit codes
 
 // Every verb but simulate reads a dataset and writes somewhere (flags.cc).
@@ -46,6 +47,8 @@ const Verb& EvaluateVerb();
 const Verb& RenderVerb();
 const Verb& DetectVerb();
 const Verb& CalibrateVerb();
+const Verb& OverlayVerb();
+const Verb& BevVerb();
 
 // Sets the verb's flags from argv[2...] (argv[1] is the verb); see flags.cc. Returns nullopt
 // when the verb is to run, or the exit code: kExitOk after printing the verb's help (--help,
@@ -95,6 +98,17 @@ Dataset DetectFromFlags(const std::string& relative_to, OutputFolder* debug,
                         CameraIntrinsics* camera_used = nullptr);
 // "  ID: reason" for the first `shown` refused frames of `dataset`, then "... and N more".
 std::string RefusedFramesText(const Dataset& dataset, std::size_t shown);
+
+// The pictures' flags (views.cc: --bev-near, --bev-far, --bev-half-width, --bev-resolution,
+// --pictures-every), which calibrate takes too, and the options they give (checked).
+const std::vector<const char*>& ViewFlags();
+ViewOptions ViewOptionsFromFlags();
+enum class ViewKind { kOverlay, kBirdsEye };
+// The overlays (every frame) or bird's-eye views (the frames `result` solved) of every
+// --pictures-every-th frame into the folder `out`, written whole, as ID.png; the images relative
+// to the folder of `dataset_path`. Returns how many were written.
+int WriteViews(const Dataset& dataset, const std::string& dataset_path, const Result& result,
+               const std::string& out, ViewKind kind, const ViewOptions& options);
 
 // The refinement's flags (refine.cc), which compare takes too, and the options they give
 // (checked: throws InputError).

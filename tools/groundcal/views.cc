@@ -1,0 +1,145 @@
+// groundcal overlay and groundcal bev: the pictures of a dataset that came from detect (frames
+// with `image`) and a result, each into a folder written whole (OutputFolder); calibrate writes
+// the same into its overlays/ and bev/.
+#include "groundcal/views.h"
+
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "cli.h"
+#include "groundcal/dataset.h"
+#include "groundcal/error.h"
+#include "groundcal/output_file.h"
+#include "groundcal/result.h"
+#include "progress.h"
+
+DECLARE_string(result);
+DECLARE_bool(quiet);
+DEFINE_double(bev_near, groundcal::ViewOptions{}.near,
+              "overlay, bev, calibrate: the ground shown from this far ahead of the camera, m");
+DEFINE_double(bev_far, groundcal::ViewOptions{}.far,
+              "overlay, bev, calibrate: ... to this far ahead of the camera, m");
+DEFINE_double(bev_half_width, groundcal::ViewOptions{}.half_width,
+              "overlay, bev, calibrate: ... and this far either side of Y = 0, m");
+DEFINE_double(bev_resolution, groundcal::ViewOptions{}.metres_per_pixel,
+              "bev, calibrate: the bird's-eye view's metres per pixel");
+DEFINE_int32(pictures_every, 1,
+             "overlay, bev, calibrate: pictures of every N-th frame (0: none, in calibrate)");
+
+namespace groundcal::cli {
+namespace fs = std::filesystem;
+
+ViewOptions ViewOptionsFromFlags() {
+  ViewOptions o;
+  o.near = FLAGS_bev_near;
+  o.far = FLAGS_bev_far;
+  o.half_width = FLAGS_bev_half_width;
+  o.metres_per_pixel = FLAGS_bev_resolution;
+  o.Check();
+  if (FLAGS_pictures_every < 0) throw InputError("--pictures-every must be 0 or more");
+  return o;
+}
+
+const std::vector<const char*>& ViewFlags() {
+  static const std::vector<const char*> flags = {"bev_near", "bev_far", "bev_half_width",
+                                                 "bev_resolution", "pictures_every"};
+  return flags;
+}
+
+int WriteViews(const Dataset& dataset, const std::string& dataset_path, const Result& result,
+               const std::string& out, ViewKind kind, const ViewOptions& options) {
+  if (FLAGS_pictures_every == 0) return 0;
+  std::map<std::string, const FrameResult*> by_id;
+  for (const FrameResult& f : result.frames) by_id[f.id] = &f;
+  const fs::path base = fs::path(dataset_path).parent_path();
+  OutputFolder folder(out);
+  ProgressBar progress(kind == ViewKind::kOverlay ? "overlays" : "bird's-eye views",
+                       dataset.frames.size(), !FLAGS_quiet);
+  int written = 0, no_image = 0;
+  for (std::size_t k = 0; k < dataset.frames.size(); ++k) {
+    progress.Update(k + 1);
+    if (k % static_cast<std::size_t>(FLAGS_pictures_every) != 0) continue;
+    const Frame& frame = dataset.frames[k];
+    const auto found = by_id.find(frame.id);
+    const FrameResult* r = found == by_id.end() ? nullptr : found->second;
+    if (kind == ViewKind::kBirdsEye && (frame.rejected || r == nullptr || !r->ok)) continue;
+    if (!frame.image || frame.image->find('#') != std::string::npos) {
+      ++no_image;  // no image, or a video's frame (not read back yet)
+      continue;
+    }
+    const fs::path file =
+        fs::path(*frame.image).is_absolute() ? fs::path(*frame.image) : base / *frame.image;
+    folder.Write(frame.id + ".png",
+                 kind == ViewKind::kOverlay
+                     ? OverlayPng(file.string(), dataset, frame, r, options)
+                     : BirdsEyePng(file.string(), dataset.camera, r->pose, dataset.camera_x,
+                                   dataset.line_sets, options));
+    ++written;
+  }
+  progress.Finish();
+  folder.Commit();
+  if (no_image > 0) {
+    LOG(WARNING) << no_image << " frames have no image file to draw on (a video's frames are "
+                 << "not drawn yet)";
+  }
+  return written;
+}
+
+namespace {
+
+int RunViews(ViewKind kind) {
+  RequireFlag(FLAGS_dataset, "dataset");
+  RequireFlag(FLAGS_result, "result");
+  RequireFlag(FLAGS_out, "out");
+  RefuseOutputOverInput({{"--dataset", FLAGS_dataset}, {"--result", FLAGS_result}},
+                        {{"--out", FLAGS_out}});
+  const ViewOptions options = ViewOptionsFromFlags();
+  const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
+  const Result result = ReadResultFile(FLAGS_result);
+  const int written = WriteViews(dataset, FLAGS_dataset, result, FLAGS_out, kind, options);
+  LOG(INFO) << written << (kind == ViewKind::kOverlay ? " overlays" : " bird's-eye views") << " -> "
+            << FLAGS_out;
+  return kExitOk;
+}
+
+int RunOverlay() { return RunViews(ViewKind::kOverlay); }
+int RunBev() { return RunViews(ViewKind::kBirdsEye); }
+
+}  // namespace
+
+const Verb& OverlayVerb() {
+  static const Verb verb = [] {
+    Verb v = {"overlay",
+              "groundcal overlay --dataset D --result R --out DIR [--pictures-every N]",
+              "groundcal overlay --dataset cal/dataset.json --result cal/refined.json "
+              "--out cal-overlays",
+              {"dataset", "result", "out"},
+              &RunOverlay};
+    v.flags.insert(v.flags.end(), ViewFlags().begin(), ViewFlags().end());
+    v.flags.push_back("quiet");
+    return v;
+  }();
+  return verb;
+}
+
+const Verb& BevVerb() {
+  static const Verb verb = [] {
+    Verb v = {"bev",
+              "groundcal bev --dataset D --result R --out DIR [--bev-near M --bev-far M "
+              "--bev-half-width M --bev-resolution M] [--pictures-every N]",
+              "groundcal bev --dataset cal/dataset.json --result cal/refined.json --out cal-bev",
+              {"dataset", "result", "out"},
+              &RunBev};
+    v.flags.insert(v.flags.end(), ViewFlags().begin(), ViewFlags().end());
+    v.flags.push_back("quiet");
+    return v;
+  }();
+  return verb;
+}
+
+}  // namespace groundcal::cli
