@@ -126,7 +126,8 @@ add_executable(groundcal_cli ${GROUNDCAL_CLI_SOURCES})
 set_target_properties(groundcal_cli PROPERTIES OUTPUT_NAME groundcal)
 target_link_libraries(groundcal_cli PRIVATE groundcal gflags glog::glog)
 target_compile_options(groundcal_cli PRIVATE ${GROUNDCAL_WARNINGS})
-target_compile_definitions(groundcal_cli PRIVATE GROUNDCAL_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(groundcal_cli PRIVATE GROUNDCAL_VERSION="${PROJECT_VERSION}"
+  GROUNDCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # --- install and package config ----------------------------------------------
 install(TARGETS groundcal ${GROUNDCAL_LAYERS} EXPORT groundcalTargets
@@ -134,6 +135,7 @@ install(TARGETS groundcal ${GROUNDCAL_LAYERS} EXPORT groundcalTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS groundcal_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(PROGRAMS tools/report/report_plots.py DESTINATION ${CMAKE_INSTALL_DATADIR}/groundcal)
 install(DIRECTORY include/groundcal DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT groundcalTargets NAMESPACE groundcal:: FILE groundcalTargets.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/groundcal)

@@ -108,7 +108,7 @@ expect 2 "--every: 'x' is not a valid int32" calibrate_value calibrate --images 
 check "bad flag values: nothing written" '[ ! -e x.json ] && [ ! -e x_cmp ] && [ ! -e x_cal ]'
 
 # --- unknown flag ------------------------------------------------------------------------------
-for verb in simulate solve refine compare evaluate detect render calibrate overlay bev; do
+for verb in simulate solve refine compare evaluate detect render calibrate overlay bev report; do
   expect 2 "unknown flag --bogus" "${verb}_unknown" $verb --bogus
 done
 

@@ -1,8 +1,8 @@
 // groundcal calibrate: a recording to a calibration in one command. detect, the closed form and
 // the refinement (the mount model with a Cauchy loss unless told otherwise), written into one
 // folder that appears whole (OutputFolder): dataset.json, closed_form.json, refined.json and
-// calibration.yaml (calibration_file.h); then overlays/ and bev/, the pictures (views.h), each
-// folder whole.
+// calibration.yaml (calibration_file.h); then overlays/ and bev/, the pictures (views.h), and
+// report.html, report.md and plots/ (report.cc), each folder whole.
 #include <glog/logging.h>
 
 #include <algorithm>
@@ -82,53 +82,12 @@ std::string Number(const char* name, double value, std::optional<double> sigma, 
   return text;
 }
 
-int RunCalibrate() {
-  DetectImagePaths();
-  RequireFlag(FLAGS_out, "out");
-  std::vector<FlagPath> outputs = {{"--out", FLAGS_out}};
-  for (const char* name : kOutputs) outputs.push_back({"--out", FLAGS_out + "/" + name});
-  RefuseOutputOverInput(DetectInputs(), outputs);
-  RefineOptions options = RefineOptionsFromFlags();
-  // The defaults of a calibration from a drive: one static mount with the body's motion per
-  // frame, and a robust loss (refine_test: at the Cramér-Rao bound with 10 % outliers).
-  if (!FlagIsSet("model")) options.model = RefineModel::kMount;
-  if (!FlagIsSet("loss")) options.loss = LossType::kCauchy;
-  options.Check();
-  const ViewOptions views = ViewOptionsFromFlags();
+}  // namespace
 
-  OutputFolder folder(FLAGS_out);
-  std::optional<OutputFolder> debug;
-  if (!FLAGS_debug_dir.empty()) debug.emplace(FLAGS_debug_dir);
-  CameraIntrinsics camera;
-  const Dataset dataset = DetectFromFlags(FLAGS_out, debug ? &*debug : nullptr, &camera);
-  folder.Write("dataset.json", Text(dataset));
-  const std::string source = folder.PathOf("dataset.json");
-  std::size_t detected = 0;
-  for (const Frame& f : dataset.frames) detected += f.rejected ? 0 : 1;
-  if (detected == 0) {
-    folder.Commit();
-    if (debug) debug->Commit();
-    std::cerr << "groundcal calibrate: no calibration: all " << dataset.frames.size()
-              << " frames refused (the detections: " << source << "):\n"
-              << ReasonsCounted(dataset, nullptr);
-    return kExitFramesFailed;
-  }
-
-  const Result closed_form = SolveDataset(dataset, ClosedFormOptions{}, source);
-  folder.Write("closed_form.json", Text(closed_form));
-  const Result refined = RefineOrFailedFrames(dataset, options, source);
-  folder.Write("refined.json", Text(refined));
-  if (refined.summary.ok == 0) {
-    folder.Commit();
-    if (debug) debug->Commit();
-    std::cerr << "groundcal calibrate: no calibration: no frame could be refined (" << source
-              << "):\n"
-              << ReasonsCounted(dataset, &refined);
-    return kExitFramesFailed;
-  }
-
+Calibration CalibrationFromResult(const Dataset& dataset, const Result& refined,
+                                  const CameraIntrinsics& camera) {
   Calibration c;
-  c.model = RefineModelName(options.model);
+  c.model = refined.mount ? "mount" : "per_frame";
   std::vector<GroundPose> poses;
   double squares = 0.0;
   int with_rms = 0;
@@ -182,6 +141,57 @@ int RunCalibrate() {
   c.frames = static_cast<int>(dataset.frames.size());
   c.version = GROUNDCAL_VERSION;
   c.command_line = CommandLine();
+  return c;
+}
+
+namespace {
+
+int RunCalibrate() {
+  DetectImagePaths();
+  RequireFlag(FLAGS_out, "out");
+  std::vector<FlagPath> outputs = {{"--out", FLAGS_out}};
+  for (const char* name : kOutputs) outputs.push_back({"--out", FLAGS_out + "/" + name});
+  RefuseOutputOverInput(DetectInputs(), outputs);
+  RefineOptions options = RefineOptionsFromFlags();
+  // The defaults of a calibration from a drive: one static mount with the body's motion per
+  // frame, and a robust loss (refine_test: at the Cramér-Rao bound with 10 % outliers).
+  if (!FlagIsSet("model")) options.model = RefineModel::kMount;
+  if (!FlagIsSet("loss")) options.loss = LossType::kCauchy;
+  options.Check();
+  const ViewOptions views = ViewOptionsFromFlags();
+
+  OutputFolder folder(FLAGS_out);
+  std::optional<OutputFolder> debug;
+  if (!FLAGS_debug_dir.empty()) debug.emplace(FLAGS_debug_dir);
+  CameraIntrinsics camera;
+  const Dataset dataset = DetectFromFlags(FLAGS_out, debug ? &*debug : nullptr, &camera);
+  folder.Write("dataset.json", Text(dataset));
+  const std::string source = folder.PathOf("dataset.json");
+  std::size_t detected = 0;
+  for (const Frame& f : dataset.frames) detected += f.rejected ? 0 : 1;
+  if (detected == 0) {
+    folder.Commit();
+    if (debug) debug->Commit();
+    std::cerr << "groundcal calibrate: no calibration: all " << dataset.frames.size()
+              << " frames refused (the detections: " << source << "):\n"
+              << ReasonsCounted(dataset, nullptr);
+    return kExitFramesFailed;
+  }
+
+  const Result closed_form = SolveDataset(dataset, ClosedFormOptions{}, source);
+  folder.Write("closed_form.json", Text(closed_form));
+  const Result refined = RefineOrFailedFrames(dataset, options, source);
+  folder.Write("refined.json", Text(refined));
+  if (refined.summary.ok == 0) {
+    folder.Commit();
+    if (debug) debug->Commit();
+    std::cerr << "groundcal calibrate: no calibration: no frame could be refined (" << source
+              << "):\n"
+              << ReasonsCounted(dataset, &refined);
+    return kExitFramesFailed;
+  }
+
+  const Calibration c = CalibrationFromResult(dataset, refined, camera);
   folder.Write("calibration.yaml", CalibrationYaml(c));
   folder.Commit();
   if (debug) debug->Commit();
@@ -190,6 +200,8 @@ int RunCalibrate() {
                                   folder.PathOf("overlays"), ViewKind::kOverlay, views);
   const int bevs = WriteViews(dataset, folder.PathOf("dataset.json"), refined, folder.PathOf("bev"),
                               ViewKind::kBirdsEye, views);
+  WriteReport(dataset, folder.PathOf("dataset.json"), refined, folder.PathOf("refined.json"),
+              FLAGS_out, /*views_written=*/true, views);
 
   const auto sigma_of = [&](double GroundPose::*member, const char* name) -> std::optional<double> {
     if (!c.sigma) return std::nullopt;
@@ -214,7 +226,7 @@ int RunCalibrate() {
     std::cout << "; " << overlays << " overlays in " << folder.PathOf("overlays") << ", " << bevs
               << " bird's-eye views in " << folder.PathOf("bev");
   }
-  std::cout << std::endl;
+  std::cout << "\nreport: " << folder.PathOf("report.html") << std::endl;
   if (!c.refused.empty()) {
     std::cerr << "refused frames, by reason:\n" << ReasonsCounted(dataset, &refined);
     return kExitFramesFailed;

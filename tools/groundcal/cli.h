@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "groundcal/calibration_file.h"
 #include "groundcal/camera.h"
 #include "groundcal/dataset.h"
 #include "groundcal/metrics.h"
@@ -49,6 +50,7 @@ const Verb& DetectVerb();
 const Verb& CalibrateVerb();
 const Verb& OverlayVerb();
 const Verb& BevVerb();
+const Verb& ReportVerb();
 
 // Sets the verb's flags from argv[2...] (argv[1] is the verb); see flags.cc. Returns nullopt
 // when the verb is to run, or the exit code: kExitOk after printing the verb's help (--help,
@@ -109,6 +111,21 @@ enum class ViewKind { kOverlay, kBirdsEye };
 // to the folder of `dataset_path`. Returns how many were written.
 int WriteViews(const Dataset& dataset, const std::string& dataset_path, const Result& result,
                const std::string& out, ViewKind kind, const ViewOptions& options);
+
+// calibrate's answer from a refinement of `dataset` (calibrate.cc): the mount with its sigma, or
+// the per-frame model's median; the frames used and refused (detect's and the refinement's), the
+// RMS, `camera` (with the result's intrinsics where it freed them), the version, the command line.
+Calibration CalibrationFromResult(const Dataset& dataset, const Result& refined,
+                                  const CameraIntrinsics& camera);
+// The report (report.cc): report.html (opens in a browser from the folder, no server) and
+// report.md in `out`, with plots/ (matplotlib, through tools/report/report_plots.py; left out with
+// a warning, and said in the report, where python3 or matplotlib is missing): the answer first,
+// then the pose per frame with its sigma bands, the residual histogram, the refused frames by
+// reason, and each frame's overlay and bird's-eye view (out/overlays, out/bev: written here
+// unless `views_written`). `result_path` is `result`'s file.
+void WriteReport(const Dataset& dataset, const std::string& dataset_path, const Result& result,
+                 const std::string& result_path, const std::string& out, bool views_written,
+                 const ViewOptions& views);
 
 // The refinement's flags (refine.cc), which compare takes too, and the options they give
 // (checked: throws InputError).

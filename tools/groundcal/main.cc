@@ -29,9 +29,10 @@ namespace {
 
 // In the order of the usage.
 const std::vector<const Verb*>& Verbs() {
-  static const std::vector<const Verb*> verbs = {
-      &SimulateVerb(), &SolveVerb(),  &RefineVerb(),    &CompareVerb(), &EvaluateVerb(),
-      &RenderVerb(),   &DetectVerb(), &CalibrateVerb(), &OverlayVerb(), &BevVerb()};
+  static const std::vector<const Verb*> verbs = {&SimulateVerb(), &SolveVerb(),     &RefineVerb(),
+                                                 &CompareVerb(),  &EvaluateVerb(),  &RenderVerb(),
+                                                 &DetectVerb(),   &CalibrateVerb(), &OverlayVerb(),
+                                                 &BevVerb(),      &ReportVerb()};
   return verbs;
 }
 
