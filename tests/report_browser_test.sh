@@ -20,11 +20,20 @@ fi
 # open PAGE NAME: the page's DOM after its scripts ran into $work/NAME.dom, the console into
 # $work/NAME.console.
 open_page() {
-  timeout 120 "$browser" --headless --no-sandbox --disable-gpu --no-first-run \
-    --user-data-dir="$work/profile" --enable-logging=stderr --v=0 --virtual-time-budget=5000 \
-    --dump-dom "file://$1" >"$work/$2.dom" 2>"$work/$2.log" || true
+  timeout 120 "$browser" --headless --no-sandbox --disable-gpu --disable-dev-shm-usage \
+    --no-first-run --user-data-dir="$work/profile" --enable-logging=stderr --v=0 \
+    --virtual-time-budget=5000 --dump-dom "file://$1" >"$work/$2.dom" 2>"$work/$2.log" || true
   grep "CONSOLE" "$work/$2.log" >"$work/$2.console" || true
 }
+
+# A browser that cannot show a page here at all (no display libraries, a container it cannot
+# start in) is no finding about the report: said, and skipped.
+printf '<!DOCTYPE html><html><body><p id="p">ok</p></body></html>\n' >"$work/probe.html"
+open_page "$work/probe.html" probe
+if ! grep -q '<p id="p">ok</p>' "$work/probe.dom"; then
+  echo "chromium cannot show a page here ($(head -c 300 "$work/probe.log")): skipped"
+  exit 77
+fi
 
 "$cli" render --scenario "$src/datasets/scenarios/render_road.json" --out "$work/road" 2>/dev/null
 "$cli" calibrate --images "$work/road" --camera "$work/road/camera.json" \
@@ -37,8 +46,8 @@ open_page "$work/cal/report.html" report
 check "the page loads" 'grep -q "<body data-images=" "$work/report.dom"'
 check "every image loaded (2 plots, 4 overlays)" 'grep -q "<body data-images=\"6\" data-missing=\"0\">" "$work/report.dom"'
 check "no console message" '[ ! -s "$work/report.console" ]'
-timeout 120 "$browser" --headless --no-sandbox --disable-gpu --no-first-run \
-  --user-data-dir="$work/profile" --window-size=1280,2400 --virtual-time-budget=5000 \
+timeout 120 "$browser" --headless --no-sandbox --disable-gpu --disable-dev-shm-usage \
+  --no-first-run --user-data-dir="$work/profile" --window-size=1280,2400 --virtual-time-budget=5000 \
   --screenshot="$build/report_screenshot.png" "file://$work/cal/report.html" >/dev/null 2>&1 || true
 check "a screenshot" '[ -s "$build/report_screenshot.png" ]'
 
