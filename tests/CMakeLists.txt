@@ -67,6 +67,11 @@ foreach(source ${GROUNDCAL_TEST_SOURCES})
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endforeach()
 
+# calibrate_chessboard_test runs the command line.
+target_compile_definitions(calibrate_chessboard_test PRIVATE
+  GROUNDCAL_CLI="$<TARGET_FILE:groundcal_cli>")
+add_dependencies(calibrate_chessboard_test groundcal_cli)
+
 # Shell-driven tests of the command line, of find_package(groundcal) and of the layers' includes.
 file(GLOB GROUNDCAL_SHELL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.sh)
 foreach(script ${GROUNDCAL_SHELL_TESTS})
