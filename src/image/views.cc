@@ -157,7 +157,8 @@ cv::Mat DrawOverlay(const cv::Mat& photo, const Dataset& dataset, const Frame& f
   const CameraIntrinsics& camera = dataset.camera;
   const Eigen::Matrix3d K = camera.K();
   const int thickness = std::max(1, image.cols / 640);
-  int row = static_cast<int>(28 * std::max(0.4, image.cols / 1600.0) / 0.5);
+  const int line_height = static_cast<int>(28 * std::max(0.4, image.cols / 1600.0) / 0.5);
+  int row = line_height;
 
   // The estimate's ground grid, target lines and horizon, under the detections.
   const bool solved = result != nullptr && result->ok && !frame.rejected;
@@ -239,7 +240,7 @@ cv::Mat DrawOverlay(const cv::Mat& photo, const Dataset& dataset, const Frame& f
     const std::string reason = frame.rejected ? *frame.rejected : result->error;
     const std::size_t width = std::max<std::size_t>(30, image.cols / 12);
     for (const std::string& line : Wrapped(reason, width)) {
-      row += static_cast<int>(row * 0.9);
+      row += line_height;
       Text(image, line, row, kRefused);
     }
   } else if (solved) {
@@ -249,7 +250,7 @@ cv::Mat DrawOverlay(const cv::Mat& photo, const Dataset& dataset, const Frame& f
     Text(image, text, row, cv::Scalar(255, 255, 255));
     if (result->rms_px) {
       std::snprintf(text, sizeof text, "residual RMS %.2f px", *result->rms_px);
-      Text(image, text, 2 * row, cv::Scalar(255, 255, 255));
+      Text(image, text, row + line_height, cv::Scalar(255, 255, 255));
     }
   } else {
     Text(image, frame.id + ": no pose", row, cv::Scalar(255, 255, 255));

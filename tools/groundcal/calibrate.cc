@@ -13,6 +13,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -157,6 +158,8 @@ int RunCalibrate() {
   // frame, and a robust loss (refine_test: at the Cramér-Rao bound with 10 % outliers).
   if (!FlagIsSet("model")) options.model = RefineModel::kMount;
   if (!FlagIsSet("loss")) options.loss = LossType::kCauchy;
+  // A recording's hundreds of thousands of edge points: Ceres on every core.
+  if (!FlagIsSet("threads")) options.threads = std::max(1u, std::thread::hardware_concurrency());
   options.Check();
   const ViewOptions views = ViewOptionsFromFlags();
 

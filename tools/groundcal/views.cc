@@ -6,9 +6,13 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include <algorithm>
+#include <atomic>
+#include <exception>
 #include <filesystem>
 #include <map>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "cli.h"
@@ -57,29 +61,62 @@ int WriteViews(const Dataset& dataset, const std::string& dataset_path, const Re
   std::map<std::string, const FrameResult*> by_id;
   for (const FrameResult& f : result.frames) by_id[f.id] = &f;
   const fs::path base = fs::path(dataset_path).parent_path();
-  OutputFolder folder(out);
-  ProgressBar progress(kind == ViewKind::kOverlay ? "overlays" : "bird's-eye views",
-                       dataset.frames.size(), !FLAGS_quiet);
-  int written = 0, no_image = 0;
-  for (std::size_t k = 0; k < dataset.frames.size(); ++k) {
-    progress.Update(k + 1);
-    if (k % static_cast<std::size_t>(FLAGS_pictures_every) != 0) continue;
+  // The frames to draw: every --pictures-every-th, with an image file (a video's frames are not
+  // read back yet); bird's-eye views of the solved frames only.
+  struct Job {
+    const Frame* frame;
+    const FrameResult* result;
+    std::string file;
+  };
+  std::vector<Job> jobs;
+  int no_image = 0;
+  for (std::size_t k = 0; k < dataset.frames.size();
+       k += static_cast<std::size_t>(FLAGS_pictures_every)) {
     const Frame& frame = dataset.frames[k];
     const auto found = by_id.find(frame.id);
     const FrameResult* r = found == by_id.end() ? nullptr : found->second;
     if (kind == ViewKind::kBirdsEye && (frame.rejected || r == nullptr || !r->ok)) continue;
     if (!frame.image || frame.image->find('#') != std::string::npos) {
-      ++no_image;  // no image, or a video's frame (not read back yet)
+      ++no_image;
       continue;
     }
     const fs::path file =
         fs::path(*frame.image).is_absolute() ? fs::path(*frame.image) : base / *frame.image;
-    folder.Write(frame.id + ".png",
-                 kind == ViewKind::kOverlay
-                     ? OverlayPng(file.string(), dataset, frame, r, options)
-                     : BirdsEyePng(file.string(), dataset.camera, r->pose, dataset.camera_x,
-                                   dataset.line_sets, options));
-    ++written;
+    jobs.push_back({&frame, r, file.string()});
+  }
+  OutputFolder folder(out);
+  ProgressBar progress(kind == ViewKind::kOverlay ? "overlays" : "bird's-eye views", jobs.size(),
+                       !FLAGS_quiet);
+  // Drawn on every core, a batch at a time (a batch's PNGs held: a few MB each), written in order.
+  const std::size_t threads = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t batch = 8 * threads;
+  for (std::size_t begin = 0; begin < jobs.size(); begin += batch) {
+    const std::size_t end = std::min(jobs.size(), begin + batch);
+    std::vector<std::string> png(end - begin);
+    std::vector<std::exception_ptr> failed(end - begin);
+    std::atomic<std::size_t> next{begin};
+    const auto work = [&] {
+      for (std::size_t k = next++; k < end; k = next++) {
+        const Job& job = jobs[k];
+        try {
+          png[k - begin] = kind == ViewKind::kOverlay
+                               ? OverlayPng(job.file, dataset, *job.frame, job.result, options)
+                               : BirdsEyePng(job.file, dataset.camera, job.result->pose,
+                                             dataset.camera_x, dataset.line_sets, options);
+        } catch (...) {
+          failed[k - begin] = std::current_exception();
+        }
+      }
+    };
+    std::vector<std::thread> pool;
+    for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+    for (std::thread& t : pool) t.join();
+    for (std::size_t k = begin; k < end; ++k) {
+      if (failed[k - begin]) std::rethrow_exception(failed[k - begin]);
+      folder.Write(jobs[k].frame->id + ".png", png[k - begin]);
+    }
+    progress.Update(end);
   }
   progress.Finish();
   folder.Commit();
@@ -87,7 +124,7 @@ int WriteViews(const Dataset& dataset, const std::string& dataset_path, const Re
     LOG(WARNING) << no_image << " frames have no image file to draw on (a video's frames are "
                  << "not drawn yet)";
   }
-  return written;
+  return static_cast<int>(jobs.size());
 }
 
 namespace {
