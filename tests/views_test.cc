@@ -76,6 +76,7 @@ double WorstMarkingOffsetPx(const GroundPose& pose, double near, double far, int
       const Eigen::Vector2d expected = BirdsEyePixel({x0 + d, offset}, x0, o);
       const int row = static_cast<int>(std::lround(expected.y()));
       const int c0 = static_cast<int>(std::lround(expected.x()));
+      if (row < 0 || row >= grey.rows) continue;  // 40 m is the view's top edge
       std::vector<int> values;
       for (int c = 0; c < grey.cols; ++c) values.push_back(grey.at<unsigned char>(row, c));
       std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
