@@ -88,8 +88,9 @@ void ExpectTargetOfScenario(const std::string& name) {
 }
 
 TEST(RenderTargetsTest, EachTargetSaysWhatItsScenarioDraws) {
-  for (const char* name : {"render_road", "render_floor_grid", "render_track", "render_board",
-                           "render_road_obstacle", "render_road_edge", "render_road_curve"}) {
+  for (const char* name :
+       {"render_road", "render_floor_grid", "render_track", "render_board", "render_road_obstacle",
+        "render_road_edge", "render_road_curve", "render_undulating_road"}) {
     ExpectTargetOfScenario(name);
   }
 }
