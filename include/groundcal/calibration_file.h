@@ -11,6 +11,7 @@
 
 #include "groundcal/camera.h"
 #include "groundcal/pose.h"
+#include "groundcal/pose_parameter.h"
 
 namespace groundcal {
 
@@ -32,6 +33,13 @@ struct Calibration {
   std::string version;                                       // groundcal's
   std::string command_line;
 };
+
+// The 1 sigma of one number of the pose; nullopt when there is none or the number is held
+// (`unobservable`).
+std::optional<double> SigmaOf(const Calibration& calibration, PoseParameter parameter);
+// Decimals to print a value and its sigma with: the sigma to two significant digits, at least
+// `at_least`.
+int DecimalsFor(std::optional<double> sigma, int at_least);
 
 // The YAML text (cv::FileStorage's writer): format "groundcal-calibration", version 1.
 std::string CalibrationYaml(const Calibration& calibration);

@@ -5,32 +5,26 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "groundcal/error.h"
 
 namespace groundcal {
-namespace {
-
-// The pose numbers in the project's one order.
-constexpr const char* kNames[] = {"yaw", "pitch", "roll", "height", "lateral"};
-
-double Number(const GroundPose& p, int k) {
-  const double v[] = {p.yaw, p.pitch, p.roll, p.height, p.lateral};
-  return v[k];
+std::optional<double> SigmaOf(const Calibration& c, PoseParameter parameter) {
+  if (!c.sigma) return std::nullopt;
+  const std::string name = PoseParameterName(parameter);
+  if (std::find(c.unobservable.begin(), c.unobservable.end(), name) != c.unobservable.end())
+    return std::nullopt;
+  return Get(*c.sigma, parameter);
 }
 
-void SetNumber(GroundPose& p, int k, double value) {
-  double* v[] = {&p.yaw, &p.pitch, &p.roll, &p.height, &p.lateral};
-  *v[k] = value;
+int DecimalsFor(std::optional<double> sigma, int at_least) {
+  if (sigma && *sigma > 0.0 && std::isfinite(*sigma))
+    return std::max(at_least, 1 - static_cast<int>(std::floor(std::log10(*sigma))));
+  return at_least;
 }
-
-bool Unobservable(const Calibration& c, const char* name) {
-  return std::find(c.unobservable.begin(), c.unobservable.end(), name) != c.unobservable.end();
-}
-
-}  // namespace
 
 std::string CalibrationYaml(const Calibration& c) {
   cv::FileStorage fs(
@@ -45,14 +39,14 @@ std::string CalibrationYaml(const Calibration& c) {
   // Angles in degrees, lengths in metres (dataset-format.md, "Result").
   fs << "pose"
      << "{";
-  for (int k = 0; k < 5; ++k) fs << kNames[k] << Number(c.pose, k);
+  for (const PoseParameter p : kAllPoseParameters) fs << PoseParameterName(p) << Get(c.pose, p);
   fs << "x" << c.pose.x.value_or(c.camera_x);
   fs << "}";
   if (c.sigma) {
     fs << "sigma"
        << "{";
-    for (int k = 0; k < 5; ++k) {
-      if (!Unobservable(c, kNames[k])) fs << kNames[k] << Number(*c.sigma, k);
+    for (const PoseParameter p : kAllPoseParameters) {
+      if (const std::optional<double> sigma = SigmaOf(c, p)) fs << PoseParameterName(p) << *sigma;
     }
     if (c.pose.x && c.sigma->x) fs << "x" << *c.sigma->x;
     fs << "}";
@@ -114,13 +108,13 @@ std::pair<GroundPose, GroundPose> MedianPose(const std::vector<GroundPose>& pose
     if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + h));
     return m;
   };
-  for (int k = 0; k < 5; ++k) {
+  for (const PoseParameter k : kAllPoseParameters) {
     std::vector<double> values;
-    for (const GroundPose& p : poses) values.push_back(Number(p, k));
+    for (const GroundPose& p : poses) values.push_back(Get(p, k));
     const double m = median_of(values);
     for (double& v : values) v = std::abs(v - m);
-    SetNumber(median, k, m);
-    SetNumber(sigma, k, 1.4826 * median_of(values) / std::sqrt(static_cast<double>(poses.size())));
+    Get(median, k) = m;
+    Get(sigma, k) = 1.4826 * median_of(values) / std::sqrt(static_cast<double>(poses.size()));
   }
   return {median, sigma};
 }

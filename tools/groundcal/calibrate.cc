@@ -23,6 +23,7 @@
 #include "groundcal/dataset.h"
 #include "groundcal/error.h"
 #include "groundcal/output_file.h"
+#include "groundcal/pose_parameter.h"
 #include "groundcal/refine.h"
 #include "groundcal/result.h"
 
@@ -67,13 +68,12 @@ std::string Text(const Result& result) {
 
 // "pitch -6.004 ± 0.053 deg": the sigma to two significant digits (at least `digits` decimals),
 // the value to as many decimals.
-std::string Number(const char* name, double value, std::optional<double> sigma, const char* unit,
-                   int digits) {
+std::string Number(PoseParameter parameter, double value, std::optional<double> sigma, int digits) {
   char text[128];
+  digits = DecimalsFor(sigma, digits);
+  const char* name = PoseParameterName(parameter);
+  const char* unit = PoseParameterUnit(parameter);
   if (sigma) {
-    if (*sigma > 0.0 && std::isfinite(*sigma)) {
-      digits = std::max(digits, 1 - static_cast<int>(std::floor(std::log10(*sigma))));
-    }
     std::snprintf(text, sizeof text, "%s %.*f ± %.*f %s", name, digits, value, digits, *sigma,
                   unit);
   } else {
@@ -123,9 +123,8 @@ Calibration CalibrationFromResult(const Dataset& dataset, const Result& refined,
     if (!sigmas.empty()) {
       const GroundPose typical = MedianPose(sigmas).first;
       const double root = std::sqrt(static_cast<double>(poses.size()));
-      for (double GroundPose::*m : {&GroundPose::yaw, &GroundPose::pitch, &GroundPose::roll,
-                                    &GroundPose::height, &GroundPose::lateral})
-        sigma.*m = std::max(sigma.*m, typical.*m / root);
+      for (const PoseParameter p : kAllPoseParameters)
+        Get(sigma, p) = std::max(Get(sigma, p), Get(typical, p) / root);
     }
     c.pose = median;
     c.sigma = sigma;
@@ -203,24 +202,13 @@ int RunCalibrate() {
                                   folder.PathOf("overlays"), ViewKind::kOverlay, views);
   const int bevs = WriteViews(dataset, folder.PathOf("dataset.json"), refined, folder.PathOf("bev"),
                               ViewKind::kBirdsEye, views);
-  WriteReport(dataset, folder.PathOf("dataset.json"), refined, folder.PathOf("refined.json"),
+  WriteReport(dataset, folder.PathOf("dataset.json"), refined, folder.PathOf("refined.json"), c,
               FLAGS_out, /*views_written=*/true, views);
 
-  const auto sigma_of = [&](double GroundPose::*member, const char* name) -> std::optional<double> {
-    if (!c.sigma) return std::nullopt;
-    for (const std::string& u : c.unobservable)
-      if (u == name) return std::nullopt;
-    return (*c.sigma).*member;
-  };
-  std::cout << "camera to ground (" << c.pose_from << ", 1 sigma):\n  "
-            << Number("yaw", c.pose.yaw, sigma_of(&GroundPose::yaw, "yaw"), "deg", 3) << "\n  "
-            << Number("pitch", c.pose.pitch, sigma_of(&GroundPose::pitch, "pitch"), "deg", 3)
-            << "\n  " << Number("roll", c.pose.roll, sigma_of(&GroundPose::roll, "roll"), "deg", 3)
-            << "\n  "
-            << Number("height", c.pose.height, sigma_of(&GroundPose::height, "height"), "m", 4)
-            << "\n  "
-            << Number("lateral", c.pose.lateral, sigma_of(&GroundPose::lateral, "lateral"), "m", 4)
-            << "\n";
+  std::cout << "camera to ground (" << c.pose_from << ", 1 sigma):\n";
+  for (const PoseParameter p : kAllPoseParameters) {
+    std::cout << "  " << Number(p, Get(c.pose, p), SigmaOf(c, p), IsAngle(p) ? 3 : 4) << "\n";
+  }
   std::cout << "frames: " << c.used.size() << " of " << c.frames << " used, " << c.refused.size()
             << " refused";
   if (c.rms_px) std::printf("; residual RMS %.2f px", *c.rms_px);

@@ -105,6 +105,9 @@ std::string RefusedFramesText(const Dataset& dataset, std::size_t shown);
 // --pictures-every), which calibrate takes too, and the options they give (checked).
 const std::vector<const char*>& ViewFlags();
 ViewOptions ViewOptionsFromFlags();
+// A verb that draws a dataset and a result into a folder (overlay, bev, report): --dataset,
+// --result, --out, the pictures' flags and --quiet.
+Verb PictureVerb(const char* name, const char* usage, const char* example, int (*run)());
 enum class ViewKind { kOverlay, kBirdsEye };
 // The overlays (every frame) or bird's-eye views (the frames `result` solved) of every
 // --pictures-every-th frame into the folder `out`, written whole, as ID.png; the images relative
@@ -119,13 +122,13 @@ Calibration CalibrationFromResult(const Dataset& dataset, const Result& refined,
                                   const CameraIntrinsics& camera);
 // The report (report.cc): report.html (opens in a browser from the folder, no server) and
 // report.md in `out`, with plots/ (matplotlib, through tools/report/report_plots.py; left out with
-// a warning, and said in the report, where python3 or matplotlib is missing): the answer first,
-// then the pose per frame with its sigma bands, the residual histogram, the refused frames by
-// reason, and each frame's overlay and bird's-eye view (out/overlays, out/bev: written here
+// a warning, and said in the report, where python3 or matplotlib is missing): the answer `c`
+// first, then the pose per frame with its sigma bands, the residual histogram, the refused frames
+// by reason, and each frame's overlay and bird's-eye view (out/overlays, out/bev: written here
 // unless `views_written`). `result_path` is `result`'s file.
 void WriteReport(const Dataset& dataset, const std::string& dataset_path, const Result& result,
-                 const std::string& result_path, const std::string& out, bool views_written,
-                 const ViewOptions& views);
+                 const std::string& result_path, const Calibration& c, const std::string& out,
+                 bool views_written, const ViewOptions& views);
 
 // The refinement's flags (refine.cc), which compare takes too, and the options they give
 // (checked: throws InputError).

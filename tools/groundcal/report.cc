@@ -25,6 +25,7 @@
 #include "groundcal/dataset.h"
 #include "groundcal/error.h"
 #include "groundcal/output_file.h"
+#include "groundcal/pose_parameter.h"
 #include "groundcal/result.h"
 
 extern char** environ;
@@ -112,42 +113,21 @@ std::string Url(const std::string& name) {
   return out;
 }
 
-struct Row {
-  const char* name;
-  double GroundPose::*member;
-  const char* unit;
-  int digits;
-};
-const Row kRows[] = {{"yaw", &GroundPose::yaw, "deg", 3},
-                     {"pitch", &GroundPose::pitch, "deg", 3},
-                     {"roll", &GroundPose::roll, "deg", 3},
-                     {"height", &GroundPose::height, "m", 4},
-                     {"lateral", &GroundPose::lateral, "m", 4}};
-
-// "1.3501" and "0.0206", to the sigma's second significant digit.
+// "1.3501" and "0.0206", to the sigma's second significant digit; "held at its seed" without one.
 std::pair<std::string, std::string> ValueAndSigma(double value, std::optional<double> sigma,
                                                   int digits) {
-  if (sigma && *sigma > 0.0 && std::isfinite(*sigma))
-    digits = std::max(digits, 1 - static_cast<int>(std::floor(std::log10(*sigma))));
+  digits = DecimalsFor(sigma, digits);
   char v[64], s[64] = "held at its seed";
   std::snprintf(v, sizeof v, "%.*f", digits, value);
   if (sigma) std::snprintf(s, sizeof s, "%.*f", digits, *sigma);
   return {v, s};
 }
 
-std::optional<double> SigmaOf(const Calibration& c, const Row& row) {
-  if (!c.sigma) return std::nullopt;
-  for (const std::string& u : c.unobservable)
-    if (u == row.name) return std::nullopt;
-  return (*c.sigma).*row.member;
-}
-
 }  // namespace
 
 void WriteReport(const Dataset& dataset, const std::string& dataset_path, const Result& result,
-                 const std::string& result_path, const std::string& out, bool views_written,
-                 const ViewOptions& views) {
-  const Calibration c = CalibrationFromResult(dataset, result, dataset.camera);
+                 const std::string& result_path, const Calibration& c, const std::string& out,
+                 bool views_written, const ViewOptions& views) {
   if (!views_written) {
     WriteViews(dataset, dataset_path, result, (fs::path(out) / "overlays").string(),
                ViewKind::kOverlay, views);
@@ -200,11 +180,12 @@ void WriteReport(const Dataset& dataset, const std::string& dataset_path, const 
        << "<th>1&sigma;</th><th class=\"l\">unit</th></tr>\n";
   md << (c.pose_from == "mount" ? "The static mount" : "The " + c.pose_from)
      << ", 1σ:\n\n| | value | 1σ | unit |\n|---|---|---|---|\n";
-  for (const Row& row : kRows) {
-    const auto [v, s] = ValueAndSigma(c.pose.*row.member, SigmaOf(c, row), row.digits);
-    html << "<tr><td class=\"l\">" << row.name << "</td><td>" << v << "</td><td>" << s
-         << "</td><td class=\"l\">" << row.unit << "</td></tr>\n";
-    md << "| " << row.name << " | " << v << " | " << s << " | " << row.unit << " |\n";
+  for (const PoseParameter p : kAllPoseParameters) {
+    const auto [v, s] = ValueAndSigma(Get(c.pose, p), SigmaOf(c, p), IsAngle(p) ? 3 : 4);
+    html << "<tr><td class=\"l\">" << PoseParameterName(p) << "</td><td>" << v << "</td><td>" << s
+         << "</td><td class=\"l\">" << PoseParameterUnit(p) << "</td></tr>\n";
+    md << "| " << PoseParameterName(p) << " | " << v << " | " << s << " | " << PoseParameterUnit(p)
+       << " |\n";
   }
   html << "</table>\n";
   char summary[256];
@@ -304,7 +285,9 @@ int RunReport() {
   const ViewOptions views = ViewOptionsFromFlags();
   const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
   const Result result = ReadResultFile(FLAGS_result);
-  WriteReport(dataset, FLAGS_dataset, result, FLAGS_result, FLAGS_out, false, views);
+  WriteReport(dataset, FLAGS_dataset, result, FLAGS_result,
+              CalibrationFromResult(dataset, result, dataset.camera), FLAGS_out,
+              /*views_written=*/false, views);
   std::cout << "-> " << (fs::path(FLAGS_out) / "report.html").string() << std::endl;
   return kExitOk;
 }
@@ -312,17 +295,10 @@ int RunReport() {
 }  // namespace
 
 const Verb& ReportVerb() {
-  static const Verb verb = [] {
-    Verb v = {"report",
-              "groundcal report --dataset D --result R --out DIR",
-              "groundcal report --dataset cal/dataset.json --result cal/refined.json --out "
-              "cal-report",
-              {"dataset", "result", "out"},
-              &RunReport};
-    v.flags.insert(v.flags.end(), ViewFlags().begin(), ViewFlags().end());
-    v.flags.push_back("quiet");
-    return v;
-  }();
+  static const Verb verb = PictureVerb(
+      "report", "groundcal report --dataset D --result R --out DIR",
+      "groundcal report --dataset cal/dataset.json --result cal/refined.json --out cal-report",
+      &RunReport);
   return verb;
 }
 

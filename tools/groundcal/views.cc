@@ -149,33 +149,28 @@ int RunBev() { return RunViews(ViewKind::kBirdsEye); }
 
 }  // namespace
 
+Verb PictureVerb(const char* name, const char* usage, const char* example, int (*run)()) {
+  Verb v = {name, usage, example, {"dataset", "result", "out"}, run};
+  v.flags.insert(v.flags.end(), ViewFlags().begin(), ViewFlags().end());
+  v.flags.push_back("quiet");
+  return v;
+}
+
 const Verb& OverlayVerb() {
-  static const Verb verb = [] {
-    Verb v = {"overlay",
-              "groundcal overlay --dataset D --result R --out DIR [--pictures-every N]",
-              "groundcal overlay --dataset cal/dataset.json --result cal/refined.json "
-              "--out cal-overlays",
-              {"dataset", "result", "out"},
-              &RunOverlay};
-    v.flags.insert(v.flags.end(), ViewFlags().begin(), ViewFlags().end());
-    v.flags.push_back("quiet");
-    return v;
-  }();
+  static const Verb verb = PictureVerb(
+      "overlay", "groundcal overlay --dataset D --result R --out DIR [--pictures-every N]",
+      "groundcal overlay --dataset cal/dataset.json --result cal/refined.json "
+      "--out cal-overlays",
+      &RunOverlay);
   return verb;
 }
 
 const Verb& BevVerb() {
-  static const Verb verb = [] {
-    Verb v = {"bev",
-              "groundcal bev --dataset D --result R --out DIR [--bev-near M --bev-far M "
-              "--bev-half-width M --bev-resolution M] [--pictures-every N]",
-              "groundcal bev --dataset cal/dataset.json --result cal/refined.json --out cal-bev",
-              {"dataset", "result", "out"},
-              &RunBev};
-    v.flags.insert(v.flags.end(), ViewFlags().begin(), ViewFlags().end());
-    v.flags.push_back("quiet");
-    return v;
-  }();
+  static const Verb verb = PictureVerb(
+      "bev",
+      "groundcal bev --dataset D --result R --out DIR [--bev-near M --bev-far M "
+      "--bev-half-width M --bev-resolution M] [--pictures-every N]",
+      "groundcal bev --dataset cal/dataset.json --result cal/refined.json --out cal-bev", &RunBev);
   return verb;
 }
 
