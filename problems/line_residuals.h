@@ -6,8 +6,15 @@
 
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/dynamic_autodiff_cost_function.h>
+#include <ceres/jet.h>
+#include <ceres/sized_cost_function.h>
 
 #include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <utility>
 #include <vector>
 
 #include "groundcal/projection.h"
@@ -46,6 +53,108 @@ class LinePointResidual {
  private:
   PoseModel model_;
   Eigen::Vector3d direction_;
+  Eigen::Vector2d pixel_;
+  double inv_sigma_;
+};
+
+// The image of one ground line under a frame's parameter blocks (pose A, pose B, the line's
+// offset, intrinsics), with its derivatives by all of their numbers, computed once for a set of
+// parameter values and shared by the points of the line (SharedLinePointResidual): the pose
+// and the image line, most of a point's cost, are not redone per point. Ceres evaluates the
+// points of a line at the same values one after another (and from several threads), so the
+// last values and their line are kept under a mutex.
+template <typename PoseModel>
+class LineImage {
+ public:
+  static constexpr int kSize = PoseModel::kBlockA + PoseModel::kBlockB + 1 + 4;
+  using Jacobian = Eigen::Matrix<double, 3, kSize, Eigen::RowMajor>;
+
+  LineImage(const PoseModel& model, const Eigen::Vector3d& direction)
+      : model_(model), direction_(direction) {}
+
+  // The homogeneous image line at the blocks' values and its 3 x kSize Jacobian (columns in
+  // block order).
+  void Evaluate(double const* const* parameters, Eigen::Vector3d* line, Jacobian* jacobian) const {
+    std::array<double, kSize> key;
+    int k = 0;
+    for (int b = 0; b < 4; ++b) {
+      for (int i = 0; i < kBlockSizes[b]; ++i) key[k++] = parameters[b][i];
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!valid_ || key != key_) {
+      using Jet = ceres::Jet<double, kSize>;
+      std::array<Jet, kSize> x;
+      for (int i = 0; i < kSize; ++i) x[i] = Jet(key[i], i);
+      const Jet* a = x.data();
+      const Jet* b = a + PoseModel::kBlockA;
+      const Jet* offset = b + PoseModel::kBlockB;
+      const Jet* intrinsics = offset + 1;
+      Eigen::Matrix<Jet, 3, 3> rotation;
+      Eigen::Matrix<Jet, 3, 1> centre;
+      model_(a, b, &rotation, &centre);
+      const Eigen::Matrix<Jet, 3, 1> l =
+          GroundLineImage(rotation, centre, direction_, *offset, intrinsics);
+      for (int r = 0; r < 3; ++r) {
+        line_[r] = l[r].a;
+        jacobian_.row(r) = l[r].v.transpose();
+      }
+      key_ = key;
+      valid_ = true;
+    }
+    *line = line_;
+    *jacobian = jacobian_;
+  }
+
+  static constexpr int kBlockSizes[4] = {PoseModel::kBlockA, PoseModel::kBlockB, 1, 4};
+
+ private:
+  PoseModel model_;
+  Eigen::Vector3d direction_;
+  mutable std::mutex mutex_;
+  mutable bool valid_ = false;
+  mutable std::array<double, kSize> key_{};
+  mutable Eigen::Vector3d line_;
+  mutable Jacobian jacobian_;
+};
+
+// LinePointResidual with the line's image shared by the points of a line (LineImage): the same
+// residual and derivatives (up to rounding), one block per point so that a robust loss acts on
+// each point, at a fraction of the cost.
+template <typename PoseModel>
+class SharedLinePointResidual
+    : public ceres::SizedCostFunction<1, PoseModel::kBlockA, PoseModel::kBlockB, 1, 4> {
+ public:
+  SharedLinePointResidual(std::shared_ptr<const LineImage<PoseModel>> line,
+                          const Eigen::Vector2d& pixel, double sigma)
+      : line_(std::move(line)), pixel_(pixel), inv_sigma_(1.0 / sigma) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    Eigen::Vector3d l;
+    typename LineImage<PoseModel>::Jacobian dl;
+    line_->Evaluate(parameters, &l, &dl);
+    // r = w (l0 x + l1 y + l2) / n, n = sqrt(l0^2 + l1^2 + 1e-24), as SignedPixelDistance.
+    const double n = std::sqrt(l[0] * l[0] + l[1] * l[1] + 1e-24);
+    const double num = l[0] * pixel_.x() + l[1] * pixel_.y() + l[2];
+    residuals[0] = inv_sigma_ * num / n;
+    if (jacobians == nullptr) return true;
+    const double n3 = n * n * n;
+    const Eigen::RowVector3d dr_dl(inv_sigma_ * (pixel_.x() / n - num * l[0] / n3),
+                                   inv_sigma_ * (pixel_.y() / n - num * l[1] / n3), inv_sigma_ / n);
+    const Eigen::Matrix<double, 1, LineImage<PoseModel>::kSize> row = dr_dl * dl;
+    int column = 0;
+    for (int b = 0; b < 4; ++b) {
+      const int size = LineImage<PoseModel>::kBlockSizes[b];
+      if (jacobians[b] != nullptr) {
+        for (int i = 0; i < size; ++i) jacobians[b][i] = row[column + i];
+      }
+      column += size;
+    }
+    return true;
+  }
+
+ private:
+  std::shared_ptr<const LineImage<PoseModel>> line_;
   Eigen::Vector2d pixel_;
   double inv_sigma_;
 };

@@ -3,6 +3,7 @@
 // held), the pixel residuals with one shared robust loss, and the priors.
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "groundcal/error.h"
 #include "groundcal/pose_parameter.h"
@@ -37,23 +38,6 @@ void ToQuaternion(const Eigen::Matrix3d& r, double* q) {
   q[1] = e.x();
   q[2] = e.y();
   q[3] = e.z();
-}
-
-// The prior sigma (deg or m) of the body component that duplicates mount component `parameter`.
-double BodySigma(const RefineOptions& options, PoseParameter parameter) {
-  switch (parameter) {
-    case PoseParameter::kYaw:
-      return options.heading_sigma;
-    case PoseParameter::kPitch:
-      return options.body_pitch_sigma;
-    case PoseParameter::kRoll:
-      return options.body_roll_sigma;
-    case PoseParameter::kHeight:
-      return options.body_heave_sigma;
-    case PoseParameter::kLateral:
-      break;
-  }
-  return options.lateral_sigma;
 }
 
 // Indices of the true entries, ascending (the constant components of a SubsetManifold).
@@ -184,10 +168,12 @@ void AddLineObservations(const Model& model, RefineProblem* p, FrameState* f) {
             p->BlockA(*f), p->BlockB(*f), offset, p->intrinsics));
         continue;
       }
+      // One block per point for the robust loss, the line's image shared by its points.
+      const auto line = std::make_shared<const LineImage<Model>>(model, u);
       for (const Eigen::Vector2d& px : view.points[k]) {
         ceres::CostFunction* cost =
             slope ? SlopeResidual<Model>::Create(model, u, px, *view.vanishing_point, p->sigma_px)
-                  : LinePointResidual<Model>::Create(model, u, px, p->sigma_px);
+                  : new SharedLinePointResidual<Model>(line, px, p->sigma_px);
         f->pixel_residuals.push_back(p->problem->AddResidualBlock(
             cost, p->loss.get(), p->BlockA(*f), p->BlockB(*f), offset, p->intrinsics));
       }
@@ -283,6 +269,22 @@ void AddTemporalPriors(RefineProblem* p) {
 }
 
 }  // namespace
+
+double BodySigma(const RefineOptions& options, PoseParameter parameter) {
+  switch (parameter) {
+    case PoseParameter::kYaw:
+      return options.heading_sigma;
+    case PoseParameter::kPitch:
+      return options.body_pitch_sigma;
+    case PoseParameter::kRoll:
+      return options.body_roll_sigma;
+    case PoseParameter::kHeight:
+      return options.body_heave_sigma;
+    case PoseParameter::kLateral:
+      break;
+  }
+  return options.lateral_sigma;
+}
 
 bool RefineProblem::AnyFrameInProblem() const {
   return std::any_of(frames.begin(), frames.end(),

@@ -24,6 +24,7 @@
 
 #include "groundcal/closed_form.h"
 #include "groundcal/dataset.h"
+#include "groundcal/pose_parameter.h"
 #include "groundcal/refine.h"
 #include "groundcal/result.h"
 
@@ -109,7 +110,10 @@ struct NoiseEstimate {
 };
 NoiseEstimate EstimateNoise(const RefineProblem& p, const ceres::Solver::Summary& summary);
 
-// problem_builder.cc. When no frame has a seed, the problem is left without frames and each
+// problem_builder.cc. The mount model's prior sigma (deg or m; 0: held; kNoPrior: free) of the
+// body component that duplicates mount component `parameter`.
+double BodySigma(const RefineOptions& options, PoseParameter parameter);
+// When no frame has a seed, the problem is left without frames and each
 // frame's error says that nothing seeds the refinement.
 void BuildProblem(RefineProblem* p);
 

@@ -1,7 +1,7 @@
-// The residuals of problems/line_residuals.h (LinePointResidual, SlopeResidual,
-// VanishingPointResidual) for both pose models: a nominal value worked out by hand or read from
-// worked-example.md, the whitening, a ceres::GradientChecker probe (gradient_probe.h), and the
-// degenerate geometry each has to survive.
+// The residuals of problems/line_residuals.h (LinePointResidual, SharedLinePointResidual,
+// SlopeResidual, VanishingPointResidual) for both pose models: a nominal value worked out by hand
+// or read from worked-example.md, the whitening, a ceres::GradientChecker probe (gradient_probe.h),
+// and the degenerate geometry each has to survive.
 //
 // Tolerances: kHandTol (residual_blocks.h), kGradientTol (gradient_probe.h), and
 // - kPrintedTol = 1e-7 px for values computed from the numbers printed in worked-example.md. They
@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -363,6 +364,83 @@ TEST(LinePointResidual, CameraOnTheLineIsFinite) {
   EXPECT_TRUE(e.returned);
   EXPECT_TRUE(e.AllFinite());
   e.Record("per_frame");
+}
+
+// =============================================================================================
+// SharedLinePointResidual (LineImage shared by the points of a line)
+// =============================================================================================
+
+// The shared residual is LinePointResidual: the same value and Jacobians at every point of a
+// line, for both models, also when the values change between evaluations (the cache must not
+// hand out the line of the previous values) and back again.
+template <typename Model>
+void ExpectSharedMatchesPerPoint(const Model& model, const Blocks& first, const Blocks& second) {
+  const auto line = std::make_shared<const LineImage<Model>>(model, kProbeDirection);
+  const Eigen::Vector2d pixels[] = {kProbePixel, Eigen::Vector2d(120.0, 410.0),
+                                    Eigen::Vector2d(633.5, 201.25)};
+  for (const Blocks* blocks : {&first, &second, &first}) {
+    for (const Eigen::Vector2d& pixel : pixels) {
+      SCOPED_TRACE(::testing::Message() << "pixel " << pixel.transpose() << ", values "
+                                        << (blocks == &first ? "first" : "second"));
+      const CostPtr shared(new SharedLinePointResidual<Model>(line, pixel, kProbeSigma));
+      const CostPtr reference(
+          LinePointResidual<Model>::Create(model, kProbeDirection, pixel, kProbeSigma));
+      ExpectShape(*shared, 1, reference->parameter_block_sizes());
+      const Evaluation a = EvaluateWithJacobians(*shared, *blocks);
+      const Evaluation b = EvaluateWithJacobians(*reference, *blocks);
+      ASSERT_TRUE(a.returned && b.returned);
+      EXPECT_NEAR(a.residuals[0], b.residuals[0], 1e-9 * std::max(1.0, std::abs(b.residuals[0])));
+      for (size_t k = 0; k < a.jacobians.size(); ++k) {
+        for (size_t i = 0; i < a.jacobians[k].size(); ++i) {
+          EXPECT_NEAR(a.jacobians[k][i], b.jacobians[k][i],
+                      1e-9 * std::max(1.0, std::abs(b.jacobians[k][i])))
+              << "block " << k << " entry " << i;
+        }
+      }
+      // Residual only, and a block without its Jacobian (a constant block), give the same.
+      EXPECT_EQ(Evaluate1(*shared, *blocks), a.residuals[0]);
+      std::vector<double> j0(a.jacobians[0].size());
+      double* jacobians[4] = {j0.data(), nullptr, nullptr, nullptr};
+      double r = 0.0;
+      ASSERT_TRUE(shared->Evaluate(blocks->data(), &r, jacobians));
+      EXPECT_EQ(r, a.residuals[0]);
+      EXPECT_EQ(j0, a.jacobians[0]);
+    }
+  }
+}
+
+TEST(SharedLinePointResidual, PerFrameMatchesLinePointResidual) {
+  const PerFrameBlocks b = PerFrame(ProbePose(), kProbeX);
+  GroundPose moved = ProbePose();
+  moved.pitch += 1.5;
+  moved.height += 0.2;
+  const PerFrameBlocks c = PerFrame(moved, kProbeX);
+  const double other_offset = kProbeOffset + 0.7;
+  ExpectSharedMatchesPerPoint<PerFramePose>(
+      {}, {b.quaternion.data(), b.centre.data(), &kProbeOffset, kProbeIntrinsics},
+      {c.quaternion.data(), c.centre.data(), &other_offset, kProbeIntrinsics});
+}
+
+TEST(SharedLinePointResidual, MountMatchesLinePointResidual) {
+  MountPose model;
+  model.camera_x = kProbeCameraX;
+  const std::array<double, 5> body = Body(0.01, -0.02, 0.015, 0.03, -0.05);
+  const double intrinsics[4] = {kProbeIntrinsics[0] * 1.01, kProbeIntrinsics[1],
+                                kProbeIntrinsics[2] + 3.0, kProbeIntrinsics[3]};
+  ExpectSharedMatchesPerPoint<MountPose>(
+      model, {kProbeMount.data(), kProbeBody.data(), &kProbeOffset, kProbeIntrinsics},
+      {kProbeMount.data(), body.data(), &kProbeOffset, intrinsics});
+}
+
+TEST(SharedLinePointResidual, MountGradients) {
+  MountPose model;
+  model.camera_x = kProbeCameraX;
+  const CostPtr cost(new SharedLinePointResidual<MountPose>(
+      std::make_shared<const LineImage<MountPose>>(model, kProbeDirection), kProbePixel,
+      kProbeSigma));
+  EXPECT_TRUE(GradientsMatch(
+      *cost, {kProbeMount.data(), kProbeBody.data(), &kProbeOffset, kProbeIntrinsics},
+      {nullptr, nullptr, nullptr, nullptr}));
 }
 
 // =============================================================================================
