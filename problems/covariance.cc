@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <optional>
 
+#include "drive_variance.h"
 #include "groundcal/pose.h"
 #include "pose_models.h"
 
@@ -137,16 +138,62 @@ void PerFrameSigma(const RefineProblem& p, const JointCovariance& c, double scal
 }
 
 // The mount's sigma, and each frame's through the Jacobian of its pose by (mount, body).
+// The frames in the problem in time order (dataset order when a frame has no time).
+std::vector<const FrameState*> FramesInTimeOrder(const RefineProblem& p) {
+  std::vector<const FrameState*> frames;
+  bool timed = true;
+  for (const FrameState& f : p.frames) {
+    if (!f.in_problem) continue;
+    frames.push_back(&f);
+    timed = timed && f.frame->time.has_value();
+  }
+  if (timed) {
+    std::stable_sort(frames.begin(), frames.end(), [](const FrameState* a, const FrameState* b) {
+      return *a->frame->time < *b->frame->time;
+    });
+  }
+  return frames;
+}
+
+// The mount's variance from the drive (drive_variance.h): for each mount component whose body
+// component has a zero-mean prior, the prior's share of its variance, scale sigma_prior^2 / n
+// (the covariance of n frames each with a prior of sigma_prior, whose per-frame poses the pixels
+// fix far better), is replaced by the variance of the mean of the refined body series. With a
+// temporal prior the prior's share is not sigma_prior^2 / n, and with fewer than
+// kMinFramesForDriveVariance frames the series says too little: the covariance is kept.
+void ReplacePriorByDrive(const RefineProblem& p, double scale, Eigen::Matrix<double, 5, 5>* mount) {
+  if (HasTemporalPrior(p.options)) return;
+  const std::vector<const FrameState*> frames = FramesInTimeOrder(p);
+  const int n = static_cast<int>(frames.size());
+  if (n < kMinFramesForDriveVariance) return;
+  for (const PoseParameter q : kAllPoseParameters) {
+    const double sigma = BodySigma(p.options, q) * (IsAngle(q) ? kDegToRad : 1.0);
+    if (!(sigma > 0.0) || !std::isfinite(sigma)) continue;
+    std::vector<double> body(frames.size());
+    std::transform(frames.begin(), frames.end(), body.begin(),
+                   [&](const FrameState* f) { return f->body[BodyIndex(q)]; });
+    const int k = Index(q);
+    const double pixels = std::max((*mount)(k, k) - scale * sigma * sigma / n, 0.0);
+    const double variance = pixels + VarianceOfMean(body);
+    // Keep the matrix a covariance: scale the component's row and column with its sigma.
+    const double before = (*mount)(k, k);
+    const double factor = before > 0.0 ? std::sqrt(variance / before) : 0.0;
+    mount->row(k) *= factor;
+    mount->col(k) *= factor;
+    (*mount)(k, k) = variance;
+  }
+}
+
 void MountSigma(const RefineProblem& p, const JointCovariance& c, double scale, Uncertainty* u) {
   const double eps = 1e-7;
   // The mount's covariance in PoseParameter order: row Index(q) is mount component MountIndex(q).
   Eigen::Matrix<double, 5, 5> order = Eigen::Matrix<double, 5, 5>::Zero();
   for (const PoseParameter q : kAllPoseParameters) order(Index(q), MountIndex(q)) = 1.0;
-  const Eigen::Matrix<double, 5, 5> mm = c.mount;
   std::array<bool, 5> held{};  // in PoseParameter order: the mount's unobservable components
   for (const PoseParameter q : kAllPoseParameters) held[Index(q)] = p.mount_held[MountIndex(q)];
-  u->mount_sigma =
-      SigmaOf(scale * order * mm * order.transpose(), "mount sigma", &u->mount_warning, held);
+  Eigen::Matrix<double, 5, 5> mount = scale * order * c.mount * order.transpose();
+  ReplacePriorByDrive(p, scale, &mount);
+  u->mount_sigma = SigmaOf(mount, "mount sigma", &u->mount_warning, held);
   const MountPose model{p.dataset.camera_x};
   for (size_t i = 0; i < p.frames.size(); ++i) {
     const FrameState& f = p.frames[i];

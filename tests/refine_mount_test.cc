@@ -3,10 +3,12 @@
 // than the static mount alone.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <sstream>
 
 #include "groundcal/metrics.h"
+#include "groundcal/pose_parameter.h"
 #include "groundcal/refine.h"
 #include "groundcal/result.h"
 #include "groundcal/simulator.h"
@@ -77,6 +79,52 @@ TEST(MountModel, UndulatingRoad) {
   const Result back = ReadResult(file);
   EXPECT_EQ(back.mount_unobservable, moving.result.mount_unobservable);
   EXPECT_EQ(back.mount_sigma->pitch, s.pitch);
+}
+
+// The mount's sigma from a drive is the scatter of the drive's own mean body motion, which
+// passes into the mount: over 12 drives of the same road class (each its own road, wander
+// phases and noise), refined with zero-mean priors on all five body components and no
+// temporal prior, every component of every drive is within 3 sigma of the true mount, and the
+// z-scores are of order 1 (drive_variance.h). With the priors' sigma^2 / n alone the roll,
+// height and lateral were 2-3 times too small (z-scores beyond 3 in a fifth to a half of such
+// drives).
+TEST(MountModel, SigmaCoversTheDrivesMeanBodyMotion) {
+  Scenario scenario =
+      ReadScenarioFile(testing::SourcePath("datasets/scenarios/undulating_road.json"));
+  RefineOptions options;
+  options.model = RefineModel::kMount;
+  options.loss = LossType::kCauchy;
+  options.heading_sigma = 0.3;
+  options.lateral_sigma = 0.15;
+  // The lines are painted to offset_sigma = 1 cm (the simulator draws them off by that much):
+  // refined under their spacing prior, so that the mount's sigma carries that too.
+  options.estimate_offsets = true;
+  const MountOptions truth = scenario.mount;
+  double z2 = 0.0;
+  int count = 0;
+  std::array<double, kPoseParameterCount> per_parameter{};
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    scenario.seed = seed;
+    scenario.drive.lateral_wander.phase_deg = 30.0 * seed;
+    scenario.drive.heading_wander.phase_deg = 77.0 * seed;
+    const Result result = Refine(Simulate(scenario), options);
+    ASSERT_TRUE(result.mount && result.mount_sigma) << "seed " << seed;
+    for (const PoseParameter q : kAllPoseParameters) {
+      const double z = (Get(*result.mount, q) - Get(truth.Pose(), q)) / Get(*result.mount_sigma, q);
+      EXPECT_LT(std::abs(z), 3.0) << "seed " << seed << " " << PoseParameterName(q);
+      per_parameter[Index(q)] += z * z / 12.0;
+      z2 += z * z;
+      ++count;
+    }
+  }
+  const double rms_z = std::sqrt(z2 / count);
+  std::cout << "mount z-scores over 12 drives: RMS " << rms_z << " (";
+  for (const PoseParameter q : kAllPoseParameters) {
+    std::cout << PoseParameterName(q) << " " << std::sqrt(per_parameter[Index(q)])
+              << (q == PoseParameter::kLateral ? ")\n" : ", ");
+  }
+  EXPECT_GT(rms_z, 0.25);
+  EXPECT_LT(rms_z, 1.5);
 }
 
 }  // namespace

@@ -118,6 +118,13 @@ struct RefineOptions {
   // 1-sigma uncertainties from the covariance of the solution, scaled by the a-posteriori pixel
   // sigma when pixel_sigma is 0: by the Schur complement of the frames' blocks (linear in the
   // frames) when no temporal prior chains the frames, by ceres::Covariance otherwise.
+  // Mount model without a temporal prior, 20 frames or more: for each mount component whose body
+  // component has a zero-mean prior, the prior's share of the variance (sigma^2 / n, as if each
+  // frame's body moved independently) is replaced by the variance of the mean of the refined
+  // body motion itself, from its autocovariance (Newey-West with Andrews' bandwidth): a drive's
+  // mean body motion passes into the mount, and a road's waves keep it correlated over many
+  // frames. On 10 s drives of a class C road this sigma is 1-2.7 times the scatter of the
+  // mount over drives (README, "calibrate").
   bool covariance = true;
 
   // Throws InputError naming the option when something is out of range.
