@@ -67,6 +67,40 @@ check "bev with its own range" '[ $code -eq 0 ] && [ "$(png_size "$work/bev/0000
 run badbev bev --dataset "$work/cal/dataset.json" --result "$work/cal/refined.json" --out "$work/bev2" --bev-resolution 0
 check "a bad bev range exits 2, nothing written" '[ $code -eq 2 ] && [ ! -e "$work/bev2" ]'
 
+# The lines' offsets: exact in render_road's target (held); measured to 1 cm in a copy, so
+# calibrate refines them under that prior and writes them into refined.json.
+check "exact offsets are held" '! grep -q "line_offsets" "$work/cal/refined.json"'
+sed 's/"offsets": \[-5.25, -1.75, 1.75, 5.25\],/&\n     "offset_sigma": 0.01,/' "$target" >"$work/target_sigma.json"
+run offsets calibrate --images "$work/road" --camera "$work/road/camera.json" \
+  --target "$work/target_sigma.json" --out "$work/cal_sigma" --quiet --pictures-every 0
+check "offsets measured to offset_sigma are refined" '[ $code -eq 0 ] && grep -q "offset_sigma" "$work/target_sigma.json" && grep -q "\"line_offsets\"" "$work/cal_sigma/refined.json"'
+run offsets_held calibrate --images "$work/road" --camera "$work/road/camera.json" \
+  --target "$work/target_sigma.json" --out "$work/cal_held" --quiet --pictures-every 0 --noestimate_offsets
+check "unless --noestimate_offsets" '[ $code -eq 0 ] && ! grep -q "line_offsets" "$work/cal_held/refined.json"'
+
+# Which frames are drawn: without --pictures-every, at most 50 spread over a long recording and
+# every refused frame; with it, every N-th. 120 frames (the four photographs over and over, one
+# marked refused) solved in closed form.
+python3 - "$work/cal/dataset.json" "$work/long.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+frames = []
+for k in range(120):
+    f = dict(d["frames"][k % 4])
+    f["id"] = "f%03d" % k
+    f["image"] = "cal/" + f["image"]
+    if k == 7:
+        f["rejected"] = "marked refused by the test"
+    frames.append(f)
+d["frames"] = frames
+json.dump(d, open(sys.argv[2], "w"))
+PY
+run long_solve solve --dataset "$work/long.json" --out "$work/long_result.json"
+run long_default overlay --dataset "$work/long.json" --result "$work/long_result.json" --out "$work/long_ov" --quiet
+check "by default 40 of 120 frames (every 3rd) and the refused one" '[ $code -eq 0 ] && [ $(ls "$work/long_ov" | grep -c "\.png$") -eq 41 ] && [ -e "$work/long_ov/f007.png" ] && [ -e "$work/long_ov/f117.png" ] && [ ! -e "$work/long_ov/f001.png" ]'
+run long_every overlay --dataset "$work/long.json" --result "$work/long_result.json" --out "$work/long_ov1" --quiet --pictures-every 1
+check "--pictures-every 1: all 120" '[ $code -eq 0 ] && [ $(ls "$work/long_ov1" | grep -c "\.png$") -eq 120 ]'
+
 run per_frame calibrate --images "$work/road" --camera "$work/road/camera.json" --target "$target" \
   --out "$work/cal2" --quiet --model per_frame --pictures-every 0
 check "per_frame exits 0" '[ $code -eq 0 ]'

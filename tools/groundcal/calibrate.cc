@@ -180,6 +180,14 @@ int RunCalibrate() {
     return kExitFramesFailed;
   }
 
+  // A target whose offsets are measured to offset_sigma (not exact): the offsets are refined
+  // under that prior, so that their uncertainty reaches the mount's sigma.
+  if (!FlagIsSet("estimate_offsets")) {
+    options.estimate_offsets =
+        std::any_of(dataset.line_sets.begin(), dataset.line_sets.end(),
+                    [](const LineSet& set) { return set.offset_sigma > 0.0; });
+  }
+  options.Check();
   const Result closed_form = SolveDataset(dataset, ClosedFormOptions{}, source);
   folder.Write("closed_form.json", Text(closed_form));
   const Result refined = RefineOrFailedFrames(dataset, options, source);

@@ -109,9 +109,16 @@ ViewOptions ViewOptionsFromFlags();
 // --result, --out, the pictures' flags and --quiet.
 Verb PictureVerb(const char* name, const char* usage, const char* example, int (*run)());
 enum class ViewKind { kOverlay, kBirdsEye };
-// The overlays (every frame) or bird's-eye views (the frames `result` solved) of every
-// --pictures-every-th frame into the folder `out`, written whole, as ID.png; the images relative
-// to the folder of `dataset_path`. Returns how many were written.
+// Frames drawn without --pictures-every: all of a recording of up to this many, else every
+// ceil(n / kDefaultPictures)-th, and every frame that was refused or could not be solved.
+constexpr std::size_t kDefaultPictures = 50;
+// The indices of the frames to draw, ascending: every --pictures-every-th (none for 0), or
+// without the flag kDefaultPictures spread over the recording with every refused or unsolved
+// frame (`result`'s) as well.
+std::vector<std::size_t> PictureFrames(const Dataset& dataset, const Result& result);
+// The overlays (every frame of PictureFrames) or bird's-eye views (those `result` solved) into
+// the folder `out`, written whole, as ID.png; the images relative to the folder of
+// `dataset_path`. Returns how many were written.
 int WriteViews(const Dataset& dataset, const std::string& dataset_path, const Result& result,
                const std::string& out, ViewKind kind, const ViewOptions& options);
 

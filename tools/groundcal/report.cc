@@ -31,7 +31,6 @@
 extern char** environ;
 
 DECLARE_string(result);
-DECLARE_int32(pictures_every);
 
 namespace groundcal::cli {
 namespace {
@@ -226,9 +225,7 @@ void WriteReport(const Dataset& dataset, const std::string& dataset_path, const 
   }
   html << "<h2>Frames</h2>\n<div class=\"frames\">\n";
   md << "## Frames\n\n| frame | overlay | bird's-eye view | |\n|---|---|---|---|\n";
-  for (std::size_t k = 0; k < dataset.frames.size(); ++k) {
-    if (FLAGS_pictures_every <= 0 || k % static_cast<std::size_t>(FLAGS_pictures_every) != 0)
-      continue;
+  for (const std::size_t k : PictureFrames(dataset, result)) {
     const Frame& frame = dataset.frames[k];
     if (!frame.image || frame.image->find('#') != std::string::npos) continue;
     const auto found = by_id.find(frame.id);

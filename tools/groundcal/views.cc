@@ -33,7 +33,8 @@ DEFINE_double(bev_half_width, groundcal::ViewOptions{}.half_width,
 DEFINE_double(bev_resolution, groundcal::ViewOptions{}.metres_per_pixel,
               "bev, calibrate: the bird's-eye view's metres per pixel");
 DEFINE_int32(pictures_every, 1,
-             "overlay, bev, calibrate: pictures of every N-th frame (0: none, in calibrate)");
+             "overlay, bev, report, calibrate: pictures of every N-th frame (0: none); without "
+             "it, 50 frames spread over the recording and every refused or unsolved frame");
 
 namespace groundcal::cli {
 namespace fs = std::filesystem;
@@ -55,9 +56,32 @@ const std::vector<const char*>& ViewFlags() {
   return flags;
 }
 
+std::vector<std::size_t> PictureFrames(const Dataset& dataset, const Result& result) {
+  std::vector<std::size_t> frames;
+  const std::size_t n = dataset.frames.size();
+  if (FlagIsSet("pictures_every")) {
+    if (FLAGS_pictures_every == 0) return frames;
+    for (std::size_t k = 0; k < n; k += static_cast<std::size_t>(FLAGS_pictures_every)) {
+      frames.push_back(k);
+    }
+    return frames;
+  }
+  std::map<std::string, const FrameResult*> by_id;
+  for (const FrameResult& f : result.frames) by_id[f.id] = &f;
+  const std::size_t step = (n + kDefaultPictures - 1) / kDefaultPictures;
+  for (std::size_t k = 0; k < n; ++k) {
+    const Frame& frame = dataset.frames[k];
+    const auto found = by_id.find(frame.id);
+    const bool solved = !frame.rejected && found != by_id.end() && found->second->ok;
+    if (k % std::max<std::size_t>(step, 1) == 0 || !solved) frames.push_back(k);
+  }
+  return frames;
+}
+
 int WriteViews(const Dataset& dataset, const std::string& dataset_path, const Result& result,
                const std::string& out, ViewKind kind, const ViewOptions& options) {
-  if (FLAGS_pictures_every == 0) return 0;
+  const std::vector<std::size_t> drawn = PictureFrames(dataset, result);
+  if (drawn.empty()) return 0;
   std::map<std::string, const FrameResult*> by_id;
   for (const FrameResult& f : result.frames) by_id[f.id] = &f;
   const fs::path base = fs::path(dataset_path).parent_path();
@@ -70,8 +94,7 @@ int WriteViews(const Dataset& dataset, const std::string& dataset_path, const Re
   };
   std::vector<Job> jobs;
   int no_image = 0;
-  for (std::size_t k = 0; k < dataset.frames.size();
-       k += static_cast<std::size_t>(FLAGS_pictures_every)) {
+  for (const std::size_t k : drawn) {
     const Frame& frame = dataset.frames[k];
     const auto found = by_id.find(frame.id);
     const FrameResult* r = found == by_id.end() ? nullptr : found->second;
