@@ -138,50 +138,90 @@ void PerFrameSigma(const RefineProblem& p, const JointCovariance& c, double scal
 }
 
 // The mount's sigma, and each frame's through the Jacobian of its pose by (mount, body).
-// The frames in the problem in time order (dataset order when a frame has no time).
-std::vector<const FrameState*> FramesInTimeOrder(const RefineProblem& p) {
-  std::vector<const FrameState*> frames;
+// The indices of the frames in the problem, in time order (dataset order when a frame has no
+// time).
+std::vector<std::size_t> FramesInTimeOrder(const RefineProblem& p) {
+  std::vector<std::size_t> frames;
   bool timed = true;
-  for (const FrameState& f : p.frames) {
-    if (!f.in_problem) continue;
-    frames.push_back(&f);
-    timed = timed && f.frame->time.has_value();
+  for (std::size_t i = 0; i < p.frames.size(); ++i) {
+    if (!p.frames[i].in_problem) continue;
+    frames.push_back(i);
+    timed = timed && p.frames[i].frame->time.has_value();
   }
   if (timed) {
-    std::stable_sort(frames.begin(), frames.end(), [](const FrameState* a, const FrameState* b) {
-      return *a->frame->time < *b->frame->time;
+    std::stable_sort(frames.begin(), frames.end(), [&](std::size_t a, std::size_t b) {
+      return *p.frames[a].frame->time < *p.frames[b].frame->time;
     });
   }
   return frames;
 }
 
-// The mount's variance from the drive (drive_variance.h): for each mount component whose body
-// component has a zero-mean prior, the prior's share of its variance, scale sigma_prior^2 / n
-// (the covariance of n frames each with a prior of sigma_prior, whose per-frame poses the pixels
-// fix far better), is replaced by the variance of the mean of the refined body series. With a
-// temporal prior the prior's share is not sigma_prior^2 / n, and with fewer than
-// kMinFramesForDriveVariance frames the series says too little: the covariance is kept.
-void ReplacePriorByDrive(const RefineProblem& p, double scale, Eigen::Matrix<double, 5, 5>* mount) {
+// A zero-mean prior far tighter than the body's motion over the drive fights the pixels: with a
+// heading prior of 0.3 deg on a body whose heading wandered 0.7 deg RMS, the mount's pitch came
+// out 0.04 deg off (refine_mount_test). Said, with the motion's RMS, where it is over 1.5 times the
+// prior's sigma.
+void WarnOfTightPriors(const RefineProblem& p, const std::vector<std::size_t>& frames) {
+  for (const PoseParameter q : kAllPoseParameters) {
+    const double sigma = BodySigma(p.options, q);
+    if (!(sigma > 0.0) || !std::isfinite(sigma)) continue;
+    double sum = 0.0;
+    for (const std::size_t i : frames) {
+      const double b = p.frames[i].body[BodyIndex(q)] * (IsAngle(q) ? kRadToDeg : 1.0);
+      sum += b * b;
+    }
+    const double rms = std::sqrt(sum / frames.size());
+    if (rms <= 1.5 * sigma) continue;
+    static const char* const kNames[] = {"heading", "body pitch", "body roll", "heave", "lateral"};
+    static const char* const kFlags[] = {"--heading-sigma", "--body-pitch-sigma",
+                                         "--body-roll-sigma", "--body-heave-sigma",
+                                         "--lateral-sigma"};
+    LOG(WARNING) << "the " << kNames[Index(q)] << " moved " << rms << (IsAngle(q) ? " deg" : " m")
+                 << " RMS over the drive, but its zero-mean prior has sigma " << sigma
+                 << (IsAngle(q) ? " deg" : " m") << " (" << kFlags[Index(q)]
+                 << "): a prior far tighter than the motion pulls the mount's other numbers; "
+                 << "set it nearer the motion's RMS";
+  }
+}
+
+// The mount's covariance from the drive (drive_variance.h), in the mount block's order. The
+// refined mount moves with the true body motion of each frame through the zero-mean prior:
+// linearised, m - m_true = sum_i A_i b_i with A_i = -C_(mount, body_i) W, W the prior's weights
+// 1 / sigma^2 (H^-1's mount-body block times the prior's gradient). The covariance holds the
+// prior's idea of that, sum_i A_i W^-1 A_i^T = sum_i C_mb_i W C_mb_i^T (independent frames of
+// the prior's size); it is replaced by the covariance of sum_i A_i b_i with the refined b_i,
+// from their autocovariance. The mount components a body component is coupled to (a mean heave
+// reaches the mount's pitch through the camera's X) are covered with the rest. With a temporal
+// prior the prior's share is not that, and with fewer than kMinFramesForDriveVariance frames the
+// series says too little: the covariance is kept.
+void ReplacePriorByDrive(const RefineProblem& p, const JointCovariance& c, double scale,
+                         Eigen::Matrix<double, 5, 5>* mount) {
   if (HasTemporalPrior(p.options)) return;
-  const std::vector<const FrameState*> frames = FramesInTimeOrder(p);
+  const std::vector<std::size_t> frames = FramesInTimeOrder(p);
   const int n = static_cast<int>(frames.size());
   if (n < kMinFramesForDriveVariance) return;
+  Eigen::Matrix<double, 5, 1> w = Eigen::Matrix<double, 5, 1>::Zero();  // body block order
   for (const PoseParameter q : kAllPoseParameters) {
     const double sigma = BodySigma(p.options, q) * (IsAngle(q) ? kDegToRad : 1.0);
-    if (!(sigma > 0.0) || !std::isfinite(sigma)) continue;
-    std::vector<double> body(frames.size());
-    std::transform(frames.begin(), frames.end(), body.begin(),
-                   [&](const FrameState* f) { return f->body[BodyIndex(q)]; });
-    const int k = Index(q);
-    const double pixels = std::max((*mount)(k, k) - scale * sigma * sigma / n, 0.0);
-    const double variance = pixels + VarianceOfMean(body);
-    // Keep the matrix a covariance: scale the component's row and column with its sigma.
-    const double before = (*mount)(k, k);
-    const double factor = before > 0.0 ? std::sqrt(variance / before) : 0.0;
-    mount->row(k) *= factor;
-    mount->col(k) *= factor;
-    (*mount)(k, k) = variance;
+    if (sigma > 0.0 && std::isfinite(sigma)) w[BodyIndex(q)] = 1.0 / (sigma * sigma);
   }
+  if (w.isZero()) return;
+  WarnOfTightPriors(p, frames);
+  Eigen::Matrix<double, 5, 5> prior_share = Eigen::Matrix<double, 5, 5>::Zero();
+  std::vector<Eigen::VectorXd> reach(frames.size());  // n A_i b_i: their mean is sum_i A_i b_i
+  for (int t = 0; t < n; ++t) {
+    const std::size_t i = frames[t];
+    const Eigen::Matrix<double, 5, 5> c_mb = c.frame_joint[i].topRightCorner(5, 5);
+    prior_share += c_mb * w.asDiagonal() * c_mb.transpose();
+    const Eigen::Map<const Eigen::Matrix<double, 5, 1>> body(p.frames[i].body);
+    reach[t] = -n * (c_mb * w.asDiagonal() * body);
+  }
+  // The pixels' share, kept positive semi-definite against rounding.
+  Eigen::Matrix<double, 5, 5> pixels = scale * (c.mount - prior_share);
+  pixels = 0.5 * (pixels + pixels.transpose()).eval();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>> eig(pixels);
+  pixels = eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).asDiagonal() *
+           eig.eigenvectors().transpose();
+  *mount = pixels + CovarianceOfMean(reach);
 }
 
 void MountSigma(const RefineProblem& p, const JointCovariance& c, double scale, Uncertainty* u) {
@@ -191,9 +231,10 @@ void MountSigma(const RefineProblem& p, const JointCovariance& c, double scale, 
   for (const PoseParameter q : kAllPoseParameters) order(Index(q), MountIndex(q)) = 1.0;
   std::array<bool, 5> held{};  // in PoseParameter order: the mount's unobservable components
   for (const PoseParameter q : kAllPoseParameters) held[Index(q)] = p.mount_held[MountIndex(q)];
-  Eigen::Matrix<double, 5, 5> mount = scale * order * c.mount * order.transpose();
-  ReplacePriorByDrive(p, scale, &mount);
-  u->mount_sigma = SigmaOf(mount, "mount sigma", &u->mount_warning, held);
+  Eigen::Matrix<double, 5, 5> mount = scale * c.mount;  // the mount block's order
+  ReplacePriorByDrive(p, c, scale, &mount);
+  u->mount_sigma =
+      SigmaOf(order * mount * order.transpose(), "mount sigma", &u->mount_warning, held);
   const MountPose model{p.dataset.camera_x};
   for (size_t i = 0; i < p.frames.size(); ++i) {
     const FrameState& f = p.frames[i];

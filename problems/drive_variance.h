@@ -5,10 +5,13 @@
 // covariance gives the mount a variance of sigma_prior^2 / n from the prior alone. A car's body
 // motion is neither independent from frame to frame (a road wave takes many frames to pass)
 // nor of the prior's size, and over a short drive its mean, which passes into the mount, is
-// what limits the mount. ComputeUncertainty therefore replaces the prior's sigma^2 / n by the
-// variance of the mean of the refined body series itself, from its autocovariance.
+// what limits the mount, directly and through the mount components it is coupled to (the
+// camera's lever arm ahead of the axle turns a mean heave into a mount pitch). ComputeUncertainty
+// therefore replaces the prior's share of the mount's covariance by the covariance of the body
+// series' own mean as it reaches the mount, from its autocovariance.
 #pragma once
 
+#include <Eigen/Core>
 #include <vector>
 
 namespace groundcal::problems {
@@ -24,5 +27,9 @@ constexpr int kMinFramesForDriveVariance = 20;
 // sample variance / n; for a series that wanders slowly it is up to n times more. Samples in
 // time order; at least two.
 double VarianceOfMean(const std::vector<double>& series);
+
+// The covariance of the mean of a stationary series of vectors (all of one size), the same way,
+// with the widest of the components' bandwidths.
+Eigen::MatrixXd CovarianceOfMean(const std::vector<Eigen::VectorXd>& series);
 
 }  // namespace groundcal::problems

@@ -94,8 +94,11 @@ TEST(MountModel, SigmaCoversTheDrivesMeanBodyMotion) {
   RefineOptions options;
   options.model = RefineModel::kMount;
   options.loss = LossType::kCauchy;
-  options.heading_sigma = 0.3;
-  options.lateral_sigma = 0.15;
+  // The wander's RMS: the lateral wander (0.15 m over 60 m) turns the heading by up to 0.9 deg,
+  // the heading wander by 0.3 deg more. A prior much tighter than the body's real motion pulls
+  // the other components (with 0.3 deg and 0.15 m, the mount's pitch came out 0.04 deg off).
+  options.heading_sigma = 0.7;
+  options.lateral_sigma = 0.11;
   // The lines are painted to offset_sigma = 1 cm (the simulator draws them off by that much):
   // refined under their spacing prior, so that the mount's sigma carries that too.
   options.estimate_offsets = true;
