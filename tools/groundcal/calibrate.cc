@@ -6,6 +6,7 @@
 #include <glog/logging.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -146,6 +147,31 @@ Calibration CalibrationFromResult(const Dataset& dataset, const Result& refined,
 
 namespace {
 
+// The wall time of each step, for the log (and benchmarks/calibrate_speed.sh).
+class StepTimes {
+ public:
+  void Done(const char* step) {
+    const auto now = std::chrono::steady_clock::now();
+    std::ostringstream s;
+    s.precision(3);
+    s << std::fixed << step << " " << std::chrono::duration<double>(now - last_).count() << " s, ";
+    text_ += s.str();
+    last_ = now;
+  }
+  std::string Text() const {
+    std::ostringstream s;
+    s.precision(3);
+    s << std::fixed << text_ << "total "
+      << std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count() << " s";
+    return s.str();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last_ = start_;
+  std::string text_;
+};
+
 int RunCalibrate() {
   DetectImagePaths();
   RequireFlag(FLAGS_out, "out");
@@ -166,7 +192,9 @@ int RunCalibrate() {
   std::optional<OutputFolder> debug;
   if (!FLAGS_debug_dir.empty()) debug.emplace(FLAGS_debug_dir);
   CameraIntrinsics camera;
+  StepTimes times;
   const Dataset dataset = DetectFromFlags(FLAGS_out, debug ? &*debug : nullptr, &camera);
+  times.Done("detect");
   folder.Write("dataset.json", Text(dataset));
   const std::string source = folder.PathOf("dataset.json");
   std::size_t detected = 0;
@@ -190,8 +218,10 @@ int RunCalibrate() {
   options.Check();
   const Result closed_form = SolveDataset(dataset, ClosedFormOptions{}, source);
   folder.Write("closed_form.json", Text(closed_form));
+  times.Done("closed form");
   const Result refined = RefineOrFailedFrames(dataset, options, source);
   folder.Write("refined.json", Text(refined));
+  times.Done("refine");
   if (refined.summary.ok == 0) {
     folder.Commit();
     if (debug) debug->Commit();
@@ -210,8 +240,11 @@ int RunCalibrate() {
                                   folder.PathOf("overlays"), ViewKind::kOverlay, views);
   const int bevs = WriteViews(dataset, folder.PathOf("dataset.json"), refined, folder.PathOf("bev"),
                               ViewKind::kBirdsEye, views);
+  times.Done("pictures");
   WriteReport(dataset, folder.PathOf("dataset.json"), refined, folder.PathOf("refined.json"), c,
               FLAGS_out, /*views_written=*/true, views);
+  times.Done("report");
+  LOG(INFO) << "calibrate took " << times.Text();
 
   std::cout << "camera to ground (" << c.pose_from << ", 1 sigma):\n";
   for (const PoseParameter p : kAllPoseParameters) {
