@@ -210,14 +210,18 @@ void AddLineSpacingPriors(RefineProblem* p) {
   for (size_t s = 0; s < p->set_offsets.size(); ++s) {
     const LineSet& set = p->dataset.line_sets[s];
     if (set.offset_sigma == 0.0) continue;
-    std::vector<size_t> order(set.offsets.size());
-    for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+    // The lines in the problem, in the order of their offsets: a line no frame observed (a
+    // marking's centre when only its edges were detected) has no block, and the chain goes on
+    // past it (were it broken there, the lines on either side would have no prior between them).
+    std::vector<size_t> order;
+    for (size_t k = 0; k < set.offsets.size(); ++k) {
+      if (p->problem->HasParameterBlock(&p->set_offsets[s][k])) order.push_back(k);
+    }
     std::sort(order.begin(), order.end(),
               [&](size_t a, size_t b) { return set.offsets[a] < set.offsets[b]; });
     for (size_t k = 0; k + 1 < order.size(); ++k) {
       double* prev = &p->set_offsets[s][order[k]];
       double* next = &p->set_offsets[s][order[k + 1]];
-      if (!p->problem->HasParameterBlock(prev) || !p->problem->HasParameterBlock(next)) continue;
       p->problem->AddResidualBlock(
           LineSpacingPrior::Create(set.offsets[order[k + 1]] - set.offsets[order[k]],
                                    set.offset_sigma),

@@ -118,13 +118,15 @@ struct RefineOptions {
   // 1-sigma uncertainties from the covariance of the solution, scaled by the a-posteriori pixel
   // sigma when pixel_sigma is 0: by the Schur complement of the frames' blocks (linear in the
   // frames) when no temporal prior chains the frames, by ceres::Covariance otherwise.
-  // Mount model without a temporal prior, 20 frames or more: for each mount component whose body
-  // component has a zero-mean prior, the prior's share of the variance (sigma^2 / n, as if each
-  // frame's body moved independently) is replaced by the variance of the mean of the refined
-  // body motion itself, from its autocovariance (Newey-West with Andrews' bandwidth): a drive's
-  // mean body motion passes into the mount, and a road's waves keep it correlated over many
-  // frames. On 10 s drives of a class C road this sigma is 1-2.7 times the scatter of the
-  // mount over drives (README, "calibrate").
+  // Mount model without a temporal prior, 20 frames or more: the zero-mean body prior's share of
+  // the mount's covariance (as if each frame's body moved independently, with the prior's sigma)
+  // is replaced by the covariance of the refined body series' mean as it reaches the mount (each
+  // frame's influence on the mount from the covariance, the series' autocovariance by Newey-West
+  // with Andrews' bandwidth): a drive's mean body motion passes into the mount, and a road's
+  // waves keep it correlated over many frames. Over 20 rendered 10 s drives of a class C road
+  // this sigma is 0.71-1.14 times the mount's scatter over the drives (README, "calibrate";
+  // benchmarks/mount_sigma_drives.sh). A body component that moved more than 1.5 times its
+  // prior's sigma RMS is warned of (a prior that tight pulls the mount's other numbers).
   bool covariance = true;
 
   // Throws InputError naming the option when something is out of range.
