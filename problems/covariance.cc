@@ -196,6 +196,13 @@ void WarnOfTightPriors(const RefineProblem& p, const std::vector<std::size_t>& f
 void ReplacePriorByDrive(const RefineProblem& p, const JointCovariance& c, double scale,
                          Eigen::Matrix<double, 5, 5>* mount) {
   if (HasTemporalPrior(p.options)) return;
+  // A mount component held at its seed (no heading or lateral prior) is off by its seed's error,
+  // which reaches the others at second order (a yaw off by d turns into a roll of d sin(pitch):
+  // 0.003 deg on 30 frames of render_road, 15 times the drive's sigma). Neither sigma covers it;
+  // the prior's share is kept, as the cruder but larger bound.
+  if (std::any_of(p.mount_held.begin(), p.mount_held.end(), [](bool held) { return held; })) {
+    return;
+  }
   const std::vector<std::size_t> frames = FramesInTimeOrder(p);
   const int n = static_cast<int>(frames.size());
   if (n < kMinFramesForDriveVariance) return;

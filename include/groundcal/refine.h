@@ -118,7 +118,10 @@ struct RefineOptions {
   // 1-sigma uncertainties from the covariance of the solution, scaled by the a-posteriori pixel
   // sigma when pixel_sigma is 0: by the Schur complement of the frames' blocks (linear in the
   // frames) when no temporal prior chains the frames, by ceres::Covariance otherwise.
-  // Mount model without a temporal prior, 20 frames or more: the zero-mean body prior's share of
+  // Mount model without a temporal prior, 20 frames or more, every mount component observed (a
+  // heading and a lateral prior given; a component held at its seed is off by its seed's error,
+  // which reaches the others at second order, and the prior's share is then kept as the cruder,
+  // larger bound): the zero-mean body prior's share of
   // the mount's covariance (as if each frame's body moved independently, with the prior's sigma)
   // is replaced by the covariance of the refined body series' mean as it reaches the mount (each
   // frame's influence on the mount from the covariance, the series' autocovariance by Newey-West
