@@ -156,43 +156,16 @@ std::vector<std::size_t> FramesInTimeOrder(const RefineProblem& p) {
   return frames;
 }
 
-// A zero-mean prior far tighter than the body's motion over the drive fights the pixels: with a
-// heading prior of 0.3 deg on a body whose heading wandered 0.7 deg RMS, the mount's pitch came
-// out 0.04 deg off (refine_mount_test). Said, with the motion's RMS, where it is over 1.5 times the
-// prior's sigma.
-void WarnOfTightPriors(const RefineProblem& p, const std::vector<std::size_t>& frames) {
-  for (const PoseParameter q : kAllPoseParameters) {
-    const double sigma = BodySigma(p.options, q);
-    if (!(sigma > 0.0) || !std::isfinite(sigma)) continue;
-    double sum = 0.0;
-    for (const std::size_t i : frames) {
-      const double b = p.frames[i].body[BodyIndex(q)] * (IsAngle(q) ? kRadToDeg : 1.0);
-      sum += b * b;
-    }
-    const double rms = std::sqrt(sum / frames.size());
-    if (rms <= 1.5 * sigma) continue;
-    static const char* const kNames[] = {"heading", "body pitch", "body roll", "heave", "lateral"};
-    static const char* const kFlags[] = {"--heading-sigma", "--body-pitch-sigma",
-                                         "--body-roll-sigma", "--body-heave-sigma",
-                                         "--lateral-sigma"};
-    LOG(WARNING) << "the " << kNames[Index(q)] << " moved " << rms << (IsAngle(q) ? " deg" : " m")
-                 << " RMS over the drive, but its zero-mean prior has sigma " << sigma
-                 << (IsAngle(q) ? " deg" : " m") << " (" << kFlags[Index(q)]
-                 << "): a prior far tighter than the motion pulls the mount's other numbers; "
-                 << "set it nearer the motion's RMS";
-  }
-}
-
 // The mount's covariance from the drive (drive_variance.h), in the mount block's order. The
 // refined mount moves with the true body motion of each frame through the zero-mean prior:
 // linearised, m - m_true = sum_i A_i b_i with A_i = -C_(mount, body_i) W, W the prior's weights
 // 1 / sigma^2 (H^-1's mount-body block times the prior's gradient). The covariance holds the
 // prior's idea of that, sum_i A_i W^-1 A_i^T = sum_i C_mb_i W C_mb_i^T (independent frames of
 // the prior's size); it is replaced by the covariance of sum_i A_i b_i with the refined b_i,
-// from their autocovariance. The mount components a body component is coupled to (a mean heave
-// reaches the mount's pitch through the camera's X) are covered with the rest. With a temporal
-// prior the prior's share is not that, and with fewer than kMinFramesForDriveVariance frames the
-// series says too little: the covariance is kept.
+// from their autocovariance. The mount components a body component is coupled to (a mean body
+// pitch reaches the mount's height through the camera's X) are covered with the rest. With a
+// temporal prior the prior's share is not that, and with fewer than kMinFramesForDriveVariance
+// frames the series says too little: the covariance is kept.
 void ReplacePriorByDrive(const RefineProblem& p, const JointCovariance& c, double scale,
                          Eigen::Matrix<double, 5, 5>* mount) {
   if (HasTemporalPrior(p.options)) return;
@@ -206,13 +179,10 @@ void ReplacePriorByDrive(const RefineProblem& p, const JointCovariance& c, doubl
   const std::vector<std::size_t> frames = FramesInTimeOrder(p);
   const int n = static_cast<int>(frames.size());
   if (n < kMinFramesForDriveVariance) return;
-  Eigen::Matrix<double, 5, 1> w = Eigen::Matrix<double, 5, 1>::Zero();  // body block order
-  for (const PoseParameter q : kAllPoseParameters) {
-    const double sigma = BodySigma(p.options, q) * (IsAngle(q) ? kDegToRad : 1.0);
-    if (sigma > 0.0 && std::isfinite(sigma)) w[BodyIndex(q)] = 1.0 / (sigma * sigma);
-  }
+  // The prior's weights 1 / sigma^2, in the body block's order.
+  const Eigen::Matrix<double, 5, 1> w =
+      Eigen::Map<const Eigen::Matrix<double, 5, 1>>(BodyPriorWeights(p.options).data()).cwiseAbs2();
   if (w.isZero()) return;
-  WarnOfTightPriors(p, frames);
   Eigen::Matrix<double, 5, 5> prior_share = Eigen::Matrix<double, 5, 5>::Zero();
   std::vector<Eigen::VectorXd> reach(frames.size());  // n A_i b_i: their mean is sum_i A_i b_i
   for (int t = 0; t < n; ++t) {

@@ -6,9 +6,9 @@
 // motion is neither independent from frame to frame (a road wave takes many frames to pass)
 // nor of the prior's size, and over a short drive its mean, which passes into the mount, is
 // what limits the mount, directly and through the mount components it is coupled to (the
-// camera's lever arm ahead of the axle turns a mean heave into a mount pitch). ComputeUncertainty
-// therefore replaces the prior's share of the mount's covariance by the covariance of the body
-// series' own mean as it reaches the mount, from its autocovariance.
+// camera's lever arm ahead of the axle turns a mean body pitch into a mount height).
+// ComputeUncertainty therefore replaces the prior's share of the mount's covariance by the
+// covariance of the body series' own mean as it reaches the mount, from its autocovariance.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,6 +1,8 @@
 // The problem builder (BuildProblem() of Ceres' bundle adjuster): the parameter blocks of every
 // frame and the shared ones, their manifolds and the gauge (which blocks and components are
 // held), the pixel residuals with one shared robust loss, and the priors.
+#include <glog/logging.h>
+
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -232,15 +234,8 @@ void AddLineSpacingPriors(RefineProblem* p) {
 
 // The mount model's zero-mean prior on each frame's body (components with a finite sigma > 0).
 void AddMotionPriors(RefineProblem* p) {
-  std::array<double, 5> w{};
-  bool any = false;
-  for (const PoseParameter q : kAllPoseParameters) {
-    const double sigma = BodySigma(p->options, q) * (IsAngle(q) ? kDegToRad : 1.0);
-    const int k = BodyIndex(q);
-    w[k] = (sigma > 0.0 && std::isfinite(sigma)) ? 1.0 / sigma : 0.0;
-    any = any || w[k] > 0.0;
-  }
-  if (!any) return;
+  const std::array<double, 5> w = BodyPriorWeights(p->options);
+  if (std::all_of(w.begin(), w.end(), [](double v) { return v == 0.0; })) return;
   for (FrameState& f : p->frames) {
     if (f.in_problem) p->problem->AddResidualBlock(MotionPrior::Create(w), nullptr, f.body);
   }
@@ -288,6 +283,43 @@ double BodySigma(const RefineOptions& options, PoseParameter parameter) {
       break;
   }
   return options.lateral_sigma;
+}
+
+std::array<double, 5> BodyPriorWeights(const RefineOptions& options) {
+  std::array<double, 5> w{};
+  for (const PoseParameter q : kAllPoseParameters) {
+    const double sigma = BodySigma(options, q) * (IsAngle(q) ? kDegToRad : 1.0);
+    w[BodyIndex(q)] = (sigma > 0.0 && std::isfinite(sigma)) ? 1.0 / sigma : 0.0;
+  }
+  return w;
+}
+
+void WarnOfTightPriors(const RefineProblem& p) {
+  const std::array<double, 5> w = BodyPriorWeights(p.options);
+  std::vector<const FrameState*> frames;
+  for (const FrameState& f : p.frames) {
+    if (f.in_problem) frames.push_back(&f);
+  }
+  if (static_cast<int>(frames.size()) < kMinFramesForTightPriorWarning) return;
+  static const char* const kNames[] = {"heading", "body pitch", "body roll", "heave", "lateral"};
+  static const char* const kFlags[] = {"--heading-sigma", "--body-pitch-sigma", "--body-roll-sigma",
+                                       "--body-heave-sigma", "--lateral-sigma"};
+  for (const PoseParameter q : kAllPoseParameters) {
+    const int k = BodyIndex(q);
+    if (w[k] == 0.0) continue;
+    double sum = 0.0;
+    for (const FrameState* f : frames) sum += f->body[k] * f->body[k];
+    // In the body block's units (radians, m), as the weight.
+    const double rms = std::sqrt(sum / frames.size());
+    if (rms * w[k] <= 1.5) continue;
+    const double unit = IsAngle(q) ? kRadToDeg : 1.0;
+    const char* name = IsAngle(q) ? " deg" : " m";
+    LOG(WARNING) << "the " << kNames[Index(q)] << " moved " << rms * unit << name
+                 << " RMS over the drive, but its zero-mean prior has sigma " << unit / w[k] << name
+                 << " (" << kFlags[Index(q)]
+                 << "): a prior far tighter than the motion pulls the mount's other numbers; "
+                 << "set it nearer the motion's RMS";
+  }
 }
 
 bool RefineProblem::AnyFrameInProblem() const {

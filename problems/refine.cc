@@ -58,6 +58,7 @@ Result RefineWith(const Dataset& dataset, const std::vector<std::optional<Ground
   SetWhitening(&problem);
   BuildProblem(&problem);
   const ceres::Solver::Summary summary = SolveProblem(&problem);
+  if (!problem.per_frame()) WarnOfTightPriors(problem);
   const NoiseEstimate noise = EstimateNoise(problem, summary);
   const Uncertainty uncertainty = ComputeUncertainty(problem, noise.covariance_scale, method);
   Result result = MakeResult(problem, noise, uncertainty, dataset_name);

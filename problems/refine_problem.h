@@ -113,6 +113,15 @@ NoiseEstimate EstimateNoise(const RefineProblem& p, const ceres::Solver::Summary
 // problem_builder.cc. The mount model's prior sigma (deg or m; 0: held; kNoPrior: free) of the
 // body component that duplicates mount component `parameter`.
 double BodySigma(const RefineOptions& options, PoseParameter parameter);
+// The weights 1 / sigma (radians, m) of the mount model's zero-mean body prior, in the body
+// block's order; 0 for a component without one (sigma 0: held; kNoPrior: free).
+std::array<double, 5> BodyPriorWeights(const RefineOptions& options);
+// Mount model, after the solve: a body component that moved more than 1.5 times its prior's
+// sigma RMS over the drive is warned of (a zero-mean prior far tighter than the motion fights
+// the pixels: a heading prior of 0.3 deg on a heading that wandered 0.6 deg RMS pulled the
+// mount's pitch 0.04 deg), with the option to set. Needs this many frames in the problem.
+constexpr int kMinFramesForTightPriorWarning = 20;
+void WarnOfTightPriors(const RefineProblem& p);
 // When no frame has a seed, the problem is left without frames and each
 // frame's error says that nothing seeds the refinement.
 void BuildProblem(RefineProblem* p);

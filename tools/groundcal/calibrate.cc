@@ -151,24 +151,21 @@ namespace {
 class StepTimes {
  public:
   void Done(const char* step) {
-    const auto now = std::chrono::steady_clock::now();
-    std::ostringstream s;
-    s.precision(3);
-    s << std::fixed << step << " " << std::chrono::duration<double>(now - last_).count() << " s, ";
-    text_ += s.str();
+    const Clock::time_point now = Clock::now();
+    text_ += std::string(step) + " " + Seconds(now - last_) + ", ";
     last_ = now;
   }
-  std::string Text() const {
-    std::ostringstream s;
-    s.precision(3);
-    s << std::fixed << text_ << "total "
-      << std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count() << " s";
-    return s.str();
-  }
+  std::string Text() const { return text_ + "total " + Seconds(Clock::now() - start_); }
 
  private:
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-  std::chrono::steady_clock::time_point last_ = start_;
+  using Clock = std::chrono::steady_clock;
+  static std::string Seconds(Clock::duration d) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3f s", std::chrono::duration<double>(d).count());
+    return text;
+  }
+  Clock::time_point start_ = Clock::now();
+  Clock::time_point last_ = start_;
   std::string text_;
 };
 
