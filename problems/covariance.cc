@@ -97,6 +97,23 @@ bool InvertSymmetric(const Eigen::MatrixXd& m, const Eigen::VectorXd& reference,
   return true;
 }
 
+// The free shared blocks, the mount (when free) first: the columns the frames have in common.
+std::vector<double*> FreeSharedBlocks(const RefineProblem& p) {
+  std::vector<double*> shared;
+  const auto add = [&](const double* b) {
+    // Evaluate only reads the blocks; EvaluateOptions lists them as double*.
+    if (p.problem->HasParameterBlock(b) && !p.problem->IsParameterBlockConstant(b)) {
+      shared.push_back(const_cast<double*>(b));
+    }
+  };
+  if (!p.per_frame()) add(p.mount);
+  add(p.intrinsics);
+  for (const auto& shifts : p.set_shifts) {
+    for (const double& b : shifts) add(&b);
+  }
+  return shared;
+}
+
 // The frames' sigma from their joint covariance: the Jacobian of (yaw, pitch, roll, height,
 // lateral) by the blocks, by numeric differences, and X where the frame observes it.
 void PerFrameSigma(const RefineProblem& p, const JointCovariance& c, double scale, Uncertainty* u) {
@@ -156,49 +173,42 @@ std::vector<std::size_t> FramesInTimeOrder(const RefineProblem& p) {
   return frames;
 }
 
-// The mount's covariance from the drive (drive_variance.h), in the mount block's order. The
-// refined mount moves with the true body motion of each frame through the zero-mean prior:
-// linearised, m - m_true = sum_i A_i b_i with A_i = -C_(mount, body_i) W, W the prior's weights
-// 1 / sigma^2 (H^-1's mount-body block times the prior's gradient). The covariance holds the
-// prior's idea of that, sum_i A_i W^-1 A_i^T = sum_i C_mb_i W C_mb_i^T (independent frames of
-// the prior's size); it is replaced by the covariance of sum_i A_i b_i with the refined b_i,
-// from their autocovariance. The mount components a body component is coupled to (a mean body
-// pitch reaches the mount's height through the camera's X) are covered with the rest. With a
-// temporal prior the prior's share is not that, and with fewer than kMinFramesForDriveVariance
-// frames the series says too little: the covariance is kept.
-void ReplacePriorByDrive(const RefineProblem& p, const JointCovariance& c, double scale,
-                         Eigen::Matrix<double, 5, 5>* mount) {
-  if (HasTemporalPrior(p.options)) return;
-  // A mount component held at its seed (no heading or lateral prior) is off by its seed's error,
-  // which reaches the others at second order (a yaw off by d turns into a roll of d sin(pitch):
-  // 0.003 deg on 30 frames of render_road, 15 times the drive's sigma). Neither sigma covers it;
-  // the prior's share is kept, as the cruder but larger bound.
+// The mount's covariance from the drive itself (drive_variance.h), in the mount block's order:
+// a sandwich clustered by frame. Linearised, the free shared blocks (mount, offsets, freed
+// intrinsics) step from the truth by C_ff times the sum over frames of s_c, frame c's marginal
+// gradient by those blocks (its body eliminated, SchurCovariance), plus the offsets' spacing
+// priors. C_ff alone assumes every pixel residual independent with the refinement's sigma and
+// every body motion independent with the prior's sigma. A road breaks both: its texture moves an
+// edge the same way over many rows of a line and over consecutive frames, and a road wave takes
+// many frames to pass. So the sum of the s_c gets its covariance from the frames' own series
+// (CovarianceOfMean of n C_mf s_c, by its autocovariance in time); the spacing priors, of no
+// frame, keep theirs (their information). With the refined residuals s_c is the frame's marginal
+// score (the body integrated out; for a linear mixed model Sigma^-1 (y - X m - Z b_hat) =
+// V^-1 (y - X m)), so this is the cluster-robust (Liang-Zeger) covariance, with Newey-West
+// weights across the frames.
+// Not with a temporal prior (the frames are chained), fewer than kMinFramesForDriveVariance
+// frames (the series says too little), a frame whose body is held whole, or a mount component
+// held at its seed (no heading or lateral prior: the held seed's error reaches the others at
+// second order, a yaw off by d turning into a roll of d sin(pitch), which neither covariance
+// covers; C_ff with the prior's cruder but larger share is kept). False when it does not apply.
+bool DriveCovariance(const RefineProblem& p, const JointCovariance& c,
+                     Eigen::Matrix<double, 5, 5>* mount) {
+  if (HasTemporalPrior(p.options)) return false;
   if (std::any_of(p.mount_held.begin(), p.mount_held.end(), [](bool held) { return held; })) {
-    return;
+    return false;
   }
   const std::vector<std::size_t> frames = FramesInTimeOrder(p);
   const int n = static_cast<int>(frames.size());
-  if (n < kMinFramesForDriveVariance) return;
-  // The prior's weights 1 / sigma^2, in the body block's order.
-  const Eigen::Matrix<double, 5, 1> w =
-      Eigen::Map<const Eigen::Matrix<double, 5, 1>>(BodyPriorWeights(p.options).data()).cwiseAbs2();
-  if (w.isZero()) return;
-  Eigen::Matrix<double, 5, 5> prior_share = Eigen::Matrix<double, 5, 5>::Zero();
-  std::vector<Eigen::VectorXd> reach(frames.size());  // n A_i b_i: their mean is sum_i A_i b_i
+  if (n < kMinFramesForDriveVariance || c.mount_shared.rows() != 5) return false;
+  std::vector<Eigen::VectorXd> steps(n);  // n C_mf s_c: their mean is the mount's step
   for (int t = 0; t < n; ++t) {
-    const std::size_t i = frames[t];
-    const Eigen::Matrix<double, 5, 5> c_mb = c.frame_joint[i].topRightCorner(5, 5);
-    prior_share += c_mb * w.asDiagonal() * c_mb.transpose();
-    const Eigen::Map<const Eigen::Matrix<double, 5, 1>> body(p.frames[i].body);
-    reach[t] = -n * (c_mb * w.asDiagonal() * body);
+    const Eigen::VectorXd& score = c.frame_score[frames[t]];
+    if (score.size() != c.mount_shared.cols()) return false;  // a body held whole
+    steps[t] = n * (c.mount_shared * score);
   }
-  // The pixels' share, kept positive semi-definite against rounding.
-  Eigen::Matrix<double, 5, 5> pixels = scale * (c.mount - prior_share);
-  pixels = 0.5 * (pixels + pixels.transpose()).eval();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>> eig(pixels);
-  pixels = eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).asDiagonal() *
-           eig.eigenvectors().transpose();
-  *mount = pixels + CovarianceOfMean(reach);
+  *mount =
+      CovarianceOfMean(steps) + c.mount_shared * c.unowned_information * c.mount_shared.transpose();
+  return true;
 }
 
 void MountSigma(const RefineProblem& p, const JointCovariance& c, double scale, Uncertainty* u) {
@@ -208,8 +218,14 @@ void MountSigma(const RefineProblem& p, const JointCovariance& c, double scale, 
   for (const PoseParameter q : kAllPoseParameters) order(Index(q), MountIndex(q)) = 1.0;
   std::array<bool, 5> held{};  // in PoseParameter order: the mount's unobservable components
   for (const PoseParameter q : kAllPoseParameters) held[Index(q)] = p.mount_held[MountIndex(q)];
-  Eigen::Matrix<double, 5, 5> mount = scale * c.mount;  // the mount block's order
-  ReplacePriorByDrive(p, c, scale, &mount);
+  Eigen::Matrix<double, 5, 5> mount;  // the mount block's order
+  if (DriveCovariance(p, c, &mount)) {
+    VLOG(1) << "mount sigma (mount block's order) from the drive: "
+            << mount.diagonal().cwiseSqrt().transpose()
+            << "; the covariance's own: " << (scale * c.mount).diagonal().cwiseSqrt().transpose();
+  } else {
+    mount = scale * c.mount;
+  }
   u->mount_sigma =
       SigmaOf(order * mount * order.transpose(), "mount sigma", &u->mount_warning, held);
   const MountPose model{p.dataset.camera_x};
@@ -249,17 +265,7 @@ CovarianceStatus SchurCovariance(const RefineProblem& p, JointCovariance* covari
   // Evaluate only reads the blocks; EvaluateOptions lists them as double*.
   const auto mutable_block = [](const double* b) { return const_cast<double*>(b); };
   // Columns: the free shared blocks first, then each frame's free blocks.
-  std::vector<double*> shared;
-  const auto add_shared = [&](const double* b) {
-    if (problem.HasParameterBlock(b) && !problem.IsParameterBlockConstant(b)) {
-      shared.push_back(mutable_block(b));
-    }
-  };
-  if (!p.per_frame()) add_shared(p.mount);
-  add_shared(p.intrinsics);
-  for (const auto& offsets : p.set_offsets) {
-    for (const double& b : offsets) add_shared(&b);
-  }
+  std::vector<double*> shared = FreeSharedBlocks(p);
   std::vector<double*> blocks = shared;
   std::vector<int> column_owner;  // -1: shared, else frame index
   std::vector<int> column_local;  // index within the shared columns or the frame's columns
@@ -292,16 +298,21 @@ CovarianceStatus SchurCovariance(const RefineProblem& p, JointCovariance* covari
   eo.apply_loss_function = true;
   eo.num_threads = p.options.threads;
   ceres::CRSMatrix jacobian;
-  if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &jacobian)) {
+  std::vector<double> residuals;
+  if (!problem.Evaluate(eo, nullptr, &residuals, nullptr, &jacobian)) {
     return CovarianceStatus::kNotApplicable;
   }
-  // Normal-equation blocks.
+  // Normal-equation blocks, and each frame's gradient (g_e by its blocks, g_f by the shared).
   const int F = shared_columns;
   Eigen::MatrixXd h_ff = Eigen::MatrixXd::Zero(F, F);
+  Eigen::MatrixXd unowned = Eigen::MatrixXd::Zero(F, F);  // h_ff of the rows of no frame
   std::vector<Eigen::MatrixXd> h_ee(n), h_ef(n);
+  std::vector<Eigen::VectorXd> g_e(n), g_f(n);
   for (size_t i = 0; i < n; ++i) {
     h_ee[i] = Eigen::MatrixXd::Zero(frame_columns[i], frame_columns[i]);
     h_ef[i] = Eigen::MatrixXd::Zero(frame_columns[i], F);
+    g_e[i] = Eigen::VectorXd::Zero(frame_columns[i]);
+    g_f[i] = Eigen::VectorXd::Zero(F);
   }
   for (int r = 0; r < jacobian.num_rows; ++r) {
     const int begin = jacobian.rows[r], end = jacobian.rows[r + 1];
@@ -317,12 +328,16 @@ CovarianceStatus SchurCovariance(const RefineProblem& p, JointCovariance* covari
     for (int a = begin; a < end; ++a) {
       const int ca = jacobian.cols[a];
       const double va = jacobian.values[a];
+      if (frame >= 0) {
+        (column_owner[ca] < 0 ? g_f[frame] : g_e[frame])[column_local[ca]] += va * residuals[r];
+      }
       for (int b = begin; b < end; ++b) {
         const int cb = jacobian.cols[b];
         const double v = va * jacobian.values[b];
         const int oa = column_owner[ca], ob = column_owner[cb];
         if (oa < 0 && ob < 0) {
           h_ff(column_local[ca], column_local[cb]) += v;
+          if (frame < 0) unowned(column_local[ca], column_local[cb]) += v;
         } else if (oa >= 0 && ob >= 0) {
           h_ee[oa](column_local[ca], column_local[cb]) += v;
         } else if (oa >= 0) {
@@ -355,6 +370,18 @@ CovarianceStatus SchurCovariance(const RefineProblem& p, JointCovariance* covari
     const int m = static_cast<int>(mount_from_tangent.cols());
     covariance->mount = mount_from_tangent * c_ff.block(mount_offset, mount_offset, m, m) *
                         mount_from_tangent.transpose();
+    if (m > 0) {
+      covariance->mount_shared = mount_from_tangent * c_ff.middleRows(mount_offset, m);
+      covariance->unowned_information = unowned;
+      // A frame's marginal gradient: g_f - H_fe H_ee^-1 g_e (exactly g_f at an exact optimum,
+      // where g_e is zero; a solver's tolerance leaves g_e small but along the stiff directions
+      // shared with the mount, which the elimination takes out).
+      covariance->frame_score.assign(n, Eigen::VectorXd());
+      for (size_t i = 0; i < n; ++i) {
+        if (h_ee_inv[i].size() == 0) continue;
+        covariance->frame_score[i] = g_f[i] - h_ef[i].transpose() * (h_ee_inv[i] * g_e[i]);
+      }
+    }
   }
   covariance->frame_joint.assign(n, Eigen::MatrixXd());
   for (size_t i = 0; i < n; ++i) {

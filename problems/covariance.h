@@ -21,9 +21,18 @@ namespace groundcal::problems {
 //   mount:     frame_joint[i] is 10 x 10 (mount 5, body 5), and `mount` the mount's 5 x 5.
 // Held components have zero rows and columns. frame_joint[i] is empty for a frame not in the
 // problem.
+// Mount model, by the Schur complement (empty otherwise), for the drive's covariance
+// (MountSigma): mount_shared is the mount's rows (its own 5 numbers) of the covariance of the
+// free shared blocks (mount, freed intrinsics, refined offsets) by their tangent columns;
+// frame_score[i] frame i's gradient by those columns with its body eliminated (empty for a frame
+// whose body is held whole); unowned_information the information of the residuals of no frame
+// (the offsets' spacing priors) on them. Whitened, as the rest.
 struct JointCovariance {
   std::vector<Eigen::MatrixXd> frame_joint;
   Eigen::MatrixXd mount;
+  Eigen::MatrixXd mount_shared;
+  std::vector<Eigen::VectorXd> frame_score;
+  Eigen::MatrixXd unowned_information;
 };
 
 enum class CovarianceStatus {

@@ -1,14 +1,15 @@
-// Internal to problems/: how far a drive's mean body motion may lie from zero, from the drive's
-// own body motion.
+// Internal to problems/: how far the mean of a drive's per-frame series may lie from its
+// expectation, from the series' own autocovariance.
 //
-// The mount model's zero-mean prior treats each frame's body motion as independent, so its
-// covariance gives the mount a variance of sigma_prior^2 / n from the prior alone. A car's body
-// motion is neither independent from frame to frame (a road wave takes many frames to pass)
-// nor of the prior's size, and over a short drive its mean, which passes into the mount, is
-// what limits the mount, directly and through the mount components it is coupled to (the
-// camera's lever arm ahead of the axle turns a mean body pitch into a mount height).
-// ComputeUncertainty therefore replaces the prior's share of the mount's covariance by the
-// covariance of the body series' own mean as it reaches the mount, from its autocovariance.
+// The refinement's covariance treats every pixel residual as independent with the refined
+// sigma, and the mount model's zero-mean prior every frame's body motion as independent with
+// the prior's sigma; its mount variance is then of order sigma^2 / n, a number from those
+// assumptions. A road breaks both: its texture moves an edge the same way over many rows of a
+// line and over consecutive frames, and a road wave takes many frames to pass, while the
+// camera's lever arm ahead of the axle turns a mean body pitch into a mount height. So
+// ComputeUncertainty gives the mount the covariance of the mean of each frame's step on the
+// mount (the covariance times the frame's gradient), from that series' autocovariance
+// (covariance.cc, DriveCovariance).
 #pragma once
 
 #include <Eigen/Core>
@@ -16,8 +17,8 @@
 
 namespace groundcal::problems {
 
-// Frames needed before the body series says more than the prior: below it the prior's
-// sigma^2 / n is kept.
+// Frames needed before the series says more than the assumptions: below it the covariance's
+// own answer is kept.
 constexpr int kMinFramesForDriveVariance = 20;
 
 // The variance of the mean of a stationary series, from its own autocovariance: Newey and

@@ -23,13 +23,19 @@ namespace groundcal::problems {
 
 // Signed pixel distance from an observed (undistorted) pixel to the predicted image of its
 // ground line: the paper's slope constraint, one residual per point (geometry.md).
-// Parameter blocks: pose A, pose B, the line's offset (1), intrinsics (fx, fy, cx, cy).
+// Parameter blocks: pose A, pose B, the line's offset (1), intrinsics (fx, fy, cx, cy). The
+// offset block is the line's shift from `nominal` (its offset in the dataset): the refinement's
+// blocks are the shifts of the line groups (refine_problem.h); with nominal 0 it is the offset.
 template <typename PoseModel>
 class LinePointResidual {
  public:
   LinePointResidual(const PoseModel& model, const Eigen::Vector3d& direction,
-                    const Eigen::Vector2d& pixel, double sigma)
-      : model_(model), direction_(direction), pixel_(pixel), inv_sigma_(1.0 / sigma) {}
+                    const Eigen::Vector2d& pixel, double sigma, double nominal = 0.0)
+      : model_(model),
+        direction_(direction),
+        pixel_(pixel),
+        inv_sigma_(1.0 / sigma),
+        nominal_(nominal) {}
 
   template <typename T>
   bool operator()(const T* pose_a, const T* pose_b, const T* offset, const T* intrinsics,
@@ -37,17 +43,19 @@ class LinePointResidual {
     Eigen::Matrix<T, 3, 3> rotation;
     Eigen::Matrix<T, 3, 1> centre;
     model_(pose_a, pose_b, &rotation, &centre);
-    residual[0] = T(inv_sigma_) *
-                  SignedPixelDistance(
-                      GroundLineImage(rotation, centre, direction_, offset[0], intrinsics), pixel_);
+    residual[0] =
+        T(inv_sigma_) * SignedPixelDistance(GroundLineImage(rotation, centre, direction_,
+                                                            T(nominal_) + offset[0], intrinsics),
+                                            pixel_);
     return true;
   }
 
   static ceres::CostFunction* Create(const PoseModel& model, const Eigen::Vector3d& direction,
-                                     const Eigen::Vector2d& pixel, double sigma) {
+                                     const Eigen::Vector2d& pixel, double sigma,
+                                     double nominal = 0.0) {
     return new ceres::AutoDiffCostFunction<LinePointResidual, 1, PoseModel::kBlockA,
                                            PoseModel::kBlockB, 1, 4>(
-        new LinePointResidual(model, direction, pixel, sigma));
+        new LinePointResidual(model, direction, pixel, sigma, nominal));
   }
 
  private:
@@ -55,6 +63,7 @@ class LinePointResidual {
   Eigen::Vector3d direction_;
   Eigen::Vector2d pixel_;
   double inv_sigma_;
+  double nominal_;
 };
 
 // The image of one ground line under a frame's parameter blocks (pose A, pose B, the line's
@@ -69,8 +78,8 @@ class LineImage {
   static constexpr int kSize = PoseModel::kBlockA + PoseModel::kBlockB + 1 + 4;
   using Jacobian = Eigen::Matrix<double, 3, kSize, Eigen::RowMajor>;
 
-  LineImage(const PoseModel& model, const Eigen::Vector3d& direction)
-      : model_(model), direction_(direction) {}
+  LineImage(const PoseModel& model, const Eigen::Vector3d& direction, double nominal = 0.0)
+      : model_(model), direction_(direction), nominal_(nominal) {}
 
   // The homogeneous image line at the blocks' values and its 3 x kSize Jacobian (columns in
   // block order).
@@ -93,7 +102,7 @@ class LineImage {
       Eigen::Matrix<Jet, 3, 1> centre;
       model_(a, b, &rotation, &centre);
       const Eigen::Matrix<Jet, 3, 1> l =
-          GroundLineImage(rotation, centre, direction_, *offset, intrinsics);
+          GroundLineImage(rotation, centre, direction_, *offset + nominal_, intrinsics);
       for (int r = 0; r < 3; ++r) {
         line_[r] = l[r].a;
         jacobian_.row(r) = l[r].v.transpose();
@@ -110,6 +119,7 @@ class LineImage {
  private:
   PoseModel model_;
   Eigen::Vector3d direction_;
+  double nominal_;
   mutable std::mutex mutex_;
   mutable bool valid_ = false;
   mutable std::array<double, kSize> key_{};
@@ -171,16 +181,20 @@ class LinePointsResidual {
   static constexpr int kStride = PoseModel::kBlockA + PoseModel::kBlockB + 1 + 4;
 
   LinePointsResidual(const PoseModel& model, const Eigen::Vector3d& direction,
-                     std::vector<Eigen::Vector2d> pixels, double sigma)
-      : model_(model), direction_(direction), pixels_(std::move(pixels)), inv_sigma_(1.0 / sigma) {}
+                     std::vector<Eigen::Vector2d> pixels, double sigma, double nominal = 0.0)
+      : model_(model),
+        direction_(direction),
+        pixels_(std::move(pixels)),
+        inv_sigma_(1.0 / sigma),
+        nominal_(nominal) {}
 
   template <typename T>
   bool operator()(T const* const* parameters, T* residuals) const {
     Eigen::Matrix<T, 3, 3> rotation;
     Eigen::Matrix<T, 3, 1> centre;
     model_(parameters[0], parameters[1], &rotation, &centre);
-    const Eigen::Matrix<T, 3, 1> line =
-        GroundLineImage(rotation, centre, direction_, parameters[2][0], parameters[3]);
+    const Eigen::Matrix<T, 3, 1> line = GroundLineImage(
+        rotation, centre, direction_, T(nominal_) + parameters[2][0], parameters[3]);
     using std::sqrt;
     const T scale = T(inv_sigma_) / sqrt(line[0] * line[0] + line[1] * line[1] + T(1e-24));
     for (size_t k = 0; k < pixels_.size(); ++k) {
@@ -190,10 +204,11 @@ class LinePointsResidual {
   }
 
   static ceres::CostFunction* Create(const PoseModel& model, const Eigen::Vector3d& direction,
-                                     std::vector<Eigen::Vector2d> pixels, double sigma) {
+                                     std::vector<Eigen::Vector2d> pixels, double sigma,
+                                     double nominal = 0.0) {
     const int n = static_cast<int>(pixels.size());
     auto* cost = new ceres::DynamicAutoDiffCostFunction<LinePointsResidual, kStride>(
-        new LinePointsResidual(model, direction, std::move(pixels), sigma));
+        new LinePointsResidual(model, direction, std::move(pixels), sigma, nominal));
     cost->AddParameterBlock(PoseModel::kBlockA);
     cost->AddParameterBlock(PoseModel::kBlockB);
     cost->AddParameterBlock(1);
@@ -207,6 +222,7 @@ class LinePointsResidual {
   Eigen::Vector3d direction_;
   std::vector<Eigen::Vector2d> pixels_;
   double inv_sigma_;
+  double nominal_;
 };
 
 // A line observed as one point plus the set's measured vanishing point (situation a): the
@@ -218,12 +234,14 @@ template <typename PoseModel>
 class SlopeResidual {
  public:
   SlopeResidual(const PoseModel& model, const Eigen::Vector3d& direction,
-                const Eigen::Vector2d& pixel, const Eigen::Vector2d& vanishing_point, double sigma)
+                const Eigen::Vector2d& pixel, const Eigen::Vector2d& vanishing_point, double sigma,
+                double nominal = 0.0)
       : model_(model),
         direction_(direction),
         pixel_(pixel),
         vanishing_point_(vanishing_point),
-        inv_sigma_(1.0 / sigma) {}
+        inv_sigma_(1.0 / sigma),
+        nominal_(nominal) {}
 
   template <typename T>
   bool operator()(const T* pose_a, const T* pose_b, const T* offset, const T* intrinsics,
@@ -233,7 +251,7 @@ class SlopeResidual {
     Eigen::Matrix<T, 3, 1> centre;
     model_(pose_a, pose_b, &rotation, &centre);
     const Eigen::Matrix<T, 3, 1> line =
-        GroundLineImage(rotation, centre, direction_, offset[0], intrinsics);
+        GroundLineImage(rotation, centre, direction_, T(nominal_) + offset[0], intrinsics);
     const T norm = sqrt(line[0] * line[0] + line[1] * line[1] + T(1e-24));
     const Eigen::Vector2d d = pixel_ - vanishing_point_;
     residual[0] = T(inv_sigma_) * (line[0] * d.x() + line[1] * d.y()) / norm;
@@ -242,10 +260,11 @@ class SlopeResidual {
 
   static ceres::CostFunction* Create(const PoseModel& model, const Eigen::Vector3d& direction,
                                      const Eigen::Vector2d& pixel,
-                                     const Eigen::Vector2d& vanishing_point, double sigma) {
+                                     const Eigen::Vector2d& vanishing_point, double sigma,
+                                     double nominal = 0.0) {
     return new ceres::AutoDiffCostFunction<SlopeResidual, 1, PoseModel::kBlockA, PoseModel::kBlockB,
                                            1, 4>(
-        new SlopeResidual(model, direction, pixel, vanishing_point, sigma));
+        new SlopeResidual(model, direction, pixel, vanishing_point, sigma, nominal));
   }
 
  private:
@@ -254,6 +273,7 @@ class SlopeResidual {
   Eigen::Vector2d pixel_;
   Eigen::Vector2d vanishing_point_;
   double inv_sigma_;
+  double nominal_;
 };
 
 // A measured vanishing point of a line set against the predicted one, in pixels (2 residuals).

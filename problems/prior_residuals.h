@@ -1,6 +1,6 @@
-// Priors: the spacing of a line set's offsets, temporal smoothness between consecutive frames,
-// and the zero-mean motion prior of the mount model. Whitened by 1/sigma stored in the functor;
-// a weight of 0 switches a component off.
+// Priors: the line groups' shifts from their measured offsets, temporal smoothness between
+// consecutive frames, and the zero-mean motion prior of the mount model. Whitened by 1/sigma stored
+// in the functor; a weight of 0 switches a component off.
 #pragma once
 
 #include <ceres/autodiff_cost_function.h>
@@ -15,25 +15,22 @@
 
 namespace groundcal::problems {
 
-// The difference of two neighbouring offsets of a line set held to its measured value:
-// (o_next - o_prev - measured) / sigma.
-class LineSpacingPrior {
+// A line group's shift from its measured offsets, of sigma offset_sigma: shift / sigma.
+class OffsetPrior {
  public:
-  LineSpacingPrior(double measured, double sigma) : measured_(measured), inv_sigma_(1.0 / sigma) {}
+  explicit OffsetPrior(double sigma) : inv_sigma_(1.0 / sigma) {}
 
   template <typename T>
-  bool operator()(const T* prev, const T* next, T* residual) const {
-    residual[0] = T(inv_sigma_) * (next[0] - prev[0] - T(measured_));
+  bool operator()(const T* shift, T* residual) const {
+    residual[0] = T(inv_sigma_) * shift[0];
     return true;
   }
 
-  static ceres::CostFunction* Create(double measured, double sigma) {
-    return new ceres::AutoDiffCostFunction<LineSpacingPrior, 1, 1, 1>(
-        new LineSpacingPrior(measured, sigma));
+  static ceres::CostFunction* Create(double sigma) {
+    return new ceres::AutoDiffCostFunction<OffsetPrior, 1, 1>(new OffsetPrior(sigma));
   }
 
  private:
-  double measured_;
   double inv_sigma_;
 };
 

@@ -125,8 +125,9 @@ void AddMountBlocks(RefineProblem* p, const std::vector<int>& seeded) {
   }
 }
 
-// The shared blocks: line offsets (line 0 of each set is the gauge; offsets given as exact stay
-// exact) and the intrinsics (SubsetManifold over the ones not freed).
+// The shared blocks: the line groups' shifts (refined with estimate_offsets where the set's
+// offsets are not exact, else held at 0) and the intrinsics (SubsetManifold over the ones not
+// freed).
 void AddSharedBlocks(RefineProblem* p) {
   for (FrameState& f : p->frames) {
     if (!f.in_problem) continue;
@@ -136,17 +137,14 @@ void AddSharedBlocks(RefineProblem* p) {
       }
     }
   }
-  for (size_t s = 0; s < p->set_offsets.size(); ++s) {
+  for (size_t s = 0; s < p->set_shifts.size(); ++s) {
     const double sigma = p->dataset.line_sets[s].offset_sigma;
-    for (size_t k = 0; k < p->set_offsets[s].size(); ++k) {
-      double* b = &p->set_offsets[s][k];
-      if (!p->problem->HasParameterBlock(b)) continue;
-      if (!p->options.estimate_offsets || sigma == 0.0 || k == 0) {
-        p->problem->SetParameterBlockConstant(b);
-      }
+    for (double& b : p->set_shifts[s]) {
+      if (!p->problem->HasParameterBlock(&b)) continue;
+      if (!p->options.estimate_offsets || sigma == 0.0) p->problem->SetParameterBlockConstant(&b);
     }
   }
-  for (double& b : p->fixed_offsets) {
+  for (double& b : p->fixed_shifts) {
     if (p->problem->HasParameterBlock(&b)) p->problem->SetParameterBlockConstant(&b);
   }
   p->problem->AddParameterBlock(p->intrinsics, 4);
@@ -161,23 +159,25 @@ void AddLineObservations(const Model& model, RefineProblem* p, FrameState* f) {
     const LineSetView& view = f->views[v];
     const Eigen::Vector3d u = GroundDirection(view.direction_deg);
     for (size_t k = 0; k < view.points.size(); ++k) {
-      double* offset = f->lines[v][k];
+      double* shift = f->lines[v][k];
+      const double nominal = view.offsets[k];
       const bool slope = view.vanishing_point && view.points[k].size() == 1;
       if (!slope && !p->loss) {
         // Plain least squares: one block for the whole line (the same sum of squares).
         f->pixel_residuals.push_back(p->problem->AddResidualBlock(
-            LinePointsResidual<Model>::Create(model, u, view.points[k], p->sigma_px), nullptr,
-            p->BlockA(*f), p->BlockB(*f), offset, p->intrinsics));
+            LinePointsResidual<Model>::Create(model, u, view.points[k], p->sigma_px, nominal),
+            nullptr, p->BlockA(*f), p->BlockB(*f), shift, p->intrinsics));
         continue;
       }
       // One block per point for the robust loss, the line's image shared by its points.
-      const auto line = std::make_shared<const LineImage<Model>>(model, u);
+      const auto line = std::make_shared<const LineImage<Model>>(model, u, nominal);
       for (const Eigen::Vector2d& px : view.points[k]) {
         ceres::CostFunction* cost =
-            slope ? SlopeResidual<Model>::Create(model, u, px, *view.vanishing_point, p->sigma_px)
+            slope ? SlopeResidual<Model>::Create(model, u, px, *view.vanishing_point, p->sigma_px,
+                                                 nominal)
                   : new SharedLinePointResidual<Model>(line, px, p->sigma_px);
         f->pixel_residuals.push_back(p->problem->AddResidualBlock(
-            cost, p->loss.get(), p->BlockA(*f), p->BlockB(*f), offset, p->intrinsics));
+            cost, p->loss.get(), p->BlockA(*f), p->BlockB(*f), shift, p->intrinsics));
       }
     }
     if (view.vanishing_point) {
@@ -206,28 +206,18 @@ void AddObservations(RefineProblem* p, FrameState* f) {
   }
 }
 
-// The spacing prior on the neighbouring offsets of each set, in the order of the offsets.
-void AddLineSpacingPriors(RefineProblem* p) {
+// The prior on each refined line group's shift: the dataset's offsets are measured to
+// offset_sigma, each group on its own (dataset-format.md). Every group is free under it, none
+// the gauge: the lines' common shift, which the camera's lateral imitates, is known to the
+// prior's sigma / sqrt(groups), and the lateral's sigma carries that.
+void AddOffsetPriors(RefineProblem* p) {
   if (!p->options.estimate_offsets) return;
-  for (size_t s = 0; s < p->set_offsets.size(); ++s) {
-    const LineSet& set = p->dataset.line_sets[s];
-    if (set.offset_sigma == 0.0) continue;
-    // The lines in the problem, in the order of their offsets: a line no frame observed (a
-    // marking's centre when only its edges were detected) has no block, and the chain goes on
-    // past it (were it broken there, the lines on either side would have no prior between them).
-    std::vector<size_t> order;
-    for (size_t k = 0; k < set.offsets.size(); ++k) {
-      if (p->problem->HasParameterBlock(&p->set_offsets[s][k])) order.push_back(k);
-    }
-    std::sort(order.begin(), order.end(),
-              [&](size_t a, size_t b) { return set.offsets[a] < set.offsets[b]; });
-    for (size_t k = 0; k + 1 < order.size(); ++k) {
-      double* prev = &p->set_offsets[s][order[k]];
-      double* next = &p->set_offsets[s][order[k + 1]];
-      p->problem->AddResidualBlock(
-          LineSpacingPrior::Create(set.offsets[order[k + 1]] - set.offsets[order[k]],
-                                   set.offset_sigma),
-          nullptr, prev, next);
+  for (size_t s = 0; s < p->set_shifts.size(); ++s) {
+    const double sigma = p->dataset.line_sets[s].offset_sigma;
+    if (sigma == 0.0) continue;
+    for (double& b : p->set_shifts[s]) {
+      if (!p->problem->HasParameterBlock(&b)) continue;  // a group no frame observed
+      p->problem->AddResidualBlock(OffsetPrior::Create(sigma), nullptr, &b);
     }
   }
 }
@@ -360,7 +350,7 @@ void BuildProblem(RefineProblem* p) {
   for (FrameState& f : p->frames) {
     if (f.in_problem) AddObservations(p, &f);
   }
-  AddLineSpacingPriors(p);
+  AddOffsetPriors(p);
   if (!p->per_frame()) AddMotionPriors(p);
   AddTemporalPriors(p);
 }

@@ -35,7 +35,7 @@ namespace groundcal::problems {
 struct FrameState {
   const Frame* frame = nullptr;
   std::vector<LineSetView> views;           // ideal pixels
-  std::vector<std::vector<double*>> lines;  // offset block of each line of each view
+  std::vector<std::vector<double*>> lines;  // shift block of each line of each view (its group's)
   // per_frame, a frame of ground points alone (situation e): the points, pixels undistorted.
   // They are refined as points, not as the lines they lie on, so that they observe X as well.
   std::vector<GroundPointObservation> points;
@@ -63,14 +63,17 @@ struct RefineProblem {
   const Dataset& dataset;
   const RefineOptions& options;
   std::vector<FrameState> frames;
-  std::vector<std::vector<double>> set_offsets;  // per dataset line set
-  std::deque<double> fixed_offsets;              // lines of ground points (situation e)
-  double intrinsics[4] = {0, 0, 0, 0};           // fx, fy, cx, cy
-  double mount[5] = {0, 0, 0, 0, 0};             // mount model: the mount (pose_models.h)
-  std::array<bool, 5> mount_held{};              // mount components held (gauge): unobservable
-  double sigma_px = 1.0;                         // whitening of the pixel residuals
-  double sigma_vp = 1.0;                         // whitening of the vanishing points
-  std::unique_ptr<ceres::LossFunction> loss;     // shared by the pixel residuals; null: trivial
+  // The lines' offsets are the dataset's (the views' offsets) plus their group's shift
+  // (LineSet::GroupOfLines): one block per group of each set, 0 unless refined; the lines of
+  // ground points (situation e) are exact, their shift a constant 0 of their own.
+  std::vector<std::vector<double>> set_shifts;  // per dataset line set, per group
+  std::deque<double> fixed_shifts;
+  double intrinsics[4] = {0, 0, 0, 0};        // fx, fy, cx, cy
+  double mount[5] = {0, 0, 0, 0, 0};          // mount model: the mount (pose_models.h)
+  std::array<bool, 5> mount_held{};           // mount components held (gauge): unobservable
+  double sigma_px = 1.0;                      // whitening of the pixel residuals
+  double sigma_vp = 1.0;                      // whitening of the vanishing points
+  std::unique_ptr<ceres::LossFunction> loss;  // shared by the pixel residuals; null: trivial
   std::vector<std::unique_ptr<ceres::Manifold>> manifolds;
   std::unique_ptr<ceres::Problem> problem;
 

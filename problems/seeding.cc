@@ -34,9 +34,10 @@ void AddViews(RefineProblem* p, FrameState* f) {
     // Which dataset set is this view?
     size_t s = 0;
     while (dataset.line_sets[s].name != view.name) ++s;
+    const std::vector<int> group = dataset.line_sets[s].GroupOfLines();
     std::vector<double*> blocks;
     for (const LineObservation& obs : f->frame->lines) {
-      if (obs.set == view.name) blocks.push_back(&p->set_offsets[s][obs.index]);
+      if (obs.set == view.name) blocks.push_back(&p->set_shifts[s][group[obs.index]]);
     }
     f->lines.push_back(blocks);
   }
@@ -50,9 +51,9 @@ void AddViews(RefineProblem* p, FrameState* f) {
     try {
       LineSetView view = GroundPointLineView(dataset, *f->frame);
       std::vector<double*> blocks;
-      for (double offset : view.offsets) {
-        p->fixed_offsets.push_back(offset);
-        blocks.push_back(&p->fixed_offsets.back());
+      for (std::size_t k = 0; k < view.offsets.size(); ++k) {
+        p->fixed_shifts.push_back(0.0);
+        blocks.push_back(&p->fixed_shifts.back());
       }
       f->views.push_back(std::move(view));
       f->lines.push_back(blocks);
@@ -102,8 +103,8 @@ void SeedFrames(const std::vector<std::optional<GroundPose>>* initial, RefinePro
   const Dataset& dataset = p->dataset;
   const RefineOptions& options = p->options;
   p->frames.resize(dataset.frames.size());
-  p->set_offsets.clear();
-  for (const LineSet& set : dataset.line_sets) p->set_offsets.push_back(set.offsets);
+  p->set_shifts.clear();
+  for (const LineSet& set : dataset.line_sets) p->set_shifts.emplace_back(set.GroupCount(), 0.0);
   for (size_t i = 0; i < p->frames.size(); ++i) {
     FrameState& f = p->frames[i];
     f.frame = &dataset.frames[i];

@@ -56,12 +56,12 @@ void SetOrdering(RefineProblem& p, ceres::Solver::Options* o) {
   }
   ordering->AddElementToGroup(p.mount, 1);
   ordering->AddElementToGroup(p.intrinsics, 1);
-  for (auto& offsets : p.set_offsets) {
-    for (double& b : offsets) {
+  for (auto& shifts : p.set_shifts) {
+    for (double& b : shifts) {
       if (p.problem->HasParameterBlock(&b)) ordering->AddElementToGroup(&b, 1);
     }
   }
-  for (double& b : p.fixed_offsets) {
+  for (double& b : p.fixed_shifts) {
     if (p.problem->HasParameterBlock(&b)) ordering->AddElementToGroup(&b, 1);
   }
   o->linear_solver_ordering = ordering;

@@ -297,7 +297,7 @@ TEST(DatasetCheck, ReportsTheFirstProblemInFileOrder) {
 }
 
 TEST(DatasetCheck, OffsetsMustBeAMillimetreApart) {
-  LineSet set{"s", 0.0, {0.0, kMinOffsetSeparation, 2.0}, 0.0};
+  LineSet set{"s", 0.0, {0.0, kMinOffsetSeparation, 2.0}, 0.0, {}};
   EXPECT_NO_THROW(set.Check());
   set.offsets = {0.0, 2.0, 0.0009999};
   EXPECT_EQ(

@@ -223,6 +223,49 @@ TEST(DatasetIo, OptionalPartsMayBeMissing) {
   EXPECT_FALSE(dataset.checkerboard.has_value());
 }
 
+// A marking's edges as one group: read, numbered (listed groups first, then each line alone),
+// written back, and checked against the set's lines.
+TEST(DatasetIo, OffsetGroupsRoundTripAndAreChecked) {
+  const auto with_groups = [](const std::string& groups) {
+    return R"({
+      "format": "groundcal-dataset", "version": 1,
+      "camera": {"width": 64, "height": 48, "fx": 50, "fy": 50, "cx": 32, "cy": 24},
+      "line_sets": [{"name": "a", "offsets": [-1.8, -1.7, 1.7, 1.8, 5], "offset_sigma": 0.01,
+                     "offset_groups": )" +
+           groups + R"(}],
+      "frames": [{"id": "only", "lines": []}]
+    })";
+  };
+  const Dataset d = ReadText(with_groups("[[2, 3], [0, 1]]"));
+  ASSERT_EQ(d.line_sets[0].offset_groups.size(), 2u);
+  EXPECT_EQ(d.line_sets[0].GroupOfLines(), (std::vector<int>{1, 1, 0, 0, 2}));
+  EXPECT_EQ(d.line_sets[0].GroupCount(), 3);
+  const std::string text = WriteText(d);
+  EXPECT_NE(text.find("\"offset_groups\""), std::string::npos) << text;
+  EXPECT_EQ(ReadText(text).line_sets[0].offset_groups, d.line_sets[0].offset_groups);
+  EXPECT_EQ(WriteText(ReadText(text)), text);
+  // Without groups every line is its own.
+  LineSet alone = d.line_sets[0];
+  alone.offset_groups.clear();
+  EXPECT_EQ(alone.GroupOfLines(), (std::vector<int>{0, 1, 2, 3, 4}));
+  const std::pair<const char*, const char*> bad[] = {
+      {"[[0, 5]]", "line_sets[0].offset_groups[0][1]: line 5 is not a line of the set (0..4)"},
+      {"[[0, 1], [1, 2]]", "line_sets[0].offset_groups[1][0]: line 1 is also in offset_groups[0]"},
+      {"[[3]]", "line_sets[0].offset_groups[0]"},
+      {"[[0, 1.5]]", "offset_groups[0][1]"},
+      {"[0, 1]", "offset_groups[0]"},
+  };
+  for (const auto& [groups, message] : bad) {
+    try {
+      ReadText(with_groups(groups));
+      ADD_FAILURE() << groups << " was read";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos)
+          << groups << ": " << e.what();
+    }
+  }
+}
+
 TEST(DatasetIo, UserKeysStartingWithXAreAcceptedEverywhere) {
   std::string text = Replace(kBase, R"("version": 1,)", R"("version": 1, "x-note": {"any": [1]},)");
   text = Replace(text, R"("width": 640,)", R"("width": 640, "x-serial": "A123",)");
@@ -489,14 +532,14 @@ TEST(DatasetIo, WriterOmitsAbsentOptionalParts) {
   d.camera.width = 64;
   d.camera.height = 48;
   d.camera.fx = d.camera.fy = 50.0;
-  d.line_sets.push_back({"a", 0.0, {0.0, 1.0}, 0.0});
+  d.line_sets.push_back({"a", 0.0, {0.0, 1.0}, 0.0, {}});
   Frame frame;
   frame.id = "0";
   frame.lines.push_back({"a", 1, {{1.0, 2.0}, {3.0, 4.0}}});
   d.frames.push_back(frame);
   const std::string text = WriteText(d);
   for (const char* key : {"distortion", "camera_position", "time", "vanishing_points", "lateral",
-                          "ground_points", "truth", "checkerboard", "\"x\""}) {
+                          "ground_points", "truth", "checkerboard", "\"x\"", "offset_groups"}) {
     EXPECT_EQ(text.find(key), std::string::npos) << key << " in\n" << text;
   }
   ExpectSameBits(d, ReadText(text));

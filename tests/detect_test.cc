@@ -63,6 +63,8 @@ TEST(DetectionLineSets, AMarkingIsItsEdgesAndCentreAndAnEdgeOrThinLineIsOne) {
   EXPECT_EQ(sets[0].lines[6].side, EdgeSide::kLine);
   EXPECT_EQ(sets[0].lines[6].kind.marking_width, 0.0);
   EXPECT_EQ(sets[0].lines[7].kind.marking, Marking::kEdge);
+  // A painted marking is off as a whole (its width is exact): its three lines are one group.
+  EXPECT_EQ(sets[0].set.offset_groups, (std::vector<std::vector<int>>{{0, 1, 2}, {3, 4, 5}}));
 }
 
 TEST(DetectionLineSets, MarkingsThatTouchAreRefused) {

@@ -1,4 +1,4 @@
-// The priors of problems/prior_residuals.h (LineSpacingPrior, RandomWalkWeights,
+// The priors of problems/prior_residuals.h (OffsetPrior, RandomWalkWeights,
 // PoseTemporalResidual, BodyTemporalResidual, MotionPrior): a nominal value worked out by hand,
 // the whitening, and a ceres::GradientChecker probe (gradient_probe.h).
 #include "prior_residuals.h"
@@ -23,30 +23,24 @@ namespace {
 using groundcal::testing::MatrixNear;
 
 // =============================================================================================
-// LineSpacingPrior
+// OffsetPrior
 // =============================================================================================
 
-TEST(LineSpacingPrior, NominalWhiteningAndJacobian) {
-  const CostPtr cost(LineSpacingPrior::Create(1.22, 0.01));
-  ExpectShape(*cost, 1, {1, 1});
-  const double prev = -1.22, next = 0.0, next_off = 0.05;
-  EXPECT_NEAR(Evaluate1(*cost, {&prev, &next}), 0.0, 1e-15);
-  // (0.05 - (-1.22) - 1.22) / 0.01 = 5.
-  EXPECT_NEAR(Evaluate1(*cost, {&prev, &next_off}), 5.0, 1e-12);
-  const CostPtr one(LineSpacingPrior::Create(1.22, 1.0));
-  const CostPtr half(LineSpacingPrior::Create(1.22, 0.5));
-  EXPECT_DOUBLE_EQ(Evaluate1(*half, {&prev, &next_off}), 2.0 * Evaluate1(*one, {&prev, &next_off}));
-  // Linear: d/dprev = -1/sigma, d/dnext = +1/sigma, exactly.
-  const Evaluation e = EvaluateWithJacobians(*cost, {&prev, &next_off});
+TEST(OffsetPrior, NominalWhiteningAndJacobian) {
+  const CostPtr cost(OffsetPrior::Create(0.01));
+  ExpectShape(*cost, 1, {1});
+  const double zero = 0.0, off = 0.05;
+  EXPECT_EQ(Evaluate1(*cost, {&zero}), 0.0);
+  EXPECT_NEAR(Evaluate1(*cost, {&off}), 5.0, 1e-12);  // 0.05 / 0.01
+  const CostPtr one(OffsetPrior::Create(1.0));
+  const CostPtr half(OffsetPrior::Create(0.5));
+  EXPECT_DOUBLE_EQ(Evaluate1(*half, {&off}), 2.0 * Evaluate1(*one, {&off}));
+  // Linear: d/dshift = 1/sigma, exactly.
+  const Evaluation e = EvaluateWithJacobians(*cost, {&off});
   ASSERT_TRUE(e.returned);
-  EXPECT_EQ(e.jacobians[0][0], -100.0);
-  EXPECT_EQ(e.jacobians[1][0], 100.0);
-}
-
-TEST(LineSpacingPrior, Gradients) {
-  const CostPtr cost(LineSpacingPrior::Create(1.22, 0.01));
-  const double prev = -1.1, next = 0.3;
-  EXPECT_TRUE(GradientsMatch(*cost, {&prev, &next}, {nullptr, nullptr}));
+  EXPECT_EQ(e.jacobians[0][0], 100.0);
+  const double some = -0.3;
+  EXPECT_TRUE(GradientsMatch(*cost, {&some}, {nullptr}));
 }
 
 // =============================================================================================

@@ -352,8 +352,8 @@ double CrossRatio(const std::vector<double>& a) {
 TEST(RefineSharedBlocks, FourLinesFixTheCrossRatioOfTheOffsets) {
   // The lines are really at -1.22, 0, 1.30, 2.50, measured as -1.22, 0, 1.22, 2.44 with 10 cm of
   // uncertainty. The images of four lines fix one number of the offsets, their cross-ratio (a
-  // projective invariant: the pencil of image lines has it too); the spacing prior fixes the
-  // rest. Line 0 is the gauge.
+  // projective invariant: the pencil of image lines has it too); the offsets' prior fixes the
+  // rest (with the frames' lateral and height, which a common shift and scale imitate).
   const std::vector<double> truth = {-1.22, 0.0, 1.30, 2.50};
   Dataset dataset = VariedFrames(30, truth, /*grid=*/false, 22);
   dataset.line_sets[0].offsets = {-1.22, 0.0, 1.22, 2.44};
@@ -365,13 +365,54 @@ TEST(RefineSharedBlocks, FourLinesFixTheCrossRatioOfTheOffsets) {
   ASSERT_EQ(result.line_offsets.size(), 1u);
   const std::vector<double>& o = result.line_offsets[0].second;
   ASSERT_EQ(o.size(), 4u);
-  EXPECT_EQ(o[0], -1.22);  // the gauge
+  // No line is held: each moves under its prior (10 cm), and less than that.
+  const std::vector<double> measured = {-1.22, 0.0, 1.22, 2.44};
+  bool moved = false;
+  for (std::size_t k = 0; k < 4; ++k) {
+    EXPECT_LT(std::abs(o[k] - measured[k]), 0.1) << k;
+    moved = moved || o[k] != measured[k];
+  }
+  EXPECT_TRUE(moved);
   // The soft prior (10 cm) still pulls a little against the pixels (sigma 0.5 px): the
   // measured offsets' cross-ratio is 0.03 away, the refined one within 1e-5.
   EXPECT_GT(std::abs(CrossRatio({-1.22, 0.0, 1.22, 2.44}) - CrossRatio(truth)), 1e-3);
   EXPECT_NEAR(CrossRatio(o), CrossRatio(truth), 1e-5);
   // Without the flag the offsets are held and not reported.
   EXPECT_TRUE(Refine(dataset).line_offsets.empty());
+}
+
+// Three painted markings 15 cm wide, each off as a whole (offset_groups: the edges and centre of
+// one marking). Their exact widths give the images a scale, so the markings' gaps are observed
+// (their common shift is the frames' lateral, which the prior settles); the lines of a marking
+// keep their spacing exactly.
+TEST(RefineSharedBlocks, AMarkingsLinesShiftAsOne) {
+  const std::vector<double> centres = {-1.22, 0.0, 1.22};
+  const double shift[3] = {0.03, 0.0, -0.05};
+  std::vector<double> nominal, truth;
+  for (int m = 0; m < 3; ++m) {
+    for (double side : {-0.075, 0.0, 0.075}) {
+      nominal.push_back(centres[m] + side);
+      truth.push_back(centres[m] + side + shift[m]);
+    }
+  }
+  Dataset dataset = VariedFrames(20, truth, /*grid=*/false, 23);
+  dataset.line_sets[0].offsets = nominal;
+  dataset.line_sets[0].offset_sigma = 0.1;
+  dataset.line_sets[0].offset_groups = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}};
+  RefineOptions options;
+  options.estimate_offsets = true;
+  options.pixel_sigma = 0.5;
+  const Result result = Refine(dataset, options);
+  ASSERT_EQ(result.line_offsets.size(), 1u);
+  const std::vector<double>& o = result.line_offsets[0].second;
+  ASSERT_EQ(o.size(), 9u);
+  for (int m = 0; m < 3; ++m) {
+    EXPECT_NEAR(o[3 * m + 2] - o[3 * m], 0.15, 1e-12) << "marking " << m;
+    EXPECT_NEAR(o[3 * m + 1] - o[3 * m], 0.075, 1e-12) << "marking " << m;
+  }
+  // The gaps between the markings, as painted (the nominal ones are 3 and 5 cm off).
+  EXPECT_NEAR((o[3] - o[0]) - (nominal[3] - nominal[0]), shift[1] - shift[0], 1e-4);
+  EXPECT_NEAR((o[6] - o[3]) - (nominal[6] - nominal[3]), shift[2] - shift[1], 1e-4);
 }
 
 // ---- situation e: ground points refined as points -----------------------------------------

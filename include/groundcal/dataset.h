@@ -44,12 +44,20 @@ struct LineSet {
   double direction_deg = 0.0;   // a, from X towards Y
   std::vector<double> offsets;  // signed, distinct, >= 2
   double offset_sigma = 0.0;    // 1 sigma of the measured offsets, m (0: exact)
+  // Lines whose offsets are uncertain together, by index: the two edges (and centre line) of one
+  // painted marking, which is off by offset_sigma as a whole while its width is exact. A line in
+  // no group is uncertain on its own.
+  std::vector<std::vector<int>> offset_groups;
 
   Eigen::Vector3d Direction() const;  // u
   Eigen::Vector3d Normal() const;     // w
+  // The group of every line: the listed groups in order, then each ungrouped line on its own.
+  std::vector<int> GroupOfLines() const;
+  int GroupCount() const;
 
   // A non-empty name, a finite direction, >= 2 offsets within kMaxGroundDistance, at least
-  // kMinOffsetSeparation apart (the message names both), a finite offset_sigma >= 0.
+  // kMinOffsetSeparation apart (the message names both), a finite offset_sigma >= 0, groups of
+  // >= 2 lines of the set, each line in one group at most.
   void Check(const std::string& source = "<dataset>", const std::string& path = "line_set") const;
 };
 

@@ -22,9 +22,10 @@
 //    By default heading and lateral wander have no prior (mount yaw and lateral not observable:
 //    a straight drive cannot tell a yawed camera from a vehicle crabbing along the lane).
 //    Ground points are refined as the lines they lie on (the model has no per-frame X).
-// Shared blocks that can be freed: the line offsets (line 0 of each set is held: the lateral
-// position of the camera fixes where the lines are, so one offset must be the gauge; the others
-// move with a prior on each neighbouring difference of sigma offset_sigma), and the intrinsics
+// Shared blocks that can be freed: the line offsets (each line group of a set, its
+// offset_groups or a line alone, shifts as one under a prior of sigma offset_sigma, the measured
+// offsets' uncertainty; none is held, so the camera's lateral is known to where the lines are,
+// sigma / sqrt(groups), and its sigma says so), and the intrinsics
 // fx, fy, cx, cy (with ceres::SubsetManifold holding the others). Freed intrinsics act on
 // pixels undistorted once with the dataset's intrinsics: exact without lens distortion,
 // first-order with it.
@@ -87,7 +88,7 @@ struct RefineOptions {
   double vanishing_point_sigma = 0.0;
 
   // Shared blocks.
-  bool estimate_offsets = false;  // line offsets free, with the spacing prior (see above)
+  bool estimate_offsets = false;  // line offsets free, under the offsets' prior (see above)
   bool free_fx = false;           // intrinsics free, each on its own
   bool free_fy = false;
   bool free_cx = false;

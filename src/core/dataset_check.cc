@@ -168,6 +168,43 @@ void LineSet::Check(const std::string& source, const std::string& path) const {
     FailInput(source, PathKey(path, "offset_sigma"),
               "must be >= 0, got " + FormatDouble(offset_sigma));
   }
+  std::vector<int> seen(offsets.size(), -1);
+  for (std::size_t g = 0; g < offset_groups.size(); ++g) {
+    const std::string group_path = PathIndex(PathKey(path, "offset_groups"), g);
+    CheckMinimumCount(source, group_path, offset_groups[g].size(), 2);
+    for (std::size_t k = 0; k < offset_groups[g].size(); ++k) {
+      const int line = offset_groups[g][k];
+      if (line < 0 || line >= static_cast<int>(offsets.size())) {
+        FailInput(source, PathIndex(group_path, k),
+                  "line " + std::to_string(line) + " is not a line of the set (0.." +
+                      std::to_string(offsets.size() - 1) + ")");
+      }
+      if (seen[line] >= 0) {
+        FailInput(source, PathIndex(group_path, k),
+                  "line " + std::to_string(line) + " is also in offset_groups[" +
+                      std::to_string(seen[line]) + "]: a line is in one group at most");
+      }
+      seen[line] = static_cast<int>(g);
+    }
+  }
+}
+
+std::vector<int> LineSet::GroupOfLines() const {
+  std::vector<int> group(offsets.size(), -1);
+  int next = 0;
+  for (const std::vector<int>& lines : offset_groups) {
+    for (int line : lines) group.at(line) = next;
+    ++next;
+  }
+  for (int& g : group) {
+    if (g < 0) g = next++;
+  }
+  return group;
+}
+
+int LineSet::GroupCount() const {
+  const std::vector<int> group = GroupOfLines();
+  return group.empty() ? 0 : *std::max_element(group.begin(), group.end()) + 1;
 }
 
 void Frame::Check(const Dataset& dataset, const std::string& source,

@@ -43,11 +43,15 @@ std::vector<DetectionLineSet> DetectionLineSets(const Target& target, const std:
         set.set.offsets.push_back(offset);
         continue;
       }
+      // One painted marking: its edges and centre are off together, its width is exact.
+      std::vector<int> group;
       for (const EdgeSide side : {EdgeSide::kLower, EdgeSide::kLine, EdgeSide::kUpper}) {
         line.side = side;
         set.lines.push_back(line);
+        group.push_back(static_cast<int>(set.set.offsets.size()));
         set.set.offsets.push_back(offset + static_cast<int>(side) * kind.marking_width / 2.0);
       }
+      set.set.offset_groups.push_back(group);
     }
     try {
       set.set.Check(source, "line_sets[" + std::to_string(s) + "]");

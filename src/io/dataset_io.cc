@@ -53,6 +53,13 @@ LineSet ReadLineSet(const JsonCursor& cursor) {
   set.direction_deg = object.NumberOr("direction_deg", 0.0);
   set.offsets = object.Required("offsets").AsNumbers();
   set.offset_sigma = object.NumberOr("offset_sigma", 0.0);
+  if (const std::optional<JsonCursor> groups = object.Optional("offset_groups")) {
+    for (const JsonCursor& group : groups->AsArray()) {
+      std::vector<int> lines;
+      for (const JsonCursor& line : group.AsArray()) lines.push_back(line.AsInt());
+      set.offset_groups.push_back(lines);
+    }
+  }
   object.Finish();
   return set;
 }
@@ -185,6 +192,7 @@ Json LineSetJson(const LineSet& set, const std::string& path) {
   json["direction_deg"] = NumberJson(set.direction_deg, JsonPathKey(path, "direction_deg"));
   json["offsets"] = NumbersJson(set.offsets, JsonPathKey(path, "offsets"));
   json["offset_sigma"] = NumberJson(set.offset_sigma, JsonPathKey(path, "offset_sigma"));
+  if (!set.offset_groups.empty()) json["offset_groups"] = set.offset_groups;
   return json;
 }
 
