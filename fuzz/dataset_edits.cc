@@ -397,7 +397,8 @@ bool Intrinsics(Rng& rng, Json& doc) {
   return true;
 }
 
-// Line sets: a direction at an extreme, two offsets nearly equal, huge offsets, a huge sigma.
+// Line sets: a direction at an extreme, two offsets nearly equal, huge offsets, a huge sigma,
+// line groups good and bad.
 bool LineSets(Rng& rng, Json& doc) {
   if (!doc.contains("line_sets") || !doc["line_sets"].is_array() || doc["line_sets"].empty()) {
     return false;
@@ -434,6 +435,16 @@ bool LineSets(Rng& rng, Json& doc) {
     default: {
       const double sigmas[] = {0.0, 1e-12, 1.0, 1e6, 1e300};
       set["offset_sigma"] = sigmas[Pick(rng, std::size(sigmas))];
+      if (Chance(rng, 2)) {
+        // Line groups: a marking's lines, or indices out of the set, repeated, or one alone.
+        const int n = set.contains("offsets") && set["offsets"].is_array()
+                          ? static_cast<int>(set["offsets"].size())
+                          : 2;
+        const int groups[][2] = {{0, 1}, {0, n}, {1, 1}, {-1, 0}, {n - 1, 0}};
+        const auto& g = groups[Pick(rng, std::size(groups))];
+        set["offset_groups"] = Chance(rng, 4) ? Json::array({Json::array({g[0]})})
+                                              : Json::array({Json::array({g[0], g[1]})});
+      }
       return true;
     }
   }
