@@ -5,15 +5,16 @@
 #pragma once
 
 #include <ceres/autodiff_cost_function.h>
-#include <ceres/dynamic_autodiff_cost_function.h>
+#include <ceres/cost_function.h>
 #include <ceres/jet.h>
+#include <ceres/loss_function.h>
 #include <ceres/sized_cost_function.h>
 
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <array>
 #include <cmath>
 #include <memory>
-#include <mutex>
 #include <utility>
 #include <vector>
 
@@ -67,118 +68,72 @@ class LinePointResidual {
 };
 
 // The image of one ground line under a frame's parameter blocks (pose A, pose B, the line's
-// offset, intrinsics), with its derivatives by all of their numbers, computed once for a set of
-// parameter values and shared by the points of the line (SharedLinePointResidual): the pose
-// and the image line, most of a point's cost, are not redone per point. Ceres evaluates the
-// points of a line at the same values one after another (and from several threads), so the
-// last values and their line are kept under a mutex.
+// offset shift, intrinsics) and its 3 x kSize Jacobian by all of their numbers (columns in block
+// order), in one pass of kSize-dimensional jets: what a line's points share.
 template <typename PoseModel>
-class LineImage {
- public:
+struct LineImageJacobian {
   static constexpr int kSize = PoseModel::kBlockA + PoseModel::kBlockB + 1 + 4;
+  static constexpr int kBlockSizes[4] = {PoseModel::kBlockA, PoseModel::kBlockB, 1, 4};
   using Jacobian = Eigen::Matrix<double, 3, kSize, Eigen::RowMajor>;
 
-  LineImage(const PoseModel& model, const Eigen::Vector3d& direction, double nominal = 0.0)
-      : model_(model), direction_(direction), nominal_(nominal) {}
-
-  // The homogeneous image line at the blocks' values and its 3 x kSize Jacobian (columns in
-  // block order).
-  void Evaluate(double const* const* parameters, Eigen::Vector3d* line, Jacobian* jacobian) const {
-    std::array<double, kSize> key;
+  static void Evaluate(const PoseModel& model, const Eigen::Vector3d& direction, double nominal,
+                       double const* const* parameters, Eigen::Vector3d* line, Jacobian* jacobian) {
+    using Jet = ceres::Jet<double, kSize>;
+    std::array<Jet, kSize> x;
     int k = 0;
     for (int b = 0; b < 4; ++b) {
-      for (int i = 0; i < kBlockSizes[b]; ++i) key[k++] = parameters[b][i];
+      for (int i = 0; i < kBlockSizes[b]; ++i, ++k) x[k] = Jet(parameters[b][i], k);
     }
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!valid_ || key != key_) {
-      using Jet = ceres::Jet<double, kSize>;
-      std::array<Jet, kSize> x;
-      for (int i = 0; i < kSize; ++i) x[i] = Jet(key[i], i);
-      const Jet* a = x.data();
-      const Jet* b = a + PoseModel::kBlockA;
-      const Jet* offset = b + PoseModel::kBlockB;
-      const Jet* intrinsics = offset + 1;
-      Eigen::Matrix<Jet, 3, 3> rotation;
-      Eigen::Matrix<Jet, 3, 1> centre;
-      model_(a, b, &rotation, &centre);
-      const Eigen::Matrix<Jet, 3, 1> l =
-          GroundLineImage(rotation, centre, direction_, *offset + nominal_, intrinsics);
-      for (int r = 0; r < 3; ++r) {
-        line_[r] = l[r].a;
-        jacobian_.row(r) = l[r].v.transpose();
-      }
-      key_ = key;
-      valid_ = true;
+    const Jet* a = x.data();
+    const Jet* pose_b = a + PoseModel::kBlockA;
+    const Jet* shift = pose_b + PoseModel::kBlockB;
+    const Jet* intrinsics = shift + 1;
+    Eigen::Matrix<Jet, 3, 3> rotation;
+    Eigen::Matrix<Jet, 3, 1> centre;
+    model(a, pose_b, &rotation, &centre);
+    const Eigen::Matrix<Jet, 3, 1> l =
+        GroundLineImage(rotation, centre, direction, *shift + nominal, intrinsics);
+    for (int r = 0; r < 3; ++r) {
+      (*line)[r] = l[r].a;
+      jacobian->row(r) = l[r].v.transpose();
     }
-    *line = line_;
-    *jacobian = jacobian_;
   }
-
-  static constexpr int kBlockSizes[4] = {PoseModel::kBlockA, PoseModel::kBlockB, 1, 4};
-
- private:
-  PoseModel model_;
-  Eigen::Vector3d direction_;
-  double nominal_;
-  mutable std::mutex mutex_;
-  mutable bool valid_ = false;
-  mutable std::array<double, kSize> key_{};
-  mutable Eigen::Vector3d line_;
-  mutable Jacobian jacobian_;
 };
 
-// LinePointResidual with the line's image shared by the points of a line (LineImage): the same
-// residual and derivatives (up to rounding), one block per point so that a robust loss acts on
-// each point, at a fraction of the cost.
-template <typename PoseModel>
-class SharedLinePointResidual
-    : public ceres::SizedCostFunction<1, PoseModel::kBlockA, PoseModel::kBlockB, 1, 4> {
+// All the points of one line in one block of three residuals. Point k's whitened distance from
+// the predicted image line l is r_k = p_k^T l / (s nu), p_k = (x_k, y_k, 1), nu = |(l0, l1)|, s
+// the pixel sigma (as LinePointResidual), and with weights w_k the line's cost is
+//   sum_k w_k r_k^2 = l^T M l / nu^2,   M = sum_k w_k p_k p_k^T / s^2,
+// so the block's residual is F l / nu with F^T F = M (F = diag(sqrt(lambda)) V^T from M's
+// eigenvectors: exact for any M >= 0). Its Jacobian (F / nu - (F l / nu) g^T / nu) dl/dtheta,
+// g = (l0, l1, 0) / nu, gives the same gradient sum_k w_k r_k dr_k and the same Gauss-Newton
+// matrix sum_k w_k dr_k^T dr_k as a residual per point (both reduce to M, M l and l^T M l), so
+// the solution, the covariance and the frames' scores are those of a block per point, while
+// Ceres handles three residuals per line instead of hundreds (a 300-frame drive: ~2000 lines,
+// ~600 000 points). The pose and the line's image are computed once per line.
+// A robust loss is applied by iteratively reweighted least squares (SolveProblem): SetWeights
+// puts w_k = rho'(r_k^2) at the current values, the weights Ceres' own per-block loss gives a
+// point for every loss refine offers (rho'' <= 0: its corrector is then sqrt(rho') on the
+// residual and the Jacobian alone), so that at the fixed point the gradient, the normal equations
+// and so the covariance are those of a block per point under the loss. RawResiduals gives the
+// r_k (the pixel residuals: the noise, the inliers, the histogram).
+class ReweightedLine {
  public:
-  SharedLinePointResidual(std::shared_ptr<const LineImage<PoseModel>> line,
-                          const Eigen::Vector2d& pixel, double sigma)
-      : line_(std::move(line)), pixel_(pixel), inv_sigma_(1.0 / sigma) {}
-
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override {
-    Eigen::Vector3d l;
-    typename LineImage<PoseModel>::Jacobian dl;
-    line_->Evaluate(parameters, &l, &dl);
-    // r = w (l0 x + l1 y + l2) / n, n = sqrt(l0^2 + l1^2 + 1e-24), as SignedPixelDistance.
-    const double n = std::sqrt(l[0] * l[0] + l[1] * l[1] + 1e-24);
-    const double num = l[0] * pixel_.x() + l[1] * pixel_.y() + l[2];
-    residuals[0] = inv_sigma_ * num / n;
-    if (jacobians == nullptr) return true;
-    const double n3 = n * n * n;
-    const Eigen::RowVector3d dr_dl(inv_sigma_ * (pixel_.x() / n - num * l[0] / n3),
-                                   inv_sigma_ * (pixel_.y() / n - num * l[1] / n3), inv_sigma_ / n);
-    const Eigen::Matrix<double, 1, LineImage<PoseModel>::kSize> row = dr_dl * dl;
-    int column = 0;
-    for (int b = 0; b < 4; ++b) {
-      const int size = LineImage<PoseModel>::kBlockSizes[b];
-      if (jacobians[b] != nullptr) {
-        for (int i = 0; i < size; ++i) jacobians[b][i] = row[column + i];
-      }
-      column += size;
-    }
-    return true;
-  }
-
- private:
-  std::shared_ptr<const LineImage<PoseModel>> line_;
-  Eigen::Vector2d pixel_;
-  double inv_sigma_;
+  virtual ~ReweightedLine() = default;
+  virtual int points() const = 0;
+  // The whitened distances r_k (points() of them), unweighted.
+  virtual void RawResiduals(double const* const* parameters, double* residuals) const = 0;
+  // w_k = rho'(r_k^2) at these values (loss null: 1); returns sum_k rho(r_k^2), the points'
+  // robust cost times two.
+  virtual double SetWeights(double const* const* parameters, const ceres::LossFunction* loss) = 0;
 };
 
-// The same residual for all the points of one line in one block: the pose, the plane normal
-// and the image line are computed once for the line instead of once per point, which is most
-// of the cost. For the trivial loss only: a robust loss acts on a block's squared norm, so it
-// needs one block per point. Same parameter blocks as LinePointResidual; one residual per
-// point, in the order given.
 template <typename PoseModel>
-class LinePointsResidual {
+class LinePointsResidual
+    : public ceres::SizedCostFunction<3, PoseModel::kBlockA, PoseModel::kBlockB, 1, 4>,
+      public ReweightedLine {
  public:
-  // All 15 parameters of a block in one pass of the dynamic autodiff.
-  static constexpr int kStride = PoseModel::kBlockA + PoseModel::kBlockB + 1 + 4;
+  using Line = LineImageJacobian<PoseModel>;
 
   LinePointsResidual(const PoseModel& model, const Eigen::Vector3d& direction,
                      std::vector<Eigen::Vector2d> pixels, double sigma, double nominal = 0.0)
@@ -186,43 +141,82 @@ class LinePointsResidual {
         direction_(direction),
         pixels_(std::move(pixels)),
         inv_sigma_(1.0 / sigma),
-        nominal_(nominal) {}
+        nominal_(nominal) {
+    Factor(std::vector<double>(pixels_.size(), 1.0));
+  }
 
-  template <typename T>
-  bool operator()(T const* const* parameters, T* residuals) const {
-    Eigen::Matrix<T, 3, 3> rotation;
-    Eigen::Matrix<T, 3, 1> centre;
-    model_(parameters[0], parameters[1], &rotation, &centre);
-    const Eigen::Matrix<T, 3, 1> line = GroundLineImage(
-        rotation, centre, direction_, T(nominal_) + parameters[2][0], parameters[3]);
-    using std::sqrt;
-    const T scale = T(inv_sigma_) / sqrt(line[0] * line[0] + line[1] * line[1] + T(1e-24));
-    for (size_t k = 0; k < pixels_.size(); ++k) {
-      residuals[k] = scale * (line[0] * pixels_[k].x() + line[1] * pixels_[k].y() + line[2]);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    Eigen::Vector3d l;
+    typename Line::Jacobian dl;
+    Line::Evaluate(model_, direction_, nominal_, parameters, &l, &dl);
+    // nu as SignedPixelDistance's, kept off zero.
+    const double nu = std::sqrt(l[0] * l[0] + l[1] * l[1] + 1e-24);
+    const Eigen::Vector3d r = factor_ * l / nu;
+    for (int k = 0; k < 3; ++k) residuals[k] = r[k];
+    if (jacobians == nullptr) return true;
+    const Eigen::RowVector3d g(l[0] / nu, l[1] / nu, 0.0);
+    const Eigen::Matrix3d dr_dl = (factor_ - r * g) / nu;
+    const Eigen::Matrix<double, 3, Line::kSize> rows = dr_dl * dl;
+    int column = 0;
+    for (int b = 0; b < 4; ++b) {
+      const int size = Line::kBlockSizes[b];
+      if (jacobians[b] != nullptr) {
+        for (int k = 0; k < 3; ++k) {
+          for (int i = 0; i < size; ++i) jacobians[b][k * size + i] = rows(k, column + i);
+        }
+      }
+      column += size;
     }
     return true;
   }
 
-  static ceres::CostFunction* Create(const PoseModel& model, const Eigen::Vector3d& direction,
-                                     std::vector<Eigen::Vector2d> pixels, double sigma,
-                                     double nominal = 0.0) {
-    const int n = static_cast<int>(pixels.size());
-    auto* cost = new ceres::DynamicAutoDiffCostFunction<LinePointsResidual, kStride>(
-        new LinePointsResidual(model, direction, std::move(pixels), sigma, nominal));
-    cost->AddParameterBlock(PoseModel::kBlockA);
-    cost->AddParameterBlock(PoseModel::kBlockB);
-    cost->AddParameterBlock(1);
-    cost->AddParameterBlock(4);
-    cost->SetNumResiduals(n);
+  int points() const override { return static_cast<int>(pixels_.size()); }
+
+  void RawResiduals(double const* const* parameters, double* residuals) const override {
+    Eigen::Vector3d l;
+    typename Line::Jacobian dl;
+    Line::Evaluate(model_, direction_, nominal_, parameters, &l, &dl);
+    const double nu = std::sqrt(l[0] * l[0] + l[1] * l[1] + 1e-24);
+    for (std::size_t k = 0; k < pixels_.size(); ++k) {
+      residuals[k] = inv_sigma_ * (l[0] * pixels_[k].x() + l[1] * pixels_[k].y() + l[2]) / nu;
+    }
+  }
+
+  double SetWeights(double const* const* parameters, const ceres::LossFunction* loss) override {
+    std::vector<double> r(pixels_.size());
+    RawResiduals(parameters, r.data());
+    double cost = 0.0;
+    for (double& v : r) {
+      double rho[3] = {v * v, 1.0, 0.0};
+      if (loss != nullptr) loss->Evaluate(v * v, rho);
+      cost += rho[0];
+      v = rho[1];
+    }
+    Factor(r);
     return cost;
   }
 
  private:
+  // factor_ from M = sum_k w_k p_k p_k^T / s^2, about the points' centroid for its rounding.
+  void Factor(const std::vector<double>& weights) {
+    Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+    for (std::size_t k = 0; k < pixels_.size(); ++k) {
+      const Eigen::Vector3d p(pixels_[k].x(), pixels_[k].y(), 1.0);
+      m += weights[k] * p * p.transpose();
+    }
+    m *= inv_sigma_ * inv_sigma_;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m);
+    factor_ =
+        eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() * eig.eigenvectors().transpose();
+  }
+
   PoseModel model_;
   Eigen::Vector3d direction_;
   std::vector<Eigen::Vector2d> pixels_;
   double inv_sigma_;
   double nominal_;
+  Eigen::Matrix3d factor_;
 };
 
 // A line observed as one point plus the set's measured vanishing point (situation a): the

@@ -5,6 +5,7 @@
 
 #include "groundcal/error.h"
 #include "groundcal/projection.h"
+#include "line_residuals.h"
 #include "refine_problem.h"
 
 namespace groundcal::problems {
@@ -66,10 +67,17 @@ void SetWhitening(RefineProblem* p) {
 std::vector<double> PixelResiduals(const RefineProblem& p, const FrameState& f) {
   std::vector<double> out;
   for (ceres::ResidualBlockId id : f.pixel_residuals) {
-    const int n = p.problem->GetCostFunctionForResidualBlock(id)->num_residuals();
-    std::vector<double> values(n);
-    p.problem->EvaluateResidualBlock(id, /*apply_loss_function=*/false, nullptr, values.data(),
-                                     nullptr);
+    const ceres::CostFunction* cost = p.problem->GetCostFunctionForResidualBlock(id);
+    const auto* line = dynamic_cast<const ReweightedLine*>(cost);
+    std::vector<double> values(line != nullptr ? line->points() : cost->num_residuals());
+    if (line != nullptr) {
+      std::vector<double*> blocks;
+      p.problem->GetParameterBlocksForResidualBlock(id, &blocks);
+      line->RawResiduals(blocks.data(), values.data());
+    } else {
+      p.problem->EvaluateResidualBlock(id, /*apply_loss_function=*/false, nullptr, values.data(),
+                                       nullptr);
+    }
     for (double v : values) out.push_back(v * p.sigma_px);
   }
   return out;

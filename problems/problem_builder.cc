@@ -162,22 +162,19 @@ void AddLineObservations(const Model& model, RefineProblem* p, FrameState* f) {
       double* shift = f->lines[v][k];
       const double nominal = view.offsets[k];
       const bool slope = view.vanishing_point && view.points[k].size() == 1;
-      if (!slope && !p->loss) {
-        // Plain least squares: one block for the whole line (the same sum of squares).
-        f->pixel_residuals.push_back(p->problem->AddResidualBlock(
-            LinePointsResidual<Model>::Create(model, u, view.points[k], p->sigma_px, nominal),
-            nullptr, p->BlockA(*f), p->BlockB(*f), shift, p->intrinsics));
+      if (!slope) {
+        // One block for the whole line; a robust loss by reweighting (SolveProblem).
+        auto* cost = new LinePointsResidual<Model>(model, u, view.points[k], p->sigma_px, nominal);
+        const ceres::ResidualBlockId id = p->problem->AddResidualBlock(
+            cost, nullptr, p->BlockA(*f), p->BlockB(*f), shift, p->intrinsics);
+        f->pixel_residuals.push_back(id);
+        p->reweighted.emplace_back(id, cost);
         continue;
       }
-      // One block per point for the robust loss, the line's image shared by its points.
-      const auto line = std::make_shared<const LineImage<Model>>(model, u, nominal);
       for (const Eigen::Vector2d& px : view.points[k]) {
-        ceres::CostFunction* cost =
-            slope ? SlopeResidual<Model>::Create(model, u, px, *view.vanishing_point, p->sigma_px,
-                                                 nominal)
-                  : new SharedLinePointResidual<Model>(line, px, p->sigma_px);
         f->pixel_residuals.push_back(p->problem->AddResidualBlock(
-            cost, p->loss.get(), p->BlockA(*f), p->BlockB(*f), shift, p->intrinsics));
+            SlopeResidual<Model>::Create(model, u, px, *view.vanishing_point, p->sigma_px, nominal),
+            p->loss.get(), p->BlockA(*f), p->BlockB(*f), shift, p->intrinsics));
       }
     }
     if (view.vanishing_point) {

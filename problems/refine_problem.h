@@ -32,6 +32,8 @@ namespace groundcal::problems {
 
 // Everything the problem holds for one frame. Its parameter blocks live here, at stable
 // addresses: the vector of frames is sized once, before any block is added.
+class ReweightedLine;  // line_residuals.h
+
 struct FrameState {
   const Frame* frame = nullptr;
   std::vector<LineSetView> views;           // ideal pixels
@@ -76,6 +78,8 @@ struct RefineProblem {
   std::unique_ptr<ceres::LossFunction> loss;  // shared by the pixel residuals; null: trivial
   std::vector<std::unique_ptr<ceres::Manifold>> manifolds;
   std::unique_ptr<ceres::Problem> problem;
+  // The lines' blocks, reweighted for the robust loss (SolveProblem); not owned (the problem's).
+  std::vector<std::pair<ceres::ResidualBlockId, ReweightedLine*>> reweighted;
 
   bool per_frame() const { return options.model == RefineModel::kPerFrame; }
   // True when some frame is in the problem; false when nothing seeds the refinement (then the
@@ -133,6 +137,9 @@ void BuildProblem(RefineProblem* p);
 // solution is not usable.
 // The options for ceres::Solve (non-const: the elimination ordering names the blocks).
 ceres::Solver::Options SolverOptions(RefineProblem& p);
+// With a robust loss, the lines' blocks are solved by reweighting (LinePointsResidual), at most
+// this many solves (each of at most max_iterations, all together too).
+constexpr int kMaxReweightings = 50;
 ceres::Solver::Summary SolveProblem(RefineProblem* p);
 
 // covariance.cc: 1-sigma of every frame (nullopt for a frame not in the problem) and of the

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "groundcal/error.h"
+#include "line_residuals.h"
 #include "refine_problem.h"
 
 namespace groundcal::problems {
@@ -88,14 +89,47 @@ ceres::Solver::Options SolverOptions(RefineProblem& p) {
   return o;
 }
 
+namespace {
+
+// Every line block's weights at the current values (LinePointsResidual); the lines' points'
+// robust cost times two.
+double Reweight(RefineProblem* p) {
+  double cost = 0.0;
+  std::vector<double*> blocks;
+  for (const auto& [id, line] : p->reweighted) {
+    p->problem->GetParameterBlocksForResidualBlock(id, &blocks);
+    cost += line->SetWeights(blocks.data(), p->loss.get());
+  }
+  return cost;
+}
+
+}  // namespace
+
 ceres::Solver::Summary SolveProblem(RefineProblem* p) {
   if (!p->AnyFrameInProblem()) return ceres::Solver::Summary();  // nothing to solve
   const ceres::Solver::Options o = SolverOptions(*p);
   std::string why;
   if (!o.IsValid(&why)) throw InputError("solver options: " + why);
   ceres::Solver::Summary summary;
-  ceres::Solve(o, p->problem.get(), &summary);
-  VLOG(1) << summary.FullReport();
+  // The robust loss on the lines' points by iteratively reweighted least squares: weights from
+  // the values, a solve, until the robust cost stops falling (it cannot rise: for a loss concave
+  // in r^2, as every loss refine offers, each solve minimises a majoriser of it). The weights are
+  // left at the solution's, where the covariance reads them.
+  double previous = Reweight(p);
+  int solves = 0, iterations = 0;
+  for (;;) {
+    ceres::Solve(o, p->problem.get(), &summary);
+    ++solves;
+    iterations += static_cast<int>(summary.iterations.size());
+    if (!summary.IsSolutionUsable()) break;
+    const double cost = Reweight(p);
+    if (!p->loss || p->reweighted.empty()) break;
+    const bool converged = !(previous - cost > o.function_tolerance * previous);
+    previous = cost;
+    if (converged || iterations >= o.max_num_iterations || solves >= kMaxReweightings) break;
+  }
+  VLOG(1) << summary.FullReport() << "\n"
+          << solves << " reweighted solves, " << iterations << " iterations";
   if (VLOG_IS_ON(2)) {
     for (const auto& it : summary.iterations)
       VLOG(2) << it.iteration << " " << it.cost << " " << it.step_norm << " "

@@ -1,4 +1,4 @@
-// The residuals of problems/line_residuals.h (LinePointResidual, SharedLinePointResidual,
+// The residuals of problems/line_residuals.h (LinePointResidual, LinePointsResidual,
 // SlopeResidual, VanishingPointResidual) for both pose models: a nominal value worked out by hand
 // or read from worked-example.md, the whitening, a ceres::GradientChecker probe (gradient_probe.h),
 // and the degenerate geometry each has to survive.
@@ -367,80 +367,130 @@ TEST(LinePointResidual, CameraOnTheLineIsFinite) {
 }
 
 // =============================================================================================
-// SharedLinePointResidual (LineImage shared by the points of a line)
+// LinePointsResidual (a line's points in one block of three residuals)
 // =============================================================================================
 
-// The shared residual is LinePointResidual: the same value and Jacobians at every point of a
-// line, for both models, also when the values change between evaluations (the cache must not
-// hand out the line of the previous values) and back again.
+// The block is the points' per-point residuals compressed: half its squared norm is the points'
+// weighted cost, and its gradient J^T r and Gauss-Newton matrix J^T J are the sums over the
+// points of w_k r_k J_k and w_k J_k^T J_k (LinePointResidual's), with weights 1 and with the
+// loss's weights rho'(r_k^2) from SetWeights (which returns sum_k rho(r_k^2)); RawResiduals are
+// the per-point residuals. For both models and two sets of values.
 template <typename Model>
-void ExpectSharedMatchesPerPoint(const Model& model, const Blocks& first, const Blocks& second) {
-  const auto line = std::make_shared<const LineImage<Model>>(model, kProbeDirection);
-  const Eigen::Vector2d pixels[] = {kProbePixel, Eigen::Vector2d(120.0, 410.0),
-                                    Eigen::Vector2d(633.5, 201.25)};
-  for (const Blocks* blocks : {&first, &second, &first}) {
-    for (const Eigen::Vector2d& pixel : pixels) {
-      SCOPED_TRACE(::testing::Message() << "pixel " << pixel.transpose() << ", values "
-                                        << (blocks == &first ? "first" : "second"));
-      const CostPtr shared(new SharedLinePointResidual<Model>(line, pixel, kProbeSigma));
-      const CostPtr reference(
-          LinePointResidual<Model>::Create(model, kProbeDirection, pixel, kProbeSigma));
-      ExpectShape(*shared, 1, reference->parameter_block_sizes());
-      const Evaluation a = EvaluateWithJacobians(*shared, *blocks);
-      const Evaluation b = EvaluateWithJacobians(*reference, *blocks);
-      ASSERT_TRUE(a.returned && b.returned);
-      EXPECT_NEAR(a.residuals[0], b.residuals[0], 1e-9 * std::max(1.0, std::abs(b.residuals[0])));
-      for (size_t k = 0; k < a.jacobians.size(); ++k) {
-        for (size_t i = 0; i < a.jacobians[k].size(); ++i) {
-          EXPECT_NEAR(a.jacobians[k][i], b.jacobians[k][i],
-                      1e-9 * std::max(1.0, std::abs(b.jacobians[k][i])))
-              << "block " << k << " entry " << i;
+void ExpectLineBlockIsItsPoints(const Model& model, const Blocks& first, const Blocks& second) {
+  const std::vector<Eigen::Vector2d> pixels = {kProbePixel, Eigen::Vector2d(120.0, 410.0),
+                                               Eigen::Vector2d(633.5, 201.25),
+                                               Eigen::Vector2d(300.0, 330.0)};
+  const ceres::CauchyLoss cauchy(0.8);
+  const int n = static_cast<int>(pixels.size());
+  for (const Blocks* blocks : {&first, &second}) {
+    for (const ceres::LossFunction* loss : {static_cast<const ceres::LossFunction*>(nullptr),
+                                            static_cast<const ceres::LossFunction*>(&cauchy)}) {
+      SCOPED_TRACE(::testing::Message() << (blocks == &first ? "first" : "second") << " values, "
+                                        << (loss ? "Cauchy weights" : "weights 1"));
+      LinePointsResidual<Model> line(model, kProbeDirection, pixels, kProbeSigma);
+      ExpectShape(line, 3, {Model::kBlockA, Model::kBlockB, 1, 4});
+      const double robust_cost = line.SetWeights(blocks->data(), loss);
+      const Evaluation e = EvaluateWithJacobians(line, *blocks);
+      ASSERT_TRUE(e.returned);
+      std::vector<double> raw(n);
+      line.RawResiduals(blocks->data(), raw.data());
+      EXPECT_EQ(line.points(), n);
+      // The per-point reference: gradient, Gauss-Newton matrix and costs.
+      const int columns = Model::kBlockA + Model::kBlockB + 1 + 4;
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(columns), g_ref = g;
+      Eigen::MatrixXd h = Eigen::MatrixXd::Zero(columns, columns), h_ref = h;
+      double cost_ref = 0.0, rho_ref = 0.0;
+      for (int k = 0; k < n; ++k) {
+        const CostPtr point(
+            LinePointResidual<Model>::Create(model, kProbeDirection, pixels[k], kProbeSigma));
+        const Evaluation p = EvaluateWithJacobians(*point, *blocks);
+        ASSERT_TRUE(p.returned);
+        const double r = p.residuals[0];
+        EXPECT_NEAR(raw[k], r, 1e-9 * std::max(1.0, std::abs(r))) << "point " << k;
+        double rho[3] = {r * r, 1.0, 0.0};
+        if (loss) loss->Evaluate(r * r, rho);
+        rho_ref += rho[0];
+        cost_ref += rho[1] * r * r;
+        Eigen::VectorXd j(columns);
+        int c = 0;
+        for (const auto& block : p.jacobians) {
+          for (double v : block) j[c++] = v;
+        }
+        g_ref += rho[1] * r * j;
+        h_ref += rho[1] * j * j.transpose();
+      }
+      Eigen::MatrixXd jac(3, columns);
+      int c = 0;
+      for (std::size_t b = 0; b < e.jacobians.size(); ++b) {
+        const int size = line.parameter_block_sizes()[b];
+        for (int i = 0; i < size; ++i, ++c) {
+          for (int k = 0; k < 3; ++k) jac(k, c) = e.jacobians[b][k * size + i];
         }
       }
-      // Residual only, and a block without its Jacobian (a constant block), give the same.
-      EXPECT_EQ(Evaluate1(*shared, *blocks), a.residuals[0]);
-      std::vector<double> j0(a.jacobians[0].size());
-      double* jacobians[4] = {j0.data(), nullptr, nullptr, nullptr};
-      double r = 0.0;
-      ASSERT_TRUE(shared->Evaluate(blocks->data(), &r, jacobians));
-      EXPECT_EQ(r, a.residuals[0]);
-      EXPECT_EQ(j0, a.jacobians[0]);
+      const Eigen::Vector3d r(e.residuals[0], e.residuals[1], e.residuals[2]);
+      g = jac.transpose() * r;
+      h = jac.transpose() * jac;
+      EXPECT_NEAR(robust_cost, rho_ref, 1e-9 * rho_ref);
+      EXPECT_NEAR(r.squaredNorm(), cost_ref, 1e-9 * cost_ref);
+      EXPECT_TRUE(MatrixNear(g, g_ref, 1e-9 * g_ref.cwiseAbs().maxCoeff())) << g.transpose() << "\n"
+                                                                            << g_ref.transpose();
+      EXPECT_TRUE(MatrixNear(h, h_ref, 1e-9 * h_ref.cwiseAbs().maxCoeff()));
     }
   }
 }
 
-TEST(SharedLinePointResidual, PerFrameMatchesLinePointResidual) {
+TEST(LinePointsResidual, PerFrameIsItsPoints) {
   const PerFrameBlocks b = PerFrame(ProbePose(), kProbeX);
   GroundPose moved = ProbePose();
   moved.pitch += 1.5;
   moved.height += 0.2;
   const PerFrameBlocks c = PerFrame(moved, kProbeX);
   const double other_offset = kProbeOffset + 0.7;
-  ExpectSharedMatchesPerPoint<PerFramePose>(
+  ExpectLineBlockIsItsPoints<PerFramePose>(
       {}, {b.quaternion.data(), b.centre.data(), &kProbeOffset, kProbeIntrinsics},
       {c.quaternion.data(), c.centre.data(), &other_offset, kProbeIntrinsics});
 }
 
-TEST(SharedLinePointResidual, MountMatchesLinePointResidual) {
+TEST(LinePointsResidual, MountIsItsPoints) {
   MountPose model;
   model.camera_x = kProbeCameraX;
   const std::array<double, 5> body = Body(0.01, -0.02, 0.015, 0.03, -0.05);
   const double intrinsics[4] = {kProbeIntrinsics[0] * 1.01, kProbeIntrinsics[1],
                                 kProbeIntrinsics[2] + 3.0, kProbeIntrinsics[3]};
-  ExpectSharedMatchesPerPoint<MountPose>(
+  ExpectLineBlockIsItsPoints<MountPose>(
       model, {kProbeMount.data(), kProbeBody.data(), &kProbeOffset, kProbeIntrinsics},
       {kProbeMount.data(), body.data(), &kProbeOffset, intrinsics});
 }
 
-TEST(SharedLinePointResidual, MountGradients) {
+// The nominal offset plus the shift block is the offset.
+TEST(LinePointsResidual, NominalPlusShiftIsTheOffset) {
   MountPose model;
   model.camera_x = kProbeCameraX;
-  const CostPtr cost(new SharedLinePointResidual<MountPose>(
-      std::make_shared<const LineImage<MountPose>>(model, kProbeDirection), kProbePixel,
-      kProbeSigma));
-  EXPECT_TRUE(GradientsMatch(
-      *cost, {kProbeMount.data(), kProbeBody.data(), &kProbeOffset, kProbeIntrinsics},
-      {nullptr, nullptr, nullptr, nullptr}));
+  const std::vector<Eigen::Vector2d> pixels = {kProbePixel, Eigen::Vector2d(120.0, 410.0)};
+  const LinePointsResidual<MountPose> whole(model, kProbeDirection, pixels, kProbeSigma, 0.0);
+  const LinePointsResidual<MountPose> split(model, kProbeDirection, pixels, kProbeSigma,
+                                            kProbeOffset - 0.25);
+  const double shift = 0.25;
+  double r_whole[2], r_split[2];
+  const double* whole_blocks[] = {kProbeMount.data(), kProbeBody.data(), &kProbeOffset,
+                                  kProbeIntrinsics};
+  const double* split_blocks[] = {kProbeMount.data(), kProbeBody.data(), &shift, kProbeIntrinsics};
+  whole.RawResiduals(whole_blocks, r_whole);
+  split.RawResiduals(split_blocks, r_split);
+  for (int k = 0; k < 2; ++k) EXPECT_NEAR(r_split[k], r_whole[k], 1e-9);
+}
+
+TEST(LinePointsResidual, MountGradients) {
+  MountPose model;
+  model.camera_x = kProbeCameraX;
+  LinePointsResidual<MountPose> cost(
+      model, kProbeDirection,
+      {kProbePixel, Eigen::Vector2d(120.0, 410.0), Eigen::Vector2d(633.5, 201.25)}, kProbeSigma);
+  const Blocks blocks = {kProbeMount.data(), kProbeBody.data(), &kProbeOffset, kProbeIntrinsics};
+  EXPECT_TRUE(GradientsMatch(cost, blocks, {nullptr, nullptr, nullptr, nullptr}));
+  const ceres::CauchyLoss cauchy(0.8);
+  cost.SetWeights(blocks.data(), &cauchy);
+  EXPECT_TRUE(GradientsMatch(cost, blocks, {nullptr, nullptr, nullptr, nullptr}));
 }
 
 // =============================================================================================
