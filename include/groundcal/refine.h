@@ -32,7 +32,7 @@
 // What the images observe: three concurrent image lines have five degrees of freedom, exactly
 // a pose's, so one line set seen in a frame fixes that frame's pose and nothing more. A fourth
 // line of the set adds one number, the cross-ratio of the offsets (projectively invariant, so
-// it says nothing of the intrinsics); the spacing prior fixes the rest of the offsets. The
+// it says nothing of the intrinsics); the offsets' prior fixes the rest of the offsets. The
 // intrinsics need line sets in two directions (their vanishing directions are orthogonal in
 // the ground, which ties K down over frames); with one direction they are not observable and
 // the covariance reports no sigma.
@@ -121,16 +121,17 @@ struct RefineOptions {
   // frames) when no temporal prior chains the frames, by ceres::Covariance otherwise.
   // Mount model without a temporal prior, 20 frames or more, every mount component observed (a
   // heading and a lateral prior given; a component held at its seed is off by its seed's error,
-  // which reaches the others at second order, and the prior's share is then kept as the cruder,
-  // larger bound): the zero-mean body prior's share of
-  // the mount's covariance (as if each frame's body moved independently, with the prior's sigma)
-  // is replaced by the covariance of the refined body series' mean as it reaches the mount (each
-  // frame's influence on the mount from the covariance, the series' autocovariance by Newey-West
-  // with Andrews' bandwidth): a drive's mean body motion passes into the mount, and a road's
-  // waves keep it correlated over many frames. Over 20 rendered 10 s drives of a class C road
-  // this sigma is 0.71-1.14 times the mount's scatter over the drives (README, "calibrate";
-  // benchmarks/mount_sigma_drives.sh). A body component that moved more than 1.5 times its
-  // prior's sigma RMS is warned of (a prior that tight pulls the mount's other numbers).
+  // which reaches the others at second order, and the covariance's own is then kept): the
+  // mount's covariance is the drive's own, the covariance of the mean of each frame's step on the
+  // mount (its gradient with its body eliminated, through the covariance) from that series'
+  // autocovariance (Newey-West, Andrews' bandwidth): a sandwich clustered by frame. It covers a
+  // drive's mean body motion, which passes into the mount and which a road's waves keep
+  // correlated over many frames, and pixel errors correlated along a line and between frames
+  // (a road's texture), where the covariance alone assumes both independent. Over 20 rendered
+  // 10 s drives of a class C road this sigma is 0.92-1.24 times the mount's scatter over the
+  // drives (README, "calibrate"; benchmarks/mount_sigma_drives.sh). A body component that moved
+  // more than 1.5 times its prior's sigma RMS is warned of (a prior that tight pulls the mount's
+  // other numbers).
   bool covariance = true;
 
   // Throws InputError naming the option when something is out of range.

@@ -14,6 +14,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -179,9 +180,9 @@ int RunCalibrate() {
   // frame, and a robust loss (refine_test: at the Cramér-Rao bound with 10 % outliers).
   if (!FlagIsSet("model")) options.model = RefineModel::kMount;
   if (!FlagIsSet("loss")) options.loss = LossType::kCauchy;
-  // Ceres on one thread (refine's default) unless told: with one residual block per edge point
-  // and every block on the mount, more threads contend (a 300-frame drive refined in 4.8 s on one
-  // thread, 6.4 s on two, the Schur elimination 1.0 s against 2.1 s).
+  // A recording's lines: Ceres on every core (a 300-frame drive refined in 0.79 s on two, 1.04 s
+  // on one).
+  if (!FlagIsSet("threads")) options.threads = std::max(1u, std::thread::hardware_concurrency());
   options.Check();
   const ViewOptions views = ViewOptionsFromFlags();
 

@@ -61,8 +61,8 @@ DEFINE_double(loss_scale, kDefaults.loss_scale, "refine: scale of the robust los
 DEFINE_double(pixel_sigma, kDefaults.pixel_sigma,
               "refine: pixel noise sigma, px (0: estimated from the data); scales the sigma");
 DEFINE_bool(estimate_offsets, kDefaults.estimate_offsets,
-            "refine: free the line offsets (line 0 of each set held), with a prior of "
-            "offset_sigma on each neighbouring difference");
+            "refine: free the line offsets, each line group (a set's offset_groups, or a line "
+            "alone) shifted under a prior of the set's offset_sigma");
 DEFINE_string(free_intrinsics, groundcal::cli::FreeIntrinsicsText(kDefaults),
               "refine: intrinsics to refine, e.g. fx,fy or fx,fy,cx,cy");
 DEFINE_string(temporal_sigma, groundcal::cli::TemporalSigmaText(kDefaults.temporal_sigma),
