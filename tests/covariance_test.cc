@@ -164,6 +164,32 @@ RefineOptions MountOptions() {
   return options;
 }
 
+// The drive's covariance (every mount component observed, 30 frames) reads each frame's
+// gradient with its body eliminated: a solver that stops a little short of the optimum leaves
+// the bodies' gradients small but along the stiff directions they share with the mount, and the
+// mount's own gradient alone would then turn into sigma many times too large. Moving every body
+// off its optimum changes the eliminated gradients only at second order: the mount's sigma stays.
+TEST(DriveCovariance, ReadsEachFramesGradientWithItsBodyEliminated) {
+  RefineOptions options = MountOptions();
+  options.heading_sigma = 0.5;
+  options.lateral_sigma = 0.1;
+  const Dataset dataset = MountDrive(30, 0.0, 6);
+  Solved solved(dataset, options);
+  const Uncertainty at_optimum = ComputeUncertainty(solved.problem, 1.0, CovarianceMethod::kAuto);
+  ASSERT_TRUE(at_optimum.mount_sigma.has_value()) << at_optimum.mount_warning;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (FrameState& f : solved.problem.frames) {
+    for (double& b : f.body) b += 2e-5 * normal(rng);  // radians and metres
+  }
+  const Uncertainty moved = ComputeUncertainty(solved.problem, 1.0, CovarianceMethod::kAuto);
+  ASSERT_TRUE(moved.mount_sigma.has_value()) << moved.mount_warning;
+  for (const PoseParameter q : kAllPoseParameters) {
+    const double a = Get(*at_optimum.mount_sigma, q), b = Get(*moved.mount_sigma, q);
+    EXPECT_NEAR(b, a, 0.05 * a) << PoseParameterName(q);
+  }
+}
+
 // The defaults: heading and lateral without a prior, so mount yaw and lateral are held (zero
 // rows and columns in both).
 TEST(SchurCovariance, MatchesCeresCovarianceForTheMountModel) {
