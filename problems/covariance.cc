@@ -176,12 +176,12 @@ std::vector<std::size_t> FramesInTimeOrder(const RefineProblem& p) {
 // The mount's covariance from the drive itself (drive_variance.h), in the mount block's order:
 // a sandwich clustered by frame. Linearised, the free shared blocks (mount, offsets, freed
 // intrinsics) step from the truth by C_ff times the sum over frames of s_c, frame c's marginal
-// gradient by those blocks (its body eliminated, SchurCovariance), plus the offsets' spacing
-// priors. C_ff alone assumes every pixel residual independent with the refinement's sigma and
+// gradient by those blocks (its body eliminated, SchurCovariance), plus the offsets' priors'.
+// C_ff alone assumes every pixel residual independent with the refinement's sigma and
 // every body motion independent with the prior's sigma. A road breaks both: its texture moves an
 // edge the same way over many rows of a line and over consecutive frames, and a road wave takes
 // many frames to pass. So the sum of the s_c gets its covariance from the frames' own series
-// (CovarianceOfMean of n C_mf s_c, by its autocovariance in time); the spacing priors, of no
+// (CovarianceOfMean of n C_mf s_c, by its autocovariance in time); the offsets' priors, of no
 // frame, keep theirs (their information). With the refined residuals s_c is the frame's marginal
 // score (the body integrated out; for a linear mixed model Sigma^-1 (y - X m - Z b_hat) =
 // V^-1 (y - X m)), so this is the cluster-robust (Liang-Zeger) covariance, with Newey-West

@@ -26,7 +26,7 @@ namespace groundcal::problems {
 // free shared blocks (mount, freed intrinsics, refined offsets) by their tangent columns;
 // frame_score[i] frame i's gradient by those columns with its body eliminated (empty for a frame
 // whose body is held whole); unowned_information the information of the residuals of no frame
-// (the offsets' spacing priors) on them. Whitened, as the rest.
+// (the offsets' priors) on them. Whitened, as the rest.
 struct JointCovariance {
   std::vector<Eigen::MatrixXd> frame_joint;
   Eigen::MatrixXd mount;

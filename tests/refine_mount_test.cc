@@ -100,7 +100,7 @@ TEST(MountModel, SigmaCoversTheDrivesMeanBodyMotion) {
   options.heading_sigma = 0.7;
   options.lateral_sigma = 0.11;
   // The lines are painted to offset_sigma = 1 cm (the simulator draws them off by that much):
-  // refined under their spacing prior, so that the mount's sigma carries that too.
+  // refined under the offsets' prior, so that the mount's sigma carries that too.
   options.estimate_offsets = true;
   const MountOptions truth = scenario.mount;
   double z2 = 0.0;
