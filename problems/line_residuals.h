@@ -124,8 +124,10 @@ class ReweightedLine {
   // The whitened distances r_k (points() of them), unweighted.
   virtual void RawResiduals(double const* const* parameters, double* residuals) const = 0;
   // w_k = rho'(r_k^2) at these values (loss null: 1); returns sum_k rho(r_k^2), the points'
-  // robust cost times two.
-  virtual double SetWeights(double const* const* parameters, const ceres::LossFunction* loss) = 0;
+  // robust cost times two, and adds the block's squared norm under the weights it replaces,
+  // sum_k w_k r_k^2, to `weighted` (when not null).
+  virtual double SetWeights(double const* const* parameters, const ceres::LossFunction* loss,
+                            double* weighted = nullptr) = 0;
 };
 
 template <typename PoseModel>
@@ -183,7 +185,13 @@ class LinePointsResidual
     }
   }
 
-  double SetWeights(double const* const* parameters, const ceres::LossFunction* loss) override {
+  double SetWeights(double const* const* parameters, const ceres::LossFunction* loss,
+                    double* weighted = nullptr) override {
+    if (weighted != nullptr) {
+      double block[3];
+      Evaluate(parameters, block, nullptr);
+      *weighted += block[0] * block[0] + block[1] * block[1] + block[2] * block[2];
+    }
     std::vector<double> r(pixels_.size());
     RawResiduals(parameters, r.data());
     double cost = 0.0;

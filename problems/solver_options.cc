@@ -2,6 +2,7 @@
 #include <glog/logging.h>
 
 #include <algorithm>
+#include <limits>
 #include <memory>
 
 #include "groundcal/error.h"
@@ -92,13 +93,13 @@ ceres::Solver::Options SolverOptions(RefineProblem& p) {
 namespace {
 
 // Every line block's weights at the current values (LinePointsResidual); the lines' points'
-// robust cost times two.
-double Reweight(RefineProblem* p) {
+// robust cost times two, and in `weighted` their squared norm under the weights replaced.
+double Reweight(RefineProblem* p, double* weighted = nullptr) {
   double cost = 0.0;
   std::vector<double*> blocks;
   for (const auto& [id, line] : p->reweighted) {
     p->problem->GetParameterBlocksForResidualBlock(id, &blocks);
-    cost += line->SetWeights(blocks.data(), p->loss.get());
+    cost += line->SetWeights(blocks.data(), p->loss.get(), weighted);
   }
   return cost;
 }
@@ -112,19 +113,23 @@ ceres::Solver::Summary SolveProblem(RefineProblem* p) {
   if (!o.IsValid(&why)) throw InputError("solver options: " + why);
   ceres::Solver::Summary summary;
   // The robust loss on the lines' points by iteratively reweighted least squares: weights from
-  // the values, a solve, until the robust cost stops falling (it cannot rise: for a loss concave
-  // in r^2, as every loss refine offers, each solve minimises a majoriser of it). The weights are
-  // left at the solution's, where the covariance reads them.
-  double previous = Reweight(p);
+  // the values, a solve, until the whole robust cost (the lines' points under the loss, and
+  // every other block as Ceres sees it) stops falling; for a loss concave in r^2, as every loss
+  // refine offers, each solve lowers a majoriser of it. The weights are left at the solution's,
+  // where the covariance reads them.
+  Reweight(p);
+  double previous = std::numeric_limits<double>::infinity();
   int solves = 0, iterations = 0;
   for (;;) {
     ceres::Solve(o, p->problem.get(), &summary);
     ++solves;
     iterations += static_cast<int>(summary.iterations.size());
     if (!summary.IsSolutionUsable()) break;
-    const double cost = Reweight(p);
+    double weighted = 0.0;
+    const double robust = Reweight(p, &weighted);
     if (!p->loss || p->reweighted.empty()) break;
-    const bool converged = !(previous - cost > o.function_tolerance * previous);
+    const double cost = summary.final_cost + 0.5 * (robust - weighted);
+    const bool converged = !(previous - cost > o.function_tolerance * cost);
     previous = cost;
     if (converged || iterations >= o.max_num_iterations || solves >= kMaxReweightings) break;
   }

@@ -97,7 +97,7 @@ json.dump(d, open(sys.argv[2], "w"))
 PY
 run long_solve solve --dataset "$work/long.json" --out "$work/long_result.json"
 run long_default overlay --dataset "$work/long.json" --result "$work/long_result.json" --out "$work/long_ov" --quiet
-check "by default 24 of 120 frames (every 5th) and the refused one" '[ $code -eq 0 ] && [ $(ls "$work/long_ov" | grep -c "\.png$") -eq 25 ] && [ -e "$work/long_ov/f007.png" ] && [ -e "$work/long_ov/f115.png" ] && [ ! -e "$work/long_ov/f001.png" ] && [ ! -e "$work/long_ov/f117.png" ]'
+check "by default 20 of 120 frames (every 6th) and the refused one" '[ $code -eq 0 ] && [ $(ls "$work/long_ov" | grep -c "\.png$") -eq 21 ] && [ -e "$work/long_ov/f007.png" ] && [ -e "$work/long_ov/f114.png" ] && [ ! -e "$work/long_ov/f001.png" ] && [ ! -e "$work/long_ov/f115.png" ]'
 run long_every overlay --dataset "$work/long.json" --result "$work/long_result.json" --out "$work/long_ov1" --quiet --pictures-every 1
 check "--pictures-every 1: all 120" '[ $code -eq 0 ] && [ $(ls "$work/long_ov1" | grep -c "\.png$") -eq 120 ]'
 

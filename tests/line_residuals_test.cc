@@ -435,6 +435,10 @@ void ExpectLineBlockIsItsPoints(const Model& model, const Blocks& first, const B
       EXPECT_TRUE(MatrixNear(g, g_ref, 1e-9 * g_ref.cwiseAbs().maxCoeff())) << g.transpose() << "\n"
                                                                             << g_ref.transpose();
       EXPECT_TRUE(MatrixNear(h, h_ref, 1e-9 * h_ref.cwiseAbs().maxCoeff()));
+      // Reweighting again reports the squared norm under the weights it replaces.
+      double weighted = 0.0;
+      EXPECT_NEAR(line.SetWeights(blocks->data(), loss, &weighted), rho_ref, 1e-9 * rho_ref);
+      EXPECT_NEAR(weighted, cost_ref, 1e-9 * cost_ref);
     }
   }
 }

@@ -110,11 +110,11 @@ ViewOptions ViewOptionsFromFlags();
 Verb PictureVerb(const char* name, const char* usage, const char* example, int (*run)());
 enum class ViewKind { kOverlay, kBirdsEye };
 // Frames drawn without --pictures-every: all of a recording of up to this many, else every
-// ceil(n / kDefaultPictures)-th, and every frame that was refused or could not be solved. 25 of
-// a 300-frame drive: every 12th, 0.4 s apart at 30 fps, enough to see a calibration at a glance
-// (a picture of each kind takes ~40 ms of a core and ~1.5 MB; 50 of each were twice detection's
-// time on 300 frames).
-constexpr std::size_t kDefaultPictures = 25;
+// ceil(n / kDefaultPictures)-th, and every frame that was refused or could not be solved. 20 of
+// a 300-frame drive: every 15th, 0.5 s apart at 30 fps, enough to see a calibration at a glance,
+// and less time than the detection (a picture of each kind takes ~40 ms of a core and ~1.5 MB;
+// 50 of each took twice detection's time on 300 frames, 25 as long).
+constexpr std::size_t kDefaultPictures = 20;
 // The indices of the frames to draw, ascending: every --pictures-every-th (none for 0), or
 // without the flag kDefaultPictures spread over the recording with every refused or unsolved
 // frame (`result`'s) as well.

@@ -34,7 +34,7 @@ DEFINE_double(bev_resolution, groundcal::ViewOptions{}.metres_per_pixel,
               "bev, calibrate: the bird's-eye view's metres per pixel");
 DEFINE_int32(pictures_every, 1,
              "overlay, bev, report, calibrate: pictures of every N-th frame (0: none); without "
-             "it, 25 frames spread over the recording and every refused or unsolved frame");
+             "it, 20 frames spread over the recording and every refused or unsolved frame");
 
 namespace groundcal::cli {
 namespace fs = std::filesystem;
