@@ -176,24 +176,16 @@ class LinePointsResidual
   int points() const override { return static_cast<int>(pixels_.size()); }
 
   void RawResiduals(double const* const* parameters, double* residuals) const override {
-    Eigen::Vector3d l;
-    typename Line::Jacobian dl;
-    Line::Evaluate(model_, direction_, nominal_, parameters, &l, &dl);
-    const double nu = std::sqrt(l[0] * l[0] + l[1] * l[1] + 1e-24);
-    for (std::size_t k = 0; k < pixels_.size(); ++k) {
-      residuals[k] = inv_sigma_ * (l[0] * pixels_[k].x() + l[1] * pixels_[k].y() + l[2]) / nu;
-    }
+    Distances(ImageLine(parameters), residuals);
   }
 
   double SetWeights(double const* const* parameters, const ceres::LossFunction* loss,
                     double* weighted = nullptr) override {
-    if (weighted != nullptr) {
-      double block[3];
-      Evaluate(parameters, block, nullptr);
-      *weighted += block[0] * block[0] + block[1] * block[1] + block[2] * block[2];
-    }
+    // l / nu: the image line scaled as the residuals divide it.
+    const Eigen::Vector3d line = ImageLine(parameters);
+    if (weighted != nullptr) *weighted += (factor_ * line).squaredNorm();
     std::vector<double> r(pixels_.size());
-    RawResiduals(parameters, r.data());
+    Distances(line, r.data());
     double cost = 0.0;
     for (double& v : r) {
       double rho[3] = {v * v, 1.0, 0.0};
@@ -206,7 +198,22 @@ class LinePointsResidual
   }
 
  private:
-  // factor_ from M = sum_k w_k p_k p_k^T / s^2, about the points' centroid for its rounding.
+  // The image line over nu.
+  Eigen::Vector3d ImageLine(double const* const* parameters) const {
+    Eigen::Vector3d l;
+    typename Line::Jacobian dl;
+    Line::Evaluate(model_, direction_, nominal_, parameters, &l, &dl);
+    return l / std::sqrt(l[0] * l[0] + l[1] * l[1] + 1e-24);
+  }
+
+  // The points' whitened distances from the line over nu.
+  void Distances(const Eigen::Vector3d& line, double* residuals) const {
+    for (std::size_t k = 0; k < pixels_.size(); ++k) {
+      residuals[k] = inv_sigma_ * (line[0] * pixels_[k].x() + line[1] * pixels_[k].y() + line[2]);
+    }
+  }
+
+  // factor_ from M = sum_k w_k p_k p_k^T / s^2.
   void Factor(const std::vector<double>& weights) {
     Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
     for (std::size_t k = 0; k < pixels_.size(); ++k) {

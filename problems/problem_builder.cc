@@ -144,8 +144,8 @@ void AddSharedBlocks(RefineProblem* p) {
       if (!p->options.estimate_offsets || sigma == 0.0) p->problem->SetParameterBlockConstant(&b);
     }
   }
-  for (double& b : p->fixed_shifts) {
-    if (p->problem->HasParameterBlock(&b)) p->problem->SetParameterBlockConstant(&b);
+  if (p->problem->HasParameterBlock(&p->zero_shift)) {
+    p->problem->SetParameterBlockConstant(&p->zero_shift);
   }
   p->problem->AddParameterBlock(p->intrinsics, 4);
   const RefineOptions& o = p->options;

@@ -15,7 +15,6 @@
 
 #include <Eigen/Core>
 #include <array>
-#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -65,11 +64,12 @@ struct RefineProblem {
   const Dataset& dataset;
   const RefineOptions& options;
   std::vector<FrameState> frames;
-  // The lines' offsets are the dataset's (the views' offsets) plus their group's shift
-  // (LineSet::GroupOfLines): one block per group of each set, 0 unless refined; the lines of
-  // ground points (situation e) are exact, their shift a constant 0 of their own.
+  // The lines' offsets are the dataset's (the views' offsets) plus their group's shift: one block
+  // per group of each set, 0 unless refined; the lines of ground points (situation e) are exact,
+  // and share the constant block zero_shift.
   std::vector<std::vector<double>> set_shifts;  // per dataset line set, per group
-  std::deque<double> fixed_shifts;
+  std::vector<std::vector<int>> line_groups;    // per set, each line's group (GroupOfLines)
+  double zero_shift = 0.0;
   double intrinsics[4] = {0, 0, 0, 0};        // fx, fy, cx, cy
   double mount[5] = {0, 0, 0, 0, 0};          // mount model: the mount (pose_models.h)
   std::array<bool, 5> mount_held{};           // mount components held (gauge): unobservable

@@ -135,9 +135,10 @@ Result MakeResult(const RefineProblem& p, const NoiseEstimate& noise,
   if (o.estimate_offsets) {
     for (size_t s = 0; s < p.set_shifts.size(); ++s) {
       const LineSet& set = p.dataset.line_sets[s];
-      const std::vector<int> group = set.GroupOfLines();
       std::vector<double> offsets = set.offsets;
-      for (size_t k = 0; k < offsets.size(); ++k) offsets[k] += p.set_shifts[s][group[k]];
+      for (size_t k = 0; k < offsets.size(); ++k) {
+        offsets[k] += p.set_shifts[s][p.line_groups[s][k]];
+      }
       result.line_offsets.emplace_back(set.name, offsets);
     }
   }

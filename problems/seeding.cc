@@ -34,10 +34,9 @@ void AddViews(RefineProblem* p, FrameState* f) {
     // Which dataset set is this view?
     size_t s = 0;
     while (dataset.line_sets[s].name != view.name) ++s;
-    const std::vector<int> group = dataset.line_sets[s].GroupOfLines();
     std::vector<double*> blocks;
     for (const LineObservation& obs : f->frame->lines) {
-      if (obs.set == view.name) blocks.push_back(&p->set_shifts[s][group[obs.index]]);
+      if (obs.set == view.name) blocks.push_back(&p->set_shifts[s][p->line_groups[s][obs.index]]);
     }
     f->lines.push_back(blocks);
   }
@@ -50,11 +49,7 @@ void AddViews(RefineProblem* p, FrameState* f) {
   } else if (f->views.empty() && f->frame->ground_points.size() >= 6) {
     try {
       LineSetView view = GroundPointLineView(dataset, *f->frame);
-      std::vector<double*> blocks;
-      for (std::size_t k = 0; k < view.offsets.size(); ++k) {
-        p->fixed_shifts.push_back(0.0);
-        blocks.push_back(&p->fixed_shifts.back());
-      }
+      const std::vector<double*> blocks(view.offsets.size(), &p->zero_shift);
       f->views.push_back(std::move(view));
       f->lines.push_back(blocks);
     } catch (const DegenerateError&) {
@@ -104,7 +99,12 @@ void SeedFrames(const std::vector<std::optional<GroundPose>>* initial, RefinePro
   const RefineOptions& options = p->options;
   p->frames.resize(dataset.frames.size());
   p->set_shifts.clear();
-  for (const LineSet& set : dataset.line_sets) p->set_shifts.emplace_back(set.GroupCount(), 0.0);
+  p->line_groups.clear();
+  for (const LineSet& set : dataset.line_sets) {
+    p->line_groups.push_back(set.GroupOfLines());
+    const std::vector<int>& g = p->line_groups.back();
+    p->set_shifts.emplace_back(g.empty() ? 0 : *std::max_element(g.begin(), g.end()) + 1, 0.0);
+  }
   for (size_t i = 0; i < p->frames.size(); ++i) {
     FrameState& f = p->frames[i];
     f.frame = &dataset.frames[i];

@@ -63,9 +63,7 @@ void SetOrdering(RefineProblem& p, ceres::Solver::Options* o) {
       if (p.problem->HasParameterBlock(&b)) ordering->AddElementToGroup(&b, 1);
     }
   }
-  for (double& b : p.fixed_shifts) {
-    if (p.problem->HasParameterBlock(&b)) ordering->AddElementToGroup(&b, 1);
-  }
+  if (p.problem->HasParameterBlock(&p.zero_shift)) ordering->AddElementToGroup(&p.zero_shift, 1);
   o->linear_solver_ordering = ordering;
 }
 
@@ -117,17 +115,18 @@ ceres::Solver::Summary SolveProblem(RefineProblem* p) {
   // every other block as Ceres sees it) stops falling; for a loss concave in r^2, as every loss
   // refine offers, each solve lowers a majoriser of it. The weights are left at the solution's,
   // where the covariance reads them.
-  Reweight(p);
+  // Without a loss the weights stay 1 (as the blocks are made) and one solve is all.
+  const bool reweighting = p->loss && !p->reweighted.empty();
+  if (reweighting) Reweight(p);
   double previous = std::numeric_limits<double>::infinity();
   int solves = 0, iterations = 0;
   for (;;) {
     ceres::Solve(o, p->problem.get(), &summary);
     ++solves;
     iterations += static_cast<int>(summary.iterations.size());
-    if (!summary.IsSolutionUsable()) break;
+    if (!summary.IsSolutionUsable() || !reweighting) break;
     double weighted = 0.0;
     const double robust = Reweight(p, &weighted);
-    if (!p->loss || p->reweighted.empty()) break;
     const double cost = summary.final_cost + 0.5 * (robust - weighted);
     const bool converged = !(previous - cost > o.function_tolerance * cost);
     previous = cost;

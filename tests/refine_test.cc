@@ -349,6 +349,18 @@ double CrossRatio(const std::vector<double>& a) {
   return ((a[2] - a[0]) * (a[3] - a[1])) / ((a[2] - a[1]) * (a[3] - a[0]));
 }
 
+// The refined offsets of the dataset's one line set (the offsets freed, 0.5 px of noise), one
+// per offset.
+void RefinedOffsets(const Dataset& dataset, std::vector<double>* offsets) {
+  RefineOptions options;
+  options.estimate_offsets = true;
+  options.pixel_sigma = 0.5;
+  const Result result = Refine(dataset, options);
+  ASSERT_EQ(result.line_offsets.size(), 1u);
+  *offsets = result.line_offsets[0].second;
+  ASSERT_EQ(offsets->size(), dataset.line_sets[0].offsets.size());
+}
+
 TEST(RefineSharedBlocks, FourLinesFixTheCrossRatioOfTheOffsets) {
   // The lines are really at -1.22, 0, 1.30, 2.50, measured as -1.22, 0, 1.22, 2.44 with 10 cm of
   // uncertainty. The images of four lines fix one number of the offsets, their cross-ratio (a
@@ -358,13 +370,8 @@ TEST(RefineSharedBlocks, FourLinesFixTheCrossRatioOfTheOffsets) {
   Dataset dataset = VariedFrames(30, truth, /*grid=*/false, 22);
   dataset.line_sets[0].offsets = {-1.22, 0.0, 1.22, 2.44};
   dataset.line_sets[0].offset_sigma = 0.1;
-  RefineOptions options;
-  options.estimate_offsets = true;
-  options.pixel_sigma = 0.5;
-  const Result result = Refine(dataset, options);
-  ASSERT_EQ(result.line_offsets.size(), 1u);
-  const std::vector<double>& o = result.line_offsets[0].second;
-  ASSERT_EQ(o.size(), 4u);
+  std::vector<double> o;
+  ASSERT_NO_FATAL_FAILURE(RefinedOffsets(dataset, &o));
   // No line is held: each moves under its prior (10 cm), and less than that.
   const std::vector<double> measured = {-1.22, 0.0, 1.22, 2.44};
   bool moved = false;
@@ -399,13 +406,8 @@ TEST(RefineSharedBlocks, AMarkingsLinesShiftAsOne) {
   dataset.line_sets[0].offsets = nominal;
   dataset.line_sets[0].offset_sigma = 0.1;
   dataset.line_sets[0].offset_groups = {{0, 1, 2}, {3, 4, 5}, {6, 7, 8}};
-  RefineOptions options;
-  options.estimate_offsets = true;
-  options.pixel_sigma = 0.5;
-  const Result result = Refine(dataset, options);
-  ASSERT_EQ(result.line_offsets.size(), 1u);
-  const std::vector<double>& o = result.line_offsets[0].second;
-  ASSERT_EQ(o.size(), 9u);
+  std::vector<double> o;
+  ASSERT_NO_FATAL_FAILURE(RefinedOffsets(dataset, &o));
   for (int m = 0; m < 3; ++m) {
     EXPECT_NEAR(o[3 * m + 2] - o[3 * m], 0.15, 1e-12) << "marking " << m;
     EXPECT_NEAR(o[3 * m + 1] - o[3 * m], 0.075, 1e-12) << "marking " << m;
