@@ -56,27 +56,6 @@ std::string MissingSigmaWarning(const std::string& what, const std::vector<std::
   return what + " not reported: the covariance gives no variance >= 0 for " + list;
 }
 
-// 1-sigma of the five pose numbers (deg, m) from their covariance (radians, m), in PoseParameter
-// order; none when one of them has no sigma (the result's sigma has all five), with the reason
-// in `warning`. Components in `held` (the mount's unobservable ones) are not looked at.
-std::optional<GroundPose> SigmaOf(const Eigen::Matrix<double, 5, 5>& cov, const std::string& what,
-                                  std::string* warning, const std::array<bool, 5>& held = {}) {
-  GroundPose s;
-  std::vector<std::string> missing;
-  for (const PoseParameter q : kAllPoseParameters) {
-    if (held[Index(q)]) continue;
-    const std::optional<double> sd = SigmaOfVariance(cov(Index(q), Index(q)), PoseParameterName(q),
-                                                     IsAngle(q) ? "rad^2" : "m^2", &missing);
-    if (sd) Get(s, q) = IsAngle(q) ? *sd * kRadToDeg : *sd;
-  }
-  if (!missing.empty()) {
-    *warning = MissingSigmaWarning(what, missing);
-    LOG(WARNING) << *warning;
-    return std::nullopt;
-  }
-  return s;
-}
-
 void Singular(const char* why, std::string* error) {
   *error = std::string("the covariance is not available: ") + why +
            ", so some parameter is not observable from these data";
@@ -212,7 +191,6 @@ bool DriveCovariance(const RefineProblem& p, const JointCovariance& c,
 }
 
 void MountSigma(const RefineProblem& p, const JointCovariance& c, double scale, Uncertainty* u) {
-  const double eps = 1e-7;
   // The mount's covariance in PoseParameter order: row Index(q) is mount component MountIndex(q).
   Eigen::Matrix<double, 5, 5> order = Eigen::Matrix<double, 5, 5>::Zero();
   for (const PoseParameter q : kAllPoseParameters) order(Index(q), MountIndex(q)) = 1.0;
@@ -232,27 +210,52 @@ void MountSigma(const RefineProblem& p, const JointCovariance& c, double scale, 
   for (size_t i = 0; i < p.frames.size(); ++i) {
     const FrameState& f = p.frames[i];
     if (!f.in_problem) continue;
-    Eigen::Matrix<double, 5, 10> J;
-    for (int k = 0; k < 10; ++k) {
-      double m_plus[5], m_minus[5], b_plus[5], b_minus[5];
-      std::copy(p.mount, p.mount + 5, m_plus);
-      std::copy(p.mount, p.mount + 5, m_minus);
-      std::copy(f.body, f.body + 5, b_plus);
-      std::copy(f.body, f.body + 5, b_minus);
-      (k < 5 ? m_plus[k] : b_plus[k - 5]) += eps;
-      (k < 5 ? m_minus[k] : b_minus[k - 5]) -= eps;
-      Eigen::Matrix3d rp, rm;
-      Eigen::Vector3d tp, tm;
-      model(m_plus, b_plus, &rp, &tp);
-      model(m_minus, b_minus, &rm, &tm);
-      J.col(k) = (PoseNumbers(rp, tp) - PoseNumbers(rm, tm)).head<5>() / (2 * eps);
-    }
+    const Eigen::Matrix<double, 5, 10> J = MountPoseJacobian(model, p.mount, f.body);
     const Eigen::Matrix<double, 5, 5> cov = scale * J * c.frame_joint[i] * J.transpose();
     u->frame_sigma[i] = SigmaOf(cov, "sigma", &u->frame_warnings[i]);
   }
 }
 
 }  // namespace
+
+std::optional<GroundPose> SigmaOf(const Eigen::Matrix<double, 5, 5>& cov, const std::string& what,
+                                  std::string* warning, const std::array<bool, 5>& held) {
+  GroundPose s;
+  std::vector<std::string> missing;
+  for (const PoseParameter q : kAllPoseParameters) {
+    if (held[Index(q)]) continue;
+    const std::optional<double> sd = SigmaOfVariance(cov(Index(q), Index(q)), PoseParameterName(q),
+                                                     IsAngle(q) ? "rad^2" : "m^2", &missing);
+    if (sd) Get(s, q) = IsAngle(q) ? *sd * kRadToDeg : *sd;
+  }
+  if (!missing.empty()) {
+    *warning = MissingSigmaWarning(what, missing);
+    LOG(WARNING) << *warning;
+    return std::nullopt;
+  }
+  return s;
+}
+
+Eigen::Matrix<double, 5, 10> MountPoseJacobian(const MountPose& model, const double* mount,
+                                               const double* body) {
+  const double eps = 1e-7;
+  Eigen::Matrix<double, 5, 10> J;
+  for (int k = 0; k < 10; ++k) {
+    double m_plus[5], m_minus[5], b_plus[5], b_minus[5];
+    std::copy(mount, mount + 5, m_plus);
+    std::copy(mount, mount + 5, m_minus);
+    std::copy(body, body + 5, b_plus);
+    std::copy(body, body + 5, b_minus);
+    (k < 5 ? m_plus[k] : b_plus[k - 5]) += eps;
+    (k < 5 ? m_minus[k] : b_minus[k - 5]) -= eps;
+    Eigen::Matrix3d rp, rm;
+    Eigen::Vector3d tp, tm;
+    model(m_plus, b_plus, &rp, &tp);
+    model(m_minus, b_minus, &rm, &tm);
+    J.col(k) = (PoseNumbers(rp, tp) - PoseNumbers(rm, tm)).head<5>() / (2 * eps);
+  }
+  return J;
+}
 
 // Covariance by the Schur complement, in time linear in the frames: the frames' blocks (the
 // e-blocks) share residuals only with the shared blocks (the f-blocks: mount, freed

@@ -7,9 +7,12 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "pose_models.h"
 #include "refine_problem.h"
 
 namespace groundcal::problems {
@@ -45,6 +48,18 @@ enum class CovarianceStatus {
 // rotation-centre cross terms are kept.
 CovarianceStatus SchurCovariance(const RefineProblem& p, JointCovariance* covariance,
                                  std::string* error);
+
+// 1-sigma of the five pose numbers (deg, m) from their covariance (radians, m), in PoseParameter
+// order; none when one of them has no sigma (the result's sigma has all five), with the reason
+// in `warning` (and the log). Components in `held` (the mount's unobservable ones) are not
+// looked at.
+std::optional<GroundPose> SigmaOf(const Eigen::Matrix<double, 5, 5>& cov, const std::string& what,
+                                  std::string* warning, const std::array<bool, 5>& held = {});
+
+// Mount model: the Jacobian of a frame's five pose numbers (PoseParameter order; radians, m) by
+// its mount and body blocks (10 columns, the mount's first), by central differences.
+Eigen::Matrix<double, 5, 10> MountPoseJacobian(const MountPose& model, const double* mount,
+                                               const double* body);
 
 // By ceres::Covariance of the whole problem. per_frame: the rotation-centre cross terms are not
 // computed (left at zero; they do not enter any sigma).

@@ -48,6 +48,22 @@ Eigen::MatrixXd CovarianceOfMean(const std::vector<Eigen::VectorXd>& series) {
   return long_run / n;
 }
 
+Eigen::MatrixXd CovarianceOfSum(const std::vector<Eigen::VectorXd>& series, int k) {
+  const int n = static_cast<int>(series.size());
+  if (k < 1 || n <= k) return Eigen::MatrixXd();
+  const int d = static_cast<int>(series.front().size());
+  Eigen::MatrixXd r(d, n);
+  for (int t = 0; t < n; ++t) r.col(t) = series[t];
+  r.colwise() -= r.rowwise().mean();
+  Eigen::MatrixXd sum = k * (r * r.transpose()) / n;
+  for (int lag = 1; lag < k; ++lag) {
+    const Eigen::MatrixXd gamma =
+        r.rightCols(n - lag) * r.leftCols(n - lag).transpose() / static_cast<double>(n);
+    sum += (k - lag) * (gamma + gamma.transpose());
+  }
+  return sum;
+}
+
 double VarianceOfMean(const std::vector<double>& series) {
   std::vector<Eigen::VectorXd> vectors(series.size(), Eigen::VectorXd(1));
   for (std::size_t t = 0; t < series.size(); ++t) vectors[t][0] = series[t];

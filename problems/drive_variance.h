@@ -33,4 +33,11 @@ double VarianceOfMean(const std::vector<double>& series);
 // with the widest of the components' bandwidths.
 Eigen::MatrixXd CovarianceOfMean(const std::vector<Eigen::VectorXd>& series);
 
+// The covariance of the sum of k consecutive terms of a stationary series of vectors, from its
+// sample autocovariances (centred on the series' mean): sum over |lag| < k of (k - |lag|)
+// Gamma_lag. For independent samples it is k times the sample covariance; for a series that
+// wanders slowly up to k^2 times. What the online calibrator's change test compares the sum of
+// its newest frames' scores with. Needs more than k samples (else an empty matrix).
+Eigen::MatrixXd CovarianceOfSum(const std::vector<Eigen::VectorXd>& series, int k);
+
 }  // namespace groundcal::problems

@@ -69,20 +69,49 @@ class LinePointResidual {
 
 // The image of one ground line under a frame's parameter blocks (pose A, pose B, the line's
 // offset shift, intrinsics) and its 3 x kSize Jacobian by all of their numbers (columns in block
-// order), in one pass of kSize-dimensional jets: what a line's points share.
+// order), in one pass of jets: what a line's points share. Without the Jacobian (Value), in plain
+// doubles; when only the pose blocks' columns are wanted (the shift and intrinsics held: the
+// usual refinement, and the online calibrator), with jets of the pose blocks alone (the other
+// columns are left at 0), a third less work.
 template <typename PoseModel>
 struct LineImageJacobian {
-  static constexpr int kSize = PoseModel::kBlockA + PoseModel::kBlockB + 1 + 4;
+  static constexpr int kPoseSize = PoseModel::kBlockA + PoseModel::kBlockB;
+  static constexpr int kSize = kPoseSize + 1 + 4;
   static constexpr int kBlockSizes[4] = {PoseModel::kBlockA, PoseModel::kBlockB, 1, 4};
   using Jacobian = Eigen::Matrix<double, 3, kSize, Eigen::RowMajor>;
 
   static void Evaluate(const PoseModel& model, const Eigen::Vector3d& direction, double nominal,
-                       double const* const* parameters, Eigen::Vector3d* line, Jacobian* jacobian) {
-    using Jet = ceres::Jet<double, kSize>;
+                       double const* const* parameters, Eigen::Vector3d* line, Jacobian* jacobian,
+                       bool pose_only = false) {
+    if (pose_only) {
+      EvaluateWith<kPoseSize>(model, direction, nominal, parameters, line, jacobian);
+      jacobian->template rightCols<kSize - kPoseSize>().setZero();
+    } else {
+      EvaluateWith<kSize>(model, direction, nominal, parameters, line, jacobian);
+    }
+  }
+
+  static Eigen::Vector3d Value(const PoseModel& model, const Eigen::Vector3d& direction,
+                               double nominal, double const* const* parameters) {
+    Eigen::Matrix3d rotation;
+    Eigen::Vector3d centre;
+    model(parameters[0], parameters[1], &rotation, &centre);
+    return GroundLineImage(rotation, centre, direction, parameters[2][0] + nominal, parameters[3]);
+  }
+
+ private:
+  // Jets of the first `n` numbers (n = kPoseSize or kSize); the others are constants.
+  template <int n>
+  static void EvaluateWith(const PoseModel& model, const Eigen::Vector3d& direction, double nominal,
+                           double const* const* parameters, Eigen::Vector3d* line,
+                           Jacobian* jacobian) {
+    using Jet = ceres::Jet<double, n>;
     std::array<Jet, kSize> x;
     int k = 0;
     for (int b = 0; b < 4; ++b) {
-      for (int i = 0; i < kBlockSizes[b]; ++i, ++k) x[k] = Jet(parameters[b][i], k);
+      for (int i = 0; i < kBlockSizes[b]; ++i, ++k) {
+        x[k] = k < n ? Jet(parameters[b][i], k) : Jet(parameters[b][i]);
+      }
     }
     const Jet* a = x.data();
     const Jet* pose_b = a + PoseModel::kBlockA;
@@ -95,7 +124,7 @@ struct LineImageJacobian {
         GroundLineImage(rotation, centre, direction, *shift + nominal, intrinsics);
     for (int r = 0; r < 3; ++r) {
       (*line)[r] = l[r].a;
-      jacobian->row(r) = l[r].v.transpose();
+      jacobian->row(r).template leftCols<n>() = l[r].v.transpose();
     }
   }
 };
@@ -149,14 +178,21 @@ class LinePointsResidual
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
+    if (jacobians == nullptr) {
+      const Eigen::Vector3d r = factor_ * ImageLine(parameters);
+      for (int k = 0; k < 3; ++k) residuals[k] = r[k];
+      return true;
+    }
     Eigen::Vector3d l;
     typename Line::Jacobian dl;
-    Line::Evaluate(model_, direction_, nominal_, parameters, &l, &dl);
+    // The shift's and intrinsics' columns only when asked for (Ceres passes null for a block
+    // held constant).
+    const bool pose_only = jacobians[2] == nullptr && jacobians[3] == nullptr;
+    Line::Evaluate(model_, direction_, nominal_, parameters, &l, &dl, pose_only);
     // nu as SignedPixelDistance's, kept off zero.
     const double nu = std::sqrt(l[0] * l[0] + l[1] * l[1] + 1e-24);
     const Eigen::Vector3d r = factor_ * l / nu;
     for (int k = 0; k < 3; ++k) residuals[k] = r[k];
-    if (jacobians == nullptr) return true;
     const Eigen::RowVector3d g(l[0] / nu, l[1] / nu, 0.0);
     const Eigen::Matrix3d dr_dl = (factor_ - r * g) / nu;
     const Eigen::Matrix<double, 3, Line::kSize> rows = dr_dl * dl;
@@ -200,9 +236,7 @@ class LinePointsResidual
  private:
   // The image line over nu.
   Eigen::Vector3d ImageLine(double const* const* parameters) const {
-    Eigen::Vector3d l;
-    typename Line::Jacobian dl;
-    Line::Evaluate(model_, direction_, nominal_, parameters, &l, &dl);
+    const Eigen::Vector3d l = Line::Value(model_, direction_, nominal_, parameters);
     return l / std::sqrt(l[0] * l[0] + l[1] * l[1] + 1e-24);
   }
 

@@ -19,20 +19,6 @@
 namespace groundcal::problems {
 namespace {
 
-std::unique_ptr<ceres::LossFunction> MakeLoss(LossType type, double scale) {
-  switch (type) {
-    case LossType::kTrivial:
-      return nullptr;
-    case LossType::kHuber:
-      return std::make_unique<ceres::HuberLoss>(scale);
-    case LossType::kCauchy:
-      return std::make_unique<ceres::CauchyLoss>(scale);
-    case LossType::kSoftL1:
-      return std::make_unique<ceres::SoftLOneLoss>(scale);
-  }
-  return nullptr;
-}
-
 // Quaternion (w, x, y, z) of a rotation matrix.
 void ToQuaternion(const Eigen::Matrix3d& r, double* q) {
   const Eigen::Quaterniond e(r);
@@ -194,15 +180,6 @@ void AddPointObservations(const Model& model, RefineProblem* p, FrameState* f) {
   }
 }
 
-void AddObservations(RefineProblem* p, FrameState* f) {
-  if (p->per_frame()) {
-    AddLineObservations(PerFramePose(), p, f);
-    AddPointObservations(PerFramePose(), p, f);
-  } else {
-    AddLineObservations(MountPose{p->dataset.camera_x}, p, f);
-  }
-}
-
 // The prior on each refined line group's shift: the dataset's offsets are measured to
 // offset_sigma, each group on its own (dataset-format.md). Every group is free under it, none
 // the gauge: the lines' common shift, which the camera's lateral imitates, is known to the
@@ -255,6 +232,29 @@ void AddTemporalPriors(RefineProblem* p) {
 }
 
 }  // namespace
+
+void AddObservations(RefineProblem* p, FrameState* f) {
+  if (p->per_frame()) {
+    AddLineObservations(PerFramePose(), p, f);
+    AddPointObservations(PerFramePose(), p, f);
+  } else {
+    AddLineObservations(MountPose{p->dataset.camera_x}, p, f);
+  }
+}
+
+std::unique_ptr<ceres::LossFunction> MakeLoss(LossType type, double scale) {
+  switch (type) {
+    case LossType::kTrivial:
+      return nullptr;
+    case LossType::kHuber:
+      return std::make_unique<ceres::HuberLoss>(scale);
+    case LossType::kCauchy:
+      return std::make_unique<ceres::CauchyLoss>(scale);
+    case LossType::kSoftL1:
+      return std::make_unique<ceres::SoftLOneLoss>(scale);
+  }
+  return nullptr;
+}
 
 double BodySigma(const RefineOptions& options, PoseParameter parameter) {
   switch (parameter) {

@@ -129,6 +129,12 @@ std::array<double, 5> BodyPriorWeights(const RefineOptions& options);
 // mount's pitch 0.04 deg), with the option to set. Needs this many frames in the problem.
 constexpr int kMinFramesForTightPriorWarning = 20;
 void WarnOfTightPriors(const RefineProblem& p);
+// The robust loss of that type and scale (whitened units); null for the trivial loss.
+std::unique_ptr<ceres::LossFunction> MakeLoss(LossType type, double scale);
+// A frame's pixel residuals (its lines, vanishing points and, per_frame, ground points) on its
+// blocks, the shared ones and the shared loss; the lines' blocks are listed in `reweighted`.
+// BuildProblem adds every frame's; the online calibrator one frame at a time.
+void AddObservations(RefineProblem* p, FrameState* f);
 // When no frame has a seed, the problem is left without frames and each
 // frame's error says that nothing seeds the refinement.
 void BuildProblem(RefineProblem* p);

@@ -176,6 +176,14 @@ const Dataset& WithoutRejectedFrames(const Dataset& dataset, Dataset* storage,
 // ...`). `source` names the input in messages.
 Dataset ReadDataset(std::istream& in, const std::string& source = "<stream>");
 Dataset ReadDatasetFile(const std::string& path);
+// A dataset file as the header of frames given one at a time (groundcal track --stdin): its
+// `frames` may be missing or empty; the header's rules hold (Dataset::CheckHeader), and those of
+// its frames when it has some.
+Dataset ReadDatasetHeaderFile(const std::string& path);
+// One frame object of a dataset file (a line of JSON Lines), parsed and typed as the reader
+// parses a frame; its rules within a dataset are Frame::Check's (the caller's). Throws
+// InputError "<source>: <path>: <what>".
+Frame ReadFrameJson(const std::string& text, const std::string& source);
 
 // Writers use full precision, so that a file read back gives the same numbers bit for bit.
 void WriteDataset(const Dataset& dataset, std::ostream& out);

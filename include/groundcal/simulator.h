@@ -49,6 +49,18 @@ struct MountOptions {
   GroundPose Pose() const;
 };
 
+// The camera knocked or remounted during the drive: from `time` on (s, the frames' time), its
+// mount is `mount` plus these steps (deg and m), for testing an online calibrator's
+// re-calibration (groundcal track).
+struct MountChange {
+  double time = 0.0;     // s, >= 0: the first frame with t >= time has the new mount
+  double yaw = 0.0;      // deg
+  double pitch = 0.0;    // deg
+  double roll = 0.0;     // deg
+  double height = 0.0;   // m
+  double lateral = 0.0;  // m
+};
+
 struct VehicleOptions {
   double wheelbase = 2.7;  // m, rear axle to front axle (> 0)
   double track = 1.6;      // m, between the left and right wheels (> 0)
@@ -229,6 +241,7 @@ struct Scenario {
   std::uint64_t seed = 1;  // every random number of the simulation derives from it
   CameraIntrinsics camera;
   MountOptions mount;
+  std::optional<MountChange> mount_change;  // the mount stepped during the drive
   VehicleOptions vehicle;
   RoadOptions road;               // default flat
   bool lines_on_profile = false;  // lay the lines (and markers) on the road surface, not Z = 0
@@ -243,6 +256,8 @@ struct Scenario {
 
   // Throws InputError naming the scenario key (`drive.fps: must be > 0, got 0`).
   void Check() const;
+  // The camera's mount at time t (s): `mount`, stepped by `mount_change` from its time on.
+  MountOptions MountAt(double t) const;
 };
 
 // Strict reader of the scenario JSON (datasets/README.md): unknown keys are refused unless they

@@ -262,7 +262,11 @@ Json CheckerboardJson(const Checkerboard& board) {
 
 }  // namespace
 
-Dataset ReadDataset(std::istream& in, const std::string& source) {
+namespace {
+
+// A dataset file; with `header_only` its frames may be missing or empty (a header for frames
+// given one at a time), and only the header's rules and those of the frames it has hold.
+Dataset ReadDatasetDocument(std::istream& in, const std::string& source, bool header_only) {
   Json document = internal::ParseJson(in, source);
   const internal::ScopedJsonRelease release(document);
   ObjectReader root{JsonCursor(document, source)};
@@ -278,15 +282,39 @@ Dataset ReadDataset(std::istream& in, const std::string& source) {
   for (const JsonCursor& set : root.Required("line_sets").AsArray()) {
     dataset.line_sets.push_back(ReadLineSet(set));
   }
-  for (const JsonCursor& frame : root.Required("frames").AsArray()) {
-    dataset.frames.push_back(ReadFrame(frame));
+  const std::optional<JsonCursor> frames =
+      header_only ? root.Optional("frames") : std::optional<JsonCursor>(root.Required("frames"));
+  if (frames) {
+    for (const JsonCursor& frame : frames->AsArray()) dataset.frames.push_back(ReadFrame(frame));
   }
   if (const auto board = root.Optional("checkerboard")) {
     dataset.checkerboard = ReadCheckerboard(*board);
   }
   root.Finish();
-  dataset.Check(source);
+  if (header_only && dataset.frames.empty()) {
+    dataset.CheckHeader(source);
+    if (dataset.checkerboard) dataset.checkerboard->Check(dataset.camera, source, "checkerboard");
+  } else {
+    dataset.Check(source);
+  }
   return dataset;
+}
+
+}  // namespace
+
+Dataset ReadDataset(std::istream& in, const std::string& source) {
+  return ReadDatasetDocument(in, source, /*header_only=*/false);
+}
+
+Dataset ReadDatasetHeaderFile(const std::string& path) {
+  std::ifstream in = internal::OpenInputFile(path, "dataset header");
+  return ReadDatasetDocument(in, path, /*header_only=*/true);
+}
+
+Frame ReadFrameJson(const std::string& text, const std::string& source) {
+  Json document = internal::ParseJson(text, source);
+  const internal::ScopedJsonRelease release(document);
+  return ReadFrame(JsonCursor(document, source));
 }
 
 Dataset ReadDatasetFile(const std::string& path) {

@@ -59,6 +59,26 @@ void CheckMount(const MountOptions& mount) {
   CheckFinite("mount.x", mount.x);
 }
 
+// The changed mount obeys the mount's rules (mount_change.<key> named: its pitch within (-90, 90),
+// its height > 0).
+void CheckMountChange(const MountOptions& mount, const MountChange& change) {
+  CheckNonNegative("mount_change.time", change.time);
+  CheckFinite("mount_change.yaw", change.yaw);
+  CheckFinite("mount_change.pitch", change.pitch);
+  CheckFinite("mount_change.roll", change.roll);
+  CheckFinite("mount_change.height", change.height);
+  CheckFinite("mount_change.lateral", change.lateral);
+  if (!(std::abs(mount.pitch + change.pitch) < 90.0)) {
+    Fail("mount_change.pitch", "moves the mount's pitch to " +
+                                   FormatNumber(mount.pitch + change.pitch) +
+                                   " deg, outside (-90, 90)");
+  }
+  if (!(mount.height + change.height > 0.0)) {
+    Fail("mount_change.height", "moves the mount's height to " +
+                                    FormatNumber(mount.height + change.height) + " m, not > 0");
+  }
+}
+
 void CheckWander(const std::string& path, const Wander& wander, const std::string& amplitude_key) {
   CheckNonNegative(path + "." + amplitude_key, wander.amplitude);
   CheckPositive(path + ".wavelength", wander.wavelength);
@@ -264,6 +284,7 @@ void CheckCheckerboard(const CheckerboardOptions& c) {
 void Scenario::Check() const {
   CheckCamera(camera);
   CheckMount(mount);
+  if (mount_change) CheckMountChange(mount, *mount_change);
   CheckPositive("vehicle.wheelbase", vehicle.wheelbase);
   CheckPositive("vehicle.track", vehicle.track);
   road.Check();

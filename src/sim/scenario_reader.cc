@@ -104,6 +104,18 @@ MountOptions ReadMount(ObjectReader mount) {
   return m;
 }
 
+MountChange ReadMountChange(ObjectReader change) {
+  MountChange c;
+  c.time = change.Required("time").AsNumber();
+  c.yaw = change.NumberOr("yaw", c.yaw);
+  c.pitch = change.NumberOr("pitch", c.pitch);
+  c.roll = change.NumberOr("roll", c.roll);
+  c.height = change.NumberOr("height", c.height);
+  c.lateral = change.NumberOr("lateral", c.lateral);
+  change.Finish();
+  return c;
+}
+
 VehicleOptions ReadVehicle(ObjectReader vehicle) {
   VehicleOptions v;
   v.wheelbase = vehicle.NumberOr("wheelbase", v.wheelbase);
@@ -275,6 +287,9 @@ Scenario ReadScenario(std::istream& in, const std::string& source) {
   if (const auto seed = root.Optional("seed")) s.seed = seed->AsUInt64();
   s.camera = ReadCamera(ObjectReader(root.Required("camera")));
   s.mount = ReadMount(ObjectReader(root.Required("mount")));
+  if (const auto v = root.Optional("mount_change")) {
+    s.mount_change = ReadMountChange(ObjectReader(*v));
+  }
   if (const auto v = root.Optional("vehicle")) s.vehicle = ReadVehicle(ObjectReader(*v));
   if (const auto v = root.Optional("road")) ReadRoad(ObjectReader(*v), &s);
   if (const auto v = root.Optional("drive")) s.drive = ReadDrive(ObjectReader(*v));

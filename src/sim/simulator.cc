@@ -103,7 +103,8 @@ Frame FrameSimulator::Next(FrameMotion* motion_out) {
   const double camera_x = st.header.camera_x;
 
   FrameMotion motion = sim::DriveMotion(st.road, scenario.vehicle, scenario.drive, i);
-  GroundFromCamera camera = CameraInRoadFrame(scenario.mount, scenario.vehicle, motion);
+  const MountOptions mount = scenario.MountAt(sim::FrameTime(scenario.drive, i));
+  GroundFromCamera camera = CameraInRoadFrame(mount, scenario.vehicle, motion);
   if (scenario.drive.ground_frame == GroundFrame::kVehicle) {
     motion.ground_origin_x = camera.translation.x() - camera_x;
     camera.translation.x() = camera_x;
@@ -151,6 +152,18 @@ Frame FrameSimulator::Next(FrameMotion* motion_out) {
     frame.lateral = frame.truth->lateral + o.lateral_sigma * st.rng.Normal();
   }
   return frame;
+}
+
+MountOptions Scenario::MountAt(double t) const {
+  MountOptions m = mount;
+  if (mount_change && t >= mount_change->time) {
+    m.yaw += mount_change->yaw;
+    m.pitch += mount_change->pitch;
+    m.roll += mount_change->roll;
+    m.height += mount_change->height;
+    m.lateral += mount_change->lateral;
+  }
+  return m;
 }
 
 Simulation SimulateWithMotion(const Scenario& scenario) {

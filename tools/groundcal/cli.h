@@ -4,6 +4,7 @@
 
 #include <gflags/gflags.h>
 
+#include <functional>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -12,6 +13,7 @@
 #include "groundcal/calibration_file.h"
 #include "groundcal/camera.h"
 #include "groundcal/dataset.h"
+#include "groundcal/detect.h"
 #include "groundcal/metrics.h"
 #include "groundcal/output_file.h"
 #include "groundcal/refine.h"
@@ -51,6 +53,7 @@ const Verb& CalibrateVerb();
 const Verb& OverlayVerb();
 const Verb& BevVerb();
 const Verb& ReportVerb();
+const Verb& TrackVerb();
 
 // Sets the verb's flags from argv[2...] (argv[1] is the verb); see flags.cc. Returns nullopt
 // when the verb is to run, or the exit code: kExitOk after printing the verb's help (--help,
@@ -98,6 +101,14 @@ std::vector<FlagPath> DetectInputs();
 // go into `debug` when given (not committed); `camera_used` receives the camera read.
 Dataset DetectFromFlags(const std::string& relative_to, OutputFolder* debug,
                         CameraIntrinsics* camera_used = nullptr);
+// The detection of DetectFromFlags frame by frame, for a verb that takes each frame as it comes
+// (track): `start` gets the detector (its dataset header) before the first frame, `each` every
+// frame's detection in order (segments included), with its image and time. No frame selection
+// over the sequence (it needs the whole recording). A progress bar unless `quiet`.
+void DetectEachFrame(const std::string& relative_to, bool quiet,
+                     const std::function<void(const Detector&)>& start,
+                     const std::function<void(FrameDetection&&)>& each,
+                     CameraIntrinsics* camera_used = nullptr);
 // "  ID: reason" for the first `shown` refused frames of `dataset`, then "... and N more".
 std::string RefusedFramesText(const Dataset& dataset, std::size_t shown);
 

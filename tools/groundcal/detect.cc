@@ -165,8 +165,10 @@ std::vector<FlagPath> DetectInputs() {
   return inputs;
 }
 
-Dataset DetectFromFlags(const std::string& relative_to, OutputFolder* debug,
-                        CameraIntrinsics* camera_used) {
+void DetectEachFrame(const std::string& relative_to, bool quiet,
+                     const std::function<void(const Detector&)>& start,
+                     const std::function<void(FrameDetection&&)>& each,
+                     CameraIntrinsics* camera_used) {
   // Freed frame buffers kept for the next frame: the whole-image search 4x faster. (Here, not
   // in main: it raises the memory a verb needs to start by the heap's top pad, and the other
   // verbs gain nothing.)
@@ -180,6 +182,7 @@ Dataset DetectFromFlags(const std::string& relative_to, OutputFolder* debug,
   if (camera_used) *camera_used = camera;
   const Target target = ReadTargetFile(FLAGS_target);
   const Detector detector(camera, target);
+  start(detector);
 
   ImageSourceOptions options;
   options.every = FLAGS_every;
@@ -188,10 +191,10 @@ Dataset DetectFromFlags(const std::string& relative_to, OutputFolder* debug,
   options.relative_to = relative_to;
   ImageSource source(paths, options);
 
-  std::vector<FrameDetection> detections;
-  ProgressBar progress("detect", source.size(), !FLAGS_quiet);
+  ProgressBar progress("detect", source.size(), !quiet);
   SequenceDetector sequence(detector, FLAGS_whole_image_every);
   SourceFrame frame;
+  std::size_t done = 0;
   while (source.Next(frame)) {
     FrameDetection detection;
     if (frame.rejected) {
@@ -209,20 +212,36 @@ Dataset DetectFromFlags(const std::string& relative_to, OutputFolder* debug,
     }
     detection.frame.image = frame.image;
     detection.frame.time = frame.time;
-    // The segments are for --debug-dir only: a long video is not held twice over.
-    if (!debug) std::vector<DetectedSegment>().swap(detection.segments);
-    detections.push_back(std::move(detection));
-    progress.Update(detections.size());
+    each(std::move(detection));
+    progress.Update(++done);
   }
   progress.Finish();
+}
+
+Dataset DetectFromFlags(const std::string& relative_to, OutputFolder* debug,
+                        CameraIntrinsics* camera_used) {
+  std::vector<FrameDetection> detections;
+  Dataset dataset;
+  std::vector<DetectionLineSet> line_sets;
+  DetectEachFrame(
+      relative_to, FLAGS_quiet,
+      [&](const Detector& detector) {
+        dataset = detector.DatasetHeader();
+        line_sets = detector.line_sets();
+      },
+      [&](FrameDetection&& detection) {
+        // The segments are for --debug-dir only: a long video is not held twice over.
+        if (!debug) std::vector<DetectedSegment>().swap(detection.segments);
+        detections.push_back(std::move(detection));
+      },
+      camera_used);
   SelectFrames(detections);
 
   if (debug) {
     for (const FrameDetection& d : detections) {
-      debug->Write(d.frame.id + ".json", DebugJson(d, detector.line_sets()));
+      debug->Write(d.frame.id + ".json", DebugJson(d, line_sets));
     }
   }
-  Dataset dataset = detector.DatasetHeader();
   dataset.frames.reserve(detections.size());
   for (FrameDetection& d : detections) dataset.frames.push_back(std::move(d.frame));
   return dataset;

@@ -9,6 +9,7 @@
 //   groundcal evaluate --dataset D --result R [--csv] [--poses]
 //   groundcal render   --scenario S --out DIR
 //   groundcal detect   --images PATH... --camera CAM --target T --out D [--every N ...]
+//   groundcal track    --dataset D --out R.jsonl | --stdin --dataset-header H | --images ...
 //
 // Exit codes (guard.h): 0 success, 1 some frames could not be solved (the run went through), 2 bad
 // input or usage (flags, files, an output that is an input), 3 internal error (an exception that
@@ -32,7 +33,7 @@ const std::vector<const Verb*>& Verbs() {
   static const std::vector<const Verb*> verbs = {&SimulateVerb(), &SolveVerb(),     &RefineVerb(),
                                                  &CompareVerb(),  &EvaluateVerb(),  &RenderVerb(),
                                                  &DetectVerb(),   &CalibrateVerb(), &OverlayVerb(),
-                                                 &BevVerb(),      &ReportVerb()};
+                                                 &BevVerb(),      &ReportVerb(),    &TrackVerb()};
   return verbs;
 }
 

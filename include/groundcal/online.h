@@ -1,0 +1,123 @@
+// Online calibration: the mount model (refine.h) estimated while the robot drives, one frame at a
+// time, with the pose of every frame, the mount so far, their sigma and a state a person can
+// trust (groundcal track).
+//
+// Method: a fixed-lag smoother (problems/online.cc). The newest `window` frames are in one Ceres
+// problem of the mount model (the mount, each frame's body motion under its zero-mean prior),
+// solved again after every frame from the previous solution. A frame that leaves the window is
+// marginalised: its information on the mount, with its body eliminated (the Schur complement of
+// the refinement's covariance), and its gradient there become part of a Gaussian prior on the
+// mount, so that the mount keeps what every earlier frame said at the cost of one 5 x 5 block.
+// The pixel sigma that whitens the residuals is the first used frame's (as the batch's seed, or
+// the one given); the sigma reported are scaled by the a-posteriori pixel sigma of all the frames
+// so far. With every mount component observed (a heading and a lateral prior given) and 20 frames
+// or more, the mount's covariance is the drive's own, as the batch's (refine.h, `covariance`): a
+// sandwich of the frames' scores with their autocovariance in time (Newey-West), from the newest
+// kOnlineScoreHistory frames. A mount component without a prior is held, as the batch holds it,
+// at the mean of the used frames' closed forms, and has no sigma (`unobservable`).
+//
+// State:
+//   calibrating    too little data yet: fewer than min_frames frames, or a mount sigma above its
+//                  target; `progress` says how far (0-100) and `state_reason` what is missing;
+//   valid          the targets met for confirm_frames frames in a row, the mount within limits;
+//   recalibrating  the newest frames contradict the mount (the camera was knocked or remounted):
+//                  the change test below fired; the window and the prior are reset to the frames
+//                  after the change, and the mount converges again (then valid again);
+//   invalid        converged, but the mount lies outside the limits set (for confirm_frames
+//                  frames in a row; back to valid the same way).
+// Change test (in the valid and invalid states): the sum G of the newest change_frames frames'
+// scores on the mount (each frame's gradient with its body eliminated, at the current solution)
+// against its covariance V under a steady mount, from the drive's own score series (the sum's
+// covariance from the series' autocovariance: a road wave keeps consecutive frames' scores
+// correlated): chi2 = G^T V^-1 G over the observed components. Above change_threshold times their
+// number for change_confirm frames in a row, the state turns recalibrating.
+// Not supported online (Check() refuses them): the per_frame model, temporal priors, estimated
+// offsets and intrinsics.
+#pragma once
+
+#include <array>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "groundcal/dataset.h"
+#include "groundcal/pose.h"
+#include "groundcal/pose_parameter.h"
+#include "groundcal/refine.h"
+#include "groundcal/track_estimate.h"
+
+namespace groundcal {
+
+// A range the user allows one mount number in (deg or m); outside it the state is invalid.
+struct MountLimit {
+  PoseParameter parameter = PoseParameter::kPitch;
+  double min = -std::numeric_limits<double>::infinity();
+  double max = std::numeric_limits<double>::infinity();
+};
+
+// Scores kept for the drive's covariance and the change test (the newest ones).
+constexpr int kOnlineScoreHistory = 4000;
+
+struct OnlineOptions {
+  // The mount model's options (model, loss, pixel sigma, the body's priors, tolerances): as the
+  // batch's, with `model` mount, and two defaults of its own. max_iterations is per frame (the
+  // window's solve starts from the last one's: two iterations take it to the solution a tenth of
+  // its sigma). And a heading and a lateral prior, 1 deg and 0.3 m (a car's wander in its lane),
+  // so that every mount component is observed and has a sigma from the drive itself: without
+  // them the mount's yaw and lateral are held at the closed forms' running mean and reported
+  // unobservable, as the batch's are (its defaults have no such prior).
+  RefineOptions refine = [] {
+    RefineOptions o;
+    o.model = RefineModel::kMount;
+    o.max_iterations = 2;
+    o.heading_sigma = 1.0;
+    o.lateral_sigma = 0.3;
+    return o;
+  }();
+  int window = 100;     // frames in the smoother's problem (>= 2)
+  int min_frames = 20;  // used frames (since the start or a reset) before valid (>= 1)
+  // The mount's sigma that valid needs, per observed component, in PoseParameter order (deg,
+  // deg, deg, m, m).
+  std::array<double, 5> target_sigma = {1.0, 0.3, 0.75, 0.02, 0.25};
+  // The body's motion (and the heading and lateral wander) taken as correlated over up to this
+  // many seconds: a floor under the mount's sigma, per component, of its prior's sigma until the
+  // drive since the start (or reset) is this long, then of the motion's RMS (the frames' bodies)
+  // times sqrt(correlation_time / T) over a drive of T s: the mean of a motion correlated over
+  // that long. The drive's own covariance cannot see a wander slower than the drive (a series'
+  // mean hides it): on a class C road a car's roll wanders 0.75 deg RMS, and its mean over the
+  // first second was 0.64 deg off, over the first 5 s 0.42 deg, where that covariance said 0.13.
+  // Needs the frames' time (none: no floor).
+  double correlation_time = 3.0;  // s, >= 0
+  int confirm_frames = 10;  // hysteresis: frames in a row before valid, invalid or back (>= 1)
+  int change_frames = 20;   // the newest frames the change test sums (>= 2, < window)
+  double change_threshold = 10.0;  // chi2 per observed component that counts as a change (> 0)
+  int change_confirm = 5;          // frames in a row above it before recalibrating (>= 1)
+  std::vector<MountLimit> limits;  // empty: no limits
+
+  // Throws InputError naming the option.
+  void Check() const;
+};
+
+class OnlineCalibrator {
+ public:
+  // `header`: the camera, camera_position.x and line sets of the frames to come (its frames are
+  // not used; Dataset::CheckHeader holds). Throws InputError for a bad header or options.
+  OnlineCalibrator(const Dataset& header, const OnlineOptions& options = {});
+  ~OnlineCalibrator();
+  OnlineCalibrator(const OnlineCalibrator&) = delete;
+  OnlineCalibrator& operator=(const OnlineCalibrator&) = delete;
+
+  // One frame's observations, in time order. A frame that breaks the dataset's rules (Frame::Check
+  // in the header; a repeated id; a time before the last), has `rejected`, or that the closed
+  // form cannot seed is not used, with the reason; the estimator goes on. Throws only for a
+  // failing solver (DegenerateError).
+  OnlineEstimate Update(const Frame& frame);
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+}  // namespace groundcal

@@ -1,0 +1,907 @@
+// The online calibrator (online.h): a fixed-lag smoother of the mount model. The window's frames
+// are FrameStates of one RefineProblem that lives as long as the calibration (until a reset),
+// built with the batch's own pieces: SeedFrames on each new frame alone (its views, closed form
+// and the batch's reasons for not using it), AddObservations (its residuals), MotionPrior, the
+// reweighting of the lines' blocks for a robust loss. What leaves the window becomes a Gaussian
+// prior on the mount (MountPriorResidual).
+#include "groundcal/online.h"
+
+#include <ceres/ceres.h>
+#include <glog/logging.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <sstream>
+#include <unordered_set>
+#include <utility>
+
+#include "covariance.h"
+#include "drive_variance.h"
+#include "groundcal/error.h"
+#include "line_residuals.h"
+#include "pose_models.h"
+#include "prior_residuals.h"
+#include "refine_problem.h"
+
+namespace groundcal {
+namespace {
+
+using Matrix5 = Eigen::Matrix<double, 5, 5>;
+using Vector5 = Eigen::Matrix<double, 5, 1>;
+
+// The marginalised frames' say on the mount: 0.5 |F (m - mean)|^2, F^T F their information (in
+// the mount block's order, whitened). Changed in place between solves.
+class MountPriorResidual : public ceres::SizedCostFunction<5, 5> {
+ public:
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const Eigen::Map<const Vector5> m(parameters[0]);
+    Eigen::Map<Vector5> r(residuals);
+    r = factor_ * (m - mean_);
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 5, 5, Eigen::RowMajor>> j(jacobians[0]);
+      j = factor_;
+    }
+    return true;
+  }
+  void Set(const Matrix5& information, const Vector5& mean) {
+    const Eigen::SelfAdjointEigenSolver<Matrix5> eig(information);
+    factor_ =
+        eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() * eig.eigenvectors().transpose();
+    mean_ = mean;
+  }
+
+ private:
+  Matrix5 factor_ = Matrix5::Zero();
+  Vector5 mean_ = Vector5::Zero();
+};
+
+// The inverse of a symmetric matrix on the components not `held` (zero rows and columns there);
+// false when that part is not positive definite.
+bool InverseOnFree(const Matrix5& m, const std::array<bool, 5>& held, Matrix5* inverse) {
+  std::vector<int> free;
+  for (int k = 0; k < 5; ++k) {
+    if (!held[k]) free.push_back(k);
+  }
+  inverse->setZero();
+  if (free.empty()) return true;
+  const int n = static_cast<int>(free.size());
+  Eigen::MatrixXd sub(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) sub(i, j) = m(free[i], free[j]);
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(sub);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive() ||
+      !(ldlt.vectorD().minCoeff() > 1e-12 * std::max(1.0, ldlt.vectorD().maxCoeff()))) {
+    return false;
+  }
+  const Eigen::MatrixXd inv = ldlt.solve(Eigen::MatrixXd::Identity(n, n));
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) (*inverse)(free[i], free[j]) = inv(i, j);
+  }
+  return true;
+}
+
+std::string Format(double value, int precision = 3) {
+  std::ostringstream out;
+  out.precision(precision);
+  out << value;
+  return out.str();
+}
+
+}  // namespace
+
+void OnlineOptions::Check() const {
+  refine.Check();
+  const auto fail = [](const std::string& what) { throw InputError(what); };
+  if (refine.model != RefineModel::kMount)
+    fail("model: the online calibrator is of the mount model");
+  if (problems::HasTemporalPrior(refine))
+    fail("temporal_sigma: not supported online (set every one to 0)");
+  if (refine.estimate_offsets) fail("estimate_offsets: not supported online");
+  if (refine.free_fx || refine.free_fy || refine.free_cx || refine.free_cy) {
+    fail("free intrinsics: not supported online");
+  }
+  if (window < 2) fail("window: must be at least 2 frames");
+  if (min_frames < 1) fail("min_frames: must be at least 1");
+  for (const PoseParameter q : kAllPoseParameters) {
+    const double t = target_sigma[Index(q)];
+    if (!(t > 0.0)) {
+      fail(std::string("target_sigma.") + PoseParameterName(q) + ": must be > 0 (" +
+           PoseParameterUnit(q) + ")");
+    }
+  }
+  if (!(correlation_time >= 0.0 && std::isfinite(correlation_time))) {
+    fail("correlation_time: must be a number of seconds >= 0");
+  }
+  if (confirm_frames < 1) fail("confirm_frames: must be at least 1");
+  if (change_frames < 2 || change_frames >= window) {
+    fail("change_frames: must be at least 2 and fewer than the window's " + std::to_string(window));
+  }
+  if (!(change_threshold > 0.0 && std::isfinite(change_threshold))) {
+    fail("change_threshold: must be a positive number");
+  }
+  if (change_confirm < 1) fail("change_confirm: must be at least 1");
+  for (const MountLimit& limit : limits) {
+    if (std::isnan(limit.min) || std::isnan(limit.max) || !(limit.min <= limit.max)) {
+      fail(std::string("limits.") + PoseParameterName(limit.parameter) +
+           ": needs min <= max, got [" + Format(limit.min) + ", " + Format(limit.max) + "]");
+    }
+  }
+}
+
+namespace {
+
+using problems::FrameState;
+using problems::RefineProblem;
+
+// One frame of the window: its observations (the FrameState points to them) and what the last
+// pass over the window computed at the current solution.
+struct WindowFrame {
+  Frame frame;
+  FrameState state;
+  GroundPose closed_form;
+  ceres::ResidualBlockId motion_prior = nullptr;
+  int points = 0;
+  Matrix5 information = Matrix5::Zero();   // S: on the mount, the body eliminated
+  Vector5 score = Vector5::Zero();         // s: the gradient on the mount, the body eliminated
+  Matrix5 body_inverse = Matrix5::Zero();  // H_bb^-1 (held components 0)
+  Matrix5 body_mount = Matrix5::Zero();    // H_bm
+  // The coupling with the line groups' offsets (5 x groups, mount block's rows): H_mo -
+  // H_mb H_bb^-1 H_bo, and H_bo; the offsets are held at the dataset's, uncertain by offset_sigma.
+  Eigen::MatrixXd offset_coupling;
+  Eigen::MatrixXd body_offset;
+  double chi2 = 0.0;  // its whitened pixel residuals, squared
+};
+
+}  // namespace
+
+struct OnlineCalibrator::State {
+  State(const Dataset& h, const OnlineOptions& o) : header(h), options(o), sequence(header) {}
+
+  Dataset header;
+  OnlineOptions options;
+  FrameSequenceCheck sequence;
+  double sigma_px = 0.0;  // whitening, from the first used frame (0: not yet)
+  double sigma_vp = 0.0;
+
+  // The smoother, rebuilt by Reset().
+  std::unique_ptr<RefineProblem> p;
+  std::deque<std::unique_ptr<WindowFrame>> window;
+  ceres::Manifold* body_manifold = nullptr;
+  std::array<bool, 5> body_held{};  // in the body block's order
+  MountPriorResidual* prior = nullptr;
+  Matrix5 prior_information = Matrix5::Zero();
+  Vector5 prior_mean = Vector5::Zero();
+  std::array<double, 5> closed_form_sum{};  // mount block's order, radians: held components' mean
+  int frames_used = 0;                      // since the last reset
+  double chi2_marginalised = 0.0;
+  long points_marginalised = 0;
+  std::deque<Eigen::VectorXd> scores;  // the marginalised frames' (newest kOnlineScoreHistory)
+  Eigen::MatrixXd score_mean_cov;      // CovarianceOfMean of the score series (at the last update)
+  Eigen::MatrixXd score_sum_cov;       // CovarianceOfSum over change_frames
+  int series_length = 0;               // of the series those two came from
+  int recomputed_at = -1;              // frames_used when they were computed
+  Matrix5 covariance = Matrix5::Zero();  // the mount's information inverse (unscaled)
+  // The line groups: index of each set's first group among all, their offsets' sigma.
+  std::vector<int> first_group;
+  std::vector<double> group_sigma;
+  Eigen::MatrixXd offset_coupling_marginalised;  // 5 x groups
+  std::array<double, 5> body_square_sum{};  // the marginalised frames' bodies squared (body order)
+  std::optional<double> first_time;         // of the first used frame since the reset
+  std::optional<double> last_time;
+
+  // The state machine.
+  TrackState state = TrackState::kCalibrating;
+  int run = 0;         // frames in a row that meet the condition for the next state
+  int change_run = 0;  // frames in a row the change test fired
+  std::string reset_reason;
+
+  void Reset();
+  void AddFrame(std::unique_ptr<WindowFrame> w);
+  void Marginalise();
+  void Solve();
+  void Evaluate(WindowFrame* w) const;
+  // Evaluate on the frames whose numbers must be current (the newest change_frames, for the change
+  // test and this frame's sigma; the oldest, which is marginalised next) and, in turn, on
+  // kRefreshPerFrame of the others (for the mount's information and the score series, which
+  // change slowly): the cost of a frame's update does not grow with the window.
+  void EvaluateWindow();
+  // The global index of a line group's shift block; -1 for another block.
+  int GroupOf(const double* block) const;
+  std::size_t refresh_next = 0;
+  void UpdateScoreStatistics();
+  // The frame into the smoother (`check`: its rules and place in the sequence first).
+  OnlineEstimate Process(const Frame& frame, bool check = true);
+  std::vector<Eigen::VectorXd> ScoreSeries() const;
+  // The mount's covariance (mount block's order): the data's (below) and the offsets' held at
+  // the dataset's values, A diag(offset_sigma^2) A^T with A = d mount / d offsets.
+  Matrix5 MountCovariance(double scale) const;
+  Matrix5 MountCovarianceOfData(double scale) const;
+  // d mount / d offsets (5 x groups), from every frame's coupling.
+  Eigen::MatrixXd MountByOffsets() const;
+  // The mount's sigma (PoseParameter order, deg and m) at least its floor: a body component's
+  // prior sigma until T = correlation_time seconds are driven since the reset, then the motion's
+  // RMS (the bodies') times sqrt(correlation_time / T): the mean of a motion correlated over tau
+  // seconds, over T of them. 0 without the frames' time, or for a component without a prior.
+  double SigmaFloor(PoseParameter q) const;
+  double CovarianceScale() const;
+  double ChangeChi2() const;
+  GroundPose MountEstimate() const;
+};
+
+void OnlineCalibrator::State::Reset() {
+  window.clear();
+  p = std::make_unique<RefineProblem>(header, options.refine);
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.enable_fast_removal = true;
+  p->problem = std::make_unique<ceres::Problem>(problem_options);
+  p->sigma_px = sigma_px;
+  p->sigma_vp = sigma_vp;
+  p->loss = problems::MakeLoss(options.refine.loss, options.refine.loss_scale / sigma_px);
+  const CameraIntrinsics& c = header.camera;
+  p->intrinsics[0] = c.fx;
+  p->intrinsics[1] = c.fy;
+  p->intrinsics[2] = c.cx;
+  p->intrinsics[3] = c.cy;
+  p->problem->AddParameterBlock(p->intrinsics, 4);
+  p->problem->SetParameterBlockConstant(p->intrinsics);
+  // One constant shift block per line group of each set (seeding.cc's layout): the offsets are
+  // the dataset's, and their coupling with the mount says what their uncertainty does to it.
+  p->set_shifts.clear();
+  p->line_groups.clear();
+  first_group.clear();
+  group_sigma.clear();
+  for (const LineSet& set : header.line_sets) {
+    p->line_groups.push_back(set.GroupOfLines());
+    first_group.push_back(static_cast<int>(group_sigma.size()));
+    p->set_shifts.emplace_back(set.GroupCount(), 0.0);
+    group_sigma.insert(group_sigma.end(), set.GroupCount(), set.offset_sigma);
+  }
+  p->problem->AddParameterBlock(&p->zero_shift, 1);
+  p->problem->SetParameterBlockConstant(&p->zero_shift);
+  offset_coupling_marginalised = Eigen::MatrixXd::Zero(5, group_sigma.size());
+  first_time.reset();
+  last_time.reset();
+  body_square_sum = {};
+  // The gauge, as the batch's (problem_builder.cc): a body component of sigma 0 held at 0, one
+  // of no prior free with its mount component held.
+  p->mount_held = {};
+  body_held = {};
+  for (const PoseParameter q : kAllPoseParameters) {
+    const double sigma = problems::BodySigma(options.refine, q);
+    if (sigma == 0.0) body_held[problems::BodyIndex(q)] = true;
+    if (std::isinf(sigma)) p->mount_held[problems::MountIndex(q)] = true;
+  }
+  p->problem->AddParameterBlock(p->mount, 5);
+  std::vector<int> held;
+  for (int k = 0; k < 5; ++k) {
+    if (p->mount_held[k]) held.push_back(k);
+  }
+  if (held.size() == 5) {
+    p->problem->SetParameterBlockConstant(p->mount);
+  } else if (!held.empty()) {
+    p->manifolds.push_back(std::make_unique<ceres::SubsetManifold>(5, held));
+    p->problem->SetManifold(p->mount, p->manifolds.back().get());
+  }
+  held.clear();
+  for (int k = 0; k < 5; ++k) {
+    if (body_held[k]) held.push_back(k);
+  }
+  body_manifold = nullptr;
+  if (!held.empty() && held.size() < 5) {
+    p->manifolds.push_back(std::make_unique<ceres::SubsetManifold>(5, held));
+    body_manifold = p->manifolds.back().get();
+  }
+  auto prior_cost = std::make_unique<MountPriorResidual>();
+  prior = prior_cost.get();
+  p->problem->AddResidualBlock(prior_cost.release(), nullptr, p->mount);
+  prior_information.setZero();
+  prior_mean.setZero();
+  closed_form_sum = {};
+  frames_used = 0;
+  chi2_marginalised = 0.0;
+  points_marginalised = 0;
+  scores.clear();
+  score_mean_cov.resize(0, 0);
+  score_sum_cov.resize(0, 0);
+  series_length = 0;
+  recomputed_at = -1;
+  covariance.setZero();
+  change_run = 0;
+}
+
+void OnlineCalibrator::State::AddFrame(std::unique_ptr<WindowFrame> w) {
+  using problems::BodyIndex;
+  using problems::MountIndex;
+  FrameState& f = w->state;
+  f.frame = &w->frame;
+  // Each line's shift block is its group's (as seeding.cc's AddViews), held at zero; a frame of
+  // ground points has exact lines (zero_shift).
+  f.lines.clear();
+  for (const LineSetView& view : f.views) {
+    std::vector<double*> blocks;
+    for (size_t s = 0; s < header.line_sets.size(); ++s) {
+      if (header.line_sets[s].name != view.name) continue;
+      for (const LineObservation& obs : w->frame.lines) {
+        if (obs.set == view.name) blocks.push_back(&p->set_shifts[s][p->line_groups[s][obs.index]]);
+      }
+    }
+    if (blocks.size() != view.points.size()) blocks.assign(view.points.size(), &p->zero_shift);
+    f.lines.push_back(blocks);
+  }
+  if (w->frame.time) {
+    if (!first_time) first_time = w->frame.time;
+    last_time = w->frame.time;
+  }
+  // The closed form seeds the mount (the first frame) and the held components' mean.
+  for (const PoseParameter q : kAllPoseParameters) {
+    const double v = Get(w->closed_form, q) * (IsAngle(q) ? kDegToRad : 1.0);
+    closed_form_sum[MountIndex(q)] += v;
+    if (frames_used == 0 || p->mount_held[MountIndex(q)]) {
+      p->mount[MountIndex(q)] = closed_form_sum[MountIndex(q)] / (frames_used + 1);
+    }
+  }
+  ++frames_used;
+  // The body at the closed form's offset from the mount (to first order: the body's angles add
+  // to the mount's, its heave to the height), so that the frame's first weights (a robust loss)
+  // are those of its own pose: at rest, a frame whose body pitched 0.2 deg had good points
+  // down-weighted, and its height at arrival was twice the batch's error. The closed form was
+  // seeded without the outliers (SeedFrames).
+  for (const PoseParameter q : kAllPoseParameters) {
+    const double v = Get(w->closed_form, q) * (IsAngle(q) ? kDegToRad : 1.0);
+    f.body[BodyIndex(q)] = body_held[BodyIndex(q)] ? 0.0 : v - p->mount[MountIndex(q)];
+  }
+  p->problem->AddParameterBlock(f.body, 5, body_manifold);
+  if (std::all_of(body_held.begin(), body_held.end(), [](bool h) { return h; })) {
+    p->problem->SetParameterBlockConstant(f.body);
+  }
+  f.in_problem = true;
+  const size_t first_line = p->reweighted.size();
+  problems::AddObservations(p.get(), &f);
+  for (const auto& blocks : f.lines) {
+    for (double* b : blocks) p->problem->SetParameterBlockConstant(b);
+  }
+  const std::array<double, 5> weights = problems::BodyPriorWeights(options.refine);
+  if (std::any_of(weights.begin(), weights.end(), [](double v) { return v != 0.0; })) {
+    w->motion_prior =
+        p->problem->AddResidualBlock(problems::MotionPrior::Create(weights), nullptr, f.body);
+  }
+  w->points = 0;
+  for (size_t k = first_line; k < p->reweighted.size(); ++k) {
+    w->points += p->reweighted[k].second->points();
+  }
+  window.push_back(std::move(w));
+}
+
+// The oldest frame into the prior: its information and gradient on the mount at the current
+// solution (the last Evaluate), its body eliminated. Its cost near the solution m0 is
+// const + s^T (m - m0) + (m - m0)^T S (m - m0) / 2, so the prior (L, mu) becomes
+// L' = L + S, mu' = L'^-1 (L mu + S m0 - s) on the free components.
+void OnlineCalibrator::State::Marginalise() {
+  WindowFrame& w = *window.front();
+  const Eigen::Map<const Vector5> m0(p->mount);
+  const Matrix5 information = prior_information + w.information;
+  Matrix5 inverse;
+  if (InverseOnFree(information, p->mount_held, &inverse)) {
+    prior_mean = inverse * (prior_information * prior_mean + w.information * m0 - w.score);
+    for (int k = 0; k < 5; ++k) {
+      if (p->mount_held[k]) prior_mean[k] = m0[k];
+    }
+    prior_information = information;
+    prior->Set(prior_information, prior_mean);
+  }
+  if (w.offset_coupling.size() > 0) offset_coupling_marginalised += w.offset_coupling;
+  for (int k = 0; k < 5; ++k) body_square_sum[k] += w.state.body[k] * w.state.body[k];
+  chi2_marginalised += w.chi2;
+  points_marginalised += w.points;
+  scores.push_back(w.score);
+  while (static_cast<int>(scores.size()) > kOnlineScoreHistory) scores.pop_front();
+  // Its blocks out of the problem and of the reweighted lines.
+  std::unordered_set<ceres::ResidualBlockId> ids(w.state.pixel_residuals.begin(),
+                                                 w.state.pixel_residuals.end());
+  auto& r = p->reweighted;
+  r.erase(std::remove_if(r.begin(), r.end(), [&](const auto& e) { return ids.count(e.first) > 0; }),
+          r.end());
+  p->problem->RemoveParameterBlock(w.state.body);
+  window.pop_front();
+}
+
+void OnlineCalibrator::State::Solve() {
+  if (p->loss != nullptr) {
+    // One reweighting per frame: the lines' weights at the current solution (SolveProblem's
+    // iteratively reweighted least squares, spread over the frames).
+    std::vector<double*> blocks;
+    for (auto& [id, line] : p->reweighted) {
+      p->problem->GetParameterBlocksForResidualBlock(id, &blocks);
+      line->SetWeights(blocks.data(), p->loss.get());
+    }
+  }
+  ceres::Solver::Options o;
+  o.linear_solver_type = ceres::DENSE_SCHUR;
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (const auto& w : window) ordering->AddElementToGroup(w->state.body, 0);
+  ordering->AddElementToGroup(p->mount, 1);
+  ordering->AddElementToGroup(p->intrinsics, 1);
+  ordering->AddElementToGroup(&p->zero_shift, 1);
+  for (auto& shifts : p->set_shifts) {
+    for (double& b : shifts) {
+      if (p->problem->HasParameterBlock(&b)) ordering->AddElementToGroup(&b, 1);
+    }
+  }
+  o.linear_solver_ordering = ordering;
+  o.max_num_iterations = options.refine.max_iterations;
+  o.function_tolerance = options.refine.function_tolerance;
+  o.gradient_tolerance = options.refine.gradient_tolerance;
+  o.parameter_tolerance = options.refine.parameter_tolerance;
+  o.num_threads = options.refine.threads;
+  o.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(o, p->problem.get(), &summary);
+  if (summary.termination_type == ceres::FAILURE ||
+      !std::all_of(p->mount, p->mount + 5, [](double v) { return std::isfinite(v); })) {
+    throw DegenerateError("online calibration: the window's solve failed: " + summary.message);
+  }
+}
+
+// The frame's Gauss-Newton blocks at the current solution, its body eliminated.
+void OnlineCalibrator::State::Evaluate(WindowFrame* w) const {
+  Eigen::Matrix<double, 10, 10> h = Eigen::Matrix<double, 10, 10>::Zero();
+  Eigen::Matrix<double, 10, 1> g = Eigen::Matrix<double, 10, 1>::Zero();
+  const int groups = static_cast<int>(group_sigma.size());
+  Eigen::MatrixXd h_offsets = Eigen::MatrixXd::Zero(10, groups);  // (mount, body) by offsets
+  double chi2 = 0.0;
+  std::vector<ceres::ResidualBlockId> ids = w->state.pixel_residuals;
+  if (w->motion_prior != nullptr) ids.push_back(w->motion_prior);
+  std::vector<double*> blocks;
+  for (ceres::ResidualBlockId id : ids) {
+    const ceres::CostFunction* cost = p->problem->GetCostFunctionForResidualBlock(id);
+    p->problem->GetParameterBlocksForResidualBlock(id, &blocks);
+    const int n = cost->num_residuals();
+    Eigen::VectorXd r(n);
+    Eigen::Matrix<double, Eigen::Dynamic, 5, Eigen::RowMajor> jm(n, 5), jb(n, 5);
+    jm.setZero();
+    jb.setZero();
+    Eigen::VectorXd js = Eigen::VectorXd::Zero(n);  // by the line's shift
+    std::vector<double*> jacobians(blocks.size(), nullptr);
+    int group = -1;
+    for (size_t b = 0; b < blocks.size(); ++b) {
+      if (blocks[b] == p->mount) jacobians[b] = jm.data();
+      if (blocks[b] == w->state.body) jacobians[b] = jb.data();
+      const int k = GroupOf(blocks[b]);
+      if (k >= 0 && group_sigma[k] > 0.0) {
+        group = k;
+        jacobians[b] = js.data();
+      }
+    }
+    cost->Evaluate(blocks.data(), r.data(), jacobians.data());
+    Eigen::Matrix<double, Eigen::Dynamic, 10> j(n, 10);
+    j << jm, jb;
+    h += j.transpose() * j;
+    g += j.transpose() * r;
+    if (group >= 0) h_offsets.col(group) += j.transpose() * js;
+    if (id != w->motion_prior) chi2 += r.squaredNorm();
+  }
+  for (int k = 0; k < 5; ++k) {
+    if (p->mount_held[k]) {
+      h.row(k).setZero();
+      h.col(k).setZero();
+      g[k] = 0.0;
+      h_offsets.row(k).setZero();
+    }
+    if (body_held[k]) {
+      h.row(5 + k).setZero();
+      h.col(5 + k).setZero();
+      g[5 + k] = 0.0;
+      h_offsets.row(5 + k).setZero();
+    }
+  }
+  const Matrix5 hmm = h.topLeftCorner<5, 5>();
+  const Matrix5 hbm = h.bottomLeftCorner<5, 5>();
+  Matrix5 hbb = h.bottomRightCorner<5, 5>();
+  Matrix5 hbb_inverse;
+  if (!InverseOnFree(hbb, body_held, &hbb_inverse)) hbb_inverse.setZero();
+  w->information = hmm - hbm.transpose() * hbb_inverse * hbm;
+  w->score = g.head<5>() - hbm.transpose() * hbb_inverse * g.tail<5>();
+  w->body_inverse = hbb_inverse;
+  w->body_mount = hbm;
+  w->body_offset = h_offsets.bottomRows(5);
+  w->offset_coupling = h_offsets.topRows(5) - hbm.transpose() * hbb_inverse * w->body_offset;
+  w->chi2 = chi2;
+}
+
+int OnlineCalibrator::State::GroupOf(const double* block) const {
+  for (size_t s = 0; s < p->set_shifts.size(); ++s) {
+    const std::vector<double>& shifts = p->set_shifts[s];
+    if (!shifts.empty() && block >= shifts.data() && block < shifts.data() + shifts.size()) {
+      return first_group[s] + static_cast<int>(block - shifts.data());
+    }
+  }
+  return -1;
+}
+
+Eigen::MatrixXd OnlineCalibrator::State::MountByOffsets() const {
+  Eigen::MatrixXd coupling = offset_coupling_marginalised;
+  for (const auto& w : window) {
+    if (w->offset_coupling.size() > 0) coupling += w->offset_coupling;
+  }
+  return -covariance * coupling;
+}
+
+double OnlineCalibrator::State::SigmaFloor(PoseParameter q) const {
+  const double prior = problems::BodySigma(options.refine, q);
+  if (!(prior > 0.0) || std::isinf(prior) || !first_time || !last_time) return 0.0;
+  // The drive's length, one frame's interval included.
+  const double span = (*last_time - *first_time) * frames_used / std::max(1, frames_used - 1);
+  const double tau = options.correlation_time;
+  if (!(span > tau)) return prior;
+  // The motion's RMS, from the bodies (deg or m).
+  double sum = body_square_sum[problems::BodyIndex(q)];
+  for (const auto& w : window) {
+    const double b = w->state.body[problems::BodyIndex(q)];
+    sum += b * b;
+  }
+  const double rms = std::sqrt(sum / frames_used) * (IsAngle(q) ? kRadToDeg : 1.0);
+  return rms * std::sqrt(tau / span);
+}
+
+void OnlineCalibrator::State::EvaluateWindow() {
+  constexpr std::size_t kRefreshPerFrame = 5;
+  const std::size_t n = window.size(), newest = static_cast<std::size_t>(options.change_frames);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i == 0 || i + newest >= n) Evaluate(window[i].get());
+  }
+  if (n > newest + 1) {
+    const std::size_t middle = n - newest - 1;  // frames 1 .. middle
+    for (std::size_t k = 0; k < std::min(kRefreshPerFrame, middle); ++k) {
+      refresh_next = refresh_next % middle;
+      Evaluate(window[1 + refresh_next].get());
+      ++refresh_next;
+    }
+  }
+}
+
+// The series of the frames' scores in time order: the marginalised frames' (as they left the
+// window), then the window's (at the current solution).
+std::vector<Eigen::VectorXd> OnlineCalibrator::State::ScoreSeries() const {
+  std::vector<Eigen::VectorXd> series(scores.begin(), scores.end());
+  for (const auto& w : window) series.push_back(w->score);
+  return series;
+}
+
+// The score series' covariances, again when it has grown by a twentieth since the last time
+// (their cost grows with the series; the amortised cost per frame does not).
+void OnlineCalibrator::State::UpdateScoreStatistics() {
+  const int length = static_cast<int>(scores.size() + window.size());
+  if (recomputed_at >= 0 && frames_used - recomputed_at < std::max(1, length / 20)) return;
+  const std::vector<Eigen::VectorXd> series = ScoreSeries();
+  score_mean_cov = problems::CovarianceOfMean(series);
+  score_sum_cov = problems::CovarianceOfSum(series, options.change_frames);
+  series_length = length;
+  recomputed_at = frames_used;
+}
+
+double OnlineCalibrator::State::CovarianceScale() const {
+  if (options.refine.pixel_sigma > 0.0) return 1.0;
+  double chi2 = chi2_marginalised;
+  long points = points_marginalised;
+  for (const auto& w : window) {
+    chi2 += w->chi2;
+    points += w->points;
+  }
+  int free_body = 0, free_mount = 0;
+  for (int k = 0; k < 5; ++k) {
+    free_body += body_held[k] ? 0 : 1;
+    free_mount += p->mount_held[k] ? 0 : 1;
+  }
+  const double dof = static_cast<double>(points) - free_body * frames_used - free_mount;
+  return dof > 0.0 ? chi2 / dof : 1.0;
+}
+
+// The mount's covariance (mount block's order): the drive's own when every component is
+// observed and the series is long enough (as the batch's DriveCovariance: C Var(sum of scores) C,
+// the sum's variance n m CovarianceOfMean of the newest m scores), else the information's,
+// scaled.
+Matrix5 OnlineCalibrator::State::MountCovariance(double scale) const {
+  const Eigen::MatrixXd a = MountByOffsets();
+  const Matrix5 offsets =
+      a *
+      Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(group_sigma.data(), group_sigma.size())
+                          .array()
+                          .square())
+          .asDiagonal() *
+      a.transpose();
+  return offsets + MountCovarianceOfData(scale);
+}
+
+Matrix5 OnlineCalibrator::State::MountCovarianceOfData(double scale) const {
+  const bool any_held =
+      std::any_of(p->mount_held.begin(), p->mount_held.end(), [](bool h) { return h; });
+  if (!any_held && frames_used >= problems::kMinFramesForDriveVariance &&
+      score_mean_cov.rows() == 5) {
+    const double n = frames_used;
+    return covariance * (n * series_length * score_mean_cov) * covariance;
+  }
+  return scale * covariance;
+}
+
+// The change test: the newest change_frames scores' sum against its covariance under a steady
+// mount, chi2 per observed component; 0 when the series is too short to say (four sums' worth).
+double OnlineCalibrator::State::ChangeChi2() const {
+  const int k = options.change_frames;
+  if (score_sum_cov.rows() != 5 || series_length < 4 * k || static_cast<int>(window.size()) < k) {
+    return 0.0;
+  }
+  Vector5 sum = Vector5::Zero();
+  for (int i = 0; i < k; ++i) sum += window[window.size() - 1 - i]->score;
+  Matrix5 inverse;
+  if (!InverseOnFree(score_sum_cov, p->mount_held, &inverse)) return 0.0;
+  int free = 0;
+  for (int q = 0; q < 5; ++q) free += p->mount_held[q] ? 0 : 1;
+  return free > 0 ? sum.dot(inverse * sum) / free : 0.0;
+}
+
+GroundPose OnlineCalibrator::State::MountEstimate() const {
+  GroundPose m;
+  for (const PoseParameter q : kAllPoseParameters) {
+    const double v = p->mount[problems::MountIndex(q)];
+    Get(m, q) = IsAngle(q) ? v * kRadToDeg : v;
+  }
+  return m;
+}
+
+OnlineEstimate OnlineCalibrator::State::Process(const Frame& frame, bool check) {
+  OnlineEstimate e;
+  e.id = frame.id;
+  e.time = frame.time;
+  bool usable = true;
+  try {
+    if (check) sequence.Add(frame);
+  } catch (const InputError& error) {
+    e.reason = error.what();
+    usable = false;
+  }
+  if (usable && frame.rejected) {
+    e.reason = "frame " + frame.id + ": rejected by frame selection: " + *frame.rejected;
+    usable = false;
+  }
+  std::unique_ptr<WindowFrame> w;
+  if (usable) {
+    // The batch's seeding on this frame alone: its views, closed form, and reasons.
+    Dataset one = header;
+    one.frames = {frame};
+    RefineProblem seeding(one, options.refine);
+    problems::SeedFrames(nullptr, &seeding);
+    FrameState& f = seeding.frames[0];
+    if (!f.error.empty() || !f.seed || f.views.empty()) {
+      e.reason = !f.error.empty() ? f.error : "frame " + frame.id + ": no line set to use";
+    } else {
+      if (sigma_px == 0.0) {
+        problems::SetWhitening(&seeding);
+        sigma_px = seeding.sigma_px;
+        sigma_vp = seeding.sigma_vp;
+        Reset();
+      }
+      w = std::make_unique<WindowFrame>();
+      w->frame = frame;
+      w->state.views = std::move(f.views);
+      w->state.seed = f.seed;
+      w->state.closed_form = f.closed_form;
+      w->state.warnings = f.warnings;
+      w->closed_form = f.seed->Pose();
+      e.warnings = f.warnings;
+    }
+  }
+  if (w) {
+    if (static_cast<int>(window.size()) >= options.window) Marginalise();
+    AddFrame(std::move(w));
+    Solve();
+    EvaluateWindow();
+    Matrix5 total = prior_information;
+    for (const auto& x : window) total += x->information;
+    if (!InverseOnFree(total, p->mount_held, &covariance)) covariance.setConstant(NAN);
+    UpdateScoreStatistics();
+    e.used = true;
+  }
+  if (p == nullptr || window.empty()) {
+    e.state = state;
+    e.state_reason = "no frame used yet";
+    return e;
+  }
+  // The mount and its sigma.
+  const double scale = CovarianceScale();
+  const Matrix5 mount_cov = MountCovariance(scale);
+  Matrix5 order = Matrix5::Zero();  // PoseParameter order from the mount block's
+  std::array<bool, 5> held{};
+  for (const PoseParameter q : kAllPoseParameters) {
+    order(Index(q), problems::MountIndex(q)) = 1.0;
+    held[Index(q)] = p->mount_held[problems::MountIndex(q)];
+    if (held[Index(q)]) e.unobservable.push_back(q);
+  }
+  e.mount = MountEstimate();
+  std::string warning;
+  e.mount_sigma =
+      problems::SigmaOf(order * mount_cov * order.transpose(), "mount sigma", &warning, held);
+  if (!warning.empty()) e.warnings.push_back(warning);
+  if (e.mount_sigma) {
+    for (const PoseParameter q : kAllPoseParameters) {
+      if (held[Index(q)]) continue;
+      const double floor = SigmaFloor(q);  // deg or m, as the body's prior
+      Get(*e.mount_sigma, q) = std::max(Get(*e.mount_sigma, q), floor);
+    }
+  }
+  // This frame's pose and sigma: (mount, body) jointly, C_bm = -H_bb^-1 H_bm C, and the offsets'
+  // share through both (d body / d offsets = -H_bb^-1 (H_bm A + H_bo)).
+  if (e.used) {
+    const WindowFrame& x = *window.back();
+    const problems::MountPose model{header.camera_x};
+    Eigen::Matrix3d r;
+    Eigen::Vector3d t;
+    model(p->mount, x.state.body, &r, &t);
+    GroundFromCamera camera;
+    camera.rotation = r;
+    camera.translation = t;
+    e.pose = camera.ToPose();
+    const Matrix5 c = scale * covariance;
+    const Matrix5 cbm = -x.body_inverse * x.body_mount * c;
+    Eigen::Matrix<double, 10, 10> joint;
+    joint << c, cbm.transpose(), cbm,
+        scale * x.body_inverse - cbm * x.body_mount.transpose() * x.body_inverse;
+    if (x.body_offset.size() > 0) {
+      const Eigen::MatrixXd a = MountByOffsets();
+      Eigen::MatrixXd d(10, a.cols());
+      d << a, -x.body_inverse * (x.body_mount * a + x.body_offset);
+      const Eigen::VectorXd var =
+          Eigen::Map<const Eigen::VectorXd>(group_sigma.data(), group_sigma.size())
+              .array()
+              .square();
+      joint += d * var.asDiagonal() * d.transpose();
+    }
+    const Eigen::Matrix<double, 5, 10> jac =
+        problems::MountPoseJacobian(model, p->mount, x.state.body);
+    std::string frame_warning;
+    e.sigma = problems::SigmaOf(jac * joint * jac.transpose(), "sigma", &frame_warning);
+    if (!frame_warning.empty()) e.warnings.push_back(frame_warning);
+  }
+  e.frames_used = frames_used;
+  return e;
+}
+
+OnlineCalibrator::OnlineCalibrator(const Dataset& header, const OnlineOptions& options)
+    : state_(std::make_unique<State>(header, options)) {
+  options.Check();
+  state_->header.frames.clear();
+  state_->header.CheckHeader();
+}
+
+OnlineCalibrator::~OnlineCalibrator() = default;
+
+namespace {
+
+// Progress towards valid (0-100) and what is missing, from the frames used and the mount's sigma.
+double Progress(const OnlineOptions& o, const OnlineEstimate& e, std::string* missing) {
+  double progress = std::min(1.0, static_cast<double>(e.frames_used) / o.min_frames);
+  std::string why;
+  if (e.frames_used < o.min_frames) {
+    why = std::to_string(e.frames_used) + " of " + std::to_string(o.min_frames) + " frames";
+  }
+  if (!e.mount_sigma) {
+    why += std::string(why.empty() ? "" : "; ") + "the mount's sigma not available yet";
+    progress = 0.0;
+  } else {
+    for (const PoseParameter q : kAllPoseParameters) {
+      if (std::find(e.unobservable.begin(), e.unobservable.end(), q) != e.unobservable.end()) {
+        continue;
+      }
+      const double sigma = Get(*e.mount_sigma, q), target = o.target_sigma[Index(q)];
+      if (sigma <= target) continue;
+      progress = std::min(progress, (target / sigma) * (target / sigma));
+      why += std::string(why.empty() ? "" : "; ") + PoseParameterName(q) + " sigma " +
+             Format(sigma) + " " + PoseParameterUnit(q) + " (needs <= " + Format(target) + ")";
+    }
+  }
+  *missing = why;
+  return 100.0 * progress;
+}
+
+// The first limit the mount breaks, in words; "" when none.
+std::string BrokenLimit(const OnlineOptions& o, const GroundPose& mount) {
+  for (const MountLimit& limit : o.limits) {
+    const double v = Get(mount, limit.parameter);
+    if (v >= limit.min && v <= limit.max) continue;
+    return std::string("mount ") + PoseParameterName(limit.parameter) + " " + Format(v, 5) + " " +
+           PoseParameterUnit(limit.parameter) + " outside the limits [" + Format(limit.min) + ", " +
+           Format(limit.max) + "]";
+  }
+  return "";
+}
+
+}  // namespace
+
+OnlineEstimate OnlineCalibrator::Update(const Frame& frame) {
+  const auto start = std::chrono::steady_clock::now();
+  State& s = *state_;
+  const OnlineOptions& o = s.options;
+  OnlineEstimate e = s.Process(frame);
+  if (e.mount) {
+    std::string missing;
+    const double progress = Progress(o, e, &missing);
+    const std::string broken = BrokenLimit(o, *e.mount);
+    switch (s.state) {
+      case TrackState::kCalibrating:
+      case TrackState::kRecalibrating:
+        if (!e.used) break;
+        s.run = missing.empty() ? s.run + 1 : 0;
+        if (s.run >= o.confirm_frames) {
+          s.state = broken.empty() ? TrackState::kValid : TrackState::kInvalid;
+          s.run = 0;
+          s.reset_reason.clear();
+        }
+        break;
+      case TrackState::kValid:
+      case TrackState::kInvalid: {
+        if (!e.used) break;
+        e.change_chi2 = s.ChangeChi2();
+        s.change_run = e.change_chi2 > o.change_threshold ? s.change_run + 1 : 0;
+        if (s.change_run >= o.change_confirm) {
+          // The camera moved on the vehicle: start again from this frame.
+          s.reset_reason = "the newest " + std::to_string(o.change_frames) +
+                           " frames contradict the mount (change chi2 " + Format(e.change_chi2) +
+                           " per component > " + Format(o.change_threshold) + " for " +
+                           std::to_string(o.change_confirm) +
+                           " frames): the camera was knocked or remounted; recalibrating from "
+                           "frame " +
+                           frame.id;
+          const double chi2 = e.change_chi2;
+          s.Reset();  // the whitening stays: the camera and its noise are the same
+          s.state = TrackState::kRecalibrating;
+          s.run = 0;
+          // This frame again, as the first of the new mount (checked already).
+          e = s.Process(frame, /*check=*/false);
+          e.change_chi2 = chi2;
+          break;
+        }
+        const bool outside = !broken.empty();
+        const bool wrong = (s.state == TrackState::kValid) == outside;
+        s.run = wrong ? s.run + 1 : 0;
+        if (s.run >= o.confirm_frames) {
+          s.state = outside ? TrackState::kInvalid : TrackState::kValid;
+          s.run = 0;
+        }
+        break;
+      }
+    }
+    e.state = s.state;
+    std::string again_missing;
+    const double p = e.mount ? Progress(o, e, &again_missing) : progress;
+    if (s.state == TrackState::kValid || s.state == TrackState::kInvalid) {
+      e.progress = 100.0;
+      e.state_reason = s.state == TrackState::kInvalid ? BrokenLimit(o, *e.mount)
+                                                       : "the mount's sigma within its targets";
+      if (s.state == TrackState::kInvalid && e.state_reason.empty()) {
+        e.state_reason = "back within the limits, for " + std::to_string(s.run) + " of " +
+                         std::to_string(o.confirm_frames) + " frames";
+      }
+    } else {
+      e.progress = std::min(99.0, p);  // 100 is valid's
+      e.state_reason = again_missing.empty()
+                           ? "the targets met for " + std::to_string(s.run) + " of " +
+                                 std::to_string(o.confirm_frames) + " frames in a row"
+                           : "needs " + again_missing;
+      if (!s.reset_reason.empty()) e.state_reason = s.reset_reason + "; " + e.state_reason;
+    }
+  } else {
+    e.state = s.state;
+  }
+  e.latency_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return e;
+}
+
+}  // namespace groundcal
