@@ -24,6 +24,12 @@ target_link_libraries(detect_benchmark PRIVATE groundcal benchmark::benchmark op
   opencv_imgproc opencv_imgcodecs opencv_ximgproc)
 target_compile_options(detect_benchmark PRIVATE ${GROUNDCAL_WARNINGS})
 
+# The online calibrator's Update: median and 99th percentile per frame.
+add_executable(track_benchmark track_benchmark.cc)
+target_compile_definitions(track_benchmark PRIVATE GROUNDCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(track_benchmark PRIVATE groundcal benchmark::benchmark)
+target_compile_options(track_benchmark PRIVATE ${GROUNDCAL_WARNINGS})
+
 # Accuracy: the paper's experiments and their extensions (CSV + Markdown; plot.py draws).
 add_library(groundcal_bench_support STATIC bench_support.cc)
 target_compile_definitions(groundcal_bench_support PRIVATE

@@ -14,7 +14,9 @@
 #include <Eigen/Eigenvalues>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <memory>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -117,16 +119,45 @@ struct LineImageJacobian {
     const Jet* pose_b = a + PoseModel::kBlockA;
     const Jet* shift = pose_b + PoseModel::kBlockB;
     const Jet* intrinsics = shift + 1;
-    Eigen::Matrix<Jet, 3, 3> rotation;
-    Eigen::Matrix<Jet, 3, 1> centre;
-    model(a, pose_b, &rotation, &centre);
+    // The pose is the same for every line of a frame, whose blocks Ceres evaluates one after the
+    // other (they share the frame's e-block): it is computed once for them, keyed on the pose
+    // blocks' values and the model (the same numbers give the same jets).
+    thread_local PoseCache<n> cache;
+    if (!cache.Holds(model, parameters)) {
+      model(a, pose_b, &cache.rotation, &cache.centre);
+      cache.Keep(model, parameters);
+    }
     const Eigen::Matrix<Jet, 3, 1> l =
-        GroundLineImage(rotation, centre, direction, *shift + nominal, intrinsics);
+        GroundLineImage(cache.rotation, cache.centre, direction, *shift + nominal, intrinsics);
     for (int r = 0; r < 3; ++r) {
       (*line)[r] = l[r].a;
       jacobian->row(r).template leftCols<n>() = l[r].v.transpose();
     }
   }
+
+  // The last pose computed with jets of n numbers, and what it was computed from.
+  template <int n>
+  struct PoseCache {
+    static_assert(std::is_trivially_copyable<PoseModel>::value, "the model is compared as bytes");
+    bool valid = false;
+    double values[kPoseSize];
+    unsigned char model_bytes[sizeof(PoseModel)];
+    Eigen::Matrix<ceres::Jet<double, n>, 3, 3> rotation;
+    Eigen::Matrix<ceres::Jet<double, n>, 3, 1> centre;
+
+    bool Holds(const PoseModel& model, double const* const* parameters) const {
+      if (!valid || std::memcmp(model_bytes, &model, sizeof(PoseModel)) != 0) return false;
+      return std::memcmp(values, parameters[0], sizeof(double) * PoseModel::kBlockA) == 0 &&
+             std::memcmp(values + PoseModel::kBlockA, parameters[1],
+                         sizeof(double) * PoseModel::kBlockB) == 0;
+    }
+    void Keep(const PoseModel& model, double const* const* parameters) {
+      std::memcpy(model_bytes, &model, sizeof(PoseModel));
+      std::memcpy(values, parameters[0], sizeof(double) * PoseModel::kBlockA);
+      std::memcpy(values + PoseModel::kBlockA, parameters[1], sizeof(double) * PoseModel::kBlockB);
+      valid = true;
+    }
+  };
 };
 
 // All the points of one line in one block of three residuals. Point k's whitened distance from

@@ -468,19 +468,33 @@ void OnlineCalibrator::State::Evaluate(WindowFrame* w) const {
     Eigen::Matrix<double, Eigen::Dynamic, 5, Eigen::RowMajor> jm(n, 5), jb(n, 5);
     jm.setZero();
     jb.setZero();
-    Eigen::VectorXd js = Eigen::VectorXd::Zero(n);  // by the line's shift
     std::vector<double*> jacobians(blocks.size(), nullptr);
-    int group = -1;
+    int group = -1, shift_block = -1;
     for (size_t b = 0; b < blocks.size(); ++b) {
       if (blocks[b] == p->mount) jacobians[b] = jm.data();
       if (blocks[b] == w->state.body) jacobians[b] = jb.data();
       const int k = GroupOf(blocks[b]);
       if (k >= 0 && group_sigma[k] > 0.0) {
         group = k;
-        jacobians[b] = js.data();
+        shift_block = static_cast<int>(b);
       }
     }
     cost->Evaluate(blocks.data(), r.data(), jacobians.data());
+    // By the line's shift: central differences of the residuals alone (plain doubles), 1e-4 of
+    // the offsets' sigma, instead of jets of every block.
+    Eigen::VectorXd js = Eigen::VectorXd::Zero(n);
+    if (shift_block >= 0) {
+      const double h = 1e-4 * group_sigma[group];
+      std::vector<double*> moved = blocks;
+      double shift = *blocks[shift_block];
+      moved[shift_block] = &shift;
+      Eigen::VectorXd plus(n), minus(n);
+      shift = *blocks[shift_block] + h;
+      cost->Evaluate(moved.data(), plus.data(), nullptr);
+      shift = *blocks[shift_block] - h;
+      cost->Evaluate(moved.data(), minus.data(), nullptr);
+      js = (plus - minus) / (2.0 * h);
+    }
     Eigen::Matrix<double, Eigen::Dynamic, 10> j(n, 10);
     j << jm, jb;
     h += j.transpose() * j;

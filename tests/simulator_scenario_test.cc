@@ -86,6 +86,16 @@ TEST(ScenarioReaderTest, RefusesBadScenariosNamingThePath) {
       {Edit("[-1.22, 0, 1.22]", "[-1.22, 0, 0]"), "line_sets[0].offsets[2]: equals offsets[1]"},
       {Edit("[-1.22, 0, 1.22]", "[-1.22, \"0\", 1.22]"),
        "line_sets[0].offsets[1]: expected a number"},
+      {Edit("\"x-note\"", "\"mount_change\": {\"pitch\": 1}, \"x-n\""),
+       "mount_change.time: missing required key"},
+      {Edit("\"x-note\"", "\"mount_change\": {\"time\": -1}, \"x-n\""),
+       "mount_change.time: must be a finite number >= 0"},
+      {Edit("\"x-note\"", "\"mount_change\": {\"time\": 1, \"height\": -0.6}, \"x-n\""),
+       "mount_change.height: moves the mount's height to 0.0 m, not > 0"},
+      {Edit("\"x-note\"", "\"mount_change\": {\"time\": 1, \"pitch\": -80}, \"x-n\""),
+       "mount_change.pitch: moves the mount's pitch to -90.0 deg"},
+      {Edit("\"x-note\"", "\"mount_change\": {\"time\": 1, \"yawn\": 1}, \"x-n\""),
+       "mount_change.yawn: unknown key"},
       {Edit("\"x-note\"", "\"drive\": {\"fps\": 0}, \"x-n\""),
        "drive.fps: must be a finite number > 0"},
       {Edit("\"x-note\"", "\"drive\": {\"ground_frame\": \"world\"}, \"x-n\""),
@@ -149,6 +159,27 @@ TEST(ScenarioReaderTest, RefusesBadScenariosNamingThePath) {
       EXPECT_EQ(std::string(e.what()).rfind("test.json: ", 0), 0u) << e.what();
     }
   }
+}
+
+// The camera knocked at a given time: the frames from then on have the stepped mount as truth
+// (flat road, no wander: the truth is the mount), the frames before it the mount.
+TEST(ScenarioReaderTest, MountChangeStepsTheTruthFromItsTime) {
+  Scenario s = ReadText(Edit("\"x-note\"",
+                             "\"mount_change\": {\"time\": 0.5, \"pitch\": 1.5, \"roll\": -0.5, "
+                             "\"height\": 0.02, \"yaw\": 0.25, \"lateral\": 0.1}, \"x-n\""));
+  s.drive.fps = 10.0;
+  s.drive.frames = 10;
+  const Dataset d = Simulate(s);
+  for (const Frame& f : d.frames) {
+    const bool after = *f.time >= 0.5;
+    EXPECT_NEAR(f.truth->pitch, after ? -8.5 : -10.0, 1e-9) << f.id;
+    EXPECT_NEAR(f.truth->roll, after ? -0.5 : 0.0, 1e-9) << f.id;
+    EXPECT_NEAR(f.truth->yaw, after ? 0.25 : 0.0, 1e-9) << f.id;
+    EXPECT_NEAR(f.truth->height, after ? 0.62 : 0.6, 1e-9) << f.id;
+    EXPECT_NEAR(f.truth->lateral, after ? 0.1 : 0.0, 1e-9) << f.id;
+  }
+  EXPECT_EQ(s.MountAt(0.49).pitch, -10.0);
+  EXPECT_EQ(s.MountAt(0.5).pitch, -8.5);
 }
 
 TEST(ScenarioReaderTest, RefusesACheckerboardThatCannotBeSeen) {

@@ -71,7 +71,7 @@ struct OnlineOptions {
   RefineOptions refine = [] {
     RefineOptions o;
     o.model = RefineModel::kMount;
-    o.max_iterations = 2;
+    o.max_iterations = 1;
     o.heading_sigma = 1.0;
     o.lateral_sigma = 0.3;
     return o;
