@@ -31,6 +31,7 @@ void BM_TrackUpdate(benchmark::State& state) {
   OnlineOptions options;
   options.refine.loss = LossType::kHuber;
   options.window = static_cast<int>(state.range(0));
+  options.change_frames = std::min(options.change_frames, options.window / 2);
   OnlineCalibrator calibrator(drive, options);
   std::size_t next = 0;
   for (; next < 200; ++next) calibrator.Update(drive.frames[next]);
@@ -55,7 +56,7 @@ void BM_TrackUpdate(benchmark::State& state) {
 BENCHMARK(BM_TrackUpdate)
     ->Arg(100)
     ->Arg(50)
-    ->Arg(20)
+    ->Arg(30)
     ->Iterations(1000)
     ->Unit(benchmark::kMillisecond);
 

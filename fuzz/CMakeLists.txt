@@ -10,7 +10,7 @@
 if(NOT GROUNDCAL_FUZZ AND NOT GROUNDCAL_BUILD_TESTS)
   return()
 endif()
-set(GROUNDCAL_FUZZ_HARNESSES dataset result scenario camera target solve)
+set(GROUNDCAL_FUZZ_HARNESSES dataset result scenario camera target solve track)
 
 add_library(groundcal_fuzz_common STATIC fuzz_common.cc)
 target_link_libraries(groundcal_fuzz_common PUBLIC groundcal glog::glog)
@@ -63,6 +63,7 @@ if(GROUNDCAL_BUILD_TESTS)
   # The target files that the tests read (good and bad) besides the seeds.
   set(replay_target ${data}/bad-targets)
   set(replay_solve ${data}/good)
+  set(replay_track ${data}/good ${PROJECT_SOURCE_DIR}/datasets/examples)
   # Under the sanitizers (scripts/test --sanitize), an allocation over 2 GB aborts: no input of
   # these sizes needs one (libFuzzer's runs have -malloc_limit_mb). Ignored by the plain build.
   set(replay_environment

@@ -7,6 +7,7 @@
 //                      without a checkerboard; tests/data/good/ and tests/data/bad/
 //   OUT_DIR/solve/     the same small datasets (no checkerboard), each with a few solver
 //                      configurations (`x-fuzz-config`, solve_config.h)
+//   OUT_DIR/track/     the same small datasets (no checkerboard)
 //   OUT_DIR/result/    the results of solve and refine (per_frame, mount) on them
 //   OUT_DIR/scenario/  datasets/scenarios/
 //   OUT_DIR/camera/    OpenCV camera files: opencv-doc's and ones written here with
@@ -113,6 +114,7 @@ void AddSmallDataset(const std::string& name, const Dataset& dataset) {
   Dataset plain = dataset;
   plain.checkerboard.reset();
   const std::string text = DatasetText(plain);
+  WriteSeed("track", name + ".json", text);
   for (const unsigned config : kSeedConfigs) {
     WriteSeed("solve", name + "-config" + std::to_string(config) + ".json",
               WithConfig(text, config));

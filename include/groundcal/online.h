@@ -13,24 +13,32 @@
 // so far. With every mount component observed (a heading and a lateral prior given) and 20 frames
 // or more, the mount's covariance is the drive's own, as the batch's (refine.h, `covariance`): a
 // sandwich of the frames' scores with their autocovariance in time (Newey-West), from the newest
-// kOnlineScoreHistory frames. A mount component without a prior is held, as the batch holds it,
-// at the mean of the used frames' closed forms, and has no sigma (`unobservable`).
+// kOnlineScoreHistory frames. Two shares are added where the batch has none: the lines' offsets
+// are held at the dataset's, and their offset_sigma reaches the mount (and each frame) through
+// the derivative of the solution by them (A diag(offset_sigma^2) A^T); and each mount sigma is at
+// least the floor of `correlation_time` below. A mount component without a prior is held, as the
+// batch holds it, at the mean of the used frames' closed forms, and has no sigma
+// (`unobservable`). The cost of a frame's update grows with the window, not with the drive: the
+// newest change_frames frames and the oldest are evaluated again at every frame (their scores,
+// their information on the mount), and five of the others in turn.
 //
 // State:
 //   calibrating    too little data yet: fewer than min_frames frames, or a mount sigma above its
 //                  target; `progress` says how far (0-100) and `state_reason` what is missing;
 //   valid          the targets met for confirm_frames frames in a row, the mount within limits;
 //   recalibrating  the newest frames contradict the mount (the camera was knocked or remounted):
-//                  the change test below fired; the window and the prior are reset to the frames
-//                  after the change, and the mount converges again (then valid again);
+//                  the change test below fired; the window and the prior are reset, the frame
+//                  that fired it starts them again, and the mount converges anew (then valid
+//                  again);
 //   invalid        converged, but the mount lies outside the limits set (for confirm_frames
 //                  frames in a row; back to valid the same way).
 // Change test (in the valid and invalid states): the sum G of the newest change_frames frames'
 // scores on the mount (each frame's gradient with its body eliminated, at the current solution)
 // against its covariance V under a steady mount, from the drive's own score series (the sum's
 // covariance from the series' autocovariance: a road wave keeps consecutive frames' scores
-// correlated): chi2 = G^T V^-1 G over the observed components. Above change_threshold times their
-// number for change_confirm frames in a row, the state turns recalibrating.
+// correlated): chi2 = G^T V^-1 G per observed component. Above change_threshold for
+// change_confirm frames in a row, the state turns recalibrating. It runs once the series holds
+// four sums' worth of frames.
 // Not supported online (Check() refuses them): the per_frame model, temporal priors, estimated
 // offsets and intrinsics.
 #pragma once
@@ -62,9 +70,11 @@ constexpr int kOnlineScoreHistory = 4000;
 
 struct OnlineOptions {
   // The mount model's options (model, loss, pixel sigma, the body's priors, tolerances): as the
-  // batch's, with `model` mount, and two defaults of its own. max_iterations is per frame (the
-  // window's solve starts from the last one's: two iterations take it to the solution a tenth of
-  // its sigma). And a heading and a lateral prior, 1 deg and 0.3 m (a car's wander in its lane),
+  // batch's, with `model` mount, and defaults of its own. max_iterations is per frame: the
+  // window's solve starts from the last frame's solution, and one iteration per frame keeps the
+  // mount within 0.13 of the batch's sigma of the batch's own solution over undulating_road
+  // (online_test); each frame is solved again at every frame it stays in the window. And a
+  // heading and a lateral prior, 1 deg and 0.3 m (a car's wander in its lane),
   // so that every mount component is observed and has a sigma from the drive itself: without
   // them the mount's yaw and lateral are held at the closed forms' running mean and reported
   // unobservable, as the batch's are (its defaults have no such prior).
