@@ -156,7 +156,28 @@ struct WindowFrame {
   Eigen::MatrixXd offset_coupling;
   Eigen::MatrixXd body_offset;
   double chi2 = 0.0;  // its whitened pixel residuals, squared
+  // For the window's Gauss-Newton step: the gradient on the body, the frame's cost (its pixel
+  // residuals, robust where they have a loss, and its motion prior), and the mount these were
+  // evaluated at.
+  Vector5 body_gradient = Vector5::Zero();
+  double cost = 0.0;
+  Vector5 evaluated_at = Vector5::Zero();
 };
+
+// Ceres' cost 1/2 |r|^2 of a residual block, or 1/2 rho(|r|^2) under its loss; `scale` receives
+// sqrt(rho'), which scales its residuals and Jacobian as iteratively reweighted least squares
+// does (the lines' blocks carry their weights in themselves: no loss of their own).
+double BlockCost(const ceres::LossFunction* loss, const Eigen::VectorXd& r, double* scale) {
+  const double s = r.squaredNorm();
+  if (loss == nullptr) {
+    *scale = 1.0;
+    return 0.5 * s;
+  }
+  double rho[3];
+  loss->Evaluate(s, rho);
+  *scale = std::sqrt(std::max(rho[1], 0.0));
+  return 0.5 * rho[0];
+}
 
 }  // namespace
 
@@ -204,16 +225,27 @@ struct OnlineCalibrator::State {
   void Reset();
   void AddFrame(std::unique_ptr<WindowFrame> w);
   void Marginalise();
-  void Solve();
+  // The window's solve: one Gauss-Newton step on the Schur complement of the bodies (every frame
+  // evaluated at the current point, the step halved until the cost falls), or, when that does not
+  // lower the cost, Ceres' own solve of the window problem.
+  // True when the Gauss-Newton step ran: every frame was evaluated (at the point it started from).
+  bool Solve();
+  bool GaussNewtonStep();
+  void CeresSolve();
+  // The window's cost at the current point: the frames' and the prior's.
+  double WindowCost() const;
+  double FrameCost(const WindowFrame& w) const;
   void Evaluate(WindowFrame* w) const;
-  // Evaluate on the frames whose numbers must be current (the newest change_frames, for the change
-  // test and this frame's sigma; the oldest, which is marginalised next) and, in turn, on
-  // kRefreshPerFrame of the others (for the mount's information and the score series, which
-  // change slowly): the cost of a frame's update does not grow with the window.
-  void EvaluateWindow();
+  // After Ceres' solve (`all_fresh` false), Evaluate on the frames whose numbers must be current
+  // (the newest change_frames, for the change test and this frame's sigma; the oldest, which is
+  // marginalised next) and, in turn, on kRefreshPerFrame of the others (for the mount's
+  // information and the score series, which change slowly). After the Gauss-Newton step, which
+  // evaluated every frame, nothing.
+  void EvaluateWindow(bool all_fresh);
   // The global index of a line group's shift block; -1 for another block.
   int GroupOf(const double* block) const;
   std::size_t refresh_next = 0;
+  long ceres_solves = 0;  // frames whose step fell back on Ceres' solve (VLOG(1) at the end)
   void UpdateScoreStatistics();
   // The frame into the smoother (`check`: its rules and place in the sequence first).
   OnlineEstimate Process(const Frame& frame, bool check = true);
@@ -386,7 +418,7 @@ void OnlineCalibrator::State::AddFrame(std::unique_ptr<WindowFrame> w) {
 // L' = L + S, mu' = L'^-1 (L mu + S m0 - s) on the free components.
 void OnlineCalibrator::State::Marginalise() {
   WindowFrame& w = *window.front();
-  const Eigen::Map<const Vector5> m0(p->mount);
+  const Vector5 m0 = w.evaluated_at;  // where its information and score were taken
   const Matrix5 information = prior_information + w.information;
   Matrix5 inverse;
   if (InverseOnFree(information, p->mount_held, &inverse)) {
@@ -413,7 +445,7 @@ void OnlineCalibrator::State::Marginalise() {
   window.pop_front();
 }
 
-void OnlineCalibrator::State::Solve() {
+bool OnlineCalibrator::State::Solve() {
   if (p->loss != nullptr) {
     // One reweighting per frame: the lines' weights at the current solution (SolveProblem's
     // iteratively reweighted least squares, spread over the frames).
@@ -423,6 +455,84 @@ void OnlineCalibrator::State::Solve() {
       line->SetWeights(blocks.data(), p->loss.get());
     }
   }
+  if (GaussNewtonStep()) return true;
+  ++ceres_solves;
+  CeresSolve();
+  return false;
+}
+
+double OnlineCalibrator::State::FrameCost(const WindowFrame& w) const {
+  double cost = 0.0;
+  std::vector<double*> blocks;
+  const auto add = [&](ceres::ResidualBlockId id) {
+    const ceres::CostFunction* f = p->problem->GetCostFunctionForResidualBlock(id);
+    p->problem->GetParameterBlocksForResidualBlock(id, &blocks);
+    Eigen::VectorXd r(f->num_residuals());
+    if (!f->Evaluate(blocks.data(), r.data(), nullptr)) {
+      cost = std::numeric_limits<double>::infinity();
+      return;
+    }
+    double scale;
+    cost += BlockCost(p->problem->GetLossFunctionForResidualBlock(id), r, &scale);
+  };
+  for (ceres::ResidualBlockId id : w.state.pixel_residuals) add(id);
+  if (w.motion_prior != nullptr) add(w.motion_prior);
+  return cost;
+}
+
+double OnlineCalibrator::State::WindowCost() const {
+  double cost = 0.0;
+  for (const auto& w : window) cost += FrameCost(*w);
+  const Eigen::Map<const Vector5> m(p->mount);
+  cost += 0.5 * (m - prior_mean).dot(prior_information * (m - prior_mean));
+  return std::isfinite(cost) ? cost : std::numeric_limits<double>::infinity();
+}
+
+// Gauss-Newton on the window, the bodies eliminated: with every frame's blocks at the current
+// point (Evaluate), the mount steps by dm = -(L + sum S_i)^-1 (L (m - mu) + sum s_i) and each body
+// by -H_bb^-1 (g_b + H_bm dm) (the refinement's Schur complement, as Ceres' DENSE_SCHUR solves
+// it). The step is halved until the cost falls, three times at most. Ceres' own solve of the
+// same problem costs 2.5 times as much per frame: its set-up and a second Jacobian at the new
+// point (a frame's update in the window of 100: 1.6 ms against the Gauss-Newton step's ~0.6).
+bool OnlineCalibrator::State::GaussNewtonStep() {
+  if (window.size() < 2) return false;  // the first frame: Ceres from the closed form
+  for (auto& w : window) Evaluate(w.get());
+  Eigen::Map<Vector5> m(p->mount);
+  const Vector5 m0 = m;
+  double cost0 = 0.5 * (m0 - prior_mean).dot(prior_information * (m0 - prior_mean));
+  Matrix5 information = prior_information;
+  Vector5 gradient = prior_information * (m0 - prior_mean);
+  for (const auto& w : window) {
+    cost0 += w->cost;
+    information += w->information;
+    gradient += w->score;
+  }
+  for (int k = 0; k < 5; ++k) {
+    if (p->mount_held[k]) gradient[k] = 0.0;
+  }
+  Matrix5 inverse;
+  if (!std::isfinite(cost0) || !InverseOnFree(information, p->mount_held, &inverse)) return false;
+  const Vector5 dm = -inverse * gradient;
+  std::vector<Vector5> b0(window.size()), db(window.size());
+  for (size_t i = 0; i < window.size(); ++i) {
+    const WindowFrame& w = *window[i];
+    b0[i] = Eigen::Map<const Vector5>(w.state.body);
+    db[i] = -w.body_inverse * (w.body_gradient + w.body_mount * dm);
+  }
+  double alpha = 1.0;
+  for (int halving = 0; halving < 4; ++halving, alpha *= 0.5) {
+    m = m0 + alpha * dm;
+    for (size_t i = 0; i < window.size(); ++i) {
+      Eigen::Map<Vector5>(window[i]->state.body) = b0[i] + alpha * db[i];
+    }
+    if (WindowCost() <= cost0) return true;
+  }
+  m = m0;
+  for (size_t i = 0; i < window.size(); ++i) Eigen::Map<Vector5>(window[i]->state.body) = b0[i];
+  return false;
+}
+
+void OnlineCalibrator::State::CeresSolve() {
   ceres::Solver::Options o;
   o.linear_solver_type = ceres::DENSE_SCHUR;
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
@@ -456,7 +566,7 @@ void OnlineCalibrator::State::Evaluate(WindowFrame* w) const {
   Eigen::Matrix<double, 10, 1> g = Eigen::Matrix<double, 10, 1>::Zero();
   const int groups = static_cast<int>(group_sigma.size());
   Eigen::MatrixXd h_offsets = Eigen::MatrixXd::Zero(10, groups);  // (mount, body) by offsets
-  double chi2 = 0.0;
+  double chi2 = 0.0, frame_cost = 0.0;
   std::vector<ceres::ResidualBlockId> ids = w->state.pixel_residuals;
   if (w->motion_prior != nullptr) ids.push_back(w->motion_prior);
   std::vector<double*> blocks;
@@ -495,12 +605,17 @@ void OnlineCalibrator::State::Evaluate(WindowFrame* w) const {
       cost->Evaluate(moved.data(), minus.data(), nullptr);
       js = (plus - minus) / (2.0 * h);
     }
+    if (id != w->motion_prior) chi2 += r.squaredNorm();
+    double scale;
+    frame_cost += BlockCost(p->problem->GetLossFunctionForResidualBlock(id), r, &scale);
     Eigen::Matrix<double, Eigen::Dynamic, 10> j(n, 10);
     j << jm, jb;
+    j *= scale;
+    r *= scale;
+    js *= scale;
     h += j.transpose() * j;
     g += j.transpose() * r;
     if (group >= 0) h_offsets.col(group) += j.transpose() * js;
-    if (id != w->motion_prior) chi2 += r.squaredNorm();
   }
   for (int k = 0; k < 5; ++k) {
     if (p->mount_held[k]) {
@@ -525,6 +640,9 @@ void OnlineCalibrator::State::Evaluate(WindowFrame* w) const {
   w->score = g.head<5>() - hbm.transpose() * hbb_inverse * g.tail<5>();
   w->body_inverse = hbb_inverse;
   w->body_mount = hbm;
+  w->body_gradient = g.tail<5>();
+  w->cost = frame_cost;
+  w->evaluated_at = Eigen::Map<const Vector5>(p->mount);
   w->body_offset = h_offsets.bottomRows(5);
   w->offset_coupling = h_offsets.topRows(5) - hbm.transpose() * hbb_inverse * w->body_offset;
   w->chi2 = chi2;
@@ -565,7 +683,12 @@ double OnlineCalibrator::State::SigmaFloor(PoseParameter q) const {
   return rms * std::sqrt(tau / span);
 }
 
-void OnlineCalibrator::State::EvaluateWindow() {
+void OnlineCalibrator::State::EvaluateWindow(bool all_fresh) {
+  // After the Gauss-Newton step every frame's numbers are those of the point the step left: a
+  // frame's score there is its gradient with the body optimally re-adjusted, to first order,
+  // whether or not the body is at its optimum yet, and each frame keeps the mount they were taken
+  // at (Marginalise uses it). Nothing more to evaluate.
+  if (all_fresh) return;
   constexpr std::size_t kRefreshPerFrame = 5;
   const std::size_t n = window.size(), newest = static_cast<std::size_t>(options.change_frames);
   for (std::size_t i = 0; i < n; ++i) {
@@ -715,8 +838,7 @@ OnlineEstimate OnlineCalibrator::State::Process(const Frame& frame, bool check) 
   if (w) {
     if (static_cast<int>(window.size()) >= options.window) Marginalise();
     AddFrame(std::move(w));
-    Solve();
-    EvaluateWindow();
+    EvaluateWindow(Solve());
     Matrix5 total = prior_information;
     for (const auto& x : window) total += x->information;
     if (!InverseOnFree(total, p->mount_held, &covariance)) covariance.setConstant(NAN);
@@ -794,7 +916,11 @@ OnlineCalibrator::OnlineCalibrator(const Dataset& header, const OnlineOptions& o
   state_->header.CheckHeader();
 }
 
-OnlineCalibrator::~OnlineCalibrator() = default;
+OnlineCalibrator::~OnlineCalibrator() {
+  VLOG(1) << "online calibration: " << state_->ceres_solves
+          << " frames solved by Ceres (the first, and where the Gauss-Newton step did not lower "
+             "the cost)";
+}
 
 namespace {
 
