@@ -23,7 +23,7 @@ double Bandwidth(const std::vector<double>& r) {
 
 }  // namespace
 
-Eigen::MatrixXd CovarianceOfMean(const std::vector<Eigen::VectorXd>& series) {
+Eigen::MatrixXd CovarianceOfMean(const std::vector<Eigen::VectorXd>& series, int max_lag) {
   if (series.empty()) return Eigen::MatrixXd();
   const int n = static_cast<int>(series.size());
   const int d = static_cast<int>(series.front().size());
@@ -37,6 +37,7 @@ Eigen::MatrixXd CovarianceOfMean(const std::vector<Eigen::VectorXd>& series) {
     for (int t = 0; t < n; ++t) values[t] = r(k, t);
     bandwidth = std::max(bandwidth, Bandwidth(values));
   }
+  bandwidth = std::min(bandwidth, static_cast<double>(max_lag));
   // Gamma_0 + sum over lags of the Bartlett weight times (Gamma_j + Gamma_j^T), each Gamma_j the
   // sample autocovariance sum_t r_(t+j) r_t^T / n: positive semi-definite up to rounding.
   Eigen::MatrixXd long_run = r * r.transpose() / n;

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <vector>
 
 namespace groundcal::problems {
@@ -30,8 +31,10 @@ constexpr int kMinFramesForDriveVariance = 20;
 double VarianceOfMean(const std::vector<double>& series);
 
 // The covariance of the mean of a stationary series of vectors (all of one size), the same way,
-// with the widest of the components' bandwidths.
-Eigen::MatrixXd CovarianceOfMean(const std::vector<Eigen::VectorXd>& series);
+// with the widest of the components' bandwidths, at most `max_lag` (the online calibrator's cap
+// on the cost of a recomputation: lags beyond it are left out).
+Eigen::MatrixXd CovarianceOfMean(const std::vector<Eigen::VectorXd>& series,
+                                 int max_lag = std::numeric_limits<int>::max());
 
 // The covariance of the sum of k consecutive terms of a stationary series of vectors, from its
 // sample autocovariances (centred on the series' mean): sum over |lag| < k of (k - |lag|)

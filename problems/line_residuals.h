@@ -16,7 +16,6 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
-#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -135,24 +134,25 @@ struct LineImageJacobian {
     }
   }
 
-  // The last pose computed with jets of n numbers, and what it was computed from.
+  // The last pose computed with jets of n numbers, and what it was computed from: the pose
+  // blocks' values and the model's key (PoseModelKey), compared bit for bit.
   template <int n>
   struct PoseCache {
-    static_assert(std::is_trivially_copyable<PoseModel>::value, "the model is compared as bytes");
     bool valid = false;
     double values[kPoseSize];
-    unsigned char model_bytes[sizeof(PoseModel)];
+    double key = 0.0;
     Eigen::Matrix<ceres::Jet<double, n>, 3, 3> rotation;
     Eigen::Matrix<ceres::Jet<double, n>, 3, 1> centre;
 
     bool Holds(const PoseModel& model, double const* const* parameters) const {
-      if (!valid || std::memcmp(model_bytes, &model, sizeof(PoseModel)) != 0) return false;
+      const double k = PoseModelKey(model);
+      if (!valid || std::memcmp(&key, &k, sizeof k) != 0) return false;
       return std::memcmp(values, parameters[0], sizeof(double) * PoseModel::kBlockA) == 0 &&
              std::memcmp(values + PoseModel::kBlockA, parameters[1],
                          sizeof(double) * PoseModel::kBlockB) == 0;
     }
     void Keep(const PoseModel& model, double const* const* parameters) {
-      std::memcpy(model_bytes, &model, sizeof(PoseModel));
+      key = PoseModelKey(model);
       std::memcpy(values, parameters[0], sizeof(double) * PoseModel::kBlockA);
       std::memcpy(values + PoseModel::kBlockA, parameters[1], sizeof(double) * PoseModel::kBlockB);
       valid = true;

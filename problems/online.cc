@@ -146,7 +146,10 @@ struct WindowFrame {
   FrameState state;
   GroundPose closed_form;
   ceres::ResidualBlockId motion_prior = nullptr;
-  int points = 0;
+  // Every residual block of the frame (its lines, slopes and vanishing points, and its motion
+  // prior): the blocks of its body.
+  std::vector<ceres::ResidualBlockId> blocks;
+  int points = 0;  // its pixel residuals: the lines' points, a slope's 1, a vanishing point's 2
   Matrix5 information = Matrix5::Zero();   // S: on the mount, the body eliminated
   Vector5 score = Vector5::Zero();         // s: the gradient on the mount, the body eliminated
   Matrix5 body_inverse = Matrix5::Zero();  // H_bb^-1 (held components 0)
@@ -182,11 +185,27 @@ double BlockCost(const ceres::LossFunction* loss, const Eigen::VectorXd& r, doub
 }  // namespace
 
 struct OnlineCalibrator::State {
-  State(const Dataset& h, const OnlineOptions& o) : header(h), options(o), sequence(header) {}
+  State(const Dataset& h, const OnlineOptions& o) : header(h), options(o) {}
 
   Dataset header;
   OnlineOptions options;
-  FrameSequenceCheck sequence;
+  // The sequence's rules in bounded memory (a stream has no end): the frame's own
+  // (Frame::Check), an id not among the newest kRecentIds, a time not before the last one.
+  static constexpr std::size_t kRecentIds = 10000;
+  std::unordered_set<std::string> recent_ids;
+  std::deque<std::string> recent_order;
+  std::optional<double> newest_time;
+  void CheckSequence(const Frame& frame);
+  // The pixel sigma that whitens the residuals: the first frame's closed form's (SetWhitening),
+  // at least kMinWhiteningSigma, then once, at kRewhitenFrames frames, the window's own (its
+  // refined residuals, robust with a loss); the window is then solved again from its frames with
+  // it. One frame sees no noise where its closed form fits its points exactly (situations a, c,
+  // d: a whitening of 1e-6 px let the body's priors weigh nothing, and the Schur complements lost
+  // every digit).
+  static constexpr double kMinWhiteningSigma = 0.05;
+  static constexpr int kRewhitenFrames = 20;
+  bool rewhitened = false;
+  void Rewhiten();
   double sigma_px = 0.0;  // whitening, from the first used frame (0: not yet)
   double sigma_vp = 0.0;
 
@@ -409,6 +428,14 @@ void OnlineCalibrator::State::AddFrame(std::unique_ptr<WindowFrame> w) {
   for (size_t k = first_line; k < p->reweighted.size(); ++k) {
     w->points += p->reweighted[k].second->points();
   }
+  p->problem->GetResidualBlocksForParameterBlock(f.body, &w->blocks);
+  for (ceres::ResidualBlockId id : w->blocks) {
+    const bool line = std::any_of(p->reweighted.begin() + first_line, p->reweighted.end(),
+                                  [&](const auto& r) { return r.first == id; });
+    if (!line && id != w->motion_prior) {
+      w->points += p->problem->GetCostFunctionForResidualBlock(id)->num_residuals();
+    }
+  }
   window.push_back(std::move(w));
 }
 
@@ -421,7 +448,11 @@ void OnlineCalibrator::State::Marginalise() {
   const Vector5 m0 = w.evaluated_at;  // where its information and score were taken
   const Matrix5 information = prior_information + w.information;
   Matrix5 inverse;
-  if (InverseOnFree(information, p->mount_held, &inverse)) {
+  if (!InverseOnFree(information, p->mount_held, &inverse)) {
+    LOG(WARNING) << "online calibration: frame " << w.frame.id
+                 << " left the window without a usable prior on the mount (its information is "
+                    "singular with the prior's); the prior is kept as it was";
+  } else {
     prior_mean = inverse * (prior_information * prior_mean + w.information * m0 - w.score);
     for (int k = 0; k < 5; ++k) {
       if (p->mount_held[k]) prior_mean[k] = m0[k];
@@ -475,8 +506,7 @@ double OnlineCalibrator::State::FrameCost(const WindowFrame& w) const {
     double scale;
     cost += BlockCost(p->problem->GetLossFunctionForResidualBlock(id), r, &scale);
   };
-  for (ceres::ResidualBlockId id : w.state.pixel_residuals) add(id);
-  if (w.motion_prior != nullptr) add(w.motion_prior);
+  for (ceres::ResidualBlockId id : w.blocks) add(id);
   return cost;
 }
 
@@ -567,10 +597,8 @@ void OnlineCalibrator::State::Evaluate(WindowFrame* w) const {
   const int groups = static_cast<int>(group_sigma.size());
   Eigen::MatrixXd h_offsets = Eigen::MatrixXd::Zero(10, groups);  // (mount, body) by offsets
   double chi2 = 0.0, frame_cost = 0.0;
-  std::vector<ceres::ResidualBlockId> ids = w->state.pixel_residuals;
-  if (w->motion_prior != nullptr) ids.push_back(w->motion_prior);
   std::vector<double*> blocks;
-  for (ceres::ResidualBlockId id : ids) {
+  for (ceres::ResidualBlockId id : w->blocks) {
     const ceres::CostFunction* cost = p->problem->GetCostFunctionForResidualBlock(id);
     p->problem->GetParameterBlocksForResidualBlock(id, &blocks);
     const int n = cost->num_residuals();
@@ -635,7 +663,25 @@ void OnlineCalibrator::State::Evaluate(WindowFrame* w) const {
   const Matrix5 hbm = h.bottomLeftCorner<5, 5>();
   Matrix5 hbb = h.bottomRightCorner<5, 5>();
   Matrix5 hbb_inverse;
-  if (!InverseOnFree(hbb, body_held, &hbb_inverse)) hbb_inverse.setZero();
+  if (!InverseOnFree(hbb, body_held, &hbb_inverse)) {
+    // The frame's body is not observed (its lines cannot fix it): the frame says nothing of the
+    // mount that its body could not imitate, so it gives no information (rather than its pixels'
+    // as though its body were known).
+    w->information.setZero();
+    w->score.setZero();
+    w->body_inverse.setZero();
+    w->body_mount.setZero();
+    w->body_gradient.setZero();
+    w->offset_coupling = Eigen::MatrixXd::Zero(5, groups);
+    w->body_offset = Eigen::MatrixXd::Zero(5, groups);
+    w->chi2 = chi2;
+    w->cost = frame_cost;
+    w->evaluated_at = Eigen::Map<const Vector5>(p->mount);
+    LOG_EVERY_N(WARNING, 100) << "online calibration: frame " << w->frame.id
+                              << ": its body motion is not observed by its lines; it gives the "
+                                 "mount no information";
+    return;
+  }
   w->information = hmm - hbm.transpose() * hbb_inverse * hbm;
   w->score = g.head<5>() - hbm.transpose() * hbb_inverse * g.tail<5>();
   w->body_inverse = hbb_inverse;
@@ -712,13 +758,14 @@ std::vector<Eigen::VectorXd> OnlineCalibrator::State::ScoreSeries() const {
   return series;
 }
 
-// The score series' covariances, again when it has grown by a twentieth since the last time
-// (their cost grows with the series; the amortised cost per frame does not).
+// The score series' covariances, again when it has grown by a tenth since the last time (their
+// cost grows with the series, to ~10^7 multiplications at kOnlineScoreHistory scores and
+// kOnlineMaxLag lags, a few ms once every ~200 frames; the amortised cost per frame does not).
 void OnlineCalibrator::State::UpdateScoreStatistics() {
   const int length = static_cast<int>(scores.size() + window.size());
-  if (recomputed_at >= 0 && frames_used - recomputed_at < std::max(1, length / 20)) return;
+  if (recomputed_at >= 0 && frames_used - recomputed_at < std::max(1, length / 10)) return;
   const std::vector<Eigen::VectorXd> series = ScoreSeries();
-  score_mean_cov = problems::CovarianceOfMean(series);
+  score_mean_cov = problems::CovarianceOfMean(series, kOnlineMaxLag);
   score_sum_cov = problems::CovarianceOfSum(series, options.change_frames);
   series_length = length;
   recomputed_at = frames_used;
@@ -793,13 +840,77 @@ GroundPose OnlineCalibrator::State::MountEstimate() const {
   return m;
 }
 
+void OnlineCalibrator::State::Rewhiten() {
+  rewhitened = true;
+  std::vector<double> r;  // pixels
+  std::vector<double*> blocks;
+  long parameters = 0;
+  for (const auto& w : window) {
+    parameters += 5;
+    for (ceres::ResidualBlockId id : w->blocks) {
+      if (id == w->motion_prior) continue;
+      const ceres::CostFunction* cost = p->problem->GetCostFunctionForResidualBlock(id);
+      p->problem->GetParameterBlocksForResidualBlock(id, &blocks);
+      const auto* line = dynamic_cast<const problems::ReweightedLine*>(cost);
+      std::vector<double> values(line != nullptr ? line->points() : cost->num_residuals());
+      if (line != nullptr) {
+        line->RawResiduals(blocks.data(), values.data());
+      } else {
+        cost->Evaluate(blocks.data(), values.data(), nullptr);
+      }
+      for (double v : values) {
+        if (std::isfinite(v)) r.push_back(std::abs(v) * sigma_px);
+      }
+    }
+  }
+  if (r.empty()) return;
+  double sigma = 0.0;
+  if (options.refine.loss == LossType::kTrivial) {
+    for (double v : r) sigma += v * v;
+    sigma = std::sqrt(sigma / std::max<double>(1.0, static_cast<double>(r.size()) - parameters));
+  } else {
+    std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+    sigma = r[r.size() / 2] / 0.6745;
+  }
+  sigma = std::max(sigma, kMinWhiteningSigma);
+  if (std::abs(sigma - sigma_px) <= 0.1 * sigma_px) return;
+  VLOG(1) << "online calibration: whitening " << sigma_px << " px -> " << sigma << " px";
+  // The window again, from its frames, with the new whitening (its frames are checked already).
+  std::vector<Frame> frames;
+  for (const auto& w : window) frames.push_back(w->frame);
+  if (options.refine.vanishing_point_sigma == 0.0) sigma_vp = sigma;
+  sigma_px = sigma;
+  Reset();
+  for (const Frame& f : frames) Process(f, /*check=*/false);
+}
+
+void OnlineCalibrator::State::CheckSequence(const Frame& frame) {
+  frame.Check(header, "frame " + frame.id, "frame");
+  if (recent_ids.count(frame.id) > 0) {
+    throw InputError("frame " + frame.id + ": the id of a frame already given (among the last " +
+                     std::to_string(kRecentIds) + ")");
+  }
+  if (frame.time && newest_time && *frame.time < *newest_time) {
+    throw InputError("frame " + frame.id + ": time " + Format(*frame.time, 10) +
+                     " s is before the last frame's " + Format(*newest_time, 10) +
+                     " s (times must not decrease)");
+  }
+  if (frame.time) newest_time = frame.time;
+  recent_ids.insert(frame.id);
+  recent_order.push_back(frame.id);
+  if (recent_order.size() > kRecentIds) {
+    recent_ids.erase(recent_order.front());
+    recent_order.pop_front();
+  }
+}
+
 OnlineEstimate OnlineCalibrator::State::Process(const Frame& frame, bool check) {
   OnlineEstimate e;
   e.id = frame.id;
   e.time = frame.time;
   bool usable = true;
   try {
-    if (check) sequence.Add(frame);
+    if (check) CheckSequence(frame);
   } catch (const InputError& error) {
     e.reason = error.what();
     usable = false;
@@ -821,8 +932,8 @@ OnlineEstimate OnlineCalibrator::State::Process(const Frame& frame, bool check) 
     } else {
       if (sigma_px == 0.0) {
         problems::SetWhitening(&seeding);
-        sigma_px = seeding.sigma_px;
-        sigma_vp = seeding.sigma_vp;
+        sigma_px = std::max(seeding.sigma_px, kMinWhiteningSigma);
+        sigma_vp = options.refine.vanishing_point_sigma > 0.0 ? seeding.sigma_vp : sigma_px;
         Reset();
       }
       w = std::make_unique<WindowFrame>();
@@ -838,12 +949,28 @@ OnlineEstimate OnlineCalibrator::State::Process(const Frame& frame, bool check) 
   if (w) {
     if (static_cast<int>(window.size()) >= options.window) Marginalise();
     AddFrame(std::move(w));
-    EvaluateWindow(Solve());
-    Matrix5 total = prior_information;
-    for (const auto& x : window) total += x->information;
-    if (!InverseOnFree(total, p->mount_held, &covariance)) covariance.setConstant(NAN);
-    UpdateScoreStatistics();
-    e.used = true;
+    try {
+      EvaluateWindow(Solve());
+      Matrix5 total = prior_information;
+      for (const auto& x : window) total += x->information;
+      if (!InverseOnFree(total, p->mount_held, &covariance)) covariance.setConstant(NAN);
+      UpdateScoreStatistics();
+      e.used = true;
+      if (!rewhitened && frames_used == kRewhitenFrames && options.refine.pixel_sigma == 0.0) {
+        Rewhiten();
+      }
+    } catch (const DegenerateError& error) {
+      // Ceres could not solve the window with this frame in it: what the window held cannot be
+      // trusted, so the calibration starts again from the next frame, and says why.
+      e.reason = "frame " + frame.id + ": " + error.what() +
+                 "; not used, and the calibration starts again from the next frame";
+      LOG(WARNING) << e.reason;
+      Reset();
+      state =
+          state == TrackState::kCalibrating ? TrackState::kCalibrating : TrackState::kRecalibrating;
+      run = 0;
+      reset_reason = e.reason;
+    }
   }
   if (p == nullptr || window.empty()) {
     e.state = state;
@@ -884,7 +1011,9 @@ OnlineEstimate OnlineCalibrator::State::Process(const Frame& frame, bool check) 
     camera.rotation = r;
     camera.translation = t;
     e.pose = camera.ToPose();
-    const Matrix5 c = scale * covariance;
+    // The mount's covariance as mount_sigma has it (the drive's own where it applies), without
+    // the offsets' share, which is added through both blocks below.
+    const Matrix5 c = MountCovarianceOfData(scale);
     const Matrix5 cbm = -x.body_inverse * x.body_mount * c;
     Eigen::Matrix<double, 10, 10> joint;
     joint << c, cbm.transpose(), cbm,
@@ -1027,6 +1156,11 @@ OnlineEstimate OnlineCalibrator::Update(const Frame& frame) {
       if (s.state == TrackState::kInvalid && e.state_reason.empty()) {
         e.state_reason = "back within the limits, for " + std::to_string(s.run) + " of " +
                          std::to_string(o.confirm_frames) + " frames";
+      }
+      const std::string now_broken = BrokenLimit(o, *e.mount);
+      if (s.state == TrackState::kValid && !now_broken.empty()) {
+        e.state_reason += "; " + now_broken + ", for " + std::to_string(s.run) + " of " +
+                          std::to_string(o.confirm_frames) + " frames";
       }
     } else {
       e.progress = std::min(99.0, p);  // 100 is valid's

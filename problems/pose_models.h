@@ -70,4 +70,9 @@ struct MountPose {
   }
 };
 
+// What a model's pose depends on besides its blocks' values, for a cache of poses
+// (LineImageJacobian): nothing, or the camera's X.
+inline double PoseModelKey(const PerFramePose&) { return 0.0; }
+inline double PoseModelKey(const MountPose& model) { return model.camera_x; }
+
 }  // namespace groundcal::problems

@@ -114,6 +114,13 @@ run noheader track --stdin
 check "--stdin without --dataset-header: exit 2" '[ $code -eq 2 ] && grep -q "dataset-header" "$work/noheader.err"'
 run both track --dataset "$work/drive.json" --stdin --dataset-header "$work/header.json"
 check "--stdin with --dataset: exit 2" '[ $code -eq 2 ]'
+run stdinout track --stdin --dataset-header "$work/header.json" --out "$work/s.jsonl"
+check "--stdin with --out: exit 2" '[ $code -eq 2 ] && grep -q "standard output" "$work/stdinout.err"'
+set +e
+"$cli" track --stdin --dataset-header "$work/header.json" < "$work/frames.jsonl" > /dev/full 2> "$work/full.err"
+code=$?
+set -e
+check "--stdin to a full disk: exit 2, said" '[ $code -eq 2 ] && grep -q "cannot write" "$work/full.err"'
 run none track --out "$work/x.jsonl"
 check "no input: exit 2, nothing written" '[ $code -eq 2 ] && [ ! -e "$work/x.jsonl" ]'
 cp "$work/drive.json" "$work/keep.json"

@@ -4,7 +4,11 @@
 //
 // Method: a fixed-lag smoother (problems/online.cc). The newest `window` frames are in one Ceres
 // problem of the mount model (the mount, each frame's body motion under its zero-mean prior),
-// solved again after every frame from the previous solution. A frame that leaves the window is
+// solved again after every frame from the previous solution: one Gauss-Newton step on the Schur
+// complement of the bodies, every frame's blocks evaluated through the problem's cost functions
+// (Ceres' own solve of the window, with its set-up and a second Jacobian at the new point, cost
+// 1.6 ms per frame at a window of 100), and Ceres' solve for the first frame and wherever that
+// step does not lower the cost. A frame that leaves the window is
 // marginalised: its information on the mount, with its body eliminated (the Schur complement of
 // the refinement's covariance), and its gradient there become part of a Gaussian prior on the
 // mount, so that the mount keeps what every earlier frame said at the cost of one 5 x 5 block.
@@ -30,8 +34,9 @@
 //                  the change test below fired; the window and the prior are reset, the frame
 //                  that fired it starts them again, and the mount converges anew (then valid
 //                  again);
-//   invalid        converged, but the mount lies outside the limits set (for confirm_frames
-//                  frames in a row; back to valid the same way).
+//   invalid        converged, but the mount lies outside the limits set: when the targets are
+//                  met with the mount outside them, or once valid for confirm_frames frames in a
+//                  row outside them (back to valid the same way).
 // Change test (in the valid and invalid states): the sum G of the newest change_frames frames'
 // scores on the mount (each frame's gradient with its body eliminated, at the current solution)
 // against its covariance V under a steady mount, from the drive's own score series (the sum's
@@ -65,15 +70,18 @@ struct MountLimit {
   double max = std::numeric_limits<double>::infinity();
 };
 
-// Scores kept for the drive's covariance and the change test (the newest ones).
-constexpr int kOnlineScoreHistory = 4000;
+// Scores kept for the drive's covariance and the change test (the newest ones), and the most lags
+// of their autocovariance the drive's covariance takes (10 s at 20 frames per second).
+constexpr int kOnlineScoreHistory = 2000;
+constexpr int kOnlineMaxLag = 200;
 
 struct OnlineOptions {
   // The mount model's options (model, loss, pixel sigma, the body's priors, tolerances): as the
-  // batch's, with `model` mount, and defaults of its own. max_iterations is per frame: the
-  // window's solve starts from the last frame's solution, and one iteration per frame keeps the
-  // mount within 0.13 of the batch's sigma of the batch's own solution over undulating_road
-  // (online_test); each frame is solved again at every frame it stays in the window. And a
+  // batch's, with `model` mount, and defaults of its own. max_iterations is Ceres' iterations per
+  // frame where Ceres solves the window (above): one, as the Gauss-Newton step takes one; the
+  // window starts from the last frame's solution, and each frame is solved again at every frame
+  // it stays in the window (the mount ends within 0.13 of the batch's sigma of the batch's own
+  // solution over undulating_road, online_test). And a
   // heading and a lateral prior, 1 deg and 0.3 m (a car's wander in its lane),
   // so that every mount component is observed and has a sigma from the drive itself: without
   // them the mount's yaw and lateral are held at the closed forms' running mean and reported
@@ -120,9 +128,11 @@ class OnlineCalibrator {
   OnlineCalibrator& operator=(const OnlineCalibrator&) = delete;
 
   // One frame's observations, in time order. A frame that breaks the dataset's rules (Frame::Check
-  // in the header; a repeated id; a time before the last), has `rejected`, or that the closed
-  // form cannot seed is not used, with the reason; the estimator goes on. Throws only for a
-  // failing solver (DegenerateError).
+  // in the header; the id of one of the last 10 000 frames; a time before the last), has
+  // `rejected`, or that the closed form cannot seed is not used, with the reason; the estimator
+  // goes on. Where Ceres cannot solve the window with a frame in it, that frame is not used and
+  // the calibration starts again from the next one (recalibrating, with the reason). The memory
+  // does not grow with the stream.
   OnlineEstimate Update(const Frame& frame);
 
  private:

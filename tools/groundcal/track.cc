@@ -150,6 +150,9 @@ struct Tally {
 void Take(const OnlineEstimate& e, std::ostream& out, Tally* tally, bool flush) {
   out << TrackEstimateJson(e) << '\n';
   if (flush) out.flush();
+  // A stream that cannot take the estimates (a full disk, a closed pipe) ends the run: nothing
+  // written would be lost silently.
+  if (!out) throw Error("cannot write the estimates: the output stream failed");
   ++tally->frames;
   if (e.used) ++tally->used;
   tally->last = e;
@@ -223,6 +226,11 @@ int RunTrack() {
       throw InputError(
           "--stdin reads the frames from standard input: give no --dataset or "
           "--images (the camera and line sets come from --dataset-header)");
+    }
+    if (!FLAGS_out.empty()) {
+      throw InputError(
+          "--stdin writes the estimates to standard output, one line per frame: give "
+          "no --out (redirect the output instead)");
     }
     return RunStdin(options);
   }
