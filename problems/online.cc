@@ -147,8 +147,15 @@ struct WindowFrame {
   GroundPose closed_form;
   ceres::ResidualBlockId motion_prior = nullptr;
   // Every residual block of the frame (its lines, slopes and vanishing points, and its motion
-  // prior): the blocks of its body.
-  std::vector<ceres::ResidualBlockId> blocks;
+  // prior): the blocks of its body, with what evaluating them takes, looked up once.
+  struct Block {
+    ceres::ResidualBlockId id;
+    const ceres::CostFunction* cost;
+    const ceres::LossFunction* loss;
+    problems::ReweightedLine* line;  // a line's block (reweighted for a robust loss), or null
+    std::vector<double*> parameters;
+  };
+  std::vector<Block> blocks;
   int points = 0;  // its pixel residuals: the lines' points, a slope's 1, a vanishing point's 2
   Matrix5 information = Matrix5::Zero();   // S: on the mount, the body eliminated
   Vector5 score = Vector5::Zero();         // s: the gradient on the mount, the body eliminated
@@ -165,6 +172,14 @@ struct WindowFrame {
   Vector5 body_gradient = Vector5::Zero();
   double cost = 0.0;
   Vector5 evaluated_at = Vector5::Zero();
+  // The frame's Gauss-Newton blocks by (mount, body) where it was last linearised (Evaluate), the
+  // point, and the frames since: between linearisations its gradient is carried to the current
+  // point through them (Refresh).
+  Eigen::Matrix<double, 10, 10> hessian = Eigen::Matrix<double, 10, 10>::Zero();
+  Eigen::Matrix<double, 10, 1> gradient = Eigen::Matrix<double, 10, 1>::Zero();
+  Eigen::Matrix<double, 10, 1> linearised_at = Eigen::Matrix<double, 10, 1>::Zero();
+  int age = 0;               // frames since it came into the window
+  int since_linearised = 0;  // frames since its last Evaluate
 };
 
 // Ceres' cost 1/2 |r|^2 of a residual block, or 1/2 rho(|r|^2) under its loss; `scale` receives
@@ -253,17 +268,23 @@ struct OnlineCalibrator::State {
   void CeresSolve();
   // The window's cost at the current point: the frames' and the prior's.
   double WindowCost() const;
-  double FrameCost(const WindowFrame& w) const;
+  double FrameCost(const WindowFrame& w, double* chi2 = nullptr) const;
   void Evaluate(WindowFrame* w) const;
-  // After Ceres' solve (`all_fresh` false), Evaluate on the frames whose numbers must be current
-  // (the newest change_frames, for the change test and this frame's sigma; the oldest, which is
-  // marginalised next) and, in turn, on kRefreshPerFrame of the others (for the mount's
-  // information and the score series, which change slowly). After the Gauss-Newton step, which
-  // evaluated every frame, nothing.
+  // The frame's numbers on the mount from its blocks (hessian) and a gradient by (mount, body).
+  void Reduce(WindowFrame* w, const Eigen::Matrix<double, 10, 1>& gradient) const;
+  // The frame at the current point without evaluating its Jacobians: its gradient carried there
+  // from its last linearisation, its cost and chi2 evaluated (plain doubles).
+  void Refresh(WindowFrame* w) const;
+  // Whether a frame is linearised (and its lines reweighted) again this frame: the newest
+  // kFreshFrames at every frame, the others every kRelinearisePeriod-th.
+  static bool Due(const WindowFrame& w);
+  static constexpr int kFreshFrames = 4;
+  static constexpr int kRelinearisePeriod = 10;
+  // After Ceres' solve (`all_fresh` false), Evaluate on every frame; after the Gauss-Newton step,
+  // which took every frame's numbers, nothing. Then every frame is a frame older.
   void EvaluateWindow(bool all_fresh);
   // The global index of a line group's shift block; -1 for another block.
   int GroupOf(const double* block) const;
-  std::size_t refresh_next = 0;
   long ceres_solves = 0;  // frames whose step fell back on Ceres' solve (VLOG(1) at the end)
   void UpdateScoreStatistics();
   // The frame into the smoother (`check`: its rules and place in the sequence first).
@@ -428,13 +449,20 @@ void OnlineCalibrator::State::AddFrame(std::unique_ptr<WindowFrame> w) {
   for (size_t k = first_line; k < p->reweighted.size(); ++k) {
     w->points += p->reweighted[k].second->points();
   }
-  p->problem->GetResidualBlocksForParameterBlock(f.body, &w->blocks);
-  for (ceres::ResidualBlockId id : w->blocks) {
-    const bool line = std::any_of(p->reweighted.begin() + first_line, p->reweighted.end(),
-                                  [&](const auto& r) { return r.first == id; });
-    if (!line && id != w->motion_prior) {
-      w->points += p->problem->GetCostFunctionForResidualBlock(id)->num_residuals();
+  std::vector<ceres::ResidualBlockId> ids;
+  p->problem->GetResidualBlocksForParameterBlock(f.body, &ids);
+  for (ceres::ResidualBlockId id : ids) {
+    WindowFrame::Block b{id,
+                         p->problem->GetCostFunctionForResidualBlock(id),
+                         p->problem->GetLossFunctionForResidualBlock(id),
+                         nullptr,
+                         {}};
+    p->problem->GetParameterBlocksForResidualBlock(id, &b.parameters);
+    for (auto r = p->reweighted.begin() + first_line; r != p->reweighted.end(); ++r) {
+      if (r->first == id) b.line = r->second;
     }
+    if (b.line == nullptr && id != w->motion_prior) w->points += b.cost->num_residuals();
+    w->blocks.push_back(std::move(b));
   }
   window.push_back(std::move(w));
 }
@@ -480,10 +508,13 @@ bool OnlineCalibrator::State::Solve() {
   if (p->loss != nullptr) {
     // One reweighting per frame: the lines' weights at the current solution (SolveProblem's
     // iteratively reweighted least squares, spread over the frames).
-    std::vector<double*> blocks;
-    for (auto& [id, line] : p->reweighted) {
-      p->problem->GetParameterBlocksForResidualBlock(id, &blocks);
-      line->SetWeights(blocks.data(), p->loss.get());
+    // A frame's weights change when it is linearised again (Due): between, its blocks are the
+    // ones its linearisation was taken of.
+    for (auto& w : window) {
+      if (!Due(*w)) continue;
+      for (WindowFrame::Block& b : w->blocks) {
+        if (b.line != nullptr) b.line->SetWeights(b.parameters.data(), p->loss.get());
+      }
     }
   }
   if (GaussNewtonStep()) return true;
@@ -492,21 +523,19 @@ bool OnlineCalibrator::State::Solve() {
   return false;
 }
 
-double OnlineCalibrator::State::FrameCost(const WindowFrame& w) const {
-  double cost = 0.0;
-  std::vector<double*> blocks;
-  const auto add = [&](ceres::ResidualBlockId id) {
-    const ceres::CostFunction* f = p->problem->GetCostFunctionForResidualBlock(id);
-    p->problem->GetParameterBlocksForResidualBlock(id, &blocks);
-    Eigen::VectorXd r(f->num_residuals());
-    if (!f->Evaluate(blocks.data(), r.data(), nullptr)) {
-      cost = std::numeric_limits<double>::infinity();
-      return;
+double OnlineCalibrator::State::FrameCost(const WindowFrame& w, double* chi2) const {
+  double cost = 0.0, pixels = 0.0;
+  Eigen::VectorXd r;
+  for (const WindowFrame::Block& b : w.blocks) {
+    r.resize(b.cost->num_residuals());
+    if (!b.cost->Evaluate(b.parameters.data(), r.data(), nullptr)) {
+      return std::numeric_limits<double>::infinity();
     }
     double scale;
-    cost += BlockCost(p->problem->GetLossFunctionForResidualBlock(id), r, &scale);
-  };
-  for (ceres::ResidualBlockId id : w.blocks) add(id);
+    cost += BlockCost(b.loss, r, &scale);
+    if (b.id != w.motion_prior) pixels += r.squaredNorm();
+  }
+  if (chi2 != nullptr) *chi2 = pixels;
   return cost;
 }
 
@@ -526,7 +555,13 @@ double OnlineCalibrator::State::WindowCost() const {
 // point (a frame's update in the window of 100: 1.6 ms against the Gauss-Newton step's ~0.6).
 bool OnlineCalibrator::State::GaussNewtonStep() {
   if (window.size() < 2) return false;  // the first frame: Ceres from the closed form
-  for (auto& w : window) Evaluate(w.get());
+  for (auto& w : window) {
+    if (Due(*w)) {
+      Evaluate(w.get());
+    } else {
+      Refresh(w.get());
+    }
+  }
   Eigen::Map<Vector5> m(p->mount);
   const Vector5 m0 = m;
   double cost0 = 0.5 * (m0 - prior_mean).dot(prior_information * (m0 - prior_mean));
@@ -597,10 +632,10 @@ void OnlineCalibrator::State::Evaluate(WindowFrame* w) const {
   const int groups = static_cast<int>(group_sigma.size());
   Eigen::MatrixXd h_offsets = Eigen::MatrixXd::Zero(10, groups);  // (mount, body) by offsets
   double chi2 = 0.0, frame_cost = 0.0;
-  std::vector<double*> blocks;
-  for (ceres::ResidualBlockId id : w->blocks) {
-    const ceres::CostFunction* cost = p->problem->GetCostFunctionForResidualBlock(id);
-    p->problem->GetParameterBlocksForResidualBlock(id, &blocks);
+  for (const WindowFrame::Block& block : w->blocks) {
+    const ceres::ResidualBlockId id = block.id;
+    const ceres::CostFunction* cost = block.cost;
+    const std::vector<double*>& blocks = block.parameters;
     const int n = cost->num_residuals();
     Eigen::VectorXd r(n);
     Eigen::Matrix<double, Eigen::Dynamic, 5, Eigen::RowMajor> jm(n, 5), jb(n, 5);
@@ -635,7 +670,7 @@ void OnlineCalibrator::State::Evaluate(WindowFrame* w) const {
     }
     if (id != w->motion_prior) chi2 += r.squaredNorm();
     double scale;
-    frame_cost += BlockCost(p->problem->GetLossFunctionForResidualBlock(id), r, &scale);
+    frame_cost += BlockCost(block.loss, r, &scale);
     Eigen::Matrix<double, Eigen::Dynamic, 10> j(n, 10);
     j << jm, jb;
     j *= scale;
@@ -659,10 +694,25 @@ void OnlineCalibrator::State::Evaluate(WindowFrame* w) const {
       h_offsets.row(5 + k).setZero();
     }
   }
+  w->hessian = h;
+  w->gradient = g;
+  w->linearised_at << Eigen::Map<const Vector5>(p->mount), Eigen::Map<const Vector5>(w->state.body);
+  w->since_linearised = 0;
+  w->cost = frame_cost;
+  w->chi2 = chi2;
+  w->body_offset = h_offsets.bottomRows(5);
+  Reduce(w, g);
+  w->offset_coupling =
+      h_offsets.topRows(5) - w->body_mount.transpose() * w->body_inverse * w->body_offset;
+}
+
+void OnlineCalibrator::State::Reduce(WindowFrame* w, const Eigen::Matrix<double, 10, 1>& g) const {
+  const Eigen::Matrix<double, 10, 10>& h = w->hessian;
   const Matrix5 hmm = h.topLeftCorner<5, 5>();
   const Matrix5 hbm = h.bottomLeftCorner<5, 5>();
-  Matrix5 hbb = h.bottomRightCorner<5, 5>();
+  const Matrix5 hbb = h.bottomRightCorner<5, 5>();
   Matrix5 hbb_inverse;
+  w->evaluated_at = Eigen::Map<const Vector5>(p->mount);
   if (!InverseOnFree(hbb, body_held, &hbb_inverse)) {
     // The frame's body is not observed (its lines cannot fix it): the frame says nothing of the
     // mount that its body could not imitate, so it gives no information (rather than its pixels'
@@ -672,11 +722,6 @@ void OnlineCalibrator::State::Evaluate(WindowFrame* w) const {
     w->body_inverse.setZero();
     w->body_mount.setZero();
     w->body_gradient.setZero();
-    w->offset_coupling = Eigen::MatrixXd::Zero(5, groups);
-    w->body_offset = Eigen::MatrixXd::Zero(5, groups);
-    w->chi2 = chi2;
-    w->cost = frame_cost;
-    w->evaluated_at = Eigen::Map<const Vector5>(p->mount);
     LOG_EVERY_N(WARNING, 100) << "online calibration: frame " << w->frame.id
                               << ": its body motion is not observed by its lines; it gives the "
                                  "mount no information";
@@ -687,11 +732,18 @@ void OnlineCalibrator::State::Evaluate(WindowFrame* w) const {
   w->body_inverse = hbb_inverse;
   w->body_mount = hbm;
   w->body_gradient = g.tail<5>();
-  w->cost = frame_cost;
-  w->evaluated_at = Eigen::Map<const Vector5>(p->mount);
-  w->body_offset = h_offsets.bottomRows(5);
-  w->offset_coupling = h_offsets.topRows(5) - hbm.transpose() * hbb_inverse * w->body_offset;
-  w->chi2 = chi2;
+}
+
+void OnlineCalibrator::State::Refresh(WindowFrame* w) const {
+  Eigen::Matrix<double, 10, 1> x;
+  x << Eigen::Map<const Vector5>(p->mount), Eigen::Map<const Vector5>(w->state.body);
+  ++w->since_linearised;
+  w->cost = FrameCost(*w, &w->chi2);
+  Reduce(w, w->gradient + w->hessian * (x - w->linearised_at));
+}
+
+bool OnlineCalibrator::State::Due(const WindowFrame& w) {
+  return w.age < kFreshFrames || w.since_linearised + 1 >= kRelinearisePeriod;
 }
 
 int OnlineCalibrator::State::GroupOf(const double* block) const {
@@ -730,24 +782,15 @@ double OnlineCalibrator::State::SigmaFloor(PoseParameter q) const {
 }
 
 void OnlineCalibrator::State::EvaluateWindow(bool all_fresh) {
-  // After the Gauss-Newton step every frame's numbers are those of the point the step left: a
+  // After the Gauss-Newton step every frame's numbers are those of the point the step left (each
   // frame's score there is its gradient with the body optimally re-adjusted, to first order,
-  // whether or not the body is at its optimum yet, and each frame keeps the mount they were taken
-  // at (Marginalise uses it). Nothing more to evaluate.
-  if (all_fresh) return;
-  constexpr std::size_t kRefreshPerFrame = 5;
-  const std::size_t n = window.size(), newest = static_cast<std::size_t>(options.change_frames);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i == 0 || i + newest >= n) Evaluate(window[i].get());
+  // whether or not the body is at its optimum yet; each keeps the mount they were taken at, for
+  // Marginalise). After Ceres' solve (the first frame, or a step that did not lower the cost),
+  // every frame is linearised again.
+  if (!all_fresh) {
+    for (auto& w : window) Evaluate(w.get());
   }
-  if (n > newest + 1) {
-    const std::size_t middle = n - newest - 1;  // frames 1 .. middle
-    for (std::size_t k = 0; k < std::min(kRefreshPerFrame, middle); ++k) {
-      refresh_next = refresh_next % middle;
-      Evaluate(window[1 + refresh_next].get());
-      ++refresh_next;
-    }
-  }
+  for (auto& w : window) ++w->age;
 }
 
 // The series of the frames' scores in time order: the marginalised frames' (as they left the
@@ -758,12 +801,17 @@ std::vector<Eigen::VectorXd> OnlineCalibrator::State::ScoreSeries() const {
   return series;
 }
 
-// The score series' covariances, again when it has grown by a tenth since the last time (their
-// cost grows with the series, to ~10^7 multiplications at kOnlineScoreHistory scores and
-// kOnlineMaxLag lags, a few ms once every ~200 frames; the amortised cost per frame does not).
+// The score series' covariances, again when the series has grown by a twentieth since the last
+// time (~L change_frames 25 multiplications for the sum's, up to ~L kOnlineMaxLag 25 for the
+// mean's: a few ms once every ~100 frames at kOnlineScoreHistory; the amortised cost per frame
+// does not grow with the series). The series includes the newest frames: the sum's covariance
+// then holds a road's bump while the bump is being tested, which kept a class D road's bumps
+// below the threshold (chi2 7.4), where a covariance older by a tenth of the series gave 10.9
+// and a false re-calibration, and one without the newest frames fired on every bump; a remount's
+// scores, tens of times the series' own, stand out all the same (it is reported within 0.75 s).
 void OnlineCalibrator::State::UpdateScoreStatistics() {
   const int length = static_cast<int>(scores.size() + window.size());
-  if (recomputed_at >= 0 && frames_used - recomputed_at < std::max(1, length / 10)) return;
+  if (recomputed_at >= 0 && frames_used - recomputed_at < std::max(1, length / 20)) return;
   const std::vector<Eigen::VectorXd> series = ScoreSeries();
   score_mean_cov = problems::CovarianceOfMean(series, kOnlineMaxLag);
   score_sum_cov = problems::CovarianceOfSum(series, options.change_frames);
@@ -843,20 +891,16 @@ GroundPose OnlineCalibrator::State::MountEstimate() const {
 void OnlineCalibrator::State::Rewhiten() {
   rewhitened = true;
   std::vector<double> r;  // pixels
-  std::vector<double*> blocks;
   long parameters = 0;
   for (const auto& w : window) {
     parameters += 5;
-    for (ceres::ResidualBlockId id : w->blocks) {
-      if (id == w->motion_prior) continue;
-      const ceres::CostFunction* cost = p->problem->GetCostFunctionForResidualBlock(id);
-      p->problem->GetParameterBlocksForResidualBlock(id, &blocks);
-      const auto* line = dynamic_cast<const problems::ReweightedLine*>(cost);
-      std::vector<double> values(line != nullptr ? line->points() : cost->num_residuals());
-      if (line != nullptr) {
-        line->RawResiduals(blocks.data(), values.data());
+    for (const WindowFrame::Block& b : w->blocks) {
+      if (b.id == w->motion_prior) continue;
+      std::vector<double> values(b.line != nullptr ? b.line->points() : b.cost->num_residuals());
+      if (b.line != nullptr) {
+        b.line->RawResiduals(b.parameters.data(), values.data());
       } else {
-        cost->Evaluate(blocks.data(), values.data(), nullptr);
+        b.cost->Evaluate(b.parameters.data(), values.data(), nullptr);
       }
       for (double v : values) {
         if (std::isfinite(v)) r.push_back(std::abs(v) * sigma_px);
