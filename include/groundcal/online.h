@@ -5,10 +5,14 @@
 // Method: a fixed-lag smoother (problems/online.cc). The newest `window` frames are in one Ceres
 // problem of the mount model (the mount, each frame's body motion under its zero-mean prior),
 // solved again after every frame from the previous solution: one Gauss-Newton step on the Schur
-// complement of the bodies, every frame's blocks evaluated through the problem's cost functions
-// (Ceres' own solve of the window, with its set-up and a second Jacobian at the new point, cost
-// 1.6 ms per frame at a window of 100), and Ceres' solve for the first frame and wherever that
-// step does not lower the cost. A frame that leaves the window is
+// complement of the bodies, each frame's blocks taken through the problem's cost functions and
+// the step halved until the cost falls, with Ceres' own solve of the window for the first frame
+// and wherever that step does not lower the cost. A frame is linearised again (its Jacobians,
+// and its lines' weights under a robust loss) at each of its first four frames in the window and
+// then at every tenth; between, its gradient is carried to the current point through its blocks
+// (exact for its quadratic model), so that a frame's update costs a window's cost evaluation and
+// about 14 frames' Jacobians (0.45 ms at a window of 100; Ceres' solve of the whole window at
+// every frame took 1.6 ms). A frame that leaves the window is
 // marginalised: its information on the mount, with its body eliminated (the Schur complement of
 // the refinement's covariance), and its gradient there become part of a Gaussian prior on the
 // mount, so that the mount keeps what every earlier frame said at the cost of one 5 x 5 block.
