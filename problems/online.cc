@@ -299,8 +299,9 @@ struct OnlineCalibrator::State {
   // The mount's sigma (PoseParameter order, deg and m) at least its floor: a body component's
   // prior sigma until T = correlation_time seconds are driven since the reset, then the motion's
   // RMS (the bodies') times sqrt(correlation_time / T): the mean of a motion correlated over tau
-  // seconds, over T of them. 0 without the frames' time, or for a component without a prior.
+  // seconds, over T of them. 0 for a component without a prior.
   double SigmaFloor(PoseParameter q) const;
+  static constexpr double kUntimedFramesPerSecond = 30.0;
   double CovarianceScale() const;
   double ChangeChi2() const;
   GroundPose MountEstimate() const;
@@ -766,9 +767,12 @@ Eigen::MatrixXd OnlineCalibrator::State::MountByOffsets() const {
 
 double OnlineCalibrator::State::SigmaFloor(PoseParameter q) const {
   const double prior = problems::BodySigma(options.refine, q);
-  if (!(prior > 0.0) || std::isinf(prior) || !first_time || !last_time) return 0.0;
-  // The drive's length, one frame's interval included.
-  const double span = (*last_time - *first_time) * frames_used / std::max(1, frames_used - 1);
+  if (!(prior > 0.0) || std::isinf(prior)) return 0.0;
+  // The drive's length, one frame's interval included; frames without a time (an image folder)
+  // are taken as kUntimedFramesPerSecond apart.
+  const double span = first_time && last_time
+                          ? (*last_time - *first_time) * frames_used / std::max(1, frames_used - 1)
+                          : frames_used / kUntimedFramesPerSecond;
   const double tau = options.correlation_time;
   if (!(span > tau)) return prior;
   // The motion's RMS, from the bodies (deg or m).

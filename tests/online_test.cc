@@ -185,6 +185,23 @@ TEST(OnlineCalibrator, ReportsTheFramesItDoesNotUse) {
   EXPECT_TRUE(calibrator.Update(d.frames[13]).used);
 }
 
+// The floor under the mount's sigma: its prior's sigma until correlation_time seconds are driven
+// (frames without a time taken as 30 per second), then below it.
+TEST(OnlineCalibrator, TheMountsSigmaHasAFloorUntilTheDriveIsLongEnough) {
+  Dataset d = Simulate(Road(20.0, 100));
+  const OnlineOptions o = Huber();
+  const std::vector<OnlineEstimate> timed = Track(d, o);
+  for (Frame& f : d.frames) f.time.reset();
+  const std::vector<OnlineEstimate> untimed = Track(d, o);
+  for (const std::vector<OnlineEstimate>* e : {&timed, &untimed}) {
+    ASSERT_TRUE((*e)[10].mount_sigma);
+    EXPECT_GE((*e)[10].mount_sigma->roll, o.refine.body_roll_sigma);  // 0.5 s and 0.37 s driven
+    EXPECT_GE((*e)[10].mount_sigma->yaw, o.refine.heading_sigma);
+  }
+  // 5 s driven: the floor is the motion's RMS times sqrt(3 / 5), below the prior's.
+  EXPECT_LT(timed.back().mount_sigma->roll, o.refine.body_roll_sigma);
+}
+
 TEST(OnlineCalibrator, RefusesOptionsItCannotHonour) {
   const Dataset d = Simulate(Road(20.0, 2));
   const auto refused = [&](OnlineOptions o, const std::string& what) {

@@ -110,7 +110,7 @@ struct OnlineOptions {
   // that long. The drive's own covariance cannot see a wander slower than the drive (a series'
   // mean hides it): on a class C road a car's roll wanders 0.75 deg RMS, and its mean over the
   // first second was 0.64 deg off, over the first 5 s 0.42 deg, where that covariance said 0.13.
-  // Needs the frames' time (none: no floor).
+  // Frames without a time (an image folder) are taken as 30 per second for it.
   double correlation_time = 3.0;  // s, >= 0
   int confirm_frames = 10;  // hysteresis: frames in a row before valid, invalid or back (>= 1)
   int change_frames = 20;   // the newest frames the change test sums (>= 2, < window)
