@@ -297,9 +297,9 @@ struct OnlineCalibrator::State {
   // d mount / d offsets (5 x groups), from every frame's coupling.
   Eigen::MatrixXd MountByOffsets() const;
   // The mount's sigma (PoseParameter order, deg and m) at least its floor: a body component's
-  // prior sigma until T = correlation_time seconds are driven since the reset, then the motion's
-  // RMS (the bodies') times sqrt(correlation_time / T): the mean of a motion correlated over tau
-  // seconds, over T of them. 0 for a component without a prior.
+  // prior sigma until T = 2 correlation_time seconds are driven since the reset, then the motion's
+  // RMS (the bodies') times the standard deviation of the mean over T of a unit Ornstein-Uhlenbeck
+  // process of that correlation time (online.h). 0 for a component without a prior.
   double SigmaFloor(PoseParameter q) const;
   static constexpr double kUntimedFramesPerSecond = 30.0;
   double CovarianceScale() const;
@@ -774,7 +774,7 @@ double OnlineCalibrator::State::SigmaFloor(PoseParameter q) const {
                           ? (*last_time - *first_time) * frames_used / std::max(1, frames_used - 1)
                           : frames_used / kUntimedFramesPerSecond;
   const double tau = options.correlation_time;
-  if (!(span > tau)) return prior;
+  if (!(span > 2.0 * tau)) return prior;
   // The motion's RMS, from the bodies (deg or m).
   double sum = body_square_sum[problems::BodyIndex(q)];
   for (const auto& w : window) {
@@ -782,7 +782,11 @@ double OnlineCalibrator::State::SigmaFloor(PoseParameter q) const {
     sum += b * b;
   }
   const double rms = std::sqrt(sum / frames_used) * (IsAngle(q) ? kRadToDeg : 1.0);
-  return rms * std::sqrt(tau / span);
+  // The variance of the mean over T of a motion whose autocorrelation is exp(-|t| / tau) (an
+  // Ornstein-Uhlenbeck process), over its variance: 2x - 2x^2 (1 - exp(-1/x)), x = tau / T;
+  // 2 tau / T for T >> tau.
+  const double x = tau / span;
+  return rms * std::sqrt(2.0 * x - 2.0 * x * x * (1.0 - std::exp(-1.0 / x)));
 }
 
 void OnlineCalibrator::State::EvaluateWindow(bool all_fresh) {

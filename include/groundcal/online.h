@@ -103,15 +103,17 @@ struct OnlineOptions {
   // The mount's sigma that valid needs, per observed component, in PoseParameter order (deg,
   // deg, deg, m, m).
   std::array<double, 5> target_sigma = {1.0, 0.3, 0.75, 0.02, 0.25};
-  // The body's motion (and the heading and lateral wander) taken as correlated over up to this
-  // many seconds: a floor under the mount's sigma, per component, of its prior's sigma until the
-  // drive since the start (or reset) is this long, then of the motion's RMS (the frames' bodies)
-  // times sqrt(correlation_time / T) over a drive of T s: the mean of a motion correlated over
-  // that long. The drive's own covariance cannot see a wander slower than the drive (a series'
-  // mean hides it): on a class C road a car's roll wanders 0.75 deg RMS, and its mean over the
-  // first second was 0.64 deg off, over the first 5 s 0.42 deg, where that covariance said 0.13.
-  // Frames without a time (an image folder) are taken as 30 per second for it.
-  double correlation_time = 3.0;  // s, >= 0
+  // The correlation time of the body's motion (and of the heading and lateral wander), taken as
+  // exponential: a floor under the mount's sigma, per component, of its prior's sigma until the
+  // drive since the start (or reset) is twice this long, then of the motion's RMS (the frames'
+  // bodies) times the standard deviation of the mean over the T seconds driven of an
+  // Ornstein-Uhlenbeck process of unit variance, sqrt(2x - 2x^2 (1 - exp(-1/x))), x = tau / T
+  // (sqrt(2 tau / T) for a long drive). The drive's own covariance cannot see a wander slower
+  // than the drive (a series' mean hides it): on a class C road a car's roll wanders 0.75 deg
+  // RMS, and its mean over the first second was 0.64 deg off, over the first 5 s 0.42 deg, where
+  // that covariance said 0.13. Frames without a time (an image folder) are taken as 30 per second
+  // for it.
+  double correlation_time = 1.5;  // s, >= 0
   int confirm_frames = 10;  // hysteresis: frames in a row before valid, invalid or back (>= 1)
   int change_frames = 20;   // the newest frames the change test sums (>= 2, < window)
   double change_threshold = 10.0;  // chi2 per observed component that counts as a change (> 0)

@@ -55,8 +55,9 @@ DEFINE_string(target_sigma, TargetSigmaText(),
               "track: the mount's sigma that valid needs: yaw,pitch,roll (deg),height,lateral "
               "(m)");
 DEFINE_double(correlation_time, kOnlineDefaults.correlation_time,
-              "track: seconds over which the body's motion is taken as correlated: the mount's "
-              "sigma is at least its prior's times sqrt(correlation_time / seconds driven)");
+              "track: the body motion's correlation time, s: the mount's sigma is at least its "
+              "prior's until twice this is driven, then the motion's RMS times the sigma of an "
+              "exponentially correlated motion's mean over the seconds driven");
 DEFINE_int32(confirm_frames, kOnlineDefaults.confirm_frames,
              "track: frames in a row a state change needs (hysteresis)");
 DEFINE_int32(change_frames, kOnlineDefaults.change_frames,
