@@ -200,10 +200,11 @@ double BlockCost(const ceres::LossFunction* loss, const Eigen::VectorXd& r, doub
 }  // namespace
 
 struct OnlineCalibrator::State {
-  State(const Dataset& h, const OnlineOptions& o) : header(h), options(o) {}
+  State(const Dataset& h, const OnlineOptions& o) : header(h), options(o), seeding_dataset(h) {}
 
   Dataset header;
   OnlineOptions options;
+  Dataset seeding_dataset;  // the header and one frame: what the batch's seeding takes
   // The sequence's rules in bounded memory (a stream has no end): the frame's own
   // (Frame::Check), an id not among the newest kRecentIds, a time not before the last one.
   static constexpr std::size_t kRecentIds = 10000;
@@ -343,35 +344,8 @@ void OnlineCalibrator::State::Reset() {
   first_time.reset();
   last_time.reset();
   body_square_sum = {};
-  // The gauge, as the batch's (problem_builder.cc): a body component of sigma 0 held at 0, one
-  // of no prior free with its mount component held.
-  p->mount_held = {};
-  body_held = {};
-  for (const PoseParameter q : kAllPoseParameters) {
-    const double sigma = problems::BodySigma(options.refine, q);
-    if (sigma == 0.0) body_held[problems::BodyIndex(q)] = true;
-    if (std::isinf(sigma)) p->mount_held[problems::MountIndex(q)] = true;
-  }
-  p->problem->AddParameterBlock(p->mount, 5);
-  std::vector<int> held;
-  for (int k = 0; k < 5; ++k) {
-    if (p->mount_held[k]) held.push_back(k);
-  }
-  if (held.size() == 5) {
-    p->problem->SetParameterBlockConstant(p->mount);
-  } else if (!held.empty()) {
-    p->manifolds.push_back(std::make_unique<ceres::SubsetManifold>(5, held));
-    p->problem->SetManifold(p->mount, p->manifolds.back().get());
-  }
-  held.clear();
-  for (int k = 0; k < 5; ++k) {
-    if (body_held[k]) held.push_back(k);
-  }
-  body_manifold = nullptr;
-  if (!held.empty() && held.size() < 5) {
-    p->manifolds.push_back(std::make_unique<ceres::SubsetManifold>(5, held));
-    body_manifold = p->manifolds.back().get();
-  }
+  // The gauge, as the batch's (AddMountBlock).
+  body_manifold = problems::AddMountBlock(p.get(), &body_held);
   auto prior_cost = std::make_unique<MountPriorResidual>();
   prior = prior_cost.get();
   p->problem->AddResidualBlock(prior_cost.release(), nullptr, p->mount);
@@ -450,8 +424,17 @@ void OnlineCalibrator::State::AddFrame(std::unique_ptr<WindowFrame> w) {
   for (size_t k = first_line; k < p->reweighted.size(); ++k) {
     w->points += p->reweighted[k].second->points();
   }
+  // The body's blocks in the problem's own order (GetResidualBlocksForParameterBlock gives them
+  // in the order of a hash of their addresses, and the sums over them moved in the 13th digit
+  // from one run's memory layout to another's).
+  std::vector<ceres::ResidualBlockId> all, mine;
+  p->problem->GetResidualBlocksForParameterBlock(f.body, &mine);
+  const std::unordered_set<ceres::ResidualBlockId> of_body(mine.begin(), mine.end());
+  p->problem->GetResidualBlocks(&all);
   std::vector<ceres::ResidualBlockId> ids;
-  p->problem->GetResidualBlocksForParameterBlock(f.body, &ids);
+  for (ceres::ResidualBlockId id : all) {
+    if (of_body.count(id) > 0) ids.push_back(id);
+  }
   for (ceres::ResidualBlockId id : ids) {
     WindowFrame::Block b{id,
                          p->problem->GetCostFunctionForResidualBlock(id),
@@ -599,7 +582,7 @@ bool OnlineCalibrator::State::GaussNewtonStep() {
 }
 
 void OnlineCalibrator::State::CeresSolve() {
-  ceres::Solver::Options o;
+  ceres::Solver::Options o = problems::SolverLimits(options.refine);
   o.linear_solver_type = ceres::DENSE_SCHUR;
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   for (const auto& w : window) ordering->AddElementToGroup(w->state.body, 0);
@@ -612,12 +595,6 @@ void OnlineCalibrator::State::CeresSolve() {
     }
   }
   o.linear_solver_ordering = ordering;
-  o.max_num_iterations = options.refine.max_iterations;
-  o.function_tolerance = options.refine.function_tolerance;
-  o.gradient_tolerance = options.refine.gradient_tolerance;
-  o.parameter_tolerance = options.refine.parameter_tolerance;
-  o.num_threads = options.refine.threads;
-  o.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(o, p->problem.get(), &summary);
   if (summary.termination_type == ceres::FAILURE ||
@@ -974,9 +951,8 @@ OnlineEstimate OnlineCalibrator::State::Process(const Frame& frame, bool check) 
   std::unique_ptr<WindowFrame> w;
   if (usable) {
     // The batch's seeding on this frame alone: its views, closed form, and reasons.
-    Dataset one = header;
-    one.frames = {frame};
-    RefineProblem seeding(one, options.refine);
+    seeding_dataset.frames.assign(1, frame);
+    RefineProblem seeding(seeding_dataset, options.refine);
     problems::SeedFrames(nullptr, &seeding);
     FrameState& f = seeding.frames[0];
     if (!f.error.empty() || !f.seed || f.views.empty()) {
@@ -1094,6 +1070,7 @@ OnlineCalibrator::OnlineCalibrator(const Dataset& header, const OnlineOptions& o
     : state_(std::make_unique<State>(header, options)) {
   options.Check();
   state_->header.frames.clear();
+  state_->seeding_dataset.frames.clear();
   state_->header.CheckHeader();
 }
 

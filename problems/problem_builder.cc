@@ -88,20 +88,8 @@ void AddMountBlocks(RefineProblem* p, const std::vector<int>& seeded) {
   const std::array<double, 5> mount = MountSeed(*p, seeded);
   std::copy(mount.begin(), mount.end(), p->mount);
   std::array<bool, 5> body_held{};
-  p->mount_held = {};
-  for (const PoseParameter q : kAllPoseParameters) {
-    const double sigma = BodySigma(p->options, q);
-    if (sigma == 0.0) body_held[BodyIndex(q)] = true;
-    if (std::isinf(sigma)) p->mount_held[MountIndex(q)] = true;
-  }
-  p->problem->AddParameterBlock(p->mount, 5);
-  HoldComponents(p, p->mount, 5, HeldIndices(p->mount_held));
+  ceres::Manifold* body_manifold = AddMountBlock(p, &body_held);
   const std::vector<int> held = HeldIndices(body_held);
-  ceres::Manifold* body_manifold = nullptr;
-  if (!held.empty() && held.size() < 5) {
-    p->manifolds.push_back(std::make_unique<ceres::SubsetManifold>(5, held));
-    body_manifold = p->manifolds.back().get();
-  }
   for (FrameState& f : p->frames) {
     if (f.views.empty()) continue;
     for (int k : held) f.body[k] = 0.0;
@@ -307,6 +295,22 @@ void WarnOfTightPriors(const RefineProblem& p) {
                  << "): a prior far tighter than the motion pulls the mount's other numbers; "
                  << "set it nearer the motion's RMS";
   }
+}
+
+ceres::Manifold* AddMountBlock(RefineProblem* p, std::array<bool, 5>* body_held) {
+  *body_held = {};
+  p->mount_held = {};
+  for (const PoseParameter q : kAllPoseParameters) {
+    const double sigma = BodySigma(p->options, q);
+    if (sigma == 0.0) (*body_held)[BodyIndex(q)] = true;
+    if (std::isinf(sigma)) p->mount_held[MountIndex(q)] = true;
+  }
+  p->problem->AddParameterBlock(p->mount, 5);
+  HoldComponents(p, p->mount, 5, HeldIndices(p->mount_held));
+  const std::vector<int> held = HeldIndices(*body_held);
+  if (held.empty() || held.size() == 5) return nullptr;
+  p->manifolds.push_back(std::make_unique<ceres::SubsetManifold>(5, held));
+  return p->manifolds.back().get();
 }
 
 bool RefineProblem::AnyFrameInProblem() const {

@@ -129,6 +129,12 @@ std::array<double, 5> BodyPriorWeights(const RefineOptions& options);
 // mount's pitch 0.04 deg), with the option to set. Needs this many frames in the problem.
 constexpr int kMinFramesForTightPriorWarning = 20;
 void WarnOfTightPriors(const RefineProblem& p);
+// The mount model's gauge (refine.h): a body component of sigma 0 is held at 0 (`body_held`, in
+// the body block's order), one without a prior (infinity) is free and holds its mount component
+// (p->mount_held). Adds the mount block at its current value with those components constant, and
+// returns the manifold that holds the bodies' (null when none is held, or all: the caller then
+// holds each body block constant). AddMountBlocks and the online calibrator's problem use it.
+ceres::Manifold* AddMountBlock(RefineProblem* p, std::array<bool, 5>* body_held);
 // The robust loss of that type and scale (whitened units); null for the trivial loss.
 std::unique_ptr<ceres::LossFunction> MakeLoss(LossType type, double scale);
 // A frame's pixel residuals (its lines, vanishing points and, per_frame, ground points) on its
@@ -141,6 +147,9 @@ void BuildProblem(RefineProblem* p);
 
 // solver_options.cc: throws InputError for invalid solver options, DegenerateError when the
 // solution is not usable.
+// The options' iterations, tolerances and threads, silent (SolverOptions' start; the online
+// calibrator's window solve).
+ceres::Solver::Options SolverLimits(const RefineOptions& options);
 // The options for ceres::Solve (non-const: the elimination ordering names the blocks).
 ceres::Solver::Options SolverOptions(RefineProblem& p);
 // With a robust loss, the lines' blocks are solved by reweighting (LinePointsResidual), at most

@@ -74,15 +74,20 @@ bool HasTemporalPrior(const RefineOptions& options) {
                      [](double s) { return s > 0.0; });
 }
 
-ceres::Solver::Options SolverOptions(RefineProblem& p) {
+ceres::Solver::Options SolverLimits(const RefineOptions& options) {
   ceres::Solver::Options o;
-  o.max_num_iterations = p.options.max_iterations;
-  o.function_tolerance = p.options.function_tolerance;
-  o.gradient_tolerance = p.options.gradient_tolerance;
-  o.parameter_tolerance = p.options.parameter_tolerance;
-  o.num_threads = p.options.threads;
+  o.max_num_iterations = options.max_iterations;
+  o.function_tolerance = options.function_tolerance;
+  o.gradient_tolerance = options.gradient_tolerance;
+  o.parameter_tolerance = options.parameter_tolerance;
+  o.num_threads = options.threads;
   o.logging_type = ceres::SILENT;
   o.minimizer_progress_to_stdout = false;
+  return o;
+}
+
+ceres::Solver::Options SolverOptions(RefineProblem& p) {
+  ceres::Solver::Options o = SolverLimits(p.options);
   SetLinearSolver(p, &o);
   SetOrdering(p, &o);
   return o;

@@ -66,6 +66,9 @@ const std::vector<std::string>& PositionalArguments();
 // Usage, example, and each flag with its description and default.
 void PrintVerbHelp(const Verb& verb, std::ostream& out);
 
+// The number a flag's text (or one item of its list) spells, whole; nullopt otherwise.
+std::optional<double> ParseNumber(const std::string& text);
+
 // Throws InputError "--FLAG is required" when `value` is empty.
 void RequireFlag(const std::string& value, const char* flag);
 

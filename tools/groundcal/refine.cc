@@ -93,12 +93,7 @@ namespace {
 // A sigma given as a number or as "none" (no prior).
 double ParseSigma(const std::string& value, const char* flag) {
   if (value == "none" || value == "inf") return kNoPrior;
-  try {
-    size_t used = 0;
-    const double v = std::stod(value, &used);
-    if (used == value.size()) return v;
-  } catch (const std::exception&) {
-  }
+  if (const std::optional<double> v = ParseNumber(value)) return *v;
   throw InputError(std::string("--") + flag + ": '" + value + "' is not a number or none");
 }
 
@@ -123,6 +118,16 @@ int RunRefine() {
 }
 
 }  // namespace
+
+std::optional<double> ParseNumber(const std::string& text) {
+  try {
+    size_t used = 0;
+    const double v = std::stod(text, &used);
+    if (used == text.size()) return v;
+  } catch (const std::exception&) {
+  }
+  return std::nullopt;
+}
 
 // Refine(), or, when the refinement cannot run on this dataset (DegenerateError: Ceres failed), a
 // result in which every frame failed for that reason, as `solve` writes its failed frames, so

@@ -81,13 +81,9 @@ std::vector<double> ParseNumbers(const std::string& text, const char* flag) {
   std::vector<double> values;
   std::stringstream in(text);
   for (std::string v; std::getline(in, v, ',');) {
-    try {
-      std::size_t used = 0;
-      values.push_back(std::stod(v, &used));
-      if (used != v.size()) throw std::invalid_argument(v);
-    } catch (const std::exception&) {
-      throw InputError(std::string("--") + flag + ": '" + v + "' is not a number");
-    }
+    const std::optional<double> number = ParseNumber(v);
+    if (!number) throw InputError(std::string("--") + flag + ": '" + v + "' is not a number");
+    values.push_back(*number);
   }
   return values;
 }
