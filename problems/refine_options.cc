@@ -1,6 +1,9 @@
-// The names of the refinement's enums (one table each, enum_names.h) and RefineOptions::Check.
+// The names of the refinement's enums (one table each, enum_names.h), RefineOptions::Check and a
+// calibration's defaults.
+#include <algorithm>
 #include <cmath>
 #include <string>
+#include <thread>
 #include <utility>
 
 #include "groundcal/enum_names.h"
@@ -81,6 +84,19 @@ void RefineOptions::Check() const {
         {"parameter_tolerance", parameter_tolerance}}) {
     if (!(value >= 0.0 && value < 1.0)) fail(std::string(name) + ": must lie in [0, 1)");
   }
+}
+
+RefineOptions CalibrationDefaults() {
+  RefineOptions options;
+  options.model = RefineModel::kMount;
+  options.loss = LossType::kCauchy;
+  options.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return options;
+}
+
+bool OffsetsMeasured(const Dataset& dataset) {
+  return std::any_of(dataset.line_sets.begin(), dataset.line_sets.end(),
+                     [](const LineSet& set) { return set.offset_sigma > 0.0; });
 }
 
 }  // namespace groundcal

@@ -10,8 +10,10 @@
 #include <vector>
 
 #include "groundcal/camera.h"
+#include "groundcal/dataset.h"
 #include "groundcal/pose.h"
 #include "groundcal/pose_parameter.h"
+#include "groundcal/result.h"
 
 namespace groundcal {
 
@@ -33,6 +35,15 @@ struct Calibration {
   std::string version;                                       // groundcal's
   std::string command_line;
 };
+
+// The calibration of a refinement of `dataset` (groundcal calibrate, report; the Python module's
+// calibrate): the mount and its sigma, or the per-frame model's median pose (MedianPose), with
+// the sigma at least the frames' median sigma over sqrt(frames) (with few frames their spread
+// says little; one frame: none); the frames used and refused (refused by the detector or
+// unsolved, with the reason); `camera` with the intrinsics the refinement freed. `version` and
+// `command_line` are the caller's to fill.
+Calibration CalibrationFromResult(const Dataset& dataset, const Result& refined,
+                                  const CameraIntrinsics& camera);
 
 // The 1 sigma of one number of the pose; nullopt when there is none or the number is held
 // (`unobservable`).

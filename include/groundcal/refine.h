@@ -138,6 +138,17 @@ struct RefineOptions {
   void Check() const;
 };
 
+// The refinement of a calibration from a drive (groundcal calibrate, the Python module's
+// calibrate) where the caller chose nothing else: one static mount with the body's motion per
+// frame, a robust loss (Cauchy: at the Cramer-Rao bound with 10 % outliers, refine_test), and Ceres
+// on every core (a 300-frame drive refined in 0.79 s on two, 1.04 s on one); the rest
+// RefineOptions' defaults.
+RefineOptions CalibrationDefaults();
+// True when a line set's offsets are measured to offset_sigma > 0 (not exact): a calibration then
+// refines them under that prior (estimate_offsets), so that their uncertainty reaches the mount's
+// sigma.
+bool OffsetsMeasured(const Dataset& dataset);
+
 // Solves every frame in closed form, then refines all of them together. The result has
 // method "refined", the refined `pose` and the closed-form `pose_closed_form` of every frame,
 // `sigma` (with X's where the frame observes X), `rms_px`, `inliers` (points within 3 pixel sigma),

@@ -12,6 +12,64 @@
 #include "groundcal/error.h"
 
 namespace groundcal {
+
+Calibration CalibrationFromResult(const Dataset& dataset, const Result& refined,
+                                  const CameraIntrinsics& camera) {
+  Calibration c;
+  c.model = refined.mount ? "mount" : "per_frame";
+  std::vector<GroundPose> poses;
+  double squares = 0.0;
+  int with_rms = 0;
+  for (const FrameResult& f : refined.frames) {
+    if (!f.ok) {
+      c.refused.emplace_back(f.id, f.error);
+      continue;
+    }
+    c.used.push_back(f.id);
+    poses.push_back(f.pose);
+    if (f.rms_px) {
+      squares += *f.rms_px * *f.rms_px;
+      ++with_rms;
+    }
+  }
+  for (const Frame& f : dataset.frames) {
+    if (f.rejected) c.refused.emplace_back(f.id, *f.rejected);
+  }
+  if (with_rms > 0) c.rms_px = std::sqrt(squares / with_rms);
+  if (refined.mount) {
+    c.pose = *refined.mount;
+    c.sigma = refined.mount_sigma;
+    c.pose_from = "mount";
+    c.unobservable = refined.mount_unobservable;
+  } else {
+    auto [median, sigma] = MedianPose(poses);
+    // With few frames their spread says little (one frame: none): the sigma is at least the
+    // frames' own median sigma over sqrt(frames).
+    std::vector<GroundPose> sigmas;
+    for (const FrameResult& f : refined.frames)
+      if (f.ok && f.sigma) sigmas.push_back(*f.sigma);
+    if (!sigmas.empty()) {
+      const GroundPose typical = MedianPose(sigmas).first;
+      const double root = std::sqrt(static_cast<double>(poses.size()));
+      for (const PoseParameter p : kAllPoseParameters)
+        Get(sigma, p) = std::max(Get(sigma, p), Get(typical, p) / root);
+    }
+    c.pose = median;
+    c.sigma = sigma;
+    c.pose_from = "median of " + std::to_string(poses.size()) + " per-frame poses";
+  }
+  c.camera_x = dataset.camera_x;
+  c.camera = camera;
+  if (refined.intrinsics) {
+    c.camera.fx = refined.intrinsics->fx;
+    c.camera.fy = refined.intrinsics->fy;
+    c.camera.cx = refined.intrinsics->cx;
+    c.camera.cy = refined.intrinsics->cy;
+  }
+  c.frames = static_cast<int>(dataset.frames.size());
+  return c;
+}
+
 std::optional<double> SigmaOf(const Calibration& c, PoseParameter parameter) {
   if (!c.sigma) return std::nullopt;
   const std::string name = PoseParameterName(parameter);

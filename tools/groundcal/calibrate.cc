@@ -14,7 +14,6 @@
 #include <optional>
 #include <sstream>
 #include <string>
-#include <thread>
 #include <utility>
 #include <vector>
 
@@ -86,60 +85,9 @@ std::string Number(PoseParameter parameter, double value, std::optional<double> 
 
 }  // namespace
 
-Calibration CalibrationFromResult(const Dataset& dataset, const Result& refined,
-                                  const CameraIntrinsics& camera) {
-  Calibration c;
-  c.model = refined.mount ? "mount" : "per_frame";
-  std::vector<GroundPose> poses;
-  double squares = 0.0;
-  int with_rms = 0;
-  for (const FrameResult& f : refined.frames) {
-    if (!f.ok) {
-      c.refused.emplace_back(f.id, f.error);
-      continue;
-    }
-    c.used.push_back(f.id);
-    poses.push_back(f.pose);
-    if (f.rms_px) {
-      squares += *f.rms_px * *f.rms_px;
-      ++with_rms;
-    }
-  }
-  for (const Frame& f : dataset.frames) {
-    if (f.rejected) c.refused.emplace_back(f.id, *f.rejected);
-  }
-  if (with_rms > 0) c.rms_px = std::sqrt(squares / with_rms);
-  if (refined.mount) {
-    c.pose = *refined.mount;
-    c.sigma = refined.mount_sigma;
-    c.pose_from = "mount";
-    c.unobservable = refined.mount_unobservable;
-  } else {
-    auto [median, sigma] = MedianPose(poses);
-    // With few frames their spread says little (one frame: none): the sigma is at least the
-    // frames' own median sigma over sqrt(frames).
-    std::vector<GroundPose> sigmas;
-    for (const FrameResult& f : refined.frames)
-      if (f.ok && f.sigma) sigmas.push_back(*f.sigma);
-    if (!sigmas.empty()) {
-      const GroundPose typical = MedianPose(sigmas).first;
-      const double root = std::sqrt(static_cast<double>(poses.size()));
-      for (const PoseParameter p : kAllPoseParameters)
-        Get(sigma, p) = std::max(Get(sigma, p), Get(typical, p) / root);
-    }
-    c.pose = median;
-    c.sigma = sigma;
-    c.pose_from = "median of " + std::to_string(poses.size()) + " per-frame poses";
-  }
-  c.camera_x = dataset.camera_x;
-  c.camera = camera;
-  if (refined.intrinsics) {
-    c.camera.fx = refined.intrinsics->fx;
-    c.camera.fy = refined.intrinsics->fy;
-    c.camera.cx = refined.intrinsics->cx;
-    c.camera.cy = refined.intrinsics->cy;
-  }
-  c.frames = static_cast<int>(dataset.frames.size());
+Calibration CalibrationOfRun(const Dataset& dataset, const Result& refined,
+                             const CameraIntrinsics& camera) {
+  Calibration c = groundcal::CalibrationFromResult(dataset, refined, camera);
   c.version = GROUNDCAL_VERSION;
   c.command_line = CommandLine();
   return c;
@@ -176,13 +124,11 @@ int RunCalibrate() {
   for (const char* name : kOutputs) outputs.push_back({"--out", FLAGS_out + "/" + name});
   RefuseOutputOverInput(DetectInputs(), outputs);
   RefineOptions options = RefineOptionsFromFlags();
-  // The defaults of a calibration from a drive: one static mount with the body's motion per
-  // frame, and a robust loss (refine_test: at the Cramér-Rao bound with 10 % outliers).
-  if (!FlagIsSet("model")) options.model = RefineModel::kMount;
-  if (!FlagIsSet("loss")) options.loss = LossType::kCauchy;
-  // A recording's lines: Ceres on every core (a 300-frame drive refined in 0.79 s on two, 1.04 s
-  // on one).
-  if (!FlagIsSet("threads")) options.threads = std::max(1u, std::thread::hardware_concurrency());
+  // A calibration's defaults (CalibrationDefaults) where a flag does not say otherwise.
+  const RefineOptions defaults = CalibrationDefaults();
+  if (!FlagIsSet("model")) options.model = defaults.model;
+  if (!FlagIsSet("loss")) options.loss = defaults.loss;
+  if (!FlagIsSet("threads")) options.threads = defaults.threads;
   options.Check();
   const ViewOptions views = ViewOptionsFromFlags();
 
@@ -206,13 +152,8 @@ int RunCalibrate() {
     return kExitFramesFailed;
   }
 
-  // A target whose offsets are measured to offset_sigma (not exact): the offsets are refined
-  // under that prior, so that their uncertainty reaches the mount's sigma.
-  if (!FlagIsSet("estimate_offsets")) {
-    options.estimate_offsets =
-        std::any_of(dataset.line_sets.begin(), dataset.line_sets.end(),
-                    [](const LineSet& set) { return set.offset_sigma > 0.0; });
-  }
+  // Measured offsets refined under their prior, unless the flag says.
+  if (!FlagIsSet("estimate_offsets")) options.estimate_offsets = OffsetsMeasured(dataset);
   options.Check();
   const Result closed_form = SolveDataset(dataset, ClosedFormOptions{}, source);
   folder.Write("closed_form.json", Text(closed_form));
@@ -229,7 +170,7 @@ int RunCalibrate() {
     return kExitFramesFailed;
   }
 
-  const Calibration c = CalibrationFromResult(dataset, refined, camera);
+  const Calibration c = CalibrationOfRun(dataset, refined, camera);
   folder.Write("calibration.yaml", CalibrationYaml(c));
   folder.Commit();
   if (debug) debug->Commit();

@@ -139,11 +139,10 @@ std::vector<std::size_t> PictureFrames(const Dataset& dataset, const Result& res
 int WriteViews(const Dataset& dataset, const std::string& dataset_path, const Result& result,
                const std::string& out, ViewKind kind, const ViewOptions& options);
 
-// calibrate's answer from a refinement of `dataset` (calibrate.cc): the mount with its sigma, or
-// the per-frame model's median; the frames used and refused (detect's and the refinement's), the
-// RMS, `camera` (with the result's intrinsics where it freed them), the version, the command line.
-Calibration CalibrationFromResult(const Dataset& dataset, const Result& refined,
-                                  const CameraIntrinsics& camera);
+// The library's CalibrationFromResult (calibration_file.h) with this program's version and command
+// line (calibrate.cc).
+Calibration CalibrationOfRun(const Dataset& dataset, const Result& refined,
+                             const CameraIntrinsics& camera);
 // The report (report.cc): report.html (opens in a browser from the folder, no server) and
 // report.md in `out`, with plots/ (matplotlib, through tools/report/report_plots.py; left out with
 // a warning, and said in the report, where python3 or matplotlib is missing): the answer `c`

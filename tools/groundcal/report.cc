@@ -283,7 +283,7 @@ int RunReport() {
   const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
   const Result result = ReadResultFile(FLAGS_result);
   WriteReport(dataset, FLAGS_dataset, result, FLAGS_result,
-              CalibrationFromResult(dataset, result, dataset.camera), FLAGS_out,
+              CalibrationOfRun(dataset, result, dataset.camera), FLAGS_out,
               /*views_written=*/false, views);
   std::cout << "-> " << (fs::path(FLAGS_out) / "report.html").string() << std::endl;
   return kExitOk;

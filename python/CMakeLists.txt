@@ -1,0 +1,44 @@
+# The Python module `groundcal` (pybind11): the package folder <build>/python/groundcal holds the
+# extension _groundcal and the pure-Python __init__.py, so that PYTHONPATH=<build>/python imports
+# it from the build tree; `cmake --install` puts the same folder into the interpreter's
+# site-packages (GROUNDCAL_PYTHON_INSTALL_DIR).
+
+# Debian's interpreter, whose numpy and pytest the module and its tests use (python3-numpy,
+# python3-pytest), unless the user names another with -DPython3_EXECUTABLE.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 2.6 CONFIG REQUIRED)
+
+file(GLOB GROUNDCAL_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
+# NO_EXTRAS: no link-time optimisation (its serial link warns, and the library is not LTO).
+pybind11_add_module(groundcal_python MODULE NO_EXTRAS ${GROUNDCAL_PYTHON_SOURCES})
+set(GROUNDCAL_PYTHON_PACKAGE ${CMAKE_BINARY_DIR}/python/groundcal)
+set_target_properties(groundcal_python PROPERTIES OUTPUT_NAME _groundcal
+  LIBRARY_OUTPUT_DIRECTORY ${GROUNDCAL_PYTHON_PACKAGE})
+target_link_libraries(groundcal_python PRIVATE groundcal opencv_core)
+target_include_directories(groundcal_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(groundcal_python PRIVATE ${GROUNDCAL_WARNINGS})
+target_compile_definitions(groundcal_python PRIVATE GROUNDCAL_VERSION="${PROJECT_VERSION}")
+
+# The package's Python files beside the extension (copied again whenever one changes).
+set(GROUNDCAL_PYTHON_FILES __init__.py _groundcal.pyi py.typed)
+foreach(f ${GROUNDCAL_PYTHON_FILES})
+  configure_file(groundcal/${f} ${GROUNDCAL_PYTHON_PACKAGE}/${f} COPYONLY)
+endforeach()
+
+set(GROUNDCAL_PYTHON_INSTALL_DIR "${Python3_SITEARCH}" CACHE PATH
+  "Where cmake --install puts the groundcal Python package (the interpreter's site-packages)")
+install(TARGETS groundcal_python LIBRARY DESTINATION ${GROUNDCAL_PYTHON_INSTALL_DIR}/groundcal)
+foreach(f ${GROUNDCAL_PYTHON_FILES})
+  install(FILES ${GROUNDCAL_PYTHON_PACKAGE}/${f} DESTINATION ${GROUNDCAL_PYTHON_INSTALL_DIR}/groundcal)
+endforeach()
+
+if(GROUNDCAL_BUILD_TESTS)
+  # pytest on the module in the build tree; the tests run the command line too (GROUNDCAL_CLI).
+  add_test(NAME python_module
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_BINARY_DIR}/python
+      GROUNDCAL_CLI=$<TARGET_FILE:groundcal_cli> GROUNDCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+      ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+endif()

@@ -1,0 +1,363 @@
+// The classes of the module: a pose, a camera, a dataset's pieces and a result's, a target and a
+// scenario. Fields are the C++ structs' own (dataset-format.md names them); points are NumPy
+// arrays of shape (N, 2).
+#include <sstream>
+#include <string>
+
+#include "bindings.h"
+#include "groundcal/camera.h"
+#include "groundcal/error.h"
+#include "groundcal/pose.h"
+#include "groundcal/simulator.h"
+#include "groundcal/target.h"
+
+namespace groundcal::python {
+
+py::array_t<double> PointsToArray(const std::vector<Eigen::Vector2d>& points) {
+  py::array_t<double> array({static_cast<py::ssize_t>(points.size()), py::ssize_t{2}});
+  auto out = array.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    out(i, 0) = points[i].x();
+    out(i, 1) = points[i].y();
+  }
+  return array;
+}
+
+std::vector<Eigen::Vector2d> PointsFromArray(const py::handle& points, const char* what) {
+  const auto array = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(points);
+  if (!array) throw InputError(std::string(what) + ": expected an array of numbers");
+  if (array.size() == 0) return {};
+  if (array.ndim() != 2 || array.shape(1) != 2) {
+    std::string shape;
+    for (py::ssize_t k = 0; k < array.ndim(); ++k) {
+      shape += (k ? ", " : "") + std::to_string(array.shape(k));
+    }
+    throw InputError(std::string(what) + ": expected an array of shape (N, 2), got (" + shape +
+                     ")");
+  }
+  const auto in = array.unchecked<2>();
+  std::vector<Eigen::Vector2d> out(static_cast<std::size_t>(array.shape(0)));
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = {in(i, 0), in(i, 1)};
+  return out;
+}
+
+namespace {
+
+std::string Repr(double v) { return py::repr(py::float_(v)).cast<std::string>(); }
+
+std::string PoseRepr(const GroundPose& p) {
+  std::string text = "GroundPose(yaw=" + Repr(p.yaw) + ", pitch=" + Repr(p.pitch) +
+                     ", roll=" + Repr(p.roll) + ", height=" + Repr(p.height) +
+                     ", lateral=" + Repr(p.lateral);
+  if (p.x) text += ", x=" + Repr(*p.x);
+  return text + ")";
+}
+
+bool SamePose(const GroundPose& a, const GroundPose& b) {
+  return a.yaw == b.yaw && a.pitch == b.pitch && a.roll == b.roll && a.height == b.height &&
+         a.lateral == b.lateral && a.x == b.x;
+}
+
+// A list class for std::vector<T> that is the C++ object's own (opaque), assignable from any
+// Python iterable of T.
+template <typename T>
+void BindList(py::module_& m, const char* name) {
+  py::bind_vector<std::vector<T>>(m, name);
+  py::implicitly_convertible<py::iterable, std::vector<T>>();
+}
+
+void BindPose(py::module_& m) {
+  py::class_<GroundPose>(m, "GroundPose",
+                         "The camera's pose on the ground (geometry.md, 'Pose'): yaw, pitch, roll "
+                         "in degrees, height and lateral (and x where observed) in metres.")
+      .def(py::init([](double yaw, double pitch, double roll, double height, double lateral,
+                       std::optional<double> x) {
+             return GroundPose{yaw, pitch, roll, height, lateral, x};
+           }),
+           py::arg("yaw") = 0.0, py::arg("pitch") = 0.0, py::arg("roll") = 0.0,
+           py::arg("height") = 0.0, py::arg("lateral") = 0.0, py::arg("x") = py::none())
+      .def_readwrite("yaw", &GroundPose::yaw, "deg, about Z; optical axis turned left positive")
+      .def_readwrite("pitch", &GroundPose::pitch, "deg, optical axis up positive")
+      .def_readwrite("roll", &GroundPose::roll,
+                     "deg, clockwise seen from behind along the direction of travel")
+      .def_readwrite("height", &GroundPose::height, "m, Z of the optical centre")
+      .def_readwrite("lateral", &GroundPose::lateral, "m, Y of the optical centre, left positive")
+      .def_readwrite("x", &GroundPose::x,
+                     "m, X of the optical centre where observed (line sets in two directions), "
+                     "else None")
+      .def("__repr__", &PoseRepr)
+      .def("__eq__", &SamePose)
+      .def("__copy__", [](const GroundPose& p) { return p; })
+      .def("__deepcopy__", [](const GroundPose& p, py::dict) { return p; })
+      .def(py::pickle(
+          [](const GroundPose& p) {
+            return py::make_tuple(p.yaw, p.pitch, p.roll, p.height, p.lateral, p.x);
+          },
+          [](const py::tuple& t) {
+            return GroundPose{t[0].cast<double>(), t[1].cast<double>(),
+                              t[2].cast<double>(), t[3].cast<double>(),
+                              t[4].cast<double>(), t[5].cast<std::optional<double>>()};
+          }));
+}
+
+void BindCamera(py::module_& m) {
+  py::class_<CameraIntrinsics>(m, "Camera",
+                               "A pinhole camera with OpenCV's distortion model: image size, "
+                               "fx, fy, cx, cy (pixels) and the distortion coefficients in "
+                               "OpenCV's order.")
+      .def(py::init([](int width, int height, double fx, double fy, double cx, double cy,
+                       std::vector<double> distortion) {
+             CameraIntrinsics c;
+             c.width = width;
+             c.height = height;
+             c.fx = fx;
+             c.fy = fy;
+             c.cx = cx;
+             c.cy = cy;
+             c.distortion = std::move(distortion);
+             return c;
+           }),
+           py::arg("width") = 0, py::arg("height") = 0, py::arg("fx") = 0.0, py::arg("fy") = 0.0,
+           py::arg("cx") = 0.0, py::arg("cy") = 0.0, py::arg("distortion") = std::vector<double>{})
+      .def_readwrite("width", &CameraIntrinsics::width)
+      .def_readwrite("height", &CameraIntrinsics::height)
+      .def_readwrite("fx", &CameraIntrinsics::fx)
+      .def_readwrite("fy", &CameraIntrinsics::fy)
+      .def_readwrite("cx", &CameraIntrinsics::cx)
+      .def_readwrite("cy", &CameraIntrinsics::cy)
+      .def_readwrite("distortion", &CameraIntrinsics::distortion,
+                     "(k1, k2, p1, p2[, k3[, k4, k5, k6[, s1..s4[, tau_x, tau_y]]]]); a list (a "
+                     "copy: assign a whole list)")
+      .def_property_readonly("K", &CameraIntrinsics::K, "the 3x3 camera matrix")
+      .def("has_distortion", &CameraIntrinsics::HasDistortion)
+      .def("check", &CameraIntrinsics::Check, py::arg("source") = "<camera>",
+           py::arg("path") = "camera",
+           "Raises InputError naming the field and the limit it breaks.")
+      .def("__repr__", [](const CameraIntrinsics& c) {
+        return "Camera(width=" + std::to_string(c.width) + ", height=" + std::to_string(c.height) +
+               ", fx=" + Repr(c.fx) + ", fy=" + Repr(c.fy) + ", cx=" + Repr(c.cx) +
+               ", cy=" + Repr(c.cy) +
+               ", distortion=" + py::repr(py::cast(c.distortion)).cast<std::string>() + ")";
+      });
+}
+
+void BindDatasetTypes(py::module_& m) {
+  py::class_<LineSet>(m, "LineSet",
+                      "A family of parallel ground lines: direction (deg from X towards Y) and "
+                      "signed offsets (m) along its normal.")
+      .def(py::init([](std::string name, double direction_deg, std::vector<double> offsets,
+                       double offset_sigma, std::vector<std::vector<int>> offset_groups) {
+             LineSet s;
+             s.name = std::move(name);
+             s.direction_deg = direction_deg;
+             s.offsets = std::move(offsets);
+             s.offset_sigma = offset_sigma;
+             s.offset_groups = std::move(offset_groups);
+             return s;
+           }),
+           py::arg("name") = "", py::arg("direction_deg") = 0.0,
+           py::arg("offsets") = std::vector<double>{}, py::arg("offset_sigma") = 0.0,
+           py::arg("offset_groups") = std::vector<std::vector<int>>{})
+      .def_readwrite("name", &LineSet::name)
+      .def_readwrite("direction_deg", &LineSet::direction_deg)
+      .def_readwrite("offsets", &LineSet::offsets, "m; a list (a copy: assign a whole list)")
+      .def_readwrite("offset_sigma", &LineSet::offset_sigma)
+      .def_readwrite("offset_groups", &LineSet::offset_groups)
+      .def("__repr__", [](const LineSet& s) {
+        return "LineSet(name=" + py::repr(py::str(s.name)).cast<std::string>() +
+               ", direction_deg=" + Repr(s.direction_deg) +
+               ", offsets=" + py::repr(py::cast(s.offsets)).cast<std::string>() + ")";
+      });
+  BindList<LineSet>(m, "LineSetList");
+
+  py::class_<LineObservation>(m, "LineObservation",
+                              "Raw (distorted) pixels observed on line `index` of set `set`.")
+      .def(py::init([](std::string set, int index, const py::object& points) {
+             return LineObservation{std::move(set), index, PointsFromArray(points, "points")};
+           }),
+           py::arg("set") = "", py::arg("index") = 0, py::arg("points") = py::list())
+      .def_readwrite("set", &LineObservation::set)
+      .def_readwrite("index", &LineObservation::index)
+      .def_property(
+          "points", [](const LineObservation& l) { return PointsToArray(l.points); },
+          [](LineObservation& l, const py::object& a) { l.points = PointsFromArray(a, "points"); },
+          "raw pixels, an (N, 2) float64 array (a copy: assign a whole array)");
+  BindList<LineObservation>(m, "LineObservationList");
+
+  py::class_<VanishingPointObservation>(m, "VanishingPointObservation",
+                                        "A measured vanishing point of set `set`: its raw pixel.")
+      .def(py::init([](std::string set, const Eigen::Vector2d& point) {
+             return VanishingPointObservation{std::move(set), point};
+           }),
+           py::arg("set") = "", py::arg("point") = Eigen::Vector2d::Zero().eval())
+      .def_readwrite("set", &VanishingPointObservation::set)
+      .def_readwrite("point", &VanishingPointObservation::point, "raw pixel (2,)");
+  BindList<VanishingPointObservation>(m, "VanishingPointList");
+
+  py::class_<GroundPointObservation>(m, "GroundPointObservation",
+                                     "A marker with a known ground position (X, Y) and its raw "
+                                     "pixel.")
+      .def(py::init([](const Eigen::Vector2d& ground, const Eigen::Vector2d& pixel) {
+             return GroundPointObservation{ground, pixel};
+           }),
+           py::arg("ground") = Eigen::Vector2d::Zero().eval(),
+           py::arg("pixel") = Eigen::Vector2d::Zero().eval())
+      .def_readwrite("ground", &GroundPointObservation::ground)
+      .def_readwrite("pixel", &GroundPointObservation::pixel);
+  BindList<GroundPointObservation>(m, "GroundPointList");
+
+  py::class_<Frame>(m, "Frame", "One image's observations (dataset-format.md, 'frames').")
+      .def(py::init([](std::string id, std::optional<double> time) {
+             Frame f;
+             f.id = std::move(id);
+             f.time = time;
+             return f;
+           }),
+           py::arg("id") = "", py::arg("time") = py::none())
+      .def_readwrite("id", &Frame::id)
+      .def_readwrite("time", &Frame::time, "s, or None")
+      .def_readwrite("lines", &Frame::lines)
+      .def_readwrite("vanishing_points", &Frame::vanishing_points)
+      .def_readwrite("lateral", &Frame::lateral, "known lateral position in this frame, m")
+      .def_readwrite("ground_points", &Frame::ground_points)
+      .def_readwrite("truth", &Frame::truth)
+      .def_readwrite("image", &Frame::image)
+      .def_readwrite("rejected", &Frame::rejected)
+      .def("__repr__", [](const Frame& f) {
+        return "Frame(id=" + py::repr(py::str(f.id)).cast<std::string>() + ", " +
+               std::to_string(f.lines.size()) + " lines" + (f.rejected ? ", rejected" : "") + ")";
+      });
+  BindList<Frame>(m, "FrameList");
+
+  py::class_<Checkerboard>(m, "Checkerboard",
+                           "Views of a checkerboard on the ground, for the OpenCV baseline.")
+      .def(py::init<>())
+      .def_readwrite("columns", &Checkerboard::columns)
+      .def_readwrite("rows", &Checkerboard::rows)
+      .def_readwrite("square", &Checkerboard::square)
+      .def_readwrite("reference_view", &Checkerboard::reference_view)
+      .def_readwrite("board_origin_on_ground", &Checkerboard::board_origin_on_ground)
+      .def_property(
+          "views",
+          [](const Checkerboard& b) {
+            py::list views;
+            for (const auto& v : b.views) views.append(PointsToArray(v));
+            return views;
+          },
+          [](Checkerboard& b, const py::iterable& views) {
+            b.views.clear();
+            for (const py::handle v : views) b.views.push_back(PointsFromArray(v, "views[]"));
+          },
+          "raw corners of each view, a list of (N, 2) arrays (a copy)");
+
+  py::class_<Dataset>(m, "Dataset", "Camera, line sets and frames (dataset-format.md).")
+      .def(py::init<>())
+      .def_readwrite("camera", &Dataset::camera)
+      .def_readwrite("camera_x", &Dataset::camera_x, "camera_position.x, m")
+      .def_readwrite("line_sets", &Dataset::line_sets)
+      .def_readwrite("frames", &Dataset::frames)
+      .def_readwrite("checkerboard", &Dataset::checkerboard)
+      .def("find_line_set", &Dataset::FindLineSet, py::return_value_policy::reference_internal,
+           py::arg("name"), "The line set of that name, or None.")
+      .def("check", &Dataset::Check, py::arg("source") = "<dataset>",
+           "Every rule of dataset-format.md; raises InputError with the JSON path.")
+      .def("__repr__", [](const Dataset& d) {
+        return "Dataset(" + std::to_string(d.line_sets.size()) + " line sets, " +
+               std::to_string(d.frames.size()) + " frames)";
+      });
+}
+
+void BindResultTypes(py::module_& m) {
+  py::class_<FrameResult>(m, "FrameResult", "One frame's answer (dataset-format.md, 'Result').")
+      .def(py::init<>())
+      .def_readwrite("id", &FrameResult::id)
+      .def_readwrite("ok", &FrameResult::ok)
+      .def_readwrite("error", &FrameResult::error, "the reason, when not ok")
+      .def_readwrite("pose", &FrameResult::pose)
+      .def_readwrite("pose_closed_form", &FrameResult::pose_closed_form)
+      .def_readwrite("sigma", &FrameResult::sigma, "1 sigma of each pose number, or None")
+      .def_readwrite("rms_px", &FrameResult::rms_px)
+      .def_readwrite("inliers", &FrameResult::inliers)
+      .def_readwrite("warnings", &FrameResult::warnings)
+      .def("__repr__", [](const FrameResult& f) {
+        return "FrameResult(id=" + py::repr(py::str(f.id)).cast<std::string>() +
+               (f.ok ? ", pose=" + PoseRepr(f.pose)
+                     : ", error=" + py::repr(py::str(f.error)).cast<std::string>()) +
+               ")";
+      });
+  BindList<FrameResult>(m, "FrameResultList");
+
+  py::class_<ResultSummary>(
+      m, "ResultSummary",
+      "How many frames a result has, solved and failed, and the seconds it took.")
+      .def(py::init<>())
+      .def_readwrite("frames", &ResultSummary::frames)
+      .def_readwrite("ok", &ResultSummary::ok)
+      .def_readwrite("failed", &ResultSummary::failed)
+      .def_readwrite("seconds", &ResultSummary::seconds);
+
+  py::class_<Result::Intrinsics>(
+      m, "ResultIntrinsics",
+      "The intrinsics a refinement freed (fx, fy, cx, cy, pixels; the dataset's where held).")
+      .def(py::init<>())
+      .def_readwrite("fx", &Result::Intrinsics::fx)
+      .def_readwrite("fy", &Result::Intrinsics::fy)
+      .def_readwrite("cx", &Result::Intrinsics::cx)
+      .def_readwrite("cy", &Result::Intrinsics::cy);
+
+  py::class_<Result>(m, "Result", "A solve's or a refinement's answer (dataset-format.md).")
+      .def(py::init<>())
+      .def_readwrite("dataset", &Result::dataset)
+      .def_readwrite("method", &Result::method)
+      .def_readwrite("frames", &Result::frames)
+      .def_readwrite("mount", &Result::mount)
+      .def_readwrite("mount_sigma", &Result::mount_sigma)
+      .def_readwrite("mount_unobservable", &Result::mount_unobservable)
+      .def_readwrite("intrinsics", &Result::intrinsics)
+      .def_readwrite("line_offsets", &Result::line_offsets)
+      .def_readwrite("summary", &Result::summary)
+      .def("update_counts", &Result::UpdateCounts)
+      .def("check", &Result::Check, py::arg("source") = "<result>")
+      .def("__repr__", [](const Result& r) {
+        return "Result(method=" + py::repr(py::str(r.method)).cast<std::string>() + ", " +
+               std::to_string(r.summary.ok) + " of " + std::to_string(r.summary.frames) +
+               " frames" + (r.mount ? ", mount=" + PoseRepr(*r.mount) : "") + ")";
+      });
+}
+
+void BindInputs(py::module_& m) {
+  py::class_<Target>(m, "Target",
+                     "What to look for in images (dataset-format.md, 'Target'): line sets with "
+                     "their markings, or a chessboard. Read with read_target.")
+      .def(py::init<>())
+      .def_property_readonly("line_sets", &Target::DatasetLineSets,
+                             "the line sets as a dataset has them (a copy)")
+      .def_readwrite("camera_x", &Target::camera_x)
+      .def_readwrite("mount_guess", &Target::mount_guess)
+      .def_property_readonly("is_chessboard",
+                             [](const Target& t) { return t.chessboard.has_value(); })
+      .def("check", &Target::Check, py::arg("source") = "<target>");
+
+  py::class_<Scenario>(m, "Scenario",
+                       "A simulated drive (datasets/README.md). Read with read_scenario or "
+                       "scenario_from_json.")
+      .def_readwrite("name", &Scenario::name)
+      .def_readwrite("seed", &Scenario::seed)
+      .def_readwrite("camera", &Scenario::camera)
+      .def_property(
+          "frames", [](const Scenario& s) { return s.drive.frames; },
+          [](Scenario& s, int frames) { s.drive.frames = frames; }, "drive.frames")
+      .def("check", &Scenario::Check);
+}
+
+}  // namespace
+
+void BindTypes(py::module_& m) {
+  BindPose(m);
+  BindCamera(m);
+  BindDatasetTypes(m);
+  BindResultTypes(m);
+  BindInputs(m);
+}
+
+}  // namespace groundcal::python
