@@ -15,7 +15,7 @@ target_compile_definitions(groundcal_test_main PUBLIC
 set(GROUNDCAL_CORE_TESTS noise_test)
 set(GROUNDCAL_IO_TESTS geometry_test closed_form_test degenerate_test dataset_io_test result_io_test
   output_file_test target_io_test camera_files_test camera_io_test yaml_shape_test
-  calibration_file_test track_io_test)
+  calibration_file_test track_io_test export_test)
 set(GROUNDCAL_SIM_TESTS road_test simulator_test simulator_scenario_test render_test render_keys_test
   render_targets_test)
 set(GROUNDCAL_EVAL_TESTS evaluation_test tables_test)

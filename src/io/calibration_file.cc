@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "groundcal/error.h"
+#include "groundcal/export.h"
 
 namespace groundcal {
 std::optional<double> SigmaOf(const Calibration& c, PoseParameter parameter) {
@@ -58,14 +59,13 @@ std::string CalibrationYaml(const Calibration& c) {
   // The same as a transform: p_ground = R p_camera + t (camera: x right, y down, z along the
   // optical axis; ground: X forward, Y left, Z up).
   const GroundFromCamera g = GroundFromCamera::FromPose(c.pose, c.camera_x);
-  cv::Mat m = cv::Mat::eye(4, 4, CV_64F);
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) m.at<double>(i, j) = g.rotation(i, j);
-    m.at<double>(i, 3) = g.translation(i);
+  const Eigen::Matrix4d ground_from_camera = GroundFromCameraMatrix(g);
+  cv::Mat m(4, 4, CV_64F);
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) m.at<double>(i, j) = ground_from_camera(i, j);
   }
   fs << "ground_from_camera" << m;
-  Eigen::Quaterniond q(g.rotation);
-  if (q.w() < 0.0) q.coeffs() = -q.coeffs();  // the same rotation, w >= 0
+  const Eigen::Quaterniond q = RotationQuaternion(g.rotation);  // w >= 0
   fs << "rotation_quaternion_wxyz"
      << "[" << q.w() << q.x() << q.y() << q.z() << "]";
   fs << "translation"
