@@ -22,11 +22,11 @@ run() {
 run usage
 check "no verb: exit 2, usage on stderr" '[ $code -eq 2 ] && grep -q "^Usage:" "$work/usage.err"'
 run help --help
-check "--help: exit 0, every verb" '[ $code -eq 0 ] && [ $(grep -c "^  groundcal " "$work/help.out") -eq 12 ]'
+check "--help: exit 0, every verb" '[ $code -eq 0 ] && [ $(grep -c "^  groundcal " "$work/help.out") -eq 13 ]'
 run verb frobnicate
 check "unknown verb: exit 2" '[ $code -eq 2 ] && grep -q "unknown verb .frobnicate." "$work/verb.err"'
 
-for verb in simulate solve refine compare evaluate render detect calibrate overlay bev report track; do
+for verb in simulate solve refine compare evaluate render detect calibrate overlay bev report track export; do
   for h in --help -h --helpfull; do
     run "help_$verb" "$verb" $h
     check "$verb $h: exit 0, usage and example" \

@@ -54,6 +54,7 @@ const Verb& OverlayVerb();
 const Verb& BevVerb();
 const Verb& ReportVerb();
 const Verb& TrackVerb();
+const Verb& ExportVerb();
 
 // Sets the verb's flags from argv[2...] (argv[1] is the verb); see flags.cc. Returns nullopt
 // when the verb is to run, or the exit code: kExitOk after printing the verb's help (--help,
@@ -68,6 +69,9 @@ void PrintVerbHelp(const Verb& verb, std::ostream& out);
 
 // The number a flag's text (or one item of its list) spells, whole; nullopt otherwise.
 std::optional<double> ParseNumber(const std::string& text);
+// The comma-separated numbers of a flag's text ("1,0.3,0.75"); throws InputError "--FLAG: 'x'
+// is not a number".
+std::vector<double> ParseNumbers(const std::string& text, const char* flag);
 
 // Throws InputError "--FLAG is required" when `value` is empty.
 void RequireFlag(const std::string& value, const char* flag);

@@ -34,8 +34,8 @@ DEFINE_string(images, "",
               "name), a glob ('frames/*.png'), image files, or one video; comma-separated, and "
               "the arguments after the flags");
 DEFINE_string(camera, "",
-              "detect: the camera file: OpenCV calibration YAML/XML, ROS camera_info YAML, or a "
-              "dataset's camera object (JSON)");
+              "detect, calibrate, track, export (camera_info): the camera file: OpenCV "
+              "calibration YAML/XML, ROS camera_info YAML, or a dataset's camera object (JSON)");
 DEFINE_string(target, "",
               "detect: the target file (groundcal-target JSON: line sets or a chessboard)");
 DEFINE_int32(every, groundcal::ImageSourceOptions{}.every,

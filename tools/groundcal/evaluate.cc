@@ -14,7 +14,9 @@
 #include "groundcal/result.h"
 #include "groundcal/tables.h"
 
-DEFINE_string(result, "", "evaluate: the result file to compare with the dataset's truth");
+DEFINE_string(result, "",
+              "a result file (solve's, refine's): evaluate compares it with the dataset's truth, "
+              "overlay, bev and report draw it, export converts it");
 DEFINE_bool(csv, false, "evaluate: print CSV instead of a table");
 DEFINE_bool(poses, false,
             "evaluate: print each frame's estimate next to its truth, then the error summary");

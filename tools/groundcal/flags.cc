@@ -28,7 +28,7 @@
 DEFINE_string(dataset, "", "the dataset file (JSON, dataset-format.md)");
 DEFINE_string(out, "",
               "where to write: a dataset (simulate, detect), a result (solve, refine), a "
-              "directory (compare, render)");
+              "directory (compare, render), a file (export)");
 
 namespace groundcal::cli {
 namespace {

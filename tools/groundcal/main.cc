@@ -1,5 +1,5 @@
 // The groundcal command line: simulate, solve, refine, compare, evaluate,
-// render, detect; one file per verb
+// render, detect, calibrate, overlay, bev, report, track, export; one file per verb
 // (tools/groundcal/VERB.cc), the flags in flags.cc.
 //
 //   groundcal simulate --scenario S --out D
@@ -10,6 +10,7 @@
 //   groundcal render   --scenario S --out DIR
 //   groundcal detect   --images PATH... --camera CAM --target T --out D [--every N ...]
 //   groundcal track    --dataset D --out R.jsonl | --stdin --dataset-header H | --images ...
+//   groundcal export   --result R --format ros|urdf|opencv|json|camera_info --out F [--frame ID]
 //
 // Exit codes (guard.h): 0 success, 1 some frames could not be solved (the run went through), 2 bad
 // input or usage (flags, files, an output that is an input), 3 internal error (an exception that
@@ -30,10 +31,10 @@ namespace {
 
 // In the order of the usage.
 const std::vector<const Verb*>& Verbs() {
-  static const std::vector<const Verb*> verbs = {&SimulateVerb(), &SolveVerb(),     &RefineVerb(),
-                                                 &CompareVerb(),  &EvaluateVerb(),  &RenderVerb(),
-                                                 &DetectVerb(),   &CalibrateVerb(), &OverlayVerb(),
-                                                 &BevVerb(),      &ReportVerb(),    &TrackVerb()};
+  static const std::vector<const Verb*> verbs = {
+      &SimulateVerb(), &SolveVerb(),  &RefineVerb(),    &CompareVerb(), &EvaluateVerb(),
+      &RenderVerb(),   &DetectVerb(), &CalibrateVerb(), &OverlayVerb(), &BevVerb(),
+      &ReportVerb(),   &TrackVerb(),  &ExportVerb()};
   return verbs;
 }
 

@@ -129,6 +129,17 @@ std::optional<double> ParseNumber(const std::string& text) {
   return std::nullopt;
 }
 
+std::vector<double> ParseNumbers(const std::string& text, const char* flag) {
+  std::vector<double> values;
+  std::stringstream in(text);
+  for (std::string v; std::getline(in, v, ',');) {
+    const std::optional<double> number = ParseNumber(v);
+    if (!number) throw InputError(std::string("--") + flag + ": '" + v + "' is not a number");
+    values.push_back(*number);
+  }
+  return values;
+}
+
 // Refine(), or, when the refinement cannot run on this dataset (DegenerateError: Ceres failed), a
 // result in which every frame failed for that reason, as `solve` writes its failed frames, so
 // that both exit 1 on such a dataset. (A dataset where the closed form seeds no frame gives

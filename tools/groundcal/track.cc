@@ -77,17 +77,6 @@ namespace {
 // Lines longer than this are refused (a frame of 10^5 points takes ~4 MB).
 constexpr std::size_t kMaxLineBytes = std::size_t{64} << 20;
 
-std::vector<double> ParseNumbers(const std::string& text, const char* flag) {
-  std::vector<double> values;
-  std::stringstream in(text);
-  for (std::string v; std::getline(in, v, ',');) {
-    const std::optional<double> number = ParseNumber(v);
-    if (!number) throw InputError(std::string("--") + flag + ": '" + v + "' is not a number");
-    values.push_back(*number);
-  }
-  return values;
-}
-
 OnlineOptions OnlineOptionsFromFlags() {
   OnlineOptions o;
   RefineOptions refine = RefineOptionsFromFlags();
