@@ -4,7 +4,8 @@
 # check_urdf for urdf, json for json (OpenCV's FileStorage in export_test); the formats agree
 # with each other on where a ground point lands in the camera and a camera point on the ground
 # (1e-12), --base-link moves base_link, --camera-frame names the child, --dataset gives the
-# camera's X; camera_info read back by --camera writes the same bytes again. Bad usage: exit 2
+# camera's X; camera_info read back by --camera writes the same bytes again, and detect,
+# calibrate and track read it as their --camera. Bad usage: exit 2
 # with a message, and nothing written (an existing output keeps what it held).
 # Arguments: <groundcal cli> <source dir> <build dir>.
 set -euo pipefail
@@ -159,6 +160,26 @@ print('same', [k[0], k[4], k[2], k[5]] == [cam['fx'], cam['fy'], cam['cx'], cam[
       c['camera_name'] == 'front' and c['distortion_model'] == 'plumb_bob')
 PY
 check "camera_info: PyYAML reads the dataset's camera" 'grep -qx "same True" "$work/ci.check"'
+# Every verb with --camera reads it (ReadCameraFile): an image of another size is refused naming
+# the camera_info's size, one of its size goes through to detection (a flat image: refused, exit 1).
+board="$src/tests/data/targets/opencv-left-chessboard.json"
+pgm() {
+  { printf 'P5\n%d %d\n255\n' "$2" "$3"; head -c $(($2 * $3)) /dev/zero | tr '\0' '\200'; } >"$1"
+}
+pgm "$work/flat.pgm" 1280 720
+pgm "$work/small.pgm" 640 480
+for verb in detect calibrate track; do
+  dest=$work/$verb-out
+  [ "$verb" = track ] && dest=$work/$verb-out.jsonl
+  run "cam_$verb" "$verb" --images "$work/small.pgm" --camera "$work/ci.yaml" --target "$board" \
+    --out "$dest" --quiet
+  check "$verb --camera camera_info: its size read (exit $code)" \
+    '[ $code -eq 2 ] && grep -qF "the camera'"'"'s ($work/ci.yaml) is 1280x720" "$work/cam_$verb.err"'
+  run "flat_$verb" "$verb" --images "$work/flat.pgm" --camera "$work/ci.yaml" --target "$board" \
+    --out "$dest" --quiet
+  check "$verb --camera camera_info: an image of its size is detected in (exit $code)" \
+    '[ $code -ne 2 ] && [ $code -ne 3 ]'
+done
 
 # Bad usage: exit 2 naming the problem; nothing written.
 echo "keep" > "$work/kept"
