@@ -49,6 +49,11 @@ std::string UrdfJointXml(const ExportedPose& pose, const RobotFrames& frames);
 std::string OpenCvExportYaml(const ExportedPose& pose);
 std::string ExportJson(const ExportedPose& pose);
 
+// The text of a pose format (ros, urdf, opencv, json: one of the above); InputError for
+// camera_info, which is CameraInfoYaml's.
+std::string ExportPoseText(ExportFormat format, const ExportedPose& pose,
+                           const RobotFrames& frames);
+
 // ROS's camera_info YAML, in camera_calibration_parsers' layout: image_width, image_height,
 // camera_name, camera_matrix, distortion_model, distortion_coefficients, rectification_matrix
 // (identity), projection_matrix ([K | 0]: a monocular camera). The distortion model is

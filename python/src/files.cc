@@ -7,6 +7,9 @@
 
 #include "bindings.h"
 #include "groundcal/camera.h"
+#include "groundcal/export.h"
+#include "groundcal/export_file.h"
+#include "groundcal/output_file.h"
 #include "groundcal/simulator.h"
 #include "groundcal/target.h"
 
@@ -147,6 +150,44 @@ void BindFiles(py::module_& m) {
       },
       arg("text"), arg("source") = "<string>", release,
       "A scenario from its JSON text; `source` names it in messages.");
+
+  // groundcal export: the same texts, returned (and written when a path is given).
+  const RobotFrames robot;
+  m.def(
+      "export",
+      [](const Result& result, const std::string& format, const py::object& path,
+         const std::string& frame, const Eigen::Vector3d& base_link,
+         const std::string& camera_frame, double camera_x) {
+        const ExportFormat f = ParseExportFormat(format);
+        RobotFrames frames;
+        frames.camera = camera_frame;
+        frames.base_link_in_ground = base_link;
+        CheckFrameName(frames.camera, "camera_frame");
+        frames.Check();
+        const std::string text =
+            ExportPoseText(f, SelectPose(result, frame, camera_x, "<result>"), frames);
+        if (!path.is_none()) WriteFileAtomically(PathOf(path), text);
+        return text;
+      },
+      arg("result"), arg("format"), arg("path") = py::none(), py::kw_only(), arg("frame") = "",
+      arg("base_link") = robot.base_link_in_ground, arg("camera_frame") = robot.camera,
+      arg("camera_x") = 0.0,
+      "The result's mount (or frame `frame`'s pose) as groundcal export writes it: format ros "
+      "(base_link -> the camera's optical frame: TransformStamped YAML and the "
+      "static_transform_publisher command), urdf (a fixed joint), opencv (cv::FileStorage YAML) "
+      "or json. `base_link`: base_link's origin in the ground frame (ros, urdf); `camera_x`: the "
+      "camera's X where the pose has none (the dataset's camera_x). Written to `path` when given; "
+      "the text is returned.");
+  m.def(
+      "camera_info",
+      [](const CameraIntrinsics& camera, const std::string& camera_name, const py::object& path) {
+        const std::string text = CameraInfoYaml(camera, camera_name);
+        if (!path.is_none()) WriteFileAtomically(PathOf(path), text);
+        return text;
+      },
+      arg("camera"), arg("camera_name") = "camera", arg("path") = py::none(),
+      "The camera as ROS camera_info YAML (groundcal export --format camera_info), written to "
+      "`path` when given; the text is returned.");
 }
 
 }  // namespace groundcal::python

@@ -6,36 +6,28 @@
 #include "bindings.h"
 #include "groundcal/camera.h"
 #include "groundcal/error.h"
+#include "groundcal/export.h"
 #include "groundcal/pose.h"
 #include "groundcal/projection.h"
 
 namespace groundcal::python {
 namespace {
 
-Eigen::Matrix4d Homogeneous(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation) {
-  Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
-  t.topLeftCorner<3, 3>() = rotation;
-  t.topRightCorner<3, 1>() = translation;
-  return t;
-}
-
-Eigen::Matrix4d GroundFromCameraMatrix(const GroundPose& pose, double default_x) {
-  const GroundFromCamera g = GroundFromCamera::FromPose(pose, default_x);
-  return Homogeneous(g.rotation, g.translation);
+Eigen::Matrix4d GroundFromCameraOf(const GroundPose& pose, double default_x) {
+  return GroundFromCameraMatrix(GroundFromCamera::FromPose(pose, default_x));
 }
 
 }  // namespace
 
 void BindGeometry(py::module_& m) {
   using py::arg;
-  m.def("ground_from_camera", &GroundFromCameraMatrix, arg("pose"), arg("default_x") = 0.0,
+  m.def("ground_from_camera", &GroundFromCameraOf, arg("pose"), arg("default_x") = 0.0,
         "The 4x4 transform p_g = T p_c of a pose (R_gc = Rz(yaw) Ry(-pitch) Rx(roll) N, the "
         "optical centre (x, lateral, height)); `default_x` where the pose has no x.");
   m.def(
       "camera_from_ground",
       [](const GroundPose& pose, double default_x) {
-        const GroundFromCamera g = GroundFromCamera::FromPose(pose, default_x);
-        return Homogeneous(g.rotation.transpose(), -(g.rotation.transpose() * g.translation));
+        return CameraFromGroundMatrix(GroundFromCamera::FromPose(pose, default_x));
       },
       arg("pose"), arg("default_x") = 0.0, "The inverse of ground_from_camera: p_c = T p_g.");
   m.def(

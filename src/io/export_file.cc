@@ -331,6 +331,24 @@ std::string ExportJson(const ExportedPose& e) {
   return out.str();
 }
 
+std::string ExportPoseText(ExportFormat format, const ExportedPose& pose,
+                           const RobotFrames& frames) {
+  switch (format) {
+    case ExportFormat::kRos:
+      return RosTransformYaml(pose, frames);
+    case ExportFormat::kUrdf:
+      return UrdfJointXml(pose, frames);
+    case ExportFormat::kOpenCv:
+      return OpenCvExportYaml(pose);
+    case ExportFormat::kJson:
+      return ExportJson(pose);
+    case ExportFormat::kCameraInfo:
+      break;
+  }
+  throw InputError(std::string("format: ") + ExportFormatName(format) +
+                   " is the camera's intrinsics, not a pose (CameraInfoYaml)");
+}
+
 std::string CameraInfoYaml(const CameraIntrinsics& camera, const std::string& camera_name) {
   CheckFrameName(camera_name, "camera name");
   // ROS's models of OpenCV's pinhole distortion: plumb_bob (k1, k2, p1, p2, k3) and

@@ -135,22 +135,7 @@ int RunExport() {
       LOG(INFO) << "the camera's X is 0: the result's pose has none, and --dataset D would give "
                    "its camera_position.x";
     }
-    switch (format) {
-      case ExportFormat::kRos:
-        text = RosTransformYaml(pose, frames);
-        break;
-      case ExportFormat::kUrdf:
-        text = UrdfJointXml(pose, frames);
-        break;
-      case ExportFormat::kOpenCv:
-        text = OpenCvExportYaml(pose);
-        break;
-      case ExportFormat::kJson:
-        text = ExportJson(pose);
-        break;
-      case ExportFormat::kCameraInfo:
-        break;
-    }
+    text = ExportPoseText(format, pose, frames);
     what = "the " + pose.of;
   }
   WriteFileAtomically(FLAGS_out, text);
