@@ -6,7 +6,7 @@
 # Debian's interpreter, whose numpy and pytest the module and its tests use (python3-numpy,
 # python3-pytest), unless the user names another with -DPython3_EXECUTABLE.
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
-  set(Python3_EXECUTABLE /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The interpreter of the Python module")
 endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 2.6 CONFIG REQUIRED)
@@ -28,8 +28,21 @@ foreach(f ${GROUNDCAL_PYTHON_FILES})
   configure_file(groundcal/${f} ${GROUNDCAL_PYTHON_PACKAGE}/${f} COPYONLY)
 endforeach()
 
-set(GROUNDCAL_PYTHON_INSTALL_DIR "${Python3_SITEARCH}" CACHE PATH
-  "Where cmake --install puts the groundcal Python package (the interpreter's site-packages)")
+# The interpreter's own site-packages (sysconfig's platlib: /usr/local/lib/python3.11/dist-packages
+# for Debian's), relative to the install prefix when it lies under it, so that
+# `cmake --install --prefix P` puts the package under P too; otherwise the prefix's
+# lib/pythonX.Y/site-packages.
+execute_process(COMMAND ${Python3_EXECUTABLE} -c "import sysconfig; print(sysconfig.get_path('platlib'))"
+  OUTPUT_VARIABLE GROUNDCAL_PYTHON_PLATLIB OUTPUT_STRIP_TRAILING_WHITESPACE)
+file(RELATIVE_PATH GROUNDCAL_PYTHON_RELATIVE "${CMAKE_INSTALL_PREFIX}" "${GROUNDCAL_PYTHON_PLATLIB}")
+if(GROUNDCAL_PYTHON_PLATLIB AND NOT GROUNDCAL_PYTHON_RELATIVE MATCHES "^\\.\\.")
+  set(GROUNDCAL_PYTHON_DEFAULT_DIR "${GROUNDCAL_PYTHON_RELATIVE}")
+else()
+  set(GROUNDCAL_PYTHON_DEFAULT_DIR
+    "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/site-packages")
+endif()
+set(GROUNDCAL_PYTHON_INSTALL_DIR "${GROUNDCAL_PYTHON_DEFAULT_DIR}" CACHE PATH
+  "Where cmake --install puts the groundcal Python package (relative: to the install prefix)")
 install(TARGETS groundcal_python LIBRARY DESTINATION ${GROUNDCAL_PYTHON_INSTALL_DIR}/groundcal)
 foreach(f ${GROUNDCAL_PYTHON_FILES})
   install(FILES ${GROUNDCAL_PYTHON_PACKAGE}/${f} DESTINATION ${GROUNDCAL_PYTHON_INSTALL_DIR}/groundcal)

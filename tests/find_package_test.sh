@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the built library into a temporary prefix and builds tests/consumer against it with
-# find_package(groundcal), then runs it.  Arguments: <groundcal cli> <source dir> <build dir>.
+# find_package(groundcal), then runs it; and, where the build has the Python module, imports the
+# installed package from the prefix.  Arguments: <groundcal cli> <source dir> <build dir>.
 set -euo pipefail
 src=$2
 build=$3
@@ -17,4 +18,16 @@ cmake -S "$src/tests/consumer" -B "$work/consumer" -DCMAKE_PREFIX_PATH="$work/pr
   -DCMAKE_BUILD_TYPE=Release "${flags[@]}" >/dev/null
 cmake --build "$work/consumer" >/dev/null
 "$work/consumer/consumer"
-echo "find_package(groundcal): 1 passed, 0 failed"
+passed=1
+python_dir=$(sed -n 's/^GROUNDCAL_PYTHON_INSTALL_DIR:PATH=//p' "$build/CMakeCache.txt")
+python=$(sed -n 's/^Python3_EXECUTABLE:[A-Z]*=//p' "$build/CMakeCache.txt")
+if [ -n "$python_dir" ] && [ -n "$python" ]; then
+  case "$python_dir" in /*) ;; *) python_dir="$work/prefix/$python_dir" ;; esac
+  PYTHONPATH="$python_dir" "$python" -c "
+import groundcal, sys
+assert groundcal.__file__.startswith('$python_dir/groundcal/'), groundcal.__file__
+assert groundcal.GroundPose(height=1.0).height == 1.0
+print('installed Python module', groundcal.__version__, 'in', '$python_dir')"
+  passed=2
+fi
+echo "find_package(groundcal): $passed passed, 0 failed"
