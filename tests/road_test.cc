@@ -4,8 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -78,6 +81,50 @@ TEST(RoadTest, TracksAreIndependentAndTheProfileRepeats) {
   EXPECT_NEAR(SurfaceElevation(road, track, x, 0.0), 0.5 * (zl + zr), 1e-15);
   EXPECT_DOUBLE_EQ(SurfaceElevation(road, track, x, 5.0), zl);
   EXPECT_DOUBLE_EQ(SurfaceElevation(road, track, x, -5.0), zr);
+}
+
+// The grid that makes Elevation constant-time (road.h): exact at its points, and between them
+// within the cubic Hermite bound of the exact harmonic sum, for the default profile and one 100
+// times as long (a 100 km drive's, 283 000 harmonics).
+TEST(RoadTest, TheGridFollowsTheHarmonicSum) {
+  for (const double length : {1000.0, 100000.0}) {
+    RoadOptions options;
+    options.type = RoadType::kIso8608;
+    options.length = length;
+    const RoadProfile road = RoadProfile::Make(options, 3);
+    const double h = length / road.GridPoints();
+    EXPECT_LE(h, 1.0 / (8.0 * 2.83));
+    const double rms = road.TheoreticalRms(Track::kLeft);
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> where(0.0, length);
+    double at_points = 0.0, between = 0.0;
+    const int checks = length > 1000.0 ? 40 : 400;  // the exact sum costs its 283 000 terms
+    for (int i = 0; i < checks; ++i) {
+      const double x = where(rng);
+      const double grid_x = h * std::floor(x / h);
+      for (const Track track : {Track::kLeft, Track::kRight}) {
+        at_points = std::max(at_points, std::abs(road.Elevation(track, grid_x) -
+                                                 road.ExactElevation(track, grid_x)));
+        between =
+            std::max(between, std::abs(road.Elevation(track, x) - road.ExactElevation(track, x)));
+      }
+    }
+    // At the grid's points both are the same sum, to rounding (the exact sum's own grows with
+    // its terms: 1e-11 m for 283 000).
+    EXPECT_LT(at_points, 1e-8 * rms) << length;
+    // Each harmonic A sin(w x) is interpolated within A (w h)^4 / 384; the sum of that bound
+    // over the ISO 8608 spectrum (A ~ 1/n) is dominated by the top of the band.
+    double bound = 0.0;
+    for (double n = 0.011; n < 2.83; n += 1.0 / length) {
+      const double amplitude = std::sqrt(2.0 * Iso8608Psd('C', n) / length);
+      bound += amplitude * std::pow(2.0 * 3.14159265358979 * n * h, 4) / 384.0;
+    }
+    EXPECT_LT(between, bound) << length;
+    std::printf(
+        "road of %.0f m: grid %d points (%.4f m), largest error %.3g m = %.3g of the RMS "
+        "(bound %.3g m)\n",
+        length, road.GridPoints(), h, between, between / rms, bound);
+  }
 }
 
 TEST(RoadTest, CheckNamesTheScenarioKey) {

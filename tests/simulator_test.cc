@@ -251,8 +251,10 @@ TEST(SimulatorTest, BodyMotionRmsMatchesWhatThePsdImplies) {
   EXPECT_NEAR(heave / theory_heave, 1.0, 5.0 * sigma_plus);
   EXPECT_NEAR(pitch / theory_pitch, 1.0, 5.0 * sigma_minus);
   EXPECT_NEAR(roll / theory_roll, 1.0, 5.0 * sigma_plus);
-  // Heave and roll share rho+ with opposite signs.
-  EXPECT_NEAR(heave / theory_heave - 1.0, 1.0 - roll / theory_roll, 1e-9);
+  // Heave and roll share rho+ with opposite signs: exactly for the harmonic sum sampled on a
+  // period's grid; the front wheels lie between the profile's grid points, where its cubic
+  // interpolation is within ~1e-5 of the RMS (road_test), so to 1e-4.
+  EXPECT_NEAR(heave / theory_heave - 1.0, 1.0 - roll / theory_roll, 1e-4);
 }
 
 // A flat-road scenario with a car, for the sinusoid tests.

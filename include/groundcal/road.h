@@ -17,8 +17,18 @@
 //    sigma^2 = Gd(n0) n0^2 (1/n_min - 1/n_max), and the spatial mean of z^2 over one period is
 //    exactly that too. The default band is ISO 8608's 0.011 .. 2.83 cycles/m (wavelengths of
 //    91 m down to 0.35 m).
+//    Evaluated in constant time, whatever the profile's length: the harmonic sum is sampled
+//    once, with its slope, on a grid of M equidistant points over the period (M a power of two,
+//    at least 8 (k_max + 1), so that the grid is at least 4 times finer than the shortest
+//    wavelength's Nyquist spacing: 3 cm at the default band) by two inverse FFTs (cv::dft;
+//    exact at the grid points to rounding), and interpolated between them by cubic Hermite
+//    interpolation (value and slope at both ends), whose error is below dx^4 / 384 times the
+//    largest fourth derivative (road_test measures it). A drive's frames then cost the same at
+//    any length (simulate is linear in the frames); ExactElevation sums the harmonics
+//    themselves, in time linear in their number.
 #pragma once
 
+#include <array>
 #include <complex>
 #include <cstdint>
 #include <vector>
@@ -72,8 +82,14 @@ class RoadProfile {
   // The profile of `options`; `seed` draws the phases of an ISO 8608 profile.
   static RoadProfile Make(const RoadOptions& options, std::uint64_t seed);
 
-  // Elevation z (m) of a track at the distance x (m) along the road.
+  // Elevation z (m) of a track at the distance x (m) along the road (ISO 8608: interpolated on
+  // the profile's grid, above).
   double Elevation(Track track, double x) const;
+  // The same from the harmonic sum itself (no grid), in time linear in the number of terms: the
+  // reference that the grid is checked against.
+  double ExactElevation(Track track, double x) const;
+  // The number of points of an ISO 8608 profile's grid per period (0 for other profiles).
+  int GridPoints() const { return static_cast<int>(left_.grid.size()); }
   // The theoretical covariance of a track's elevation at the lag `lag` (m): the mean of
   // z(x) z(x + lag) over x, or over random phases, sum A^2/2 cos(2 pi lag / lambda), m^2.
   double Covariance(Track track, double lag) const;
@@ -92,7 +108,12 @@ class RoadProfile {
     // z = Im(sum c_k e^{i 2 pi k x / period}).
     int first_harmonic = 0;
     std::vector<std::complex<double>> harmonics;
+    // The harmonic sum and its slope dz/dx at x_j = j period / M, j = 0 .. M - 1.
+    std::vector<std::array<double, 2>> grid;
   };
+  // The grid of `terms` (harmonics set), by two inverse FFTs.
+  void Sample(TrackTerms* terms) const;
+  double HarmonicSum(const TrackTerms& terms, double x) const;
   const TrackTerms& TermsOf(Track track) const { return track == Track::kLeft ? left_ : right_; }
 
   TrackTerms left_;

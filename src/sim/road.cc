@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/core.hpp>
 #include <random>
 #include <string>
 
@@ -122,28 +123,78 @@ RoadProfile RoadProfile::Make(const RoadOptions& options, std::uint64_t seed) {
         road.left_.harmonics.push_back(std::polar(amplitude, 2.0 * kPi * Uniform(left_rng)));
         road.right_.harmonics.push_back(std::polar(amplitude, 2.0 * kPi * Uniform(right_rng)));
       }
+      road.Sample(&road.left_);
+      road.Sample(&road.right_);
       break;
     }
   }
   return road;
 }
 
+void RoadProfile::Sample(TrackTerms* terms) const {
+  const int last = terms->first_harmonic + static_cast<int>(terms->harmonics.size()) - 1;
+  int points = 1;
+  while (points < 8 * (last + 1)) points *= 2;
+  // sum_k c_k e^{i 2 pi k j / M}: OpenCV's inverse DFT without scaling; the slope's terms are
+  // c_k i 2 pi k / L.
+  cv::Mat value(1, points, CV_64FC2, cv::Scalar::all(0.0));
+  cv::Mat slope(1, points, CV_64FC2, cv::Scalar::all(0.0));
+  for (std::size_t j = 0; j < terms->harmonics.size(); ++j) {
+    const int k = terms->first_harmonic + static_cast<int>(j);
+    const std::complex<double> c = terms->harmonics[j];
+    const std::complex<double> d = c * std::complex<double>(0.0, 2.0 * kPi * k / period_);
+    value.at<cv::Vec2d>(0, k) = cv::Vec2d(c.real(), c.imag());
+    slope.at<cv::Vec2d>(0, k) = cv::Vec2d(d.real(), d.imag());
+  }
+  cv::dft(value, value, cv::DFT_INVERSE | cv::DFT_COMPLEX_OUTPUT);
+  cv::dft(slope, slope, cv::DFT_INVERSE | cv::DFT_COMPLEX_OUTPUT);
+  terms->grid.resize(static_cast<std::size_t>(points));
+  for (int j = 0; j < points; ++j) {
+    terms->grid[static_cast<std::size_t>(j)] = {value.at<cv::Vec2d>(0, j)[1],
+                                                slope.at<cv::Vec2d>(0, j)[1]};
+  }
+}
+
+double RoadProfile::HarmonicSum(const TrackTerms& terms, double x) const {
+  // Im(sum_j c_j w^(first + j)) with w = e^{i 2 pi x / L}, by Horner's rule (|w| = 1, so the
+  // rounding errors stay at the level of the sum's own).
+  const double cycles = x / period_;
+  const double turn = 2.0 * kPi * (cycles - std::floor(cycles));
+  const std::complex<double> w = std::polar(1.0, turn);
+  std::complex<double> sum = terms.harmonics.back();
+  for (size_t j = terms.harmonics.size() - 1; j-- > 0;) sum = sum * w + terms.harmonics[j];
+  const double first_cycles = static_cast<double>(terms.first_harmonic) * cycles;
+  sum *= std::polar(1.0, 2.0 * kPi * (first_cycles - std::floor(first_cycles)));
+  return sum.imag();
+}
+
 double RoadProfile::Elevation(Track track, double x) const {
   const TrackTerms& terms = TermsOf(track);
   double z = 0.0;
   for (const Sinusoid& s : terms.sinusoids) z += SinusoidValue(s, x);
-  if (!terms.harmonics.empty()) {
-    // Im(sum_j c_j w^(first + j)) with w = e^{i 2 pi x / L}, by Horner's rule (|w| = 1, so the
-    // rounding errors stay at the level of the sum's own).
+  if (!terms.grid.empty()) {
+    // Cubic Hermite between the grid points around x (within the period).
+    const std::size_t points = terms.grid.size();
     const double cycles = x / period_;
-    const double turn = 2.0 * kPi * (cycles - std::floor(cycles));
-    const std::complex<double> w = std::polar(1.0, turn);
-    std::complex<double> sum = terms.harmonics.back();
-    for (size_t j = terms.harmonics.size() - 1; j-- > 0;) sum = sum * w + terms.harmonics[j];
-    const double first_cycles = static_cast<double>(terms.first_harmonic) * cycles;
-    sum *= std::polar(1.0, 2.0 * kPi * (first_cycles - std::floor(first_cycles)));
-    z += sum.imag();
+    const double u = (cycles - std::floor(cycles)) * static_cast<double>(points);
+    const double floor_u = std::floor(u);
+    const double t = u - floor_u;
+    const std::size_t j = static_cast<std::size_t>(floor_u) % points;
+    const std::array<double, 2>& a = terms.grid[j];
+    const std::array<double, 2>& b = terms.grid[(j + 1) % points];
+    const double h = period_ / static_cast<double>(points);
+    const double t2 = t * t, t3 = t2 * t;
+    z += (2.0 * t3 - 3.0 * t2 + 1.0) * a[0] + (t3 - 2.0 * t2 + t) * h * a[1] +
+         (3.0 * t2 - 2.0 * t3) * b[0] + (t3 - t2) * h * b[1];
   }
+  return z;
+}
+
+double RoadProfile::ExactElevation(Track track, double x) const {
+  const TrackTerms& terms = TermsOf(track);
+  double z = 0.0;
+  for (const Sinusoid& s : terms.sinusoids) z += SinusoidValue(s, x);
+  if (!terms.harmonics.empty()) z += HarmonicSum(terms, x);
   return z;
 }
 
