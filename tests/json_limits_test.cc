@@ -408,5 +408,47 @@ TEST(JsonLimits, ObjectReaderOnALargeObject) {
   EXPECT_NO_THROW(object.Finish());
 }
 
+// The root object's array handed over element by element (a dataset's frames, read one at a
+// time): in order with their indices, scalars too, the document left with the array empty, and
+// a member of the same name deeper in the document, or under another key, kept as it is.
+TEST(JsonLimits, AnArrayHandedOverElementByElement) {
+  const std::string text =
+      R"({"a": {"frames": [1, 2]}, "frames": [{"id": "x", "n": [1, [2]]}, 7, [3]], "b": [4]})";
+  std::istringstream in(text);
+  std::vector<std::pair<std::size_t, std::string>> seen;
+  const internal::Json document =
+      internal::ParseJson(in, "<test>", "frames", [&](std::size_t index, internal::Json& element) {
+        seen.emplace_back(index, element.dump());
+      });
+  ASSERT_EQ(seen.size(), 3u);
+  EXPECT_EQ(seen[0], std::make_pair(std::size_t{0}, std::string(R"({"id":"x","n":[1,[2]]})")));
+  EXPECT_EQ(seen[1], std::make_pair(std::size_t{1}, std::string("7")));
+  EXPECT_EQ(seen[2], std::make_pair(std::size_t{2}, std::string("[3]")));
+  EXPECT_EQ(document.dump(), R"({"a":{"frames":[1,2]},"frames":[],"b":[4]})");
+  // Errors keep their paths: a syntax error in the third element.
+  std::istringstream bad(R"({"frames": [{}, {}, {"id": }]})");
+  try {
+    internal::ParseJson(bad, "<bad>", "frames", [](std::size_t, internal::Json&) {});
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("<bad>: frames[2].id: invalid JSON"), std::string::npos)
+        << e.what();
+  }
+}
+
+// A dataset read so holds the same frames as one written: the reader's frames (dataset_io.cc)
+// and their errors' paths.
+TEST(JsonLimits, ADatasetsFramesReadOneByOne) {
+  const Dataset dataset =
+      ReadDatasetFile(testing::SourcePath("datasets/examples/undulating_road.json"));
+  std::ostringstream text;
+  WriteDataset(dataset, text);
+  std::istringstream in(text.str());
+  const Dataset back = ReadDataset(in, "<again>");
+  std::ostringstream again;
+  WriteDataset(back, again);
+  EXPECT_EQ(again.str(), text.str());
+}
+
 }  // namespace
 }  // namespace groundcal

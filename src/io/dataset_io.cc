@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -267,7 +268,21 @@ namespace {
 // A dataset file; with `header_only` its frames may be missing or empty (a header for frames
 // given one at a time), and only the header's rules and those of the frames it has hold.
 Dataset ReadDatasetDocument(std::istream& in, const std::string& source, bool header_only) {
-  Json document = internal::ParseJson(in, source);
+  // The frames read one by one as the parser completes each (the document then holds no frame):
+  // the memory of the frames themselves and of one frame's JSON, not of the whole document's.
+  // A frame's error waits for the header's, which a file gives first and which were reported
+  // first when the document was read whole.
+  std::vector<Frame> frames;
+  std::exception_ptr frame_error;
+  const auto each = [&](std::size_t index, Json& element) {
+    if (frame_error) return;
+    try {
+      frames.push_back(ReadFrame(JsonCursor(element, source, JsonPathIndex("frames", index))));
+    } catch (const InputError&) {
+      frame_error = std::current_exception();
+    }
+  };
+  Json document = internal::ParseJson(in, source, "frames", each);
   const internal::ScopedJsonRelease release(document);
   ObjectReader root{JsonCursor(document, source)};
   internal::ReadFormatAndVersion(root, kDatasetFormat, kDatasetVersion);
@@ -282,10 +297,12 @@ Dataset ReadDatasetDocument(std::istream& in, const std::string& source, bool he
   for (const JsonCursor& set : root.Required("line_sets").AsArray()) {
     dataset.line_sets.push_back(ReadLineSet(set));
   }
-  const std::optional<JsonCursor> frames =
+  const std::optional<JsonCursor> frames_json =
       header_only ? root.Optional("frames") : std::optional<JsonCursor>(root.Required("frames"));
-  if (frames) {
-    for (const JsonCursor& frame : frames->AsArray()) dataset.frames.push_back(ReadFrame(frame));
+  if (frames_json) {
+    frames_json->AsArray();  // an array (whose elements went to `each`)
+    if (frame_error) std::rethrow_exception(frame_error);
+    dataset.frames = std::move(frames);
   }
   if (const auto board = root.Optional("checkerboard")) {
     dataset.checkerboard = ReadCheckerboard(*board);

@@ -244,6 +244,11 @@ using Member = std::pair<std::string, Json>;
 class DocumentBuilder {
  public:
   explicit DocumentBuilder(Json* root) : root_(root) { stack_.reserve(kMaxJsonDepth); }
+  // The root object's array `key`: its elements to `each` as each is complete (ParseJson).
+  void HandOver(const std::string* key, const JsonElementConsumer* each) {
+    hand_over_key_ = key;
+    hand_over_ = each;
+  }
 
   bool null() { return Insert(Json(nullptr)); }
   bool boolean(bool value) { return Insert(Json(value)); }
@@ -374,7 +379,22 @@ class DocumentBuilder {
 
   bool Insert(Json value) {
     Place(std::move(value));
+    if (IsHandedOver(stack_.size())) HandOverLast();
     return true;
+  }
+
+  // Whether the level at `depth` (an open one, or stack_.size() for the value just placed) is an
+  // element of the array that is handed over: the root object's member `hand_over_key_`.
+  bool IsHandedOver(std::size_t depth) const {
+    return hand_over_ != nullptr && depth == 2 && stack_[0].object && !stack_[1].object &&
+           stack_[0].members.back().first == *hand_over_key_;
+  }
+
+  // The handed-over array's last element to the consumer, then freed.
+  void HandOverLast() {
+    Json::array_t& array = stack_[1].value->get_ref<Json::array_t&>();
+    (*hand_over_)(stack_[1].count - 1, array.back());
+    array.pop_back();
   }
 
   bool Open(bool object) {
@@ -404,10 +424,13 @@ class DocumentBuilder {
     }
     stack_.pop_back();
     if (!stack_.empty()) stack_.back().has_key = false;
+    if (IsHandedOver(stack_.size())) HandOverLast();
     return true;
   }
 
   Json* root_;
+  const std::string* hand_over_key_ = nullptr;
+  const JsonElementConsumer* hand_over_ = nullptr;
   std::vector<Level> stack_;
   std::string error_;
   std::string error_path_;
@@ -416,11 +439,14 @@ class DocumentBuilder {
   std::string last_value_path_;
 };
 
-Json Parse(std::streambuf* source, const std::string& source_name, const JsonLimits& limits) {
+Json Parse(std::streambuf* source, const std::string& source_name, const JsonLimits& limits,
+           const std::string* hand_over_key = nullptr,
+           const JsonElementConsumer* hand_over = nullptr) {
   BoundedInput input(source, limits);
   std::istream stream(&input);
   Json document;
   DocumentBuilder builder(&document);
+  builder.HandOver(hand_over_key, hand_over);
   bool ok = false;
   try {
     ok = Json::sax_parse(stream, &builder);
@@ -515,6 +541,12 @@ Json ParseJson(std::istream& in, const std::string& source) {
 Json ParseJson(std::istream& in, const std::string& source, const JsonLimits& limits) {
   if (in.fail() || in.rdbuf() == nullptr) throw InputError(source + ": cannot read the input");
   return Parse(in.rdbuf(), source, limits);
+}
+
+Json ParseJson(std::istream& in, const std::string& source, const std::string& array_key,
+               const JsonElementConsumer& each) {
+  if (in.fail() || in.rdbuf() == nullptr) throw InputError(source + ": cannot read the input");
+  return Parse(in.rdbuf(), source, JsonLimits(), &array_key, &each);
 }
 
 std::ifstream OpenInputFile(const std::string& path, const std::string& what) {

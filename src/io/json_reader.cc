@@ -193,6 +193,9 @@ std::string FormatNumber(double value) {
 JsonCursor::JsonCursor(const Json& document, std::string source)
     : value_(&document), source_(std::move(source)) {}
 
+JsonCursor::JsonCursor(const Json& value, std::string source, std::string path)
+    : value_(&value), source_(std::move(source)), path_(std::move(path)) {}
+
 JsonCursor::JsonCursor(const Json* value, std::string source, std::string path)
     : value_(value), source_(std::move(source)), path_(std::move(path)) {}
 

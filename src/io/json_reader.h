@@ -130,6 +130,15 @@ Json ParseJson(std::istream& in, const std::string& source);
 // The same with other limits (for tests).
 Json ParseJson(std::istream& in, const std::string& source, const JsonLimits& limits);
 
+// Each element of the root object's array `array_key` (a dataset's "frames"), handed over as
+// soon as it is complete, with its index, and then freed: the document returned holds that
+// array empty. A file's long array then costs the memory of one element at a time instead of
+// the whole document's (about 3.3 bytes per byte of text); `each` may keep what it needs. Only
+// the array of that key in the root object is taken so; anything else as ParseJson.
+using JsonElementConsumer = std::function<void(std::size_t index, Json& element)>;
+Json ParseJson(std::istream& in, const std::string& source, const std::string& array_key,
+               const JsonElementConsumer& each);
+
 // Frees `value`'s arrays and objects from the leaves up, allocating nothing. nlohmann's own
 // destructor moves the children of a wide array into a vector as long as the array: when memory
 // has run out (std::bad_alloc while reading or converting a large document), that allocation
@@ -236,6 +245,8 @@ class JsonCursor {
  public:
   // The root of `document`; `source` names the input in messages (usually a file name).
   JsonCursor(const Json& document, std::string source);
+  // `value`, found at `path` of `source`'s document (an element ParseJson handed over).
+  JsonCursor(const Json& value, std::string source, std::string path);
 
   const Json& json() const { return *value_; }
   const std::string& source() const { return source_; }
