@@ -196,6 +196,42 @@ class CalibrationRun:
     refined: Result
     calibration: Calibration
 
+class OnlineEstimate:
+    """One frame's answer of the online calibrator (groundcal track's JSON line)."""
+    id: str
+    time: Optional[float]
+    used: bool
+    reason: str
+    warnings: list[str]
+    pose: Optional[GroundPose]
+    sigma: Optional[GroundPose]
+    mount: Optional[GroundPose]
+    mount_sigma: Optional[GroundPose]
+    @property
+    def unobservable(self) -> list[str]: ...
+    @property
+    def state(self) -> str: ...  # calibrating, valid, recalibrating, invalid
+    progress: float
+    state_reason: str
+    frames_used: int
+    change_chi2: float
+    latency_ms: float
+    def json(self) -> str: ...
+
+class OnlineCalibrator:
+    """groundcal track's estimator, fed one frame at a time; the keywords are track's flags."""
+    def __init__(self, header: Dataset, *, window: int = 100, min_frames: int = 20,
+                 target_sigma: Sequence[float] = (1.0, 0.3, 0.75, 0.02, 0.25),
+                 correlation_time: float = 1.5, confirm_frames: int = 10,
+                 change_frames: int = 20, change_threshold: float = 10.0,
+                 change_confirm: int = 5, limits: dict = ..., loss: str = "trivial",
+                 loss_scale: float = 1.0, pixel_sigma: float = 0.0,
+                 body_pitch_sigma: float = 1.0, body_roll_sigma: float = 1.0,
+                 body_heave_sigma: float = 0.03, heading_sigma: Sigma = 1.0,
+                 lateral_sigma: Sigma = 0.3, threads: int = 1,
+                 max_iterations: int = 1) -> None: ...
+    def update(self, frame: Frame) -> OnlineEstimate: ...
+
 # The lists: the dataset's and the result's own, assignable from any iterable.
 class LineSetList:
     def __init__(self, items: Iterable[LineSet] = ...) -> None: ...

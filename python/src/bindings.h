@@ -10,6 +10,7 @@
 #include <pybind11/stl_bind.h>
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 #include "groundcal/dataset.h"
@@ -31,6 +32,11 @@ py::array_t<double> PointsToArray(const std::vector<Eigen::Vector2d>& points);
 // An array-like of shape (N, 2) (or an empty one) as points; InputError "<what>: ..." otherwise.
 std::vector<Eigen::Vector2d> PointsFromArray(const py::handle& points, const char* what);
 
+// A prior's sigma as the command line takes it: a number, or None / "none" / "inf" (no prior,
+// kNoPrior); InputError naming `name` otherwise. And the Python default of a sigma.
+double PriorSigma(const py::handle& value, const std::string& name);
+py::object PriorSigmaDefault(double sigma);
+
 // The classes: GroundPose, Camera, the dataset's and the result's types, Target, Scenario.
 void BindTypes(py::module_& m);
 // The files: read_*/write_* and their JSON-text forms.
@@ -39,5 +45,7 @@ void BindFiles(py::module_& m);
 void BindGeometry(py::module_& m);
 // The work: solve, refine, simulate, detect, calibrate.
 void BindCalls(py::module_& m);
+// The online calibrator (groundcal track).
+void BindOnline(py::module_& m);
 
 }  // namespace groundcal::python

@@ -18,12 +18,10 @@
 #include "groundcal/target.h"
 
 namespace groundcal::python {
-namespace {
 
 // ---- refine's options ---------------------------------------------------------------------
 
-// A prior's sigma as the command line takes it: a number, or None / "none" / "inf" (no prior).
-double SigmaOf(const py::handle& value, const std::string& name) {
+double PriorSigma(const py::handle& value, const std::string& name) {
   if (value.is_none()) return kNoPrior;
   if (py::isinstance<py::str>(value)) {
     const std::string text = value.cast<std::string>();
@@ -38,9 +36,11 @@ double SigmaOf(const py::handle& value, const std::string& name) {
   }
 }
 
-py::object SigmaDefault(double sigma) {
+py::object PriorSigmaDefault(double sigma) {
   return sigma == kNoPrior ? py::object(py::none()) : py::object(py::float_(sigma));
 }
+
+namespace {
 
 // free_intrinsics: "fx,fy" as on the command line, or a list of the names.
 void SetFreeIntrinsics(const py::handle& value, RefineOptions* o) {
@@ -82,7 +82,7 @@ void SetTemporalSigma(const py::handle& value, RefineOptions* o) {
     throw InputError("temporal_sigma: give five numbers (yaw, pitch, roll, height, lateral)");
   }
   for (std::size_t k = 0; k < 5; ++k) {
-    o->temporal_sigma[k] = SigmaOf(sigmas[k], "temporal_sigma[" + std::to_string(k) + "]");
+    o->temporal_sigma[k] = PriorSigma(sigmas[k], "temporal_sigma[" + std::to_string(k) + "]");
   }
 }
 
@@ -106,8 +106,8 @@ void SetTemporalSigma(const py::handle& value, RefineOptions* o) {
   py::arg("temporal_sigma") = py::none(), py::arg("body_pitch_sigma") = d.body_pitch_sigma,     \
   py::arg("body_roll_sigma") = d.body_roll_sigma,                                               \
   py::arg("body_heave_sigma") = d.body_heave_sigma,                                             \
-  py::arg("heading_sigma") = SigmaDefault(d.heading_sigma),                                     \
-  py::arg("lateral_sigma") = SigmaDefault(d.lateral_sigma),                                     \
+  py::arg("heading_sigma") = PriorSigmaDefault(d.heading_sigma),                                \
+  py::arg("lateral_sigma") = PriorSigmaDefault(d.lateral_sigma),                                \
   py::arg("linear_solver") = LinearSolverName(d.linear_solver), py::arg("threads") = d.threads, \
   py::arg("max_iterations") = d.max_iterations, py::arg("covariance") = d.covariance
 
@@ -125,8 +125,8 @@ RefineOptions OptionsOf(const Dataset& dataset, GROUNDCAL_REFINE_PARAMETERS) {
   o.body_pitch_sigma = body_pitch_sigma;
   o.body_roll_sigma = body_roll_sigma;
   o.body_heave_sigma = body_heave_sigma;
-  o.heading_sigma = SigmaOf(heading_sigma, "heading_sigma");
-  o.lateral_sigma = SigmaOf(lateral_sigma, "lateral_sigma");
+  o.heading_sigma = PriorSigma(heading_sigma, "heading_sigma");
+  o.lateral_sigma = PriorSigma(lateral_sigma, "lateral_sigma");
   o.linear_solver = ParseLinearSolver(linear_solver);
   o.threads = threads;
   o.max_iterations = max_iterations;

@@ -36,4 +36,5 @@ PYBIND11_MODULE(_groundcal, m) {
   groundcal::python::BindFiles(m);
   groundcal::python::BindGeometry(m);
   groundcal::python::BindCalls(m);
+  groundcal::python::BindOnline(m);
 }

@@ -76,15 +76,16 @@ DEFINE_double(body_heave_sigma, kDefaults.body_heave_sigma,
               "refine --model mount: prior sigma of body heave, m (0: held at 0)");
 DEFINE_string(heading_sigma, groundcal::cli::SigmaText(kDefaults.heading_sigma),
               "refine --model mount: prior sigma of heading wander, deg, or none (no prior: "
-              "the mount yaw is then held at its seed, not observable)");
+              "the mount yaw is then held at its seed, not observable; track: 1 unless given)");
 DEFINE_string(lateral_sigma, groundcal::cli::SigmaText(kDefaults.lateral_sigma),
               "refine --model mount: prior sigma of lateral wander, m, or none (no prior: the "
-              "mount lateral is then held at its seed, not observable)");
+              "mount lateral is then held at its seed, not observable; track: 0.3 unless given)");
 DEFINE_string(linear_solver, groundcal::LinearSolverName(kDefaults.linear_solver),
               "refine: auto, dense_schur, sparse_schur, iterative_schur, "
               "sparse_normal_cholesky, dense_qr");
 DEFINE_int32(threads, kDefaults.threads, "refine: threads for Ceres");
-DEFINE_int32(max_iterations, kDefaults.max_iterations, "refine: solver iterations at most");
+DEFINE_int32(max_iterations, kDefaults.max_iterations,
+             "refine: solver iterations at most (track: 1 per frame unless given)");
 DEFINE_bool(covariance, kDefaults.covariance, "refine: compute the 1-sigma uncertainties");
 
 namespace groundcal::cli {
