@@ -132,7 +132,7 @@ TEST(RoadTest, CheckNamesTheScenarioKey) {
     RoadOptions options;
     std::string expected;  // the message
   };
-  std::vector<Case> cases(5);
+  std::vector<Case> cases(6);
   cases[0].options.type = RoadType::kSinusoids;
   cases[0].expected = "road.sinusoids: needs at least one sinusoid";
   cases[1].options.type = RoadType::kSinusoids;
@@ -149,6 +149,14 @@ TEST(RoadTest, CheckNamesTheScenarioKey) {
   cases[4].options.type = RoadType::kIso8608;
   cases[4].options.length = 10.0;
   cases[4].expected = "road.length: must be at least 1 / band min";
+  // 100 000 harmonics, but at 200 cycles/m: a grid of 2^28 points (4 GiB), refused.
+  cases[5].options.type = RoadType::kIso8608;
+  cases[5].options.band_min = 200.0;
+  cases[5].options.band_max = 201.0;
+  cases[5].options.length = 1e5;
+  cases[5].expected =
+      "road.length: with band max 201.0 cycles/m needs a profile grid of more than "
+      "2^24 points";
   for (const Case& c : cases) {
     try {
       c.options.Check();

@@ -118,6 +118,10 @@ RefineOptions OptionsOf(const Dataset& dataset, GROUNDCAL_REFINE_PARAMETERS) {
   o.loss = ParseLossType(loss);
   o.loss_scale = loss_scale;
   o.pixel_sigma = pixel_sigma;
+  if (!estimate_offsets.is_none() && !py::isinstance<py::bool_>(estimate_offsets)) {
+    throw InputError("estimate_offsets: expected True, False or None, got " +
+                     py::repr(estimate_offsets).cast<std::string>());
+  }
   o.estimate_offsets =
       estimate_offsets.is_none() ? OffsetsMeasured(dataset) : estimate_offsets.cast<bool>();
   SetFreeIntrinsics(free_intrinsics, &o);
@@ -142,9 +146,11 @@ RefineOptions OptionsOf(const Dataset& dataset, GROUNDCAL_REFINE_PARAMETERS) {
 cv::Mat MatOf(const py::handle& image, py::array* keep, const std::string& what) {
   const py::array array = py::array::ensure(image);
   if (!array) throw InputError(what + ": expected a NumPy image array");
+  // By kind and size, not by the dtype object's identity (an unpickled array has its own).
   int depth = -1;
-  if (array.dtype().is(py::dtype::of<std::uint8_t>())) depth = CV_8U;
-  if (array.dtype().is(py::dtype::of<std::uint16_t>())) depth = CV_16U;
+  const py::dtype dtype = array.dtype();
+  if (dtype.kind() == 'u' && dtype.itemsize() == 1) depth = CV_8U;
+  if (dtype.kind() == 'u' && dtype.itemsize() == 2) depth = CV_16U;
   if (depth < 0) {
     throw InputError(what + ": the image's dtype is " + py::str(array.dtype()).cast<std::string>() +
                      ", expected uint8 or uint16");
@@ -340,10 +346,14 @@ void BindCalls(py::module_& m) {
       "calibrate",
       [](const py::iterable& images, const CameraIntrinsics& camera, const Target& target,
          GROUNDCAL_REFINE_PARAMETERS, const py::object& ids, const py::object& times) {
+        // The options checked before the images are searched (minutes, for a long recording):
+        // estimate_offsets None looks at the target's line sets, which the detections have.
+        Dataset target_sets;
+        target_sets.line_sets = target.DatasetLineSets();
+        const RefineOptions o = OptionsOf(target_sets, GROUNDCAL_REFINE_VALUES);
         CalibrationRun run;
         run.dataset =
             DetectSequence(images, camera, target, ids, times, SequenceDetector::kWholeImageEvery);
-        const RefineOptions o = OptionsOf(run.dataset, GROUNDCAL_REFINE_VALUES);
         py::gil_scoped_release unlocked;
         run.closed_form = SolveDataset(run.dataset, ClosedFormOptions{}, "<images>");
         run.refined = Refine(run.dataset, o, "<images>");

@@ -7,6 +7,7 @@
 
 #include "bindings.h"
 #include "groundcal/camera.h"
+#include "groundcal/error.h"
 #include "groundcal/export.h"
 #include "groundcal/export_file.h"
 #include "groundcal/output_file.h"
@@ -152,16 +153,23 @@ void BindFiles(py::module_& m) {
       "A scenario from its JSON text; `source` names it in messages.");
 
   // groundcal export: the same texts, returned (and written when a path is given).
-  const RobotFrames robot;
   m.def(
       "export",
       [](const Result& result, const std::string& format, const py::object& path,
-         const std::string& frame, const Eigen::Vector3d& base_link,
-         const std::string& camera_frame, double camera_x) {
+         const std::string& frame, const std::optional<Eigen::Vector3d>& base_link,
+         const std::optional<std::string>& camera_frame, double camera_x) {
         const ExportFormat f = ParseExportFormat(format);
+        if (!ExportsPose(f)) {
+          throw InputError("format: camera_info is the camera's intrinsics: groundcal.camera_info");
+        }
+        // As the command line: what the format does not use is refused, not ignored.
+        if (!UsesRobotFrames(f) && (base_link || camera_frame)) {
+          throw InputError(std::string(base_link ? "base_link" : "camera_frame") +
+                           " applies to format ros or urdf, not to " + ExportFormatName(f));
+        }
         RobotFrames frames;
-        frames.camera = camera_frame;
-        frames.base_link_in_ground = base_link;
+        if (camera_frame) frames.camera = *camera_frame;
+        if (base_link) frames.base_link_in_ground = *base_link;
         CheckFrameName(frames.camera, "camera_frame");
         frames.Check();
         const std::string text =
@@ -170,12 +178,13 @@ void BindFiles(py::module_& m) {
         return text;
       },
       arg("result"), arg("format"), arg("path") = py::none(), py::kw_only(), arg("frame") = "",
-      arg("base_link") = robot.base_link_in_ground, arg("camera_frame") = robot.camera,
-      arg("camera_x") = 0.0,
+      arg("base_link") = py::none(), arg("camera_frame") = py::none(), arg("camera_x") = 0.0,
       "The result's mount (or frame `frame`'s pose) as groundcal export writes it: format ros "
       "(base_link -> the camera's optical frame: TransformStamped YAML and the "
       "static_transform_publisher command), urdf (a fixed joint), opencv (cv::FileStorage YAML) "
-      "or json. `base_link`: base_link's origin in the ground frame (ros, urdf); `camera_x`: the "
+      "or json. `base_link`: base_link's origin in the ground frame (ros, urdf; default 0, 0, 0); "
+      "`camera_frame`: the optical frame (ros, urdf; default camera_optical_frame); `camera_x`: "
+      "the "
       "camera's X where the pose has none (the dataset's camera_x). Written to `path` when given; "
       "the text is returned.");
   m.def(

@@ -29,7 +29,13 @@ std::vector<MountLimit> LimitsOf(const py::dict& limits) {
     if (!known) {
       throw InputError("limits: '" + name + "' is not one of yaw, pitch, roll, height, lateral");
     }
-    const auto range = value.cast<std::pair<double, double>>();
+    std::pair<double, double> range;
+    try {
+      range = value.cast<std::pair<double, double>>();
+    } catch (const py::cast_error&) {
+      throw InputError("limits: '" + name + "': expected (min, max), got " +
+                       py::repr(value).cast<std::string>());
+    }
     limit.min = range.first;
     limit.max = range.second;
     out.push_back(limit);

@@ -60,6 +60,15 @@ bool SamePose(const GroundPose& a, const GroundPose& b) {
 
 // A list class for std::vector<T> that is the C++ object's own (opaque), assignable from any
 // Python iterable of T.
+// copy.copy and copy.deepcopy of a value type: a copy of the C++ object. (An element taken from
+// a list is the list's own, valid while the list holds it: copy it to keep it longer.)
+template <typename T, typename Class>
+void Copyable(Class& cls) {
+  cls.def("__copy__", [](const T& t) { return T(t); });
+  cls.def(
+      "__deepcopy__", [](const T& t, const py::dict&) { return T(t); }, py::arg("memo"));
+}
+
 template <typename T>
 void BindList(py::module_& m, const char* name) {
   py::bind_vector<std::vector<T>>(m, name);
@@ -350,6 +359,12 @@ void BindInputs(py::module_& m) {
       .def("check", &Scenario::Check);
 }
 
+template <typename T>
+void CopyableClass(py::module_& m, const char* name) {
+  auto cls = py::reinterpret_borrow<py::class_<T>>(m.attr(name));
+  Copyable<T>(cls);
+}
+
 }  // namespace
 
 void BindTypes(py::module_& m) {
@@ -358,6 +373,13 @@ void BindTypes(py::module_& m) {
   BindDatasetTypes(m);
   BindResultTypes(m);
   BindInputs(m);
+  CopyableClass<CameraIntrinsics>(m, "Camera");
+  CopyableClass<LineSet>(m, "LineSet");
+  CopyableClass<LineObservation>(m, "LineObservation");
+  CopyableClass<Frame>(m, "Frame");
+  CopyableClass<Dataset>(m, "Dataset");
+  CopyableClass<FrameResult>(m, "FrameResult");
+  CopyableClass<Result>(m, "Result");
 }
 
 }  // namespace groundcal::python

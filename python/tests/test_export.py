@@ -58,8 +58,8 @@ def test_each_format_is_the_command_lines_and_lands_on_groundcals_pixel(refined,
     extra = ["--base-link", "-1.2,0.1,0.3"] if robot else []
     cli("export", "--result", work / "r.json", "--dataset", dataset_path, "--format", fmt,
         "--out", work / f"out.{fmt}", *extra)
-    ours = groundcal.export(result, fmt, work / f"py.{fmt}", base_link=base,
-                            camera_x=dataset.camera_x)
+    frames = {"base_link": base} if robot else {}
+    ours = groundcal.export(result, fmt, work / f"py.{fmt}", camera_x=dataset.camera_x, **frames)
     # The same text, but for the result's name, which the command line knows as a path.
     theirs = (work / f"out.{fmt}").read_text().replace(str(work / "r.json"), "<result>")
     assert ours == theirs == (work / f"py.{fmt}").read_text()
@@ -100,6 +100,12 @@ def test_one_frames_pose_and_bad_requests(refined):
         groundcal.export(result, "tf")
     with pytest.raises(groundcal.InputError, match="camera_frame"):
         groundcal.export(result, "ros", camera_frame="my camera")
+    # As the command line: what a format does not use is refused, not ignored.
+    with pytest.raises(groundcal.InputError,
+                       match="base_link applies to format ros or urdf, not to opencv"):
+        groundcal.export(result, "opencv", base_link=[1.0, 0.0, 0.0])
+    with pytest.raises(groundcal.InputError, match="groundcal.camera_info"):
+        groundcal.export(result, "camera_info")
 
 
 def test_camera_info_reads_back_as_the_same_camera(tmp_path, source):

@@ -104,6 +104,17 @@ def test_camera_files_of_every_kind_read_the_same_camera(source):
     assert len(groundcal.read_camera(folder / "rational-ros.yaml").distortion) == 8
 
 
+def test_an_element_copied_outlives_its_list(source):
+    d = groundcal.read_dataset(source / "datasets/examples/paper_track.json")
+    kept = copy.copy(d.frames[0])
+    whole = copy.deepcopy(d)
+    d.frames.clear()
+    assert kept.id == "000000" and len(kept.lines) == 3 and len(d.frames) == 0
+    assert len(whole.frames) == 50
+    r = groundcal.solve(whole)
+    assert copy.copy(r).frames[0].pose == r.frames[0].pose
+
+
 def test_poses_compare_copy_and_pickle():
     p = groundcal.GroundPose(yaw=1.0, pitch=-2.0, roll=0.5, height=1.2, lateral=0.1, x=1.5)
     assert copy.copy(p) == p and copy.deepcopy(p) == p

@@ -2,6 +2,7 @@
 gives OpenCV's pixels) against the command line, and OpenCV's chessboard photographs."""
 
 import pathlib
+import pickle
 import re
 
 import numpy as np
@@ -39,7 +40,10 @@ def test_detect_finds_what_the_command_line_finds(rendered_road, cli, tmp_path, 
     deep = images[0].astype(np.uint16) * 257
     detector = groundcal.Detector(camera, target)
     one = detector.detect(images[0], ids[0])
-    for other in (colour, deep, np.asfortranarray(images[0])):
+    # Arrays whose dtype is not NumPy's own object (unpickled), big-endian, not contiguous.
+    unpickled = pickle.loads(pickle.dumps(images[0]))
+    big_endian = deep.astype(">u2")
+    for other in (colour, deep, np.asfortranarray(images[0]), unpickled, big_endian):
         again = detector.detect(other, ids[0])
         np.testing.assert_array_equal(again.lines[0].points, one.lines[0].points)
 
@@ -69,7 +73,7 @@ def test_calibrate_gives_the_command_lines_calibration(rendered_road, source, cl
     camera = groundcal.read_camera(rendered_road / "camera.json")
     target = groundcal.read_target(source / "datasets/targets/render_road.json")
     images, ids = images_of(rendered_road)
-    run = groundcal.calibrate(images, camera, target, ids=ids)
+    run = groundcal.calibrate(images, camera, target, ids=ids, threads=1)
     c = run.calibration
     assert c.model == "mount" and c.pose_from == "mount" and len(c.used) == 6
     assert run.refined.summary.ok == 6 and run.closed_form.summary.ok == 6
@@ -79,14 +83,14 @@ def test_calibrate_gives_the_command_lines_calibration(rendered_road, source, cl
     for name, value in {"pitch": -6.0, "roll": 0.7, "height": 1.35}.items():
         sigma = getattr(c.sigma, name)
         assert abs(getattr(c.pose, name) - value) < 4 * sigma, (name, sigma)
-    # The command line's calibration of the same images (Ceres on every core: its sums in
-    # another order, so not to the last bit).
+    # The command line's calibration of the same images, on one core both (Ceres' sums on
+    # several run in no fixed order): calibration.yaml's 17 digits give its doubles back.
     cli("calibrate", "--images", rendered_road, "--camera", rendered_road / "camera.json",
         "--target", source / "datasets/targets/render_road.json", "--out", tmp_path / "cal",
-        "--quiet", "--pictures-every", "0")
+        "--quiet", "--pictures-every", "0", "--threads", "1")
     theirs = calibration_pose(tmp_path / "cal/calibration.yaml")
     for name in ("yaw", "pitch", "roll", "height", "lateral"):
-        assert getattr(c.pose, name) == pytest.approx(theirs[name], rel=1e-9, abs=1e-12), name
+        assert getattr(c.pose, name) == theirs[name], name
     assert c.yaml().startswith("%YAML:1.0") and "format: groundcal-calibration" in c.yaml()
 
 

@@ -56,6 +56,8 @@ def test_bad_options_and_limits(source):
         groundcal.OnlineCalibrator(dataset, window=1)
     with pytest.raises(groundcal.InputError, match="limits: 'tilt' is not one of"):
         groundcal.OnlineCalibrator(dataset, limits={"tilt": (0, 1)})
+    with pytest.raises(groundcal.InputError, match=r"limits: 'pitch': expected \(min, max\)"):
+        groundcal.OnlineCalibrator(dataset, limits={"pitch": "low"})
     calibrator = groundcal.OnlineCalibrator(dataset, limits={"height": (2.0, 3.0)},
                                             confirm_frames=1)
     states = [calibrator.update(frame).state for frame in dataset.frames]

@@ -97,6 +97,8 @@ def test_options_are_checked_with_the_command_lines_messages(source):
         groundcal.refine(d, threads=0)
     with pytest.raises(groundcal.InputError, match="heading_sigma: 'wide' is not a number"):
         groundcal.refine(d, model="mount", heading_sigma="wide")
+    with pytest.raises(groundcal.InputError, match="estimate_offsets: expected True, False or None"):
+        groundcal.refine(d, estimate_offsets="yes")
     with pytest.raises(TypeError):
         groundcal.refine(d, "mount")  # the options are keyword-only
     # Accepted spellings: a list of intrinsics, "none" for no prior.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <random>
 #include <string>
@@ -25,6 +26,17 @@ using sim::Fail;
 constexpr double kIsoN0 = 0.1;  // cycles/m, ISO 8608's reference spatial frequency
 // A profile with more terms than this is surely a typo (and would be slow to evaluate).
 constexpr double kMaxHarmonics = 1e6;
+// The profile's grid (road.h) has a power of two of at least 8 (k_max + 1) points, k_max =
+// band max x length; at most this many (2 x 256 MiB of values and slopes, and the FFT's buffers:
+// a 740 km road at the default band).
+constexpr std::int64_t kMaxGridPoints = std::int64_t{1} << 24;
+
+// The grid's points for the highest harmonic `last` (RoadProfile::Sample).
+std::int64_t GridPointsFor(std::int64_t last) {
+  std::int64_t points = 1;
+  while (points < 8 * (last + 1)) points *= 2;
+  return points;
+}
 
 // The integral of Gd(n) = Gd0 n0^2 n^-2 from lo to hi.
 double IsoIntegral(char iso_class, double lo, double hi) {
@@ -69,6 +81,14 @@ void RoadOptions::Check() const {
       if ((band_max - band_min) * length > kMaxHarmonics) {
         Fail("road.length", "gives " + FormatNumber((band_max - band_min) * length) +
                                 " harmonics in the band; at most 1e6 are allowed");
+      }
+      // Within 1e6 harmonics, a narrow band at high frequencies still needs a fine grid.
+      if (band_max * length > static_cast<double>(kMaxGridPoints) ||
+          GridPointsFor(std::llround(band_max * length)) > kMaxGridPoints) {
+        Fail("road.length",
+             "with band max " + FormatNumber(band_max) + " cycles/m needs a profile grid of " +
+                 "more than 2^24 points (8 per cycle of the highest harmonic over the length); " +
+                 "band max x length must be below " + std::to_string(kMaxGridPoints / 8));
       }
       return;
     }
@@ -133,8 +153,7 @@ RoadProfile RoadProfile::Make(const RoadOptions& options, std::uint64_t seed) {
 
 void RoadProfile::Sample(TrackTerms* terms) const {
   const int last = terms->first_harmonic + static_cast<int>(terms->harmonics.size()) - 1;
-  int points = 1;
-  while (points < 8 * (last + 1)) points *= 2;
+  const int points = static_cast<int>(GridPointsFor(last));  // <= kMaxGridPoints (Check)
   // sum_k c_k e^{i 2 pi k j / M}: OpenCV's inverse DFT without scaling; the slope's terms are
   // c_k i 2 pi k / L.
   cv::Mat value(1, points, CV_64FC2, cv::Scalar::all(0.0));
