@@ -436,18 +436,32 @@ TEST(JsonLimits, AnArrayHandedOverElementByElement) {
   }
 }
 
-// A dataset read so holds the same frames as one written: the reader's frames (dataset_io.cc)
-// and their errors' paths.
+// A dataset read so holds every frame whole: the example files, written by WriteDataset, come
+// back byte for byte, and each frame is the one ReadFrameJson makes of its object alone.
 TEST(JsonLimits, ADatasetsFramesReadOneByOne) {
-  const Dataset dataset =
-      ReadDatasetFile(testing::SourcePath("datasets/examples/undulating_road.json"));
-  std::ostringstream text;
-  WriteDataset(dataset, text);
-  std::istringstream in(text.str());
-  const Dataset back = ReadDataset(in, "<again>");
-  std::ostringstream again;
-  WriteDataset(back, again);
-  EXPECT_EQ(again.str(), text.str());
+  for (const char* name : {"undulating_road", "floor_grid", "paper_track"}) {
+    const std::string path =
+        testing::SourcePath(std::string("datasets/examples/") + name + ".json");
+    std::ifstream file(path);
+    const std::string text((std::istreambuf_iterator<char>(file)),
+                           std::istreambuf_iterator<char>());
+    const Dataset dataset = ReadDatasetFile(path);
+    std::ostringstream again;
+    WriteDataset(dataset, again);
+    EXPECT_EQ(again.str(), text) << name;
+    const internal::Json whole = internal::ParseJson(text, path);
+    ASSERT_EQ(whole["frames"].size(), dataset.frames.size());
+    for (std::size_t i = 0; i < dataset.frames.size(); i += 37) {
+      Dataset one = dataset;
+      one.frames = {ReadFrameJson(whole["frames"][i].dump(), path)};
+      Dataset streamed = dataset;
+      streamed.frames = {dataset.frames[i]};
+      std::ostringstream a, b;
+      WriteDataset(one, a);
+      WriteDataset(streamed, b);
+      EXPECT_EQ(a.str(), b.str()) << name << " frame " << i;
+    }
+  }
 }
 
 }  // namespace
