@@ -5,6 +5,7 @@
 #include <string>
 #include <thread>
 #include <utility>
+#include <vector>
 
 #include "groundcal/enum_names.h"
 #include "groundcal/error.h"
@@ -83,6 +84,24 @@ void RefineOptions::Check() const {
         {"gradient_tolerance", gradient_tolerance},
         {"parameter_tolerance", parameter_tolerance}}) {
     if (!(value >= 0.0 && value < 1.0)) fail(std::string(name) + ": must lie in [0, 1)");
+  }
+}
+
+void RefineOptions::SetFreeIntrinsics(const std::vector<std::string>& names,
+                                      const std::string& what) {
+  free_fx = free_fy = free_cx = free_cy = false;
+  for (const std::string& name : names) {
+    if (name == "fx") {
+      free_fx = true;
+    } else if (name == "fy") {
+      free_fy = true;
+    } else if (name == "cx") {
+      free_cx = true;
+    } else if (name == "cy") {
+      free_cy = true;
+    } else if (!name.empty()) {
+      throw InputError(what + ": '" + name + "' is not one of fx, fy, cx, cy");
+    }
   }
 }
 

@@ -136,6 +136,9 @@ struct RefineOptions {
 
   // Throws InputError naming the option when something is out of range.
   void Check() const;
+  // Frees exactly the intrinsics named ("fx", "fy", "cx", "cy"; empty names are skipped), the
+  // others held. Throws InputError "<what>: 'k1' is not one of fx, fy, cx, cy".
+  void SetFreeIntrinsics(const std::vector<std::string>& names, const std::string& what);
 };
 
 // The refinement of a calibration from a drive (groundcal calibrate, the Python module's

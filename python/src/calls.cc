@@ -46,30 +46,12 @@ namespace {
 void SetFreeIntrinsics(const py::handle& value, RefineOptions* o) {
   std::vector<std::string> names;
   if (py::isinstance<py::str>(value)) {
-    const std::string text = value.cast<std::string>();
-    std::size_t start = 0;
-    while (start <= text.size()) {
-      const std::size_t comma = std::min(text.find(',', start), text.size());
-      if (comma > start) names.push_back(text.substr(start, comma - start));
-      start = comma + 1;
-    }
+    std::stringstream list(value.cast<std::string>());
+    for (std::string name; std::getline(list, name, ',');) names.push_back(name);
   } else if (!value.is_none()) {
     for (const py::handle name : py::iter(value)) names.push_back(py::str(name));
   }
-  o->free_fx = o->free_fy = o->free_cx = o->free_cy = false;
-  for (const std::string& name : names) {
-    if (name == "fx") {
-      o->free_fx = true;
-    } else if (name == "fy") {
-      o->free_fy = true;
-    } else if (name == "cx") {
-      o->free_cx = true;
-    } else if (name == "cy") {
-      o->free_cy = true;
-    } else {
-      throw InputError("free_intrinsics: '" + name + "' is not one of fx, fy, cx, cy");
-    }
-  }
+  o->SetFreeIntrinsics(names, "free_intrinsics");
 }
 
 // temporal_sigma: None (none), or five sigmas (yaw, pitch, roll deg; height, lateral m per

@@ -18,17 +18,12 @@ std::vector<MountLimit> LimitsOf(const py::dict& limits) {
   std::vector<MountLimit> out;
   for (const auto& [key, value] : limits) {
     const std::string name = py::str(key);
-    MountLimit limit;
-    bool known = false;
-    for (const PoseParameter p : kAllPoseParameters) {
-      if (name == PoseParameterName(p)) {
-        limit.parameter = p;
-        known = true;
-      }
-    }
-    if (!known) {
+    const std::optional<PoseParameter> parameter = FindPoseParameter(name);
+    if (!parameter) {
       throw InputError("limits: '" + name + "' is not one of yaw, pitch, roll, height, lateral");
     }
+    MountLimit limit;
+    limit.parameter = *parameter;
     std::pair<double, double> range;
     try {
       range = value.cast<std::pair<double, double>>();

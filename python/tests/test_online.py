@@ -2,11 +2,11 @@
 flags' defaults."""
 
 import json
-import re
 
 import pytest
 
 import groundcal
+from help_text import flag_defaults, signature_defaults
 
 
 def without_latency(line):
@@ -32,12 +32,8 @@ def test_the_estimates_are_track_s(source, cli, tmp_path):
 
 def test_the_keyword_arguments_are_track_s_flags(cli):
     text = cli("track", "--help").stdout
-    flags = {}
-    for name, rest in re.findall(r"^  --([\w-]+)(?:=\S+)?\n      (.*)$", text, re.M):
-        found = re.search(r"\(default: ([^()]*)\)$", rest)
-        flags[name.replace("-", "_")] = found.group(1) if found else ""
-    signature = groundcal.OnlineCalibrator.__init__.__doc__.splitlines()[0]
-    ours = dict(re.findall(r"(\w+): [\w.\[\]]+ = (\[[^]]*\]|[^,)]+)", signature))
+    flags = flag_defaults(text)
+    ours = signature_defaults(groundcal.OnlineCalibrator.__init__)
     for name in ["window", "min_frames", "correlation_time", "confirm_frames", "change_frames",
                  "change_threshold", "change_confirm", "loss_scale", "pixel_sigma",
                  "body_pitch_sigma", "body_roll_sigma", "body_heave_sigma", "threads"]:

@@ -2,13 +2,13 @@
 being the command line's flags with their defaults, and the GIL released while Ceres works."""
 
 import json
-import re
 import threading
 import time
 
 import pytest
 
 import groundcal
+from help_text import flag_defaults, signature_defaults
 
 FIVE = ("yaw", "pitch", "roll", "height", "lateral")
 
@@ -48,18 +48,9 @@ def test_per_frame_refinement_from_given_poses(source):
 
 def cli_defaults(cli):
     """refine's flags and their defaults, as `groundcal refine --help` prints them."""
-    text = cli("refine", "--help").stdout
-    flags = {}
-    for name, rest in re.findall(r"^  --([\w-]+)(?:=\S+)?\n      (.*)$", text, re.M):
-        found = re.search(r"\(default: ([^()]*)\)$", rest)
-        flags[name.replace("-", "_")] = found.group(1) if found else ""
+    flags = flag_defaults(cli("refine", "--help").stdout)
     del flags["dataset"], flags["out"]
     return flags
-
-
-def python_defaults(function):
-    signature = function.__doc__.splitlines()[0]
-    return dict(re.findall(r"(\w+): [\w.\[\]]+ = ('[^']*'|[^,)]+)", signature))
 
 
 def same(cli_text, python_text):
@@ -74,13 +65,13 @@ def same(cli_text, python_text):
 
 def test_the_keyword_arguments_are_the_command_lines_flags_with_its_defaults(cli):
     flags = cli_defaults(cli)
-    ours = python_defaults(groundcal.refine)
+    ours = signature_defaults(groundcal.refine)
     ours.pop("initial"), ours.pop("dataset_name")
     assert sorted(flags) == sorted(ours)
     for name, text in flags.items():
         assert same(text, ours[name]), (name, text, ours[name])
     # calibrate takes the same options (its own defaults: the mount model, a Cauchy loss).
-    calibrate = python_defaults(groundcal.calibrate)
+    calibrate = signature_defaults(groundcal.calibrate)
     assert set(flags) <= set(calibrate)
     assert calibrate["model"] == "'mount'" and calibrate["loss"] == "'cauchy'"
 

@@ -194,21 +194,10 @@ RefineOptions RefineOptionsFromFlags() {
   options.loss_scale = FLAGS_loss_scale;
   options.pixel_sigma = FLAGS_pixel_sigma;
   options.estimate_offsets = FLAGS_estimate_offsets;
-  options.free_fx = options.free_fy = options.free_cx = options.free_cy = false;
-  std::stringstream intrinsics(FLAGS_free_intrinsics);
-  for (std::string name; std::getline(intrinsics, name, ',');) {
-    if (name == "fx") {
-      options.free_fx = true;
-    } else if (name == "fy") {
-      options.free_fy = true;
-    } else if (name == "cx") {
-      options.free_cx = true;
-    } else if (name == "cy") {
-      options.free_cy = true;
-    } else if (!name.empty()) {
-      throw InputError("--free_intrinsics: '" + name + "' is not one of fx, fy, cx, cy");
-    }
-  }
+  std::vector<std::string> intrinsics;
+  std::stringstream list(FLAGS_free_intrinsics);
+  for (std::string name; std::getline(list, name, ',');) intrinsics.push_back(name);
+  options.SetFreeIntrinsics(intrinsics, "--free_intrinsics");
   options.temporal_sigma.fill(0.0);  // empty: none
   if (!FLAGS_temporal_sigma.empty()) {
     std::stringstream in(FLAGS_temporal_sigma);
