@@ -227,6 +227,70 @@ TEST(CameraIo, CameraMatrixOfTwoChannelsIsRefused) {
   std::filesystem::remove(path);
 }
 
+// Issue #27 (smaller): a camera matrix with K[2][2] = 0 or 2, or K[1][0] != 0, was accepted
+// (the pixels then mean another camera); `image_width: 960.5` was read as 960, "abc" as
+// 2147483647 pixels, and a missing width said "got 0"; a key given twice passed (OpenCV keeps
+// one). Each is refused, naming the file and the key.
+TEST(CameraIo, TheCameraMatrixAndTheImageSizeAreReadStrictly) {
+  const std::string path = TempPath("strict.yml");
+  const auto with = [&](const std::string& from, const std::string& to) {
+    std::string text = kCalibration;
+    const std::size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+    WriteText(path, text);
+    return ErrorOf(path);
+  };
+  const std::string matrix = "0., 510., 240., 0., 0., 1. ]";
+  EXPECT_EQ(with(matrix, "0., 510., 240., 0., 0., 0. ]"),
+            path +
+                ": camera_matrix: not a camera matrix: element (2, 2) is 0, expected 1 ([fx, "
+                "0, cx; 0, fy, cy; 0, 0, 1])");
+  EXPECT_EQ(with(matrix, "0., 510., 240., 0., 0., 2. ]"),
+            path +
+                ": camera_matrix: not a camera matrix: element (2, 2) is 2, expected 1 ([fx, "
+                "0, cx; 0, fy, cy; 0, 0, 1])");
+  EXPECT_EQ(with(matrix, "0.5, 510., 240., 0., 0., 1. ]"),
+            path +
+                ": camera_matrix: not a camera matrix: element (1, 0) is 0.5, expected 0 ([fx, "
+                "0, cx; 0, fy, cy; 0, 0, 1])");
+  EXPECT_EQ(with(matrix, "0., 510., 240., 1e-3, 0., 1. ]"),
+            path +
+                ": camera_matrix: not a camera matrix: element (2, 0) is 0.001, expected 0 "
+                "([fx, 0, cx; 0, fy, cy; 0, 0, 1])");
+  EXPECT_EQ(with("image_width: 640", "image_width: 960.5"),
+            path + ": image_width: expected an integer (pixels), got number 960.5");
+  EXPECT_EQ(with("image_width: 640", "image_width: \"abc\""),
+            path + ": image_width: expected an integer (pixels), got string \"abc\"");
+  EXPECT_EQ(with("image_height: 480", "image_height: [ 480 ]"),
+            path + ": image_height: expected an integer (pixels), got a list");
+  EXPECT_EQ(with("image_width: 640\n", ""), path + ": image_width: missing required key");
+  EXPECT_EQ(with("image_height: 480\n", "image_height: 480\nimage_width: 800\n"),
+            path +
+                ": line 5: the key 'image_width' again (first on line 3): each key is given "
+                "once");
+  EXPECT_EQ(with("   dt: d\n   data: [ 500.", "   dt: d\n   rows: 3\n   data: [ 500."),
+            path + ": line 9: the key 'rows' again (first on line 6): each key is given once");
+  // XML: the same size rules.
+  const std::string xml = TempPath("strict.xml");
+  WriteText(xml,
+            "<?xml version=\"1.0\"?>\n<opencv_storage>\n<image_width>960.5</image_width>\n"
+            "<image_height>480</image_height>\n</opencv_storage>\n");
+  EXPECT_EQ(ErrorOf(xml), xml + ": image_width: expected an integer (pixels), got number 960.5");
+  std::filesystem::remove(xml);
+  std::filesystem::remove(path);
+}
+
+// The same key in two mappings, and the items of a list, are not keys given twice.
+TEST(CameraIo, KeysOfOtherMappingsAreNotDuplicates) {
+  const std::string path = TempPath("lists.yml");
+  std::string text = kCalibration;
+  text += "x-views:\n  - rows: 1\n    cols: 2\n  - rows: 3\n    cols: 4\n";
+  WriteText(path, text);
+  EXPECT_EQ(ReadOpenCvIntrinsics(path).width, 640);
+  std::filesystem::remove(path);
+}
+
 // OpenCV's own errors become InputErrors naming the file.
 TEST(CameraIo, OpenCvErrorsNameTheFile) {
   const std::string path = TempPath("short.yml");

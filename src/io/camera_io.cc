@@ -16,11 +16,13 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/core.hpp>
 #include <string>
+#include <utility>
 
 #include "camera_json.h"
 #include "groundcal/camera.h"
@@ -169,6 +171,35 @@ cv::FileStorage OpenStorage(const std::string& path, const std::string& text) {
   return fs;
 }
 
+// What a node holds, for a message: `number 960.5`, `string "abc"`, `a list`.
+std::string DescribeNode(const cv::FileNode& node) {
+  if (node.isReal()) {
+    char text[40];
+    std::snprintf(text, sizeof text, "number %.17g", static_cast<double>(node));
+    return text;
+  }
+  if (node.isString()) {
+    std::string value = static_cast<std::string>(node);
+    if (value.size() > 60) value = value.substr(0, 60) + "...";
+    return "string \"" + value + "\"";
+  }
+  if (node.isSeq()) return "a list";
+  if (node.isMap()) return "a map";
+  return "nothing";
+}
+
+// The image size key `key` of an OpenCV calibration file: an integer, present (OpenCV reads a
+// missing key as 0, a string as 2147483647 and rounds 960.5 to 960).
+int ReadImageSide(const std::string& path, const cv::FileStorage& fs, const char* key) {
+  const cv::FileNode node = fs[key];
+  if (node.isNone()) throw InputError(path + ": " + key + ": missing required key");
+  if (!node.isInt()) {
+    throw InputError(path + ": " + key + ": expected an integer (pixels), got " +
+                     DescribeNode(node));
+  }
+  return static_cast<int>(node);
+}
+
 // CameraIntrinsics::Check, its messages naming the file: "<path>: camera.fy: ...".
 void CheckCamera(const std::string& path, const CameraIntrinsics& camera) {
   camera.Check(path, "camera");
@@ -183,8 +214,8 @@ CameraIntrinsics ReadOpenCvText(const std::string& path, const std::string& text
     cv::FileStorage fs = OpenStorage(path, text);
     ReadMatrix(path, fs, "camera_matrix", 9, k);
     ReadMatrix(path, fs, "distortion_coefficients", 14, dist);
-    fs["image_width"] >> camera.width;
-    fs["image_height"] >> camera.height;
+    camera.width = ReadImageSide(path, fs, "image_width");
+    camera.height = ReadImageSide(path, fs, "image_height");
     if (k.rows != 3 || k.cols != 3 || k.channels() != 1) {
       throw InputError(path + ": camera_matrix: missing or not 3x3 (of one channel)");
     }
@@ -202,6 +233,19 @@ CameraIntrinsics ReadOpenCvText(const std::string& path, const std::string& text
   camera.cy = k.at<double>(1, 2);
   if (k.at<double>(0, 1) != 0.0) {
     throw InputError(path + ": camera_matrix: a skewed camera matrix is not supported");
+  }
+  // The rest of the pinhole matrix's shape, as ROS's reader checks it: [fx 0 cx; 0 fy cy; 0 0 1].
+  const std::pair<int, int> fixed[] = {{1, 0}, {2, 0}, {2, 1}, {2, 2}};
+  for (const auto& [row, col] : fixed) {
+    const double expected = row == 2 && col == 2 ? 1.0 : 0.0;
+    if (k.at<double>(row, col) != expected) {
+      char text[160];
+      std::snprintf(text, sizeof text,
+                    ": camera_matrix: not a camera matrix: element (%d, %d) is %.17g, expected %g "
+                    "([fx, 0, cx; 0, fy, cy; 0, 0, 1])",
+                    row, col, k.at<double>(row, col), expected);
+      throw InputError(path + text);
+    }
   }
   if (!dist.empty()) camera.distortion.assign(dist.begin<double>(), dist.end<double>());
   CheckCamera(path, camera);

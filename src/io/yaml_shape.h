@@ -20,7 +20,8 @@ bool LooksLikeYaml(const std::string& text);
 // Throws InputError "<path>: line N: <what>" unless `text`, read as YAML, is one mapping at
 // column 0: after the directives (`%YAML:1.0`), comments, blank lines and an optional `---`, every
 // line that starts at column 0 starts a key (a letter, a digit or '_') or is a comment; no second
-// document (`---` or `...` after the first key).
+// document (`---` or `...` after the first key); no key twice in one mapping (OpenCV keeps one
+// of them without a word): "<path>: line N: the key 'K' again (first on line M)...".
 void CheckYamlIsOneMapping(const std::string& path, const std::string& text);
 
 }  // namespace groundcal::internal
