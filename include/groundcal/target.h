@@ -57,8 +57,14 @@ struct TargetChessboard {
 };
 
 // At most this many inner corners per side of a chessboard (a board of 1000 x 1000 squares is
-// far beyond any printed one; the bound keeps the expansion's memory small).
+// far beyond any printed one; the bound keeps the expansion's memory small), and at least this
+// many (OpenCV's chessboard finder refuses a side of 2).
 constexpr int kMaxChessboardCorners = 1000;
+constexpr int kMinChessboardCorners = 3;
+// At most this many line sets in a target: detection searches each set's vanishing point in
+// every frame (100 sets took 2.8 s a frame); a road, a floor's grid or a car park has one to
+// three.
+constexpr std::size_t kMaxTargetLineSets = 8;
 
 // `roi`: the ground range to search, metres ahead of the camera along X.
 struct GroundRoi {
@@ -79,13 +85,14 @@ struct Target {
 
   // Every rule of dataset-format.md's "Target" section; throws InputError
   // "<source>: <json path>: <what>" as Dataset::Check does (src/core/target_check.cc):
-  //   - line_sets (>= 1, unique names, each LineSet::Check) or a chessboard, not both;
+  //   - line_sets (1 to kMaxTargetLineSets, unique names, each LineSet::Check) or a chessboard,
+  //     not both;
   //   - marking_width finite and >= 0; a set's marking bright or dark; lines[] empty or one
   //     entry per offset, each width finite and >= 0; an edge line with no width (> 0) and not
   //     dashed;
   //   - a finite camera_position.x; a mount_guess with finite numbers and height > 0;
   //   - a roi with finite 0 < near < far;
-  //   - a chessboard pattern of 2 to kMaxChessboardCorners inner corners per side and a finite
+  //   - a chessboard pattern of 3 to kMaxChessboardCorners inner corners per side and a finite
   //     square of at least kMinOffsetSeparation.
   void Check(const std::string& source = "<target>") const;
 };

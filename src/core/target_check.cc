@@ -70,9 +70,10 @@ void CheckChessboard(const std::string& source, const std::string& path,
                      const TargetChessboard& board) {
   const int sizes[2] = {board.columns, board.rows};
   for (std::size_t k = 0; k < 2; ++k) {
-    if (sizes[k] < 2 || sizes[k] > kMaxChessboardCorners) {
+    if (sizes[k] < kMinChessboardCorners || sizes[k] > kMaxChessboardCorners) {
       FailInput(source, PathIndex(PathKey(path, "pattern"), k),
-                "the pattern counts inner corners and must be from 2 to " +
+                "the pattern counts inner corners and must be from " +
+                    std::to_string(kMinChessboardCorners) + " to " +
                     std::to_string(kMaxChessboardCorners) + ", got " + std::to_string(sizes[k]));
     }
   }
@@ -148,6 +149,12 @@ void Target::Check(const std::string& source) const {
     }
   } else {
     CheckMinimumCount(source, "line_sets", line_sets.size(), 1);
+    if (line_sets.size() > kMaxTargetLineSets) {
+      FailInput(source, "line_sets",
+                "at most " + std::to_string(kMaxTargetLineSets) +
+                    " line sets (detection searches each in every frame), got " +
+                    std::to_string(line_sets.size()));
+    }
     std::map<std::string, std::size_t> set_of_name;
     for (std::size_t k = 0; k < line_sets.size(); ++k) {
       const std::string path = PathIndex("line_sets", k);
