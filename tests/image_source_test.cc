@@ -10,12 +10,15 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "groundcal/error.h"
@@ -184,12 +187,178 @@ TEST_F(ImageSourceTest, AnUndecodableFileInTheMiddleIsARefusedFrame) {
   ASSERT_EQ(Ids(frames), (std::vector<std::string>{"a", "b", "c", "d"}));
   EXPECT_FALSE(frames[0].rejected.has_value());
   ASSERT_TRUE(frames[1].rejected.has_value());
-  EXPECT_EQ(*frames[1].rejected, "cannot decode " + Path("b.png"));
+  EXPECT_EQ(*frames[1].rejected,
+            "cannot decode " + Path("b.png") +
+                " (not a PNG, JPEG, BMP, TIFF or PNM image by its first bytes)");
   EXPECT_EQ(frames[1].grey, nullptr);
   ASSERT_TRUE(frames[2].rejected.has_value());
-  EXPECT_EQ(*frames[2].rejected, "cannot decode " + Path("c.jpg"));
+  EXPECT_EQ(*frames[2].rejected, "cannot decode " + Path("c.jpg") + " (an empty file)");
   EXPECT_FALSE(frames[3].rejected.has_value());
   EXPECT_EQ(MeanGrey(frames[3]), 40);
+}
+
+// A PNG's signature and IHDR chunk of `width` x `height` (8-bit RGBA), then a few bytes: what
+// a decoder reads before it allocates the pixels (no pixel data: a header is all it takes).
+std::string PngHeader(std::uint32_t width, std::uint32_t height, int depth = 8) {
+  std::string png = "\x89PNG\r\n\x1a\n";
+  png += std::string("\0\0\0\x0d", 4) + "IHDR";
+  for (const std::uint32_t v : {width, height}) {
+    for (int shift = 24; shift >= 0; shift -= 8) png += static_cast<char>((v >> shift) & 0xFF);
+  }
+  png += static_cast<char>(depth);
+  png += std::string("\x06\0\0\0", 4) + "CRC." + std::string(64, '\0');
+  return png;
+}
+
+// Issue #27.4: a 3 MB PNG of 32000 x 32000 was decoded (3.1 GB, 25 s) before its size was
+// checked; a 16-bit RGBA PNG of 16000^2 took 3.3 GB. The header's size is refused first:
+// against the options' (the camera's) size, and beyond kMaxImagePixels.
+TEST_F(ImageSourceTest, ImagesAreRefusedByTheirHeadersSizeBeforeDecoding) {
+  WriteText("bomb.png", PngHeader(32000, 32000));
+  WriteText("deep.png", PngHeader(16000, 16000, 16));
+  EXPECT_EQ(ErrorOf([&] {
+              ImageSource source({Path("bomb.png")});
+              SourceFrame frame;
+              source.Next(frame);
+            }),
+            Path("bomb.png") +
+                ": the image is 32000x32000 pixels, beyond the limit of 100000000 pixels (not "
+                "decoded)");
+  EXPECT_EQ(ErrorOf([&] {
+              ImageSource source({Path("deep.png")});
+              SourceFrame frame;
+              source.Next(frame);
+            }),
+            Path("deep.png") +
+                ": the image is 16000x16000 pixels, beyond the limit of 100000000 pixels (not "
+                "decoded)");
+  ImageSourceOptions camera;
+  camera.width = 640;
+  camera.height = 480;
+  camera.size_of = "the camera's (cam.yml)";
+  EXPECT_EQ(ErrorOf([&] {
+              ImageSource source({Path("bomb.png")}, camera);
+              SourceFrame frame;
+              source.Next(frame);
+            }),
+            Path("bomb.png") + ": the image is 32000x32000, the camera's (cam.yml) is 640x480");
+  // Every format's header: BMP (a negative height: rows top-down), TIFF of both byte orders,
+  // PGM with a comment, JPEG's frame header after an APP0 segment.
+  std::string bmp = "BM" + std::string(12, '\0') + std::string("\x28\0\0\0", 4);
+  bmp += std::string("\x80\x96\x98\0", 4) + std::string("\x80\x69\x67\xff", 4);  // 1e7, -1e7
+  bmp += std::string(40, '\0');
+  WriteText("big.bmp", bmp);
+  const std::string tiff_le = std::string("II*\0\x08\0\0\0\x02\0", 10) +
+                              std::string("\0\x01\x04\0\x01\0\0\0\x40\x9c\0\0", 12) +
+                              std::string("\x01\x01\x03\0\x01\0\0\0\x40\x9c\0\0", 12);
+  WriteText("big.tif", tiff_le);
+  const std::string tiff_be = std::string("MM\0*\0\0\0\x08\0\x02", 10) +
+                              std::string("\x01\0\0\x04\0\0\0\x01\0\0\x9c\x40", 12) +
+                              std::string("\x01\x01\0\x03\0\0\0\x01\x9c\x40\0\0", 12);
+  WriteText("big-be.tiff", tiff_be);
+  WriteText("big.pgm", "P5\n# a comment\n40000 40000\n255\n" + std::string(100, '\0'));
+  std::string jpeg = std::string("\xFF\xD8\xFF\xE0\0\x10JFIF\0", 11) + std::string(9, '\0');
+  jpeg += std::string("\xFF\xC0\0\x11\x08\x7d\0\x7d\0\x03", 10) + std::string(9, '\0');
+  jpeg += std::string("\xFF\xDA\0\x08\x01\x01\0\0\x3f\0", 10) + "data" + "\xFF\xD9";
+  WriteText("big.jpg", jpeg);
+  const std::pair<const char*, const char*> cases[] = {{"big.bmp", "10000000x10000000"},
+                                                       {"big.tif", "40000x40000"},
+                                                       {"big-be.tiff", "40000x40000"},
+                                                       {"big.pgm", "40000x40000"},
+                                                       {"big.jpg", "32000x32000"}};
+  for (const auto& [name, size] : cases) {
+    EXPECT_EQ(ErrorOf([&] {
+                ImageSource source({Path(name)});
+                SourceFrame frame;
+                source.Next(frame);
+              }),
+              Path(name) + ": the image is " + size +
+                  " pixels, beyond the limit of 100000000 pixels (not decoded)")
+        << name;
+  }
+}
+
+// A damaged header is a refused frame that says what is wrong; so is a format OpenCV could
+// decode but groundcal does not read (a WebP named .png: its decoder could allocate any size).
+TEST_F(ImageSourceTest, DamagedHeadersAreRefusedFrames) {
+  WriteText("a.png", PngHeader(32, 24).substr(0, 20));
+  WriteText("b.jpg", std::string("\xFF\xD8\xFF\xE0\0\x10JFIF", 9));
+  WriteText("c.pgm", "P5\n32\n");
+  WriteText("d.png", "RIFF\x10\0\0\0WEBPVP8 ");
+  ImageSource source({dir_.string()});
+  const std::vector<SourceFrame> frames = ReadAll(source);
+  ASSERT_EQ(frames.size(), 4u);
+  EXPECT_EQ(*frames[0].rejected,
+            "cannot decode " + Path("a.png") + " (the PNG header (IHDR) is cut short or missing)");
+  EXPECT_EQ(*frames[1].rejected, "cannot decode " + Path("b.jpg") +
+                                     " (the JPEG data is cut short before its image data)");
+  EXPECT_EQ(*frames[2].rejected,
+            "cannot decode " + Path("c.pgm") + " (the PNM header gives no width and height)");
+  EXPECT_EQ(*frames[3].rejected,
+            "cannot decode " + Path("d.png") +
+                " (not a PNG, JPEG, BMP, TIFF or PNM image by its first bytes)");
+}
+
+// Issue #27.4: JPEGs cut at 50 to 95 % were decoded (libjpeg greys the missing rows) and used.
+// They are refused frames that say so; a PNG cut short is one too (libpng fails); the whole
+// files are read.
+TEST_F(ImageSourceTest, ImagesCutShortAreRefusedFrames) {
+  cv::Mat noise(240, 320, CV_8UC1);
+  cv::randu(noise, 0, 255);
+  ASSERT_TRUE(cv::imwrite(Path("whole.jpg"), noise));
+  ASSERT_TRUE(cv::imwrite(Path("whole-png.png"), noise));
+  const auto bytes = [&](const std::string& name) {
+    std::ifstream in(Path(name), std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  const std::string jpeg = bytes("whole.jpg");
+  const std::string png = bytes("whole-png.png");
+  for (const int percent : {30, 50, 80, 95, 99}) {
+    const std::string p = std::to_string(percent);
+    WriteText("jpeg" + p + ".jpg", jpeg.substr(0, jpeg.size() * percent / 100));
+    WriteText("png" + p + ".png", png.substr(0, png.size() * percent / 100));
+  }
+  ImageSource source({dir_.string()});
+  const std::vector<SourceFrame> frames = ReadAll(source);
+  ASSERT_EQ(frames.size(), 12u);
+  for (const SourceFrame& frame : frames) {
+    if (frame.id.rfind("whole", 0) == 0) {
+      EXPECT_FALSE(frame.rejected) << frame.file << ": " << *frame.rejected;
+      continue;
+    }
+    ASSERT_TRUE(frame.rejected) << frame.file << " was used";
+    EXPECT_EQ(frame.rejected->rfind("cannot decode " + frame.file, 0), 0u) << *frame.rejected;
+    if (fs::path(frame.file).extension() == ".jpg") {
+      EXPECT_EQ(*frame.rejected, "cannot decode " + frame.file +
+                                     " (the JPEG data is cut short: no end-of-image marker; a "
+                                     "partial copy?)");
+    }
+  }
+}
+
+// Issue #27 (smaller): a file name that is not UTF-8 failed at the end ("invalid UTF-8 byte",
+// no file named); track wrote "b\uFFFD" as the id. It is refused up front, named.
+TEST_F(ImageSourceTest, AFileNameThatIsNotUtf8IsRefusedUpFront) {
+  WriteGrey("a.png", 10);
+  WriteGrey("b\xff.png", 20);
+  WriteGrey("\xc3\xa9t\xc3\xa9.png", 30);  // "été": UTF-8, read
+  EXPECT_EQ(ErrorOf([&] { ImageSource s({dir_.string()}); }),
+            Path("b\\xff.png") +
+                ": the file's name is not UTF-8 text (a frame's id and image are JSON strings, "
+                "which are): rename the file");
+  fs::remove(Path("b\xff.png"));
+  ImageSource source({dir_.string()});
+  EXPECT_EQ(Ids(ReadAll(source)), (std::vector<std::string>{"a", "\xc3\xa9t\xc3\xa9"}));
+}
+
+// Issue #27 (smaller): `#` in a file's name made its frame a video's, which the views skip.
+TEST(ImageSourceNames, AVideoFrameIsHashAndDigitsAtTheEnd) {
+  EXPECT_TRUE(ImageSource::IsVideoFrame("drive.mp4#120"));
+  EXPECT_TRUE(ImageSource::IsVideoFrame("../a#b/drive.mp4#0"));
+  EXPECT_FALSE(ImageSource::IsVideoFrame("a#1.png"));
+  EXPECT_FALSE(ImageSource::IsVideoFrame("frames/#12.jpg"));
+  EXPECT_FALSE(ImageSource::IsVideoFrame("drive.mp4#"));
+  EXPECT_FALSE(ImageSource::IsVideoFrame("000001.png"));
 }
 
 TEST_F(ImageSourceTest, InputErrorsNameThePath) {

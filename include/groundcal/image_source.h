@@ -12,13 +12,20 @@
 // (glob(3)): its matches are taken as a directory's files are, sorted by name. Any other path is
 // a file, taken in the order given, whatever its extension. A frame's id is the file's stem
 // (`000000.jpg` is frame "000000", so a rendered dataset's frames join with detect's); two
-// files with the same stem are refused (InputError naming both), before any is read. A file is
-// read whole, then decoded (cv::IMREAD_UNCHANGED): a file that cannot be read (missing,
-// permission denied) throws InputError; one that is read but cannot be decoded, or that decodes
-// to a pixel format ToGrey8 refuses, is a refused frame (`rejected`), not the end of the run.
+// files with the same stem are refused (InputError naming both), before any is read; so is a
+// path that is not UTF-8 (the message shows its other bytes as \xNN), whose id and image a
+// dataset could not hold. A file is read whole, its header read (PNG, JPEG, BMP, TIFF, PNM, told
+// by the first bytes, not the extension), then decoded (cv::IMREAD_UNCHANGED): a file that
+// cannot be read (missing, permission denied) throws InputError, and so does a header whose size
+// is not the options' (the camera's) or beyond kMaxImagePixels, before anything is decoded. A
+// file that is read but is none of those formats, whose header is damaged, a JPEG cut short (no
+// end-of-image marker: libjpeg would grey the missing rows), one that cannot be decoded, or that
+// decodes to a pixel format ToGrey8 refuses, is a refused frame (`rejected`: "cannot decode FILE
+// (why)"), not the end of the run.
 //
 // Video: one file that is not an image (by its extension: not one of those above), read through
-// cv::VideoCapture with OpenCV's FFmpeg backend. Frame k's id is k zero-padded to six digits
+// cv::VideoCapture with OpenCV's FFmpeg backend, its frame size (the container's) checked as an
+// image header's is when it is opened. Frame k's id is k zero-padded to six digits
 // ("000120"), its image "PATH#k" (dataset-format.md: `drive.mp4#120`), its time k / fps. With
 // `start` and `end` (seconds) only frames with start <= time < end are read, and of those the
 // first and then every `every`-th. Frames are grabbed one by one from the first (no seeking, so
@@ -48,7 +55,17 @@ struct ImageSourceOptions {
   std::optional<double> end;  // video only: seconds, > start; none: to the end
   // The folder that the frames' `image` paths are relative to (the output dataset's folder).
   std::string relative_to = ".";
+  // The size every image must have (the camera's); 0: any. Checked on each file's header (a
+  // video's container) before it is decoded: another size throws InputError "FILE: the image
+  // is WxH, SIZE_OF is W'xH'", `size_of` naming whose size it is.
+  int width = 0;
+  int height = 0;
+  std::string size_of = "the expected size";
 };
+
+// Images of more pixels than this are refused by their header, before decoding (InputError):
+// 100 megapixels, a 12000 x 8000 camera's (decoded as 16-bit RGBA, 800 MB).
+constexpr long long kMaxImagePixels = 100'000'000;
 
 struct SourceFrame {
   std::string id;     // the file's stem, or the video frame's index (6 digits)
@@ -89,6 +106,9 @@ class ImageSource {
 
   // Whether `path`'s extension is one of the image extensions (any case).
   static bool IsImageFile(const std::string& path);
+  // Whether a dataset frame's `image` is a video's frame, "VIDEO#k" (a '#' and digits at its
+  // end), rather than an image file: `a#1.png` is a file (its extension is an image's).
+  static bool IsVideoFrame(const std::string& image);
 
  private:
   struct Impl;

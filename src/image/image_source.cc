@@ -7,7 +7,9 @@
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -65,6 +67,60 @@ std::string RelativePath(const std::string& file, const std::string& base) {
 }
 
 std::string ErrnoText(int error) { return std::strerror(error); }
+
+// The offset of the first byte of `text` that is not well-formed UTF-8 (no overlong forms, no
+// surrogates, at most U+10FFFF: what a JSON writer takes), or npos.
+std::size_t InvalidUtf8(const std::string& text) {
+  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(text[i]); };
+  for (std::size_t i = 0; i < text.size();) {
+    const unsigned c = byte(i);
+    std::size_t length = 1;
+    unsigned low = 0x80, high = 0xBF;  // the second byte's range
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      length = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      length = 3;
+      if (c == 0xE0) low = 0xA0;
+      if (c == 0xED) high = 0x9F;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      length = 4;
+      if (c == 0xF0) low = 0x90;
+      if (c == 0xF4) high = 0x8F;
+    } else {
+      return i;
+    }
+    if (i + length > text.size() || byte(i + 1) < low || byte(i + 1) > high) return i;
+    for (std::size_t k = 2; k < length; ++k) {
+      if ((byte(i + k) & 0xC0) != 0x80) return i;
+    }
+    i += length;
+  }
+  return std::string::npos;
+}
+
+// `path` for a message: bytes that are not UTF-8 shown as \xNN.
+std::string ShownPath(const std::string& path) {
+  std::string shown;
+  std::string rest = path;
+  for (std::size_t bad = InvalidUtf8(rest); bad != std::string::npos; bad = InvalidUtf8(rest)) {
+    char hex[8];
+    std::snprintf(hex, sizeof hex, "\\x%02x", static_cast<unsigned char>(rest[bad]));
+    shown += rest.substr(0, bad) + hex;
+    rest = rest.substr(bad + 1);
+  }
+  return shown + rest;
+}
+
+// Throws InputError unless `path` is UTF-8: a frame's id and image are JSON strings.
+void RequireUtf8Name(const std::string& path) {
+  if (InvalidUtf8(path) == std::string::npos) return;
+  throw InputError(ShownPath(path) +
+                   ": the file's name is not UTF-8 text (a frame's id and image are JSON "
+                   "strings, which are): rename the file");
+}
 
 // The image files of a folder, sorted by name (byte order).
 std::vector<std::string> FolderImages(const std::string& folder) {
@@ -137,6 +193,188 @@ std::string Seconds(double s) {
   return text;
 }
 
+// ---- image headers: the size before decoding ---------------------------------------------------
+
+// What an image file's first bytes say: its format, and the size its header gives (or why none
+// can be read). Decoders allocate the header's size before they read the pixels, so a 3 MB PNG
+// that declares 32000 x 32000 pixels took 3.1 GB; the size is checked here first.
+struct ImageHeader {
+  const char* format = nullptr;  // "PNG", "JPEG", "BMP", "TIFF", "PNM"; null: none of them
+  long long width = 0;           // px, as the header gives them (up to 2^32 - 1)
+  long long height = 0;
+  std::string problem;     // non-empty: no size can be read ("the PNG header is cut short")
+  bool cut_short = false;  // a JPEG whose scan has no end-of-image marker after it
+};
+
+unsigned Be16(const unsigned char* p) { return (unsigned{p[0]} << 8) | p[1]; }
+unsigned Le16(const unsigned char* p) { return (unsigned{p[1]} << 8) | p[0]; }
+unsigned long Be32(const unsigned char* p) {
+  return (static_cast<unsigned long>(Be16(p)) << 16) | Be16(p + 2);
+}
+unsigned long Le32(const unsigned char* p) {
+  return (static_cast<unsigned long>(Le16(p + 2)) << 16) | Le16(p);
+}
+
+void ReadPngHeader(const std::vector<unsigned char>& b, ImageHeader& h) {
+  // The signature, then the IHDR chunk: length, "IHDR", width, height (big-endian).
+  if (b.size() < 24 || std::memcmp(b.data() + 12, "IHDR", 4) != 0) {
+    h.problem = "the PNG header (IHDR) is cut short or missing";
+    return;
+  }
+  h.width = static_cast<long long>(Be32(b.data() + 16));
+  h.height = static_cast<long long>(Be32(b.data() + 20));
+}
+
+// JPEG: the markers up to the first scan (SOS); the frame header (SOFn) gives the size. The
+// entropy-coded data stuffs every 0xFF with a 0x00, so the end-of-image marker 0xFFD9 after the
+// scan's start is the file's end: a file without one was cut short (libjpeg decodes what is
+// there, greys the rest, and says so only on stderr).
+void ReadJpegHeader(const std::vector<unsigned char>& b, ImageHeader& h) {
+  const std::size_t n = b.size();
+  std::size_t i = 2;
+  bool sized = false;
+  for (;;) {
+    while (i < n && b[i] != 0xFF) ++i;  // bytes between segments: libjpeg skips them too
+    while (i < n && b[i] == 0xFF) ++i;
+    if (i >= n) {
+      h.problem = "the JPEG data is cut short before its image data";
+      return;
+    }
+    const unsigned marker = b[i++];
+    if (marker == 0xD8 || marker == 0x01 || (marker >= 0xD0 && marker <= 0xD7)) continue;
+    if (marker == 0xD9) {
+      h.problem = "the JPEG data ends before its image data";
+      return;
+    }
+    if (i + 2 > n || Be16(b.data() + i) < 2 || i + Be16(b.data() + i) > n) {
+      h.problem = "the JPEG data is cut short before its image data";
+      return;
+    }
+    const std::size_t length = Be16(b.data() + i);
+    const bool frame_header =
+        marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+    if (frame_header && length >= 7 && !sized) {
+      h.height = Be16(b.data() + i + 3);
+      h.width = Be16(b.data() + i + 5);
+      sized = true;
+    }
+    i += length;
+    if (marker == 0xDA) break;  // the first scan: its data follow
+  }
+  if (!sized) {
+    h.problem = "the JPEG data has no frame header (SOF) before its image data";
+    return;
+  }
+  const unsigned char eoi[] = {0xFF, 0xD9};
+  h.cut_short = std::search(b.begin() + static_cast<std::ptrdiff_t>(i), b.end(), std::begin(eoi),
+                            std::end(eoi)) == b.end();
+}
+
+void ReadBmpHeader(const std::vector<unsigned char>& b, ImageHeader& h) {
+  // The file header (14 bytes), then the DIB header: its size, then width and height (16-bit
+  // in OS/2's 12-byte header, else signed 32-bit, a negative height for rows top-down).
+  if (b.size() < 26) {
+    h.problem = "the BMP header is cut short";
+    return;
+  }
+  if (Le32(b.data() + 14) == 12) {
+    h.width = Le16(b.data() + 18);
+    h.height = Le16(b.data() + 20);
+    return;
+  }
+  h.width = static_cast<std::int32_t>(Le32(b.data() + 18));
+  h.height = std::llabs(static_cast<std::int32_t>(Le32(b.data() + 22)));
+}
+
+void ReadTiffHeader(const std::vector<unsigned char>& b, ImageHeader& h) {
+  // The first image file directory's ImageWidth (256) and ImageLength (257) entries.
+  const bool little = b[0] == 'I';
+  const auto u16 = [&](std::size_t at) { return little ? Le16(&b[at]) : Be16(&b[at]); };
+  const auto u32 = [&](std::size_t at) { return little ? Le32(&b[at]) : Be32(&b[at]); };
+  const unsigned long ifd = u32(4);
+  if (ifd + 2 > b.size()) {
+    h.problem = "the TIFF header is cut short";
+    return;
+  }
+  const unsigned entries = u16(ifd);
+  h.width = h.height = -1;
+  for (unsigned k = 0; k < entries; ++k) {
+    const std::size_t e = ifd + 2 + 12 * std::size_t{k};
+    if (e + 12 > b.size()) break;
+    const unsigned tag = u16(e);
+    const unsigned type = u16(e + 2);
+    if (tag != 256 && tag != 257) continue;
+    const long long value = type == 3   ? u16(e + 8)
+                            : type == 4 ? static_cast<long long>(u32(e + 8))
+                                        : -1;
+    (tag == 256 ? h.width : h.height) = value;
+  }
+  if (h.width < 0 || h.height < 0) h.problem = "the TIFF header gives no image width and length";
+}
+
+void ReadPnmHeader(const std::vector<unsigned char>& b, ImageHeader& h) {
+  // P1..P6: the magic, then width and height as decimal text, with white space and '#'
+  // comments between; P7 (PAM): "WIDTH w" and "HEIGHT h" lines before ENDHDR.
+  std::size_t i = 2;
+  const auto skip = [&] {
+    for (;;) {
+      while (i < b.size() && std::isspace(b[i])) ++i;
+      if (i >= b.size() || b[i] != '#') return;
+      while (i < b.size() && b[i] != '\n') ++i;
+    }
+  };
+  const auto token = [&] {
+    skip();
+    std::string text;
+    while (i < b.size() && !std::isspace(b[i]) && b[i] != '#' && text.size() < 32) {
+      text += static_cast<char>(b[i++]);
+    }
+    return text;
+  };
+  const auto number = [](const std::string& text) -> long long {
+    if (text.empty() || text.size() > 10 ||
+        !std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+      return -1;
+    }
+    return std::stoll(text);
+  };
+  h.width = h.height = -1;
+  if (b[1] == '7') {
+    for (std::string key = token(); !key.empty() && key != "ENDHDR"; key = token()) {
+      if (key == "WIDTH") h.width = number(token());
+      if (key == "HEIGHT") h.height = number(token());
+    }
+  } else {
+    h.width = number(token());
+    h.height = number(token());
+  }
+  if (h.width < 0 || h.height < 0) h.problem = "the PNM header gives no width and height";
+}
+
+ImageHeader ReadImageHeader(const std::vector<unsigned char>& b) {
+  ImageHeader h;
+  const auto starts = [&](const char* magic, std::size_t size) {
+    return b.size() >= size && std::memcmp(b.data(), magic, size) == 0;
+  };
+  if (starts("\x89PNG\r\n\x1a\n", 8)) {
+    h.format = "PNG";
+    ReadPngHeader(b, h);
+  } else if (starts("\xFF\xD8\xFF", 3)) {
+    h.format = "JPEG";
+    ReadJpegHeader(b, h);
+  } else if (starts("BM", 2)) {
+    h.format = "BMP";
+    ReadBmpHeader(b, h);
+  } else if (starts("II*\0", 4) || starts("MM\0*", 4)) {
+    h.format = "TIFF";
+    ReadTiffHeader(b, h);
+  } else if (b.size() >= 3 && b[0] == 'P' && b[1] >= '1' && b[1] <= '7' && std::isspace(b[2])) {
+    h.format = "PNM";
+    ReadPnmHeader(b, h);
+  }
+  return h;
+}
+
 // Fills `frame` from a decoded image (or marks it refused).
 void SetPixels(SourceFrame& frame, const cv::Mat& decoded, const std::string& file) {
   frame.decoded.reset();
@@ -179,9 +417,32 @@ struct ImageSource::Impl {
   long long position = 0;                                 // the next frame to grab
 
   void OpenVideo(const std::string& path);
+  // Throws InputError naming `file` when a size (a header's, before decoding) is not the
+  // options' size, or beyond kMaxImagePixels.
+  void CheckSize(const std::string& file, long long width, long long height) const;
   bool NextFile(SourceFrame& frame);
   bool NextVideoFrame(SourceFrame& frame);
 };
+
+void ImageSource::Impl::CheckSize(const std::string& file, long long width,
+                                  long long height) const {
+  const std::string size = std::to_string(width) + "x" + std::to_string(height);
+  if (options.width > 0 && (width != options.width || height != options.height)) {
+    throw InputError(file + ": the image is " + size + ", " + options.size_of + " is " +
+                     std::to_string(options.width) + "x" + std::to_string(options.height));
+  }
+  if (width <= 0 || height <= 0 || width > kMaxImagePixels / height) {
+    throw InputError(file + ": the image is " + size + " pixels, beyond the limit of " +
+                     std::to_string(kMaxImagePixels) + " pixels (not decoded)");
+  }
+}
+
+bool ImageSource::IsVideoFrame(const std::string& image) {
+  const std::size_t hash = image.rfind('#');
+  return hash != std::string::npos && hash + 1 < image.size() &&
+         std::all_of(image.begin() + static_cast<std::ptrdiff_t>(hash) + 1, image.end(),
+                     [](char c) { return c >= '0' && c <= '9'; });
+}
 
 bool ImageSource::IsImageFile(const std::string& path) {
   const std::string extension = Lower(fs::path(path).extension().string());
@@ -228,6 +489,8 @@ ImageSource::ImageSource(const std::vector<std::string>& paths, const ImageSourc
       videos.push_back(path);
     }
   }
+  for (const std::string& file : impl_->files) RequireUtf8Name(file);
+  for (const std::string& video : videos) RequireUtf8Name(video);
   if (videos.size() > 1) {
     throw InputError(videos[0] + ", " + videos[1] +
                      ": one video at a time (their frames' ids would collide)");
@@ -269,6 +532,7 @@ void ImageSource::Impl::OpenVideo(const std::string& path) {
   video = true;
   video_path = path;
   video_image = RelativePath(path, options.relative_to);
+  RequireUtf8Name(video_image);
   {
     std::ifstream in(path, std::ios::binary);  // readable at all (permissions)?
     if (!in) throw InputError(path + ": cannot read: " + ErrnoText(errno));
@@ -276,6 +540,12 @@ void ImageSource::Impl::OpenVideo(const std::string& path) {
   if (!capture.open(path, cv::CAP_FFMPEG) || !capture.isOpened()) {
     throw InputError(path + ": not an image (" + std::string(kExtensionList) +
                      ") and not a video that OpenCV's FFmpeg backend can open");
+  }
+  // The frames' size as the container gives it, before a frame is decoded.
+  const double width = capture.get(cv::CAP_PROP_FRAME_WIDTH);
+  const double height = capture.get(cv::CAP_PROP_FRAME_HEIGHT);
+  if (std::isfinite(width) && std::isfinite(height) && width >= 1.0 && height >= 1.0) {
+    CheckSize(path, std::llround(std::min(width, 1e12)), std::llround(std::min(height, 1e12)));
   }
   fps = capture.get(cv::CAP_PROP_FPS);
   if (!std::isfinite(fps) || fps <= 0.0 || fps > 1e6) fps = 0.0;
@@ -325,13 +595,37 @@ bool ImageSource::Impl::NextFile(SourceFrame& frame) {
   frame.id = fs::path(file).stem().string();
   frame.image = RelativePath(file, options.relative_to);
   frame.file = file;
+  RequireUtf8Name(frame.image);  // its folders, relative to the dataset's
   const std::vector<unsigned char> bytes = ReadBytes(file);
+  // The header first: its format, and its size against the options' and the pixel limit.
+  const ImageHeader header = ReadImageHeader(bytes);
+  const std::string cannot = "cannot decode " + file;
+  if (bytes.empty()) {
+    frame.rejected = cannot + " (an empty file)";
+    return true;
+  }
+  if (!header.format) {
+    frame.rejected = cannot + " (not a PNG, JPEG, BMP, TIFF or PNM image by its first bytes)";
+    return true;
+  }
+  if (!header.problem.empty()) {
+    frame.rejected = cannot + " (" + header.problem + ")";
+    return true;
+  }
+  CheckSize(file, header.width, header.height);
+  if (header.cut_short) {
+    frame.rejected = cannot +
+                     " (the JPEG data is cut short: no end-of-image marker; a partial "
+                     "copy?)";
+    return true;
+  }
   cv::Mat decoded;
   try {
-    if (!bytes.empty()) decoded = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+    decoded = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception&) {
     decoded = cv::Mat();
   }
+  if (!decoded.empty()) CheckSize(file, decoded.cols, decoded.rows);
   SetPixels(frame, decoded, file);
   return true;
 }
@@ -371,6 +665,7 @@ bool ImageSource::Impl::NextVideoFrame(SourceFrame& frame) {
     } catch (const cv::Exception&) {
       decoded = cv::Mat();
     }
+    if (!decoded.empty()) CheckSize(frame.file, decoded.cols, decoded.rows);
     SetPixels(frame, decoded, frame.file);
     return true;
   }

@@ -181,6 +181,7 @@ void DetectEachFrame(const std::string& relative_to, bool quiet,
   const CameraIntrinsics camera = ReadCameraFile(FLAGS_camera);
   if (camera_used) *camera_used = camera;
   const Target target = ReadTargetFile(FLAGS_target);
+  DetectionLineSets(target, FLAGS_target);  // edges that collide, named by the file
   const Detector detector(camera, target);
   start(detector);
 
@@ -189,6 +190,9 @@ void DetectEachFrame(const std::string& relative_to, bool quiet,
   options.start = FLAGS_start;
   if (FlagIsSet("end")) options.end = FLAGS_end;
   options.relative_to = relative_to;
+  options.width = camera.width;  // checked on each header, before the image is decoded
+  options.height = camera.height;
+  options.size_of = "the camera's (" + FLAGS_camera + ")";
   ImageSource source(paths, options);
 
   ProgressBar progress("detect", source.size(), !quiet);
@@ -202,13 +206,7 @@ void DetectEachFrame(const std::string& relative_to, bool quiet,
       detection.frame.rejected = frame.rejected;
       detection.vanishing_rays.resize(detector.line_sets().size());
     } else {
-      if (frame.width != camera.width || frame.height != camera.height) {
-        throw InputError(frame.file + ": the image is " + std::to_string(frame.width) + "x" +
-                         std::to_string(frame.height) + ", the camera's (" + FLAGS_camera +
-                         ") is " + std::to_string(camera.width) + "x" +
-                         std::to_string(camera.height));
-      }
-      detection = sequence.Next(*frame.grey, frame.id);
+      detection = sequence.Next(*frame.grey, frame.id);  // of the camera's size (ImageSource)
     }
     detection.frame.image = frame.image;
     detection.frame.time = frame.time;

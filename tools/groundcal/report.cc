@@ -24,6 +24,7 @@
 #include "groundcal/calibration_file.h"
 #include "groundcal/dataset.h"
 #include "groundcal/error.h"
+#include "groundcal/image_source.h"
 #include "groundcal/output_file.h"
 #include "groundcal/pose_parameter.h"
 #include "groundcal/result.h"
@@ -227,7 +228,7 @@ void WriteReport(const Dataset& dataset, const std::string& dataset_path, const 
   md << "## Frames\n\n| frame | overlay | bird's-eye view | |\n|---|---|---|---|\n";
   for (const std::size_t k : PictureFrames(dataset, result)) {
     const Frame& frame = dataset.frames[k];
-    if (!frame.image || frame.image->find('#') != std::string::npos) continue;
+    if (!frame.image || ImageSource::IsVideoFrame(*frame.image)) continue;
     const auto found = by_id.find(frame.id);
     const bool solved = !frame.rejected && found != by_id.end() && found->second->ok;
     const std::string overlay = "overlays/" + Url(frame.id) + ".png";

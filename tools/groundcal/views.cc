@@ -18,6 +18,7 @@
 #include "cli.h"
 #include "groundcal/dataset.h"
 #include "groundcal/error.h"
+#include "groundcal/image_source.h"
 #include "groundcal/output_file.h"
 #include "groundcal/result.h"
 #include "progress.h"
@@ -99,7 +100,7 @@ int WriteViews(const Dataset& dataset, const std::string& dataset_path, const Re
     const auto found = by_id.find(frame.id);
     const FrameResult* r = found == by_id.end() ? nullptr : found->second;
     if (kind == ViewKind::kBirdsEye && (frame.rejected || r == nullptr || !r->ok)) continue;
-    if (!frame.image || frame.image->find('#') != std::string::npos) {
+    if (!frame.image || ImageSource::IsVideoFrame(*frame.image)) {
       ++no_image;
       continue;
     }
