@@ -134,6 +134,33 @@ run overinput calibrate --images "$work/road" --camera "$work/cal6/calibration.y
   --target "$target" --out "$work/cal6"
 check "an output that is an input exits 2" '[ $code -eq 2 ] && cmp -s "$work/cam.json" "$work/cal6/calibration.yaml"'
 
+# Issue #27.2: the pictures over the images. The images in --out/overlays: their overlays
+# would replace them; exit 2, the images intact, nothing written.
+mkdir -p "$work/cal7/overlays"
+cp "$work/road/"*.jpg "$work/cal7/overlays/"
+for f in "$work/road/"*.jpg; do mv "$work/cal7/overlays/$(basename "$f")" "$work/cal7/overlays/$(basename "$f" .jpg).png"; done
+cp "$work/road/000000.jpg" "$work/cal7-000000.jpg"
+run overimages calibrate --images "$work/cal7/overlays" --camera "$work/road/camera.json" \
+  --target "$target" --out "$work/cal7" --quiet
+check "overlays over the images: exit 2, the image named, intact, nothing written" \
+  '[ $code -eq 2 ] && grep -qF -- "--out $work/cal7/overlays/000000.png is the same file as the image" "$work/overimages.err" && cmp -s "$work/cal7/overlays/000000.png" "$work/cal7-000000.jpg" && [ ! -e "$work/cal7/dataset.json" ]'
+# The overlay verb with --out the images' folder: the same.
+cp -r "$work/road" "$work/road2"
+for f in "$work/road2/"*.jpg; do mv "$f" "${f%.jpg}.png"; done
+sed -e 's/\.jpg"/.png"/' "$work/road2/dataset.json" >"$work/road2/d.json"
+run overlay_over overlay --dataset "$work/road2/d.json" --result "$work/cal/refined.json" \
+  --out "$work/road2" --quiet
+check "overlay --out the images' folder: exit 2, the image intact" \
+  '[ $code -eq 2 ] && grep -qF "is the same file as the image" "$work/overlay_over.err" && cmp -s "$work/road2/000000.png" "$work/cal7-000000.jpg"'
+# Issue #27 (smaller): '#' in an image's name made it a video frame, which the views skipped.
+mkdir -p "$work/hash"
+cp "$work/road/000000.jpg" "$work/hash/a#1.jpg"
+sed -e 's|"image": "../road/000000.jpg"|"image": "../hash/a#1.jpg"|' "$work/cal/dataset.json" >"$work/cal/hash.json"
+run hash overlay --dataset "$work/cal/hash.json" --result "$work/cal/refined.json" \
+  --out "$work/hash-ov" --quiet --pictures-every 1
+check "an image named a#1.jpg is drawn, not taken for a video's frame" \
+  'grep -q "a#1.jpg" "$work/cal/hash.json" && [ $code -eq 0 ] && [ -f "$work/hash-ov/000000.png" ] && cmp -s "$work/hash-ov/000000.png" "$work/cal/overlays/000000.png"'
+
 # opencv-doc's chessboard photographs, per frame.
 data=/usr/share/doc/opencv-doc/examples/data
 if ls "$data"/left0[1-9].jpg >/dev/null 2>&1; then

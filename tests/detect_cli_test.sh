@@ -108,6 +108,52 @@ run comma detect --camera "$work/cam.json" --target "$board" --out "$work/out/q.
   --images "$work/frames/c.pgm,$work/frames/a.pgm"
 check "a comma-separated --images" '[ $code -eq 1 ] && [ $(grep -c "\"id\"" "$work/out/q.json") -eq 2 ]'
 
+# Issue #27.2: --debug-dir over an input. An image camera.pgm beside --camera camera.json with
+# the debug folder that folder replaced the camera file (exit 0); the same with the target, and
+# a debug file that is --out. Exit 2 naming both, the input intact, nothing written.
+mkdir -p "$work/beside"
+pgm "$work/beside/camera.pgm" 160 120
+pgm "$work/beside/target.pgm" 160 120
+pgm "$work/beside/d.pgm" 160 120
+cp "$work/cam.json" "$work/beside/camera.json"
+cp "$board" "$work/beside/target.json"
+run debugcam detect --images "$work/beside/camera.pgm" --camera "$work/beside/camera.json" \
+  --target "$board" --out "$work/out/b.json" --debug-dir "$work/beside"
+check "--debug-dir's camera.json is --camera: exit 2, the camera intact, nothing written" \
+  '[ $code -eq 2 ] && grep -qF -- "--debug-dir $work/beside/camera.json is the same file as --camera $work/beside/camera.json: refusing to write over an input" "$work/debugcam.err" && cmp -s "$work/beside/camera.json" "$work/cam.json" && [ ! -e "$work/out/b.json" ]'
+run debugtarget detect --images "$work/beside/target.pgm" --camera "$work/cam.json" \
+  --target "$work/beside/target.json" --out "$work/out/b.json" --debug-dir "$work/beside"
+check "--debug-dir's target.json is --target: exit 2, the target intact" \
+  '[ $code -eq 2 ] && grep -qF -- "is the same file as --target $work/beside/target.json" "$work/debugtarget.err" && cmp -s "$work/beside/target.json" "$board" && [ ! -e "$work/out/b.json" ]'
+run debugout detect --images "$work/beside/d.pgm" --camera "$work/cam.json" --target "$board" \
+  --out "$work/beside/d.json" --debug-dir "$work/beside"
+check "--debug-dir's d.json is --out: exit 2, nothing written" \
+  '[ $code -eq 2 ] && grep -qF -- "--debug-dir $work/beside/d.json is the same file as --out $work/beside/d.json, which this run writes too" "$work/debugout.err" && [ ! -e "$work/beside/d.json" ]'
+
+# Issue #27.4: an image bomb (a PNG header of 32000 x 32000: decoded, 3.1 GB, then exit 3 naming
+# no file) is refused by its header's size: exit 2, naming the file, nothing written.
+{ printf '\211PNG\r\n\032\n\0\0\0\rIHDR\0\0\175\0\0\0\175\0\010\006\0\0\0'; head -c 64 /dev/zero; } >"$work/bomb.png"
+run bomb detect --images "$work/frames/a.pgm" "$work/bomb.png" --camera "$work/cam.json" \
+  --target "$board" --out "$work/out/bomb.json"
+check "a 32000 x 32000 PNG header: exit 2, the file and both sizes, nothing written" \
+  '[ $code -eq 2 ] && grep -qF "$work/bomb.png: the image is 32000x32000, the camera'"'"'s ($work/cam.json) is 160x120" "$work/bomb.err" && [ ! -e "$work/out/bomb.json" ]'
+# A file name that is not UTF-8: refused before any image is read, named (its byte as \xff).
+mkdir -p "$work/latin1"
+pgm "$work/latin1/b$(printf '\377').pgm" 160 120
+run latin1 detect --images "$work/latin1" --camera "$work/cam.json" --target "$board" \
+  --out "$work/out/latin1.json"
+check "a file name that is not UTF-8: exit 2, named, nothing written" \
+  '[ $code -eq 2 ] && grep -qF "$work/latin1/b\\xff.pgm: the file'"'"'s name is not UTF-8 text" "$work/latin1.err" && [ ! -e "$work/out/latin1.json" ]'
+# Markings whose edges collide: the message names the target file, not "<target>".
+cat >"$work/touching.json" <<'EOF2'
+{"format": "groundcal-target", "version": 1,
+ "line_sets": [{"name": "lanes", "offsets": [0.0, 0.1], "marking_width": 0.1}]}
+EOF2
+run touching detect --images "$work/frames/a.pgm" --camera "$work/cam.json" \
+  --target "$work/touching.json" --out "$work/out/touching.json"
+check "markings that touch: exit 2, the target file named" \
+  '[ $code -eq 2 ] && grep -qF "$work/touching.json: line_sets[0]" "$work/touching.err" && ! grep -qF "<target>" "$work/touching.err"'
+
 # A video (tests/data/video/grey-ramp.avi: 30 flat frames, 64 x 48, 10 fps, MJPG, written by
 # cv::VideoWriter): frames by --every/--start/--end with their time and VIDEO#k; cut short: exit 2.
 printf '%s\n' '{"width": 64, "height": 48, "fx": 50.0, "fy": 50.0, "cx": 31.5, "cy": 23.5,' \

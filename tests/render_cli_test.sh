@@ -2,7 +2,7 @@
 # groundcal render: a scenario to a folder of images and a dataset with truth and `image` in
 # every frame and no lines (solve then reports every frame failed: no lines); the same bytes
 # twice; exit 2 for a bad scenario (its JSON path), an unwritable --out and --out equal to the
-# scenario, with nothing written.
+# scenario, or a file of --out that is the scenario, with nothing written.
 # Arguments: <groundcal cli> <source dir> <build dir>.
 set -euo pipefail
 cli=$1
@@ -54,6 +54,17 @@ check "unwritable --out: exit 2" '[ $code -eq 2 ]'
 run over render --scenario "$work/grid.json" --out "$work/grid.json"
 check "--out equal to the scenario: exit 2, scenario intact" \
   '[ $code -eq 2 ] && grep -q -- "--out" "$work/over.err" && grep -q "render_floor_grid" "$work/grid.json"'
+# Issue #27.2: a file the folder gets that is the scenario (kept as DIR/dataset.json, or as
+# DIR/camera.json), when DIR is rendered again: exit 2, the scenario intact, nothing written.
+mkdir -p "$work/again"
+cp "$work/grid.json" "$work/again/dataset.json"
+run again render --scenario "$work/again/dataset.json" --out "$work/again"
+check "--out's dataset.json is the scenario: exit 2, intact, nothing written" \
+  '[ $code -eq 2 ] && grep -qF -- "--out $work/again/dataset.json is the same file as --scenario" "$work/again.err" && cmp -s "$work/again/dataset.json" "$work/grid.json" && [ $(ls -A "$work/again" | wc -l) -eq 1 ]'
+mv "$work/again/dataset.json" "$work/again/camera.json"
+run again2 render --scenario "$work/again/camera.json" --out "$work/again"
+check "--out's camera.json is the scenario: exit 2, intact" \
+  '[ $code -eq 2 ] && grep -qF "is the same file as --scenario $work/again/camera.json" "$work/again2.err" && cmp -s "$work/again/camera.json" "$work/grid.json"'
 run noflag render --out "$work/c"
 check "no --scenario: exit 2" '[ $code -eq 2 ] && grep -q -- "--scenario is required" "$work/noflag.err"'
 

@@ -135,9 +135,22 @@ int RunCalibrate() {
   OutputFolder folder(FLAGS_out);
   std::optional<OutputFolder> debug;
   if (!FLAGS_debug_dir.empty()) debug.emplace(FLAGS_debug_dir);
+  // Everything the run writes against the inputs and the other outputs, before it writes: the
+  // folder's files, then each frame's debug file as it comes, then the pictures (which could
+  // be the images).
+  OutputCheck check(DetectInputs());
+  for (const char* name : kOutputs) check.Claim({"--out", folder.PathOf(name)});
+  for (const char* name : {"report.html", "report.md", "plots/pose.png", "plots/residuals.png"}) {
+    check.Claim({"--out", folder.PathOf(name)});
+  }
   CameraIntrinsics camera;
   StepTimes times;
-  const Dataset dataset = DetectFromFlags(FLAGS_out, debug ? &*debug : nullptr, &camera);
+  const Dataset dataset = DetectFromFlags(FLAGS_out, debug ? &*debug : nullptr, &camera, &check);
+  check.AddInputs(ImageFilesOf(dataset, FLAGS_out));
+  for (const Frame& f : dataset.frames) {
+    check.Claim({"--out", folder.PathOf("overlays/" + f.id + ".png")});
+    check.Claim({"--out", folder.PathOf("bev/" + f.id + ".png")});
+  }
   times.Done("detect");
   folder.Write("dataset.json", Text(dataset));
   const std::string source = folder.PathOf("dataset.json");

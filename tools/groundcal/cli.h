@@ -3,11 +3,14 @@
 #pragma once
 
 #include <gflags/gflags.h>
+#include <sys/stat.h>
 
 #include <functional>
+#include <map>
 #include <optional>
 #include <ostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "groundcal/calibration_file.h"
@@ -88,6 +91,25 @@ struct FlagPath {
 // (/dev/null), are not the same as anything. Called before anything is read or written.
 void RefuseOutputOverInput(const std::vector<FlagPath>& inputs,
                            const std::vector<FlagPath>& outputs, bool stdout_is_output = false);
+// The same check for a verb that names its outputs one by one (a folder's files: detect's
+// --debug-dir, calibrate's folder, render's): the inputs identified once, then each output
+// refused when it is one of them, or, with Claim, when another output is the same file (by its
+// path with the folders' links resolved: it need not exist yet). Before anything is written.
+class OutputCheck {
+ public:
+  explicit OutputCheck(const std::vector<FlagPath>& inputs);
+  // More inputs, for the outputs checked from now on (the image files, once they are listed).
+  void AddInputs(const std::vector<FlagPath>& inputs);
+  // Throws InputError "FLAG PATH is the same file as FLAG PATH: refusing to write over an input".
+  void RefuseInput(const FlagPath& out) const;
+  void RefuseInput(const struct stat& out, const std::string& what) const;
+  // RefuseInput, then InputError when an output claimed before is the same file.
+  void Claim(const FlagPath& out);
+
+ private:
+  std::map<std::pair<dev_t, ino_t>, FlagPath> inputs_;  // by device and inode
+  std::map<std::string, FlagPath> outputs_;             // by resolved path
+};
 // The reasons of the first failed frames, on stderr.
 void WarnAboutFailedFrames(const Result& result);
 // Says how many frames of `dataset` are marked `rejected` (left out by solve and refine), and
@@ -103,11 +125,16 @@ bool FlagIsSet(const char* name);
 // files they name, for RefuseOutputOverInput.
 std::vector<std::string> DetectImagePaths();
 std::vector<FlagPath> DetectInputs();
+// Each image file of `dataset` (its frames' `image` relative to `relative_to`; not a video's
+// frames), as inputs ("the image") for OutputCheck.
+std::vector<FlagPath> ImageFilesOf(const Dataset& dataset, const std::string& relative_to);
 // Detects the target in every frame of the images (a progress bar unless --quiet) and selects
 // the frames: a dataset whose frames' `image` is relative to `relative_to`. The --debug-dir files
-// go into `debug` when given (not committed); `camera_used` receives the camera read.
+// go into `debug` when given (not committed), each claimed in `outputs` (when given) as its frame
+// comes, so that one that is an input or another output stops the run before anything is
+// written; `camera_used` receives the camera read.
 Dataset DetectFromFlags(const std::string& relative_to, OutputFolder* debug,
-                        CameraIntrinsics* camera_used = nullptr);
+                        CameraIntrinsics* camera_used = nullptr, OutputCheck* outputs = nullptr);
 // The detection of DetectFromFlags frame by frame, for a verb that takes each frame as it comes
 // (track): `start` gets the detector (its dataset header) before the first frame, `each` every
 // frame's detection in order (segments included), with its image and time. No frame selection

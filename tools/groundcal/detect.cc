@@ -216,8 +216,18 @@ void DetectEachFrame(const std::string& relative_to, bool quiet,
   progress.Finish();
 }
 
+std::vector<FlagPath> ImageFilesOf(const Dataset& dataset, const std::string& relative_to) {
+  std::vector<FlagPath> files;
+  for (const Frame& f : dataset.frames) {
+    if (!f.image || ImageSource::IsVideoFrame(*f.image)) continue;
+    const fs::path image(*f.image);
+    files.push_back({"the image", (image.is_absolute() ? image : relative_to / image).string()});
+  }
+  return files;
+}
+
 Dataset DetectFromFlags(const std::string& relative_to, OutputFolder* debug,
-                        CameraIntrinsics* camera_used) {
+                        CameraIntrinsics* camera_used, OutputCheck* outputs) {
   std::vector<FrameDetection> detections;
   Dataset dataset;
   std::vector<DetectionLineSet> line_sets;
@@ -230,6 +240,9 @@ Dataset DetectFromFlags(const std::string& relative_to, OutputFolder* debug,
       [&](FrameDetection&& detection) {
         // The segments are for --debug-dir only: a long video is not held twice over.
         if (!debug) std::vector<DetectedSegment>().swap(detection.segments);
+        if (debug && outputs) {
+          outputs->Claim({"--debug-dir", debug->PathOf(detection.frame.id + ".json")});
+        }
         detections.push_back(std::move(detection));
       },
       camera_used);
@@ -271,10 +284,15 @@ int RunDetect() {
   }
   std::optional<OutputFolder> debug;
   if (!FLAGS_debug_dir.empty()) debug.emplace(FLAGS_debug_dir);
+  // Each debug file against the inputs and the dataset (an image camera.jpg beside --camera
+  // camera.json, the debug folder that folder), as its frame comes.
+  OutputCheck outputs(DetectInputs());
+  outputs.Claim({"--out", FLAGS_out});
 
   // The debug files into the folder's hidden staging area, the dataset, then the folder put in
   // place: a failure on the way leaves neither.
-  const Dataset dataset = DetectFromFlags(relative_to, debug ? &*debug : nullptr);
+  const Dataset dataset =
+      DetectFromFlags(relative_to, debug ? &*debug : nullptr, nullptr, &outputs);
   WriteDatasetFile(dataset, FLAGS_out);
   if (debug) debug->Commit();
   std::size_t used = 0;

@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <iostream>
 #include <string>
 #include <utility>
@@ -31,6 +32,7 @@ DEFINE_string(out, "",
               "directory (compare, render), a file (export)");
 
 namespace groundcal::cli {
+namespace fs = std::filesystem;
 namespace {
 
 bool Takes(const Verb& verb, const std::string& name) {
@@ -148,31 +150,56 @@ void RequireFlag(const std::string& value, const char* flag) {
   if (value.empty()) throw InputError(std::string("--") + flag + " is required");
 }
 
-void RefuseOutputOverInput(const std::vector<FlagPath>& inputs,
-                           const std::vector<FlagPath>& outputs, bool stdout_is_output) {
-  std::vector<std::pair<FlagPath, struct stat>> files;  // the inputs that exist
+OutputCheck::OutputCheck(const std::vector<FlagPath>& inputs) { AddInputs(inputs); }
+
+void OutputCheck::AddInputs(const std::vector<FlagPath>& inputs) {
   for (const FlagPath& in : inputs) {
     struct stat st {};
-    if (!in.path.empty() && ::stat(in.path.c_str(), &st) == 0) files.push_back({in, st});
-  }
-  const auto refuse_if_input = [&](const struct stat& out, const std::string& what) {
-    for (const auto& [in, st] : files) {
-      if (st.st_dev == out.st_dev && st.st_ino == out.st_ino) {
-        throw InputError(what + " is the same file as " + in.flag + " " + in.path +
-                         ": refusing to write over an input");
-      }
-    }
-  };
-  for (const FlagPath& out : outputs) {
-    struct stat st {};
-    // Devices and FIFOs (--out /dev/null) are written, not replaced: only files count.
-    if (!out.path.empty() && ::stat(out.path.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
-      refuse_if_input(st, out.flag + " " + out.path);
+    if (!in.path.empty() && ::stat(in.path.c_str(), &st) == 0) {
+      inputs_.emplace(std::make_pair(st.st_dev, st.st_ino), in);
     }
   }
+}
+
+void OutputCheck::RefuseInput(const FlagPath& out) const {
+  struct stat st {};
+  // Devices and FIFOs (--out /dev/null) are written, not replaced: only files count.
+  if (!out.path.empty() && ::stat(out.path.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
+    RefuseInput(st, out.flag + " " + out.path);
+  }
+}
+
+void OutputCheck::RefuseInput(const struct stat& out, const std::string& what) const {
+  const auto found = inputs_.find(std::make_pair(out.st_dev, out.st_ino));
+  if (found != inputs_.end()) {
+    throw InputError(what + " is the same file as " + found->second.flag + " " +
+                     found->second.path + ": refusing to write over an input");
+  }
+}
+
+void OutputCheck::Claim(const FlagPath& out) {
+  RefuseInput(out);
+  // The same file as another output by its path, its folders' links resolved (it need not
+  // exist yet).
+  std::error_code ec;
+  const fs::path absolute = fs::absolute(out.path, ec);
+  fs::path folder = fs::weakly_canonical(absolute.parent_path(), ec);
+  if (ec) folder = absolute.parent_path();
+  const std::string key = (folder / absolute.filename()).lexically_normal().string();
+  const auto [it, inserted] = outputs_.emplace(key, out);
+  if (!inserted) {
+    throw InputError(out.flag + " " + out.path + " is the same file as " + it->second.flag + " " +
+                     it->second.path + ", which this run writes too: refusing to write it twice");
+  }
+}
+
+void RefuseOutputOverInput(const std::vector<FlagPath>& inputs,
+                           const std::vector<FlagPath>& outputs, bool stdout_is_output) {
+  const OutputCheck check(inputs);
+  for (const FlagPath& out : outputs) check.RefuseInput(out);
   struct stat st {};
   if (stdout_is_output && ::fstat(STDOUT_FILENO, &st) == 0 && S_ISREG(st.st_mode)) {
-    refuse_if_input(st, "the standard output");
+    check.RefuseInput(st, "the standard output");
   }
 }
 

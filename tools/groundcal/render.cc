@@ -21,6 +21,19 @@ int RunRender() {
   RequireFlag(FLAGS_out, "out");
   RefuseOutputOverInput({{"--scenario", FLAGS_scenario}}, {{"--out", FLAGS_out}});
   const Scenario scenario = ReadScenarioFile(FLAGS_scenario);
+  // Every file of the folder against the scenario, before anything is written: ID.png or ID.jpg
+  // per frame (six digits), dataset.json, camera.json.
+  OutputCheck check({{"--scenario", FLAGS_scenario}});
+  const std::string folder = FLAGS_out + "/";
+  for (const char* name : {"dataset.json", "camera.json"})
+    check.RefuseInput({"--out", folder + name});
+  for (int k = 0; k < scenario.drive.frames; ++k) {
+    char id[32];
+    std::snprintf(id, sizeof id, "%06d", k);
+    for (const char* extension : {".png", ".jpg"}) {
+      check.RefuseInput({"--out", folder + id + extension});
+    }
+  }
   // Progress on a terminal only, once a second at most.
   const bool terminal = isatty(STDERR_FILENO) != 0;
   const auto start = std::chrono::steady_clock::now();

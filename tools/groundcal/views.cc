@@ -108,6 +108,10 @@ int WriteViews(const Dataset& dataset, const std::string& dataset_path, const Re
         fs::path(*frame.image).is_absolute() ? fs::path(*frame.image) : base / *frame.image;
     jobs.push_back({&frame, r, file.string()});
   }
+  // No picture over an image of the dataset (--out the images' folder), before one is written.
+  const OutputCheck check(ImageFilesOf(dataset, base.empty() ? "." : base.string()));
+  for (const Job& job : jobs)
+    check.RefuseInput({"--out", (fs::path(out) / (job.frame->id + ".png")).string()});
   OutputFolder folder(out);
   ProgressBar progress(kind == ViewKind::kOverlay ? "overlays" : "bird's-eye views", jobs.size(),
                        !FLAGS_quiet);
