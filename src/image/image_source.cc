@@ -174,8 +174,17 @@ std::vector<std::string> GlobImages(const std::string& pattern) {
 std::vector<unsigned char> ReadBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot read: " + ErrnoText(errno));
-  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)),
-                                   std::istreambuf_iterator<char>());
+  // Read in one piece of the file's size (not grown as it is read, which held twice the file).
+  std::vector<unsigned char> bytes;
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (!ec && size > 0 && size < (std::uintmax_t{1} << 40)) {
+    bytes.resize(static_cast<std::size_t>(size));
+    in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size));
+    bytes.resize(static_cast<std::size_t>(in.gcount()));
+  }
+  // What is left (a file that grew, or one whose size the file system does not tell).
+  bytes.insert(bytes.end(), std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   if (in.bad()) throw InputError(path + ": cannot read: " + ErrnoText(errno));
   return bytes;
 }
