@@ -161,6 +161,15 @@ run hash overlay --dataset "$work/cal/hash.json" --result "$work/cal/refined.jso
 check "an image named a#1.jpg is drawn, not taken for a video's frame" \
   'grep -q "a#1.jpg" "$work/cal/hash.json" && [ $code -eq 0 ] && [ -f "$work/hash-ov/000000.png" ] && cmp -s "$work/hash-ov/000000.png" "$work/cal/overlays/000000.png"'
 
+# Issue #27.4: the views read a photograph's header before decoding it too: a PNG that declares
+# 32000 x 32000 pixels (decoded: 3.1 GB) is refused, exit 2, naming the file.
+{ printf '\211PNG\r\n\032\n\0\0\0\rIHDR\0\0\175\0\0\0\175\0\010\006\0\0\0'; head -c 64 /dev/zero; } >"$work/hash/bomb.png"
+sed -e 's|"image": "../road/000000.jpg"|"image": "../hash/bomb.png"|' "$work/cal/dataset.json" >"$work/cal/bomb.json"
+run bomb overlay --dataset "$work/cal/bomb.json" --result "$work/cal/refined.json" \
+  --out "$work/bomb-ov" --quiet --pictures-every 1
+check "overlay of a 32000 x 32000 PNG header: exit 2, the file named, nothing written" \
+  '[ $code -eq 2 ] && grep -qF "bomb.png: the image is 32000x32000 pixels, beyond the limit" "$work/bomb.err" && [ ! -e "$work/bomb-ov" ]'
+
 # opencv-doc's chessboard photographs, per frame.
 data=/usr/share/doc/opencv-doc/examples/data
 if ls "$data"/left0[1-9].jpg >/dev/null 2>&1; then

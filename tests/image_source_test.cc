@@ -232,6 +232,11 @@ TEST_F(ImageSourceTest, ImagesAreRefusedByTheirHeadersSizeBeforeDecoding) {
             Path("deep.png") +
                 ": the image is 16000x16000 pixels, beyond the limit of 100000000 pixels (not "
                 "decoded)");
+  // The views' photographs are read the same way (overlay of a dataset whose image is a bomb).
+  EXPECT_EQ(ErrorOf([&] { ReadImageFile(Path("bomb.png")); }),
+            Path("bomb.png") +
+                ": the image is 32000x32000 pixels, beyond the limit of 100000000 pixels (not "
+                "decoded)");
   ImageSourceOptions camera;
   camera.width = 640;
   camera.height = 480;

@@ -82,6 +82,12 @@ struct SourceFrame {
   std::optional<std::string> rejected;
 };
 
+// One image file read as ImageSource reads a file (the views' photographs): its header checked
+// against `options`' size (when given) and kMaxImagePixels before it is decoded, then decoded
+// (cv::IMREAD_UNCHANGED). Throws InputError naming the file, also where ImageSource would give
+// a refused frame (not an image groundcal reads, a damaged header, a JPEG cut short).
+cv::Mat ReadImageFile(const std::string& file, const ImageSourceOptions& options = {});
+
 class ImageSource {
  public:
   // `paths`: one video, or image files, directories and globs (in any mix). Lists the files

@@ -384,6 +384,57 @@ ImageHeader ReadImageHeader(const std::vector<unsigned char>& b) {
   return h;
 }
 
+// Throws InputError naming `file` when a size (a header's, before decoding) is not the
+// options' size, or beyond kMaxImagePixels.
+void CheckImageSize(const ImageSourceOptions& options, const std::string& file, long long width,
+                    long long height) {
+  const std::string size = std::to_string(width) + "x" + std::to_string(height);
+  if (options.width > 0 && (width != options.width || height != options.height)) {
+    throw InputError(file + ": the image is " + size + ", " + options.size_of + " is " +
+                     std::to_string(options.width) + "x" + std::to_string(options.height));
+  }
+  if (width <= 0 || height <= 0 || width > kMaxImagePixels / height) {
+    throw InputError(file + ": the image is " + size + " pixels, beyond the limit of " +
+                     std::to_string(kMaxImagePixels) + " pixels (not decoded)");
+  }
+}
+
+// The image file decoded, its header read and checked first (CheckImageSize throws); empty,
+// with `rejected` saying why, when it is no image groundcal reads, or cannot be decoded.
+cv::Mat DecodeFile(const std::string& file, const ImageSourceOptions& options,
+                   std::string* rejected) {
+  const std::vector<unsigned char> bytes = ReadBytes(file);
+  // The header first: its format, and its size against the options' and the pixel limit.
+  const ImageHeader header = ReadImageHeader(bytes);
+  const std::string cannot = "cannot decode " + file;
+  if (bytes.empty()) {
+    *rejected = cannot + " (an empty file)";
+    return cv::Mat();
+  }
+  if (!header.format) {
+    *rejected = cannot + " (not a PNG, JPEG, BMP, TIFF or PNM image by its first bytes)";
+    return cv::Mat();
+  }
+  if (!header.problem.empty()) {
+    *rejected = cannot + " (" + header.problem + ")";
+    return cv::Mat();
+  }
+  CheckImageSize(options, file, header.width, header.height);
+  if (header.cut_short) {
+    *rejected = cannot + " (the JPEG data is cut short: no end-of-image marker; a partial copy?)";
+    return cv::Mat();
+  }
+  cv::Mat decoded;
+  try {
+    decoded = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception&) {
+    decoded = cv::Mat();
+  }
+  if (decoded.empty()) *rejected = cannot;
+  if (!decoded.empty()) CheckImageSize(options, file, decoded.cols, decoded.rows);
+  return decoded;
+}
+
 // Fills `frame` from a decoded image (or marks it refused).
 void SetPixels(SourceFrame& frame, const cv::Mat& decoded, const std::string& file) {
   frame.decoded.reset();
@@ -435,15 +486,14 @@ struct ImageSource::Impl {
 
 void ImageSource::Impl::CheckSize(const std::string& file, long long width,
                                   long long height) const {
-  const std::string size = std::to_string(width) + "x" + std::to_string(height);
-  if (options.width > 0 && (width != options.width || height != options.height)) {
-    throw InputError(file + ": the image is " + size + ", " + options.size_of + " is " +
-                     std::to_string(options.width) + "x" + std::to_string(options.height));
-  }
-  if (width <= 0 || height <= 0 || width > kMaxImagePixels / height) {
-    throw InputError(file + ": the image is " + size + " pixels, beyond the limit of " +
-                     std::to_string(kMaxImagePixels) + " pixels (not decoded)");
-  }
+  CheckImageSize(options, file, width, height);
+}
+
+cv::Mat ReadImageFile(const std::string& file, const ImageSourceOptions& options) {
+  std::string rejected;
+  cv::Mat decoded = DecodeFile(file, options, &rejected);
+  if (decoded.empty()) throw InputError(rejected.empty() ? "cannot decode " + file : rejected);
+  return decoded;
 }
 
 bool ImageSource::IsVideoFrame(const std::string& image) {
@@ -605,37 +655,9 @@ bool ImageSource::Impl::NextFile(SourceFrame& frame) {
   frame.image = RelativePath(file, options.relative_to);
   frame.file = file;
   RequireUtf8Name(frame.image);  // its folders, relative to the dataset's
-  const std::vector<unsigned char> bytes = ReadBytes(file);
-  // The header first: its format, and its size against the options' and the pixel limit.
-  const ImageHeader header = ReadImageHeader(bytes);
-  const std::string cannot = "cannot decode " + file;
-  if (bytes.empty()) {
-    frame.rejected = cannot + " (an empty file)";
-    return true;
-  }
-  if (!header.format) {
-    frame.rejected = cannot + " (not a PNG, JPEG, BMP, TIFF or PNM image by its first bytes)";
-    return true;
-  }
-  if (!header.problem.empty()) {
-    frame.rejected = cannot + " (" + header.problem + ")";
-    return true;
-  }
-  CheckSize(file, header.width, header.height);
-  if (header.cut_short) {
-    frame.rejected = cannot +
-                     " (the JPEG data is cut short: no end-of-image marker; a partial "
-                     "copy?)";
-    return true;
-  }
-  cv::Mat decoded;
-  try {
-    decoded = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception&) {
-    decoded = cv::Mat();
-  }
-  if (!decoded.empty()) CheckSize(file, decoded.cols, decoded.rows);
-  SetPixels(frame, decoded, file);
+  std::string rejected;
+  SetPixels(frame, DecodeFile(file, options, &rejected), file);
+  if (!rejected.empty()) frame.rejected = rejected;
   return true;
 }
 

@@ -16,6 +16,7 @@
 #include "groundcal/camera.h"
 #include "groundcal/detect.h"
 #include "groundcal/error.h"
+#include "groundcal/image_source.h"
 #include "groundcal/line_fit.h"
 #include "groundcal/projection.h"
 
@@ -345,11 +346,8 @@ cv::Mat BirdsEyeView(const cv::Mat& photo, const CameraIntrinsics& camera, const
 
 namespace {
 
-cv::Mat ReadPhoto(const std::string& path) {
-  cv::Mat photo = cv::imread(path, cv::IMREAD_UNCHANGED);
-  if (photo.empty()) throw InputError(path + ": cannot read the image");
-  return photo;
-}
+// Its header checked before it is decoded (kMaxImagePixels), as detect reads it.
+cv::Mat ReadPhoto(const std::string& path) { return ReadImageFile(path); }
 
 std::string Png(const cv::Mat& picture, const std::string& what) {
   std::vector<unsigned char> png;
