@@ -290,9 +290,15 @@ TEST_F(ImageSourceTest, DamagedHeadersAreRefusedFrames) {
   WriteText("b.jpg", std::string("\xFF\xD8\xFF\xE0\0\x10JFIF", 9));
   WriteText("c.pgm", "P5\n32\n");
   WriteText("d.png", "RIFF\x10\0\0\0WEBPVP8 ");
+  WriteText("e.tif", std::string("II*\0\x08", 5));
+  WriteText("f.png", PngHeader(0, 24));
   ImageSource source({dir_.string()});
   const std::vector<SourceFrame> frames = ReadAll(source);
-  ASSERT_EQ(frames.size(), 4u);
+  ASSERT_EQ(frames.size(), 6u);
+  EXPECT_EQ(*frames[4].rejected,
+            "cannot decode " + Path("e.tif") + " (the TIFF header is cut short)");
+  EXPECT_EQ(*frames[5].rejected,
+            "cannot decode " + Path("f.png") + " (the PNG header gives a size of 0x24)");
   EXPECT_EQ(*frames[0].rejected,
             "cannot decode " + Path("a.png") + " (the PNG header (IHDR) is cut short or missing)");
   EXPECT_EQ(*frames[1].rejected, "cannot decode " + Path("b.jpg") +

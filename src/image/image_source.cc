@@ -297,6 +297,10 @@ void ReadBmpHeader(const std::vector<unsigned char>& b, ImageHeader& h) {
 
 void ReadTiffHeader(const std::vector<unsigned char>& b, ImageHeader& h) {
   // The first image file directory's ImageWidth (256) and ImageLength (257) entries.
+  if (b.size() < 8) {
+    h.problem = "the TIFF header is cut short";
+    return;
+  }
   const bool little = b[0] == 'I';
   const auto u16 = [&](std::size_t at) { return little ? Le16(&b[at]) : Be16(&b[at]); };
   const auto u32 = [&](std::size_t at) { return little ? Le32(&b[at]) : Be32(&b[at]); };
@@ -380,6 +384,10 @@ ImageHeader ReadImageHeader(const std::vector<unsigned char>& b) {
   } else if (b.size() >= 3 && b[0] == 'P' && b[1] >= '1' && b[1] <= '7' && std::isspace(b[2])) {
     h.format = "PNM";
     ReadPnmHeader(b, h);
+  }
+  if (h.format && h.problem.empty() && (h.width <= 0 || h.height <= 0)) {
+    h.problem = "the " + std::string(h.format) + " header gives a size of " +
+                std::to_string(h.width) + "x" + std::to_string(h.height);
   }
   return h;
 }
