@@ -81,3 +81,7 @@ foreach(script ${GROUNDCAL_SHELL_TESTS})
   # A shell test that cannot run here (out_of_memory_test under the sanitizers) exits 77.
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77)
 endforeach()
+
+# views_test draws hostile poses (issue 27): a drawing loop that never ends fails here, not CI's
+# own limit (the test takes about a second of CPU; the limit is no speed figure).
+set_tests_properties(views_test PROPERTIES TIMEOUT 300)

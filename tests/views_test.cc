@@ -174,5 +174,88 @@ TEST(Overlay, DrawsInColourOnThePhotoAndSaysWhyAFrameWasRefused) {
   EXPECT_GT(red, 100);  // the reason's words
 }
 
+// Orange, the bird's-eye view's target dashes.
+int DashPixels(const cv::Mat& view) {
+  int n = 0;
+  for (int r = 0; r < view.rows; ++r) {
+    for (int c = 0; c < view.cols; ++c) {
+      const cv::Vec3b p = view.at<cv::Vec3b>(r, c);
+      n += p[0] < 60 && p[1] > 120 && p[2] > 200;
+    }
+  }
+  return n;
+}
+
+// The photo's grey (not black) in the view's middle half, away from the ticks and their labels.
+int PhotoPixels(const cv::Mat& view) {
+  int n = 0;
+  for (int r = 0; r < view.rows; ++r) {
+    for (int c = view.cols / 4; c < 3 * view.cols / 4; ++c) {
+      const cv::Vec3b p = view.at<cv::Vec3b>(r, c);
+      n += p[0] > 0 && p[0] == p[1] && p[1] == p[2];
+    }
+  }
+  return n;
+}
+
+// Issue 27: a result with one frame at X = 1e16 looped for ever in both pictures (x += step did
+// not move x), and one 1e300 m to the side filled memory with the overlay's ground points. Every
+// pose here draws a picture of the photo's size (a hang or an out-of-memory fails the test by
+// CTest's timeout or std::bad_alloc). The bird's-eye view (the ground around the lines' Y = 0)
+// shows the photo and the lane lines' dashes where the camera is on the road (the truth, and
+// 900 km or 10 000 km along it), and the dashes without the photo where the camera is 900 km or
+// more aside (it sees none of that ground).
+TEST(Views, APoseFarFromTheLinesOrAtAnyNumberDrawsInBoundedWork) {
+  const RenderedRoad& road = Road();
+  const GroundPose truth = *road.truth.frames[0].truth;
+  enum class Seen { kAnything, kTheRoad, kNoGround };
+  std::vector<std::pair<GroundPose, Seen>> poses;
+  for (const double v : {9e5, -9e5, 1e7, 1e16, -1e16, 1e300, -1e300, 1.7e308}) {
+    GroundPose p = truth;
+    p.x = v;
+    poses.push_back({p, std::abs(v) <= 1e7 ? Seen::kTheRoad : Seen::kAnything});
+    p = truth;
+    p.lateral = v;
+    poses.push_back({p, Seen::kNoGround});
+    p = truth;
+    p.height = std::abs(v);
+    poses.push_back({p, Seen::kAnything});
+    p = truth;
+    p.yaw = v;
+    p.roll = -v;
+    poses.push_back({p, Seen::kAnything});
+  }
+  ViewOptions small;  // a quarter of the default view's pixels, same range
+  small.metres_per_pixel = 0.04;
+  const cv::Mat truth_view = BirdsEyeView(road.photo, road.truth.camera, truth, road.truth.camera_x,
+                                          road.truth.line_sets, small);
+  EXPECT_GT(DashPixels(truth_view), 100);
+  EXPECT_GT(PhotoPixels(truth_view), 10000);
+  for (const auto& [pose, seen] : poses) {
+    SCOPED_TRACE("x " + std::to_string(pose.x.value_or(road.truth.camera_x)) + " lateral " +
+                 std::to_string(pose.lateral) + " height " + std::to_string(pose.height) + " yaw " +
+                 std::to_string(pose.yaw));
+    FrameResult result;
+    result.id = road.truth.frames[0].id;
+    result.ok = true;
+    result.pose = pose;
+    const cv::Mat overlay =
+        DrawOverlay(road.photo, road.truth, road.truth.frames[0], &result, small);
+    EXPECT_EQ(overlay.size(), road.photo.size());
+    const cv::Mat view = BirdsEyeView(road.photo, road.truth.camera, pose, road.truth.camera_x,
+                                      road.truth.line_sets, small);
+    EXPECT_EQ(view.rows, 950);
+    EXPECT_EQ(view.cols, 400);
+    // The lanes run along X: 900 km and 10 000 km down the road they are in view as here.
+    if (seen == Seen::kTheRoad) {
+      EXPECT_GT(PhotoPixels(view), 10000);
+      EXPECT_GT(DashPixels(view), 100);
+    } else if (seen == Seen::kNoGround) {
+      EXPECT_EQ(PhotoPixels(view), 0);
+      EXPECT_GT(DashPixels(view), 100);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace groundcal

@@ -38,15 +38,20 @@ struct ViewOptions {
 // The photo (any depth and channels, as ToGrey8 takes; drawn on in colour) of `frame` of
 // `dataset`, with: its detected points coloured by line, each line's fit, each set's vanishing
 // point; and, with the frame's `result` when it was solved: the horizon, the target's lines and
-// a ground grid of grid_step projected with its pose, and the residual RMS. A frame refused
-// (`rejected`) or that the method could not solve says why, in red.
+// a ground grid of grid_step projected with its pose (10, 100... times coarser where more than
+// 200 of its lines would span the view), and the residual RMS. A frame refused (`rejected`) or
+// that the method could not solve says why, in red. Only what lies within `far` of the camera is
+// projected, a bounded number of points: the time and memory a picture takes do not depend on
+// the pose (one at X = 1e16, or 1e300 m to the side, draws no ground, as fast as any other).
 cv::Mat DrawOverlay(const cv::Mat& photo, const Dataset& dataset, const Frame& frame,
                     const FrameResult* result, const ViewOptions& options = {});
 
 // The ground seen from above (forward up, left on the left) through `pose`: each pixel the
 // photo's grey at the ground point's image (through the camera's distortion), black where the
-// ground is not in view; the lines of `sets` drawn at their offsets and a tick every 5 m ahead.
-// `camera_x` is the camera's X where the pose has none.
+// ground is not in view; the lines of `sets` drawn at their offsets where they cross the view,
+// and a tick every 5 m ahead (every 50, 500 m... where that would be more than 200 ticks).
+// `camera_x` is the camera's X where the pose has none. Time and memory as the overlay's: the
+// view's size, not the pose.
 cv::Mat BirdsEyeView(const cv::Mat& photo, const CameraIntrinsics& camera, const GroundPose& pose,
                      double camera_x, const std::vector<LineSet>& sets,
                      const ViewOptions& options = {});

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -81,18 +82,37 @@ std::vector<Eigen::Vector2d> AcrossTheImage(const Eigen::Vector3d& l, const Came
   return out;
 }
 
+// How many k (at most `cap`) with `first` + k `step` within [first, last]: 0 when the range is
+// empty or not finite. Every loop over values drawn is bounded by one of these, so that the time
+// a picture takes does not depend on the values (a pose at X = 1e16 once looped for ever: x +=
+// step did not move x).
+int Count(double first, double last, double step, int cap) {
+  const double n = std::floor((last - first) / step) + 1.0;
+  if (!std::isfinite(n) || !(n >= 1.0)) return 0;
+  return static_cast<int>(std::min<double>(n, cap));
+}
+
 // The ground line {o w + s u} seen by `pose`, as ideal-pixel runs of points in front of the
-// camera within `far` of it (a run breaks where the line leaves the view).
+// camera within `far` of it (a run breaks where the line leaves the view). Only the part of the
+// line within `far` of the camera's foot is sampled, at most 801 points, whatever the pose.
 std::vector<std::vector<Eigen::Vector2d>> GroundLineRuns(const Eigen::Matrix3d& K,
                                                          const GroundFromCamera& pose,
                                                          const Eigen::Vector2d& point,
                                                          const Eigen::Vector2d& u, double far) {
   std::vector<std::vector<Eigen::Vector2d>> runs(1);
   const Eigen::Vector2d foot = pose.translation.head<2>();
-  const double s0 = u.dot(foot - point);
+  const Eigen::Vector2d to_foot = foot - point;
+  const double s0 = u.dot(to_foot);
+  // The foot's distance from the line, and the half-length of the line's part within `far`.
+  const double across = std::abs(u.x() * to_foot.y() - u.y() * to_foot.x());
+  if (!(across < far) || !std::isfinite(s0)) return runs;
+  const double half = std::sqrt(far * far - across * across);
   const double step = std::max(0.05, far / 400.0);
-  for (double s = s0 - far; s <= s0 + far; s += step) {
-    const Eigen::Vector2d g = point + s * u;
+  // The samples s0 - far + k step (those of the whole window) that lie within `half` of s0.
+  const double k0 = std::ceil((far - half) / step);
+  const int n = Count(k0 * step, far + half, step, 802);
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector2d g = point + (s0 - far + (k0 + k) * step) * u;
     double depth = 0.0;
     const std::optional<Eigen::Vector2d> p = ProjectGroundPoint(K, pose, g, &depth);
     if (!p || depth < 0.3 || (g - foot).norm() > far) {
@@ -102,6 +122,14 @@ std::vector<std::vector<Eigen::Vector2d>> GroundLineRuns(const Eigen::Matrix3d& 
     runs.back().push_back(*p);
   }
   return runs;
+}
+
+// The grid's step: `step`, or 10, 100... times it where more than kMaxGridLines lines of it
+// would span `length`.
+constexpr int kMaxGridLines = 200;
+double GridStep(double step, double length) {
+  while (length / step > kMaxGridLines) step *= 10.0;
+  return step;
 }
 
 void Text(cv::Mat& image, const std::string& text, int row, const cv::Scalar& colour) {
@@ -165,15 +193,23 @@ cv::Mat DrawOverlay(const cv::Mat& photo, const Dataset& dataset, const Frame& f
   if (solved) {
     const GroundFromCamera pose = GroundFromCamera::FromPose(result->pose, dataset.camera_x);
     const double x0 = pose.translation.x();
-    for (double x = std::ceil((x0 + options.near) / options.grid_step) * options.grid_step;
-         x <= x0 + options.far; x += options.grid_step) {
+    // Counted, not stepped: x + step is x itself where x is beyond 2^53 steps.
+    const double x_step = GridStep(options.grid_step, options.far - options.near);
+    const double x_first = std::ceil((x0 + options.near) / x_step);
+    const int x_lines = Count(0.0, options.far - options.near, x_step, kMaxGridLines + 1);
+    for (int k = 0; k < x_lines; ++k) {
+      const double x = (x_first + k) * x_step;
+      if (x > x0 + options.far) break;
       for (const auto& run : GroundLineRuns(K, pose, {x, 0.0}, {0.0, 1.0},
                                             std::hypot(options.far, options.half_width)))
         DrawIdealPolyline(image, camera, run, kGrid, 1);
     }
-    for (double y = -std::floor(options.half_width / options.grid_step) * options.grid_step;
-         y <= options.half_width; y += options.grid_step) {
-      for (const auto& run : GroundLineRuns(K, pose, {x0, y}, {1.0, 0.0}, options.far))
+    const double y_step = GridStep(options.grid_step, 2.0 * options.half_width);
+    const double y_first = -std::floor(options.half_width / y_step) * y_step;
+    const int y_lines = Count(y_first, options.half_width, y_step, 2 * kMaxGridLines + 1);
+    for (int k = 0; k < y_lines; ++k) {
+      for (const auto& run :
+           GroundLineRuns(K, pose, {x0, y_first + k * y_step}, {1.0, 0.0}, options.far))
         DrawIdealPolyline(image, camera, run, kGrid, 1);
     }
     for (const LineSet& set : dataset.line_sets) {
@@ -322,22 +358,45 @@ cv::Mat BirdsEyeView(const cv::Mat& photo, const CameraIntrinsics& camera, const
   cv::Mat colour;
   cv::cvtColor(view, colour, cv::COLOR_GRAY2BGR);
   // The target's lines, dashed (the paint shows between), and a tick every 5 m ahead.
+  // Each line's dashes within the view only (clipped first: a pose far from the lines draws
+  // none, in the time of any other), on the same 2 m pattern along the line whatever the view.
+  const Eigen::Vector2d low(x0 + o.near, -o.half_width), high(x0 + o.far, o.half_width);
+  const int max_dashes = static_cast<int>(std::hypot(o.far - o.near, 2.0 * o.half_width) / 2.0) + 2;
   for (const LineSet& set : o.draw_target ? sets : std::vector<LineSet>{}) {
     const Eigen::Vector2d u = set.Direction().head<2>(), w = set.Normal().head<2>();
-    const double reach = 2.0 * std::hypot(o.far, o.half_width) + std::abs(x0);
     for (const double off : set.offsets) {
-      for (double s = -reach; s < reach; s += 2.0) {
-        const Eigen::Vector2d a = off * w + s * u, b = off * w + (s + 0.5) * u;
+      const Eigen::Vector2d base = off * w;
+      // The line's s within the view's rectangle (slab by slab), a dash's length beyond.
+      double s_low = -std::numeric_limits<double>::infinity(), s_high = -s_low;
+      for (int axis = 0; axis < 2; ++axis) {
+        if (u[axis] == 0.0) {
+          if (!(base[axis] >= low[axis] && base[axis] <= high[axis])) s_high = s_low;
+          continue;
+        }
+        const double a = (low[axis] - base[axis]) / u[axis];
+        const double b = (high[axis] - base[axis]) / u[axis];
+        s_low = std::max(s_low, std::min(a, b));
+        s_high = std::min(s_high, std::max(a, b));
+      }
+      const double first = std::ceil((s_low - 0.5) / 2.0);
+      for (int k = 0, n = Count(first * 2.0, s_high, 2.0, max_dashes); k < n; ++k) {
+        const double s = (first + k) * 2.0;
+        const Eigen::Vector2d a = base + s * u, b = base + (s + 0.5) * u;
         cv::line(colour, ToCv(BirdsEyePixel(a, x0, o)), ToCv(BirdsEyePixel(b, x0, o)),
                  cv::Scalar(0, 200, 255), 1, cv::LINE_AA);
       }
     }
   }
-  for (double d = std::ceil(o.near / 5.0) * 5.0; d <= o.far; d += 5.0) {
+  // The ticks: every 5 m, or every 50, 500 m... where the view holds more than 200 of them.
+  const double tick = GridStep(5.0, o.far - o.near);
+  const double tick_first = std::ceil(o.near / tick) * tick;
+  for (int k = 0, n = Count(tick_first, o.far, tick, kMaxGridLines + 1); k < n; ++k) {
+    const double d = tick_first + k * tick;
     const Eigen::Vector2d p = BirdsEyePixel({x0 + d, o.half_width}, x0, o);
     cv::line(colour, ToCv(p), ToCv(p + Eigen::Vector2d(12, 0)), cv::Scalar(255, 255, 255), 1);
-    cv::putText(colour, std::to_string(static_cast<int>(d)) + " m",
-                ToCv(p + Eigen::Vector2d(14, 4)), cv::FONT_HERSHEY_SIMPLEX, 0.4,
+    char label[32];
+    std::snprintf(label, sizeof label, "%g m", d);
+    cv::putText(colour, label, ToCv(p + Eigen::Vector2d(14, 4)), cv::FONT_HERSHEY_SIMPLEX, 0.4,
                 cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
   }
   return colour;
