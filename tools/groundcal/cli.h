@@ -137,6 +137,13 @@ constexpr std::size_t kDefaultPictures = 20;
 // without the flag kDefaultPictures spread over the recording with every refused or unsolved
 // frame (`result`'s) as well.
 std::vector<std::size_t> PictureFrames(const Dataset& dataset, const Result& result);
+// Throws InputError when a frame of `result` is not a frame of `dataset` (a result of another
+// dataset: "R: none of its frames is a frame of the dataset (50 frames; D has 4; ...)", or "R: 46
+// of its frames are not frames of the dataset (...)"); warns when frames of the dataset that are
+// not rejected are missing from the result (drawn without a pose). overlay, bev and report call
+// it after reading their two files.
+void CheckResultOfDataset(const Dataset& dataset, const std::string& dataset_path,
+                          const Result& result, const std::string& result_path);
 // The overlays (every frame of PictureFrames) or bird's-eye views (those `result` solved) into
 // the folder `out`, written whole, as ID.png; the images relative to the folder of
 // `dataset_path`. Returns how many were written.

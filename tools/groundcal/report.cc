@@ -282,6 +282,7 @@ int RunReport() {
   const ViewOptions views = ViewOptionsFromFlags();
   const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
   const Result result = ReadResultFile(FLAGS_result);
+  CheckResultOfDataset(dataset, FLAGS_dataset, result, FLAGS_result);
   WriteReport(dataset, FLAGS_dataset, result, FLAGS_result,
               CalibrationOfRun(dataset, result, dataset.camera), FLAGS_out,
               /*views_written=*/false, views);

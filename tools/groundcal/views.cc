@@ -11,6 +11,7 @@
 #include <exception>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -76,6 +77,46 @@ std::vector<std::size_t> PictureFrames(const Dataset& dataset, const Result& res
     if (k % std::max<std::size_t>(step, 1) == 0 || !solved) frames.push_back(k);
   }
   return frames;
+}
+
+void CheckResultOfDataset(const Dataset& dataset, const std::string& dataset_path,
+                          const Result& result, const std::string& result_path) {
+  std::set<std::string> ids;
+  for (const Frame& f : dataset.frames) ids.insert(f.id);
+  std::size_t unknown = 0;
+  const std::string* first_unknown = nullptr;
+  std::set<std::string> in_result;
+  for (const FrameResult& f : result.frames) {
+    in_result.insert(f.id);
+    if (ids.count(f.id) > 0) continue;
+    if (unknown++ == 0) first_unknown = &f.id;
+  }
+  const std::string counts = std::to_string(result.frames.size()) + " frames; " + dataset_path +
+                             " has " + std::to_string(dataset.frames.size());
+  if (unknown > 0 && unknown == result.frames.size()) {
+    throw InputError(result_path + ": none of its frames is a frame of the dataset (" + counts +
+                     "; its first frame is \"" + *first_unknown +
+                     "\"): the result is of another dataset");
+  }
+  if (unknown > 0) {
+    throw InputError(result_path + ": " + std::to_string(unknown) +
+                     " of its frames are not frames of the dataset (" + counts +
+                     "; the first is \"" + *first_unknown +
+                     "\"): the result's frames do not match the dataset's");
+  }
+  // A result of some of the frames (another run's, or the dataset grew since): drawn, said.
+  std::size_t missing = 0;
+  const std::string* first_missing = nullptr;
+  for (const Frame& f : dataset.frames) {
+    if (f.rejected || in_result.count(f.id) > 0) continue;
+    if (missing++ == 0) first_missing = &f.id;
+  }
+  if (missing > 0) {
+    LOG(WARNING) << dataset_path << ": " << missing << " of its " << dataset.frames.size()
+                 << " frames (not rejected) are not in " << result_path << " (the first is \""
+                 << *first_missing << "\"; the result has " << result.frames.size()
+                 << " frames): they are drawn without a pose, as \"not in the result\"";
+  }
 }
 
 int WriteViews(const Dataset& dataset, const std::string& dataset_path, const Result& result,
@@ -161,6 +202,7 @@ int RunViews(ViewKind kind) {
   const ViewOptions options = ViewOptionsFromFlags();
   const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
   const Result result = ReadResultFile(FLAGS_result);
+  CheckResultOfDataset(dataset, FLAGS_dataset, result, FLAGS_result);
   const int written = WriteViews(dataset, FLAGS_dataset, result, FLAGS_out, kind, options);
   LOG(INFO) << written << (kind == ViewKind::kOverlay ? " overlays" : " bird's-eye views") << " -> "
             << FLAGS_out;
