@@ -10,10 +10,11 @@
 if(NOT GROUNDCAL_FUZZ AND NOT GROUNDCAL_BUILD_TESTS)
   return()
 endif()
-set(GROUNDCAL_FUZZ_HARNESSES dataset result scenario camera target solve track)
+set(GROUNDCAL_FUZZ_HARNESSES dataset result scenario camera target solve track image)
 
 add_library(groundcal_fuzz_common STATIC fuzz_common.cc)
-target_link_libraries(groundcal_fuzz_common PUBLIC groundcal glog::glog)
+# OpenCV for the harnesses that draw (result), detect (target) or hold images (image).
+target_link_libraries(groundcal_fuzz_common PUBLIC groundcal glog::glog opencv_core opencv_imgproc)
 target_include_directories(groundcal_fuzz_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(groundcal_fuzz_common PRIVATE ${GROUNDCAL_WARNINGS})
 
@@ -43,7 +44,8 @@ if(GROUNDCAL_FUZZ)
   # The seed corpus, from the shipped examples (make_seeds.cc).
   add_executable(groundcal_fuzz_seeds make_seeds.cc)
   groundcal_fuzz_target(groundcal_fuzz_seeds)
-  target_link_libraries(groundcal_fuzz_seeds PRIVATE opencv_core)
+  target_link_libraries(groundcal_fuzz_seeds PRIVATE opencv_core opencv_imgcodecs opencv_imgproc
+    nlohmann_json::nlohmann_json)
   add_custom_target(groundcal_fuzzers DEPENDS ${fuzzers} groundcal_fuzz_seeds)
   # A fuzz build is for the harnesses: the command line is built only when asked for.
   set_target_properties(groundcal_cli PROPERTIES EXCLUDE_FROM_ALL ON)
@@ -64,6 +66,7 @@ if(GROUNDCAL_BUILD_TESTS)
   set(replay_target ${data}/bad-targets)
   set(replay_solve ${data}/good)
   set(replay_track ${data}/good ${PROJECT_SOURCE_DIR}/datasets/examples)
+  set(replay_image)
   # Under the sanitizers (scripts/test --sanitize), an allocation over 2 GB aborts: no input of
   # these sizes needs one (libFuzzer's runs have -malloc_limit_mb). Ignored by the plain build.
   set(replay_environment

@@ -3,13 +3,17 @@
 
 #include <cxxabi.h>
 #include <glog/logging.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 #include <sstream>
+#include <system_error>
 #include <typeinfo>
 
 #include "groundcal/error.h"
@@ -44,6 +48,26 @@ void CheckPose(const GroundPose& pose, const std::string& where) {
 void CheckPair(const Eigen::Vector2d& pair, const std::string& where) {
   CheckFinite(pair.x(), where + "[0]");
   CheckFinite(pair.y(), where + "[1]");
+}
+
+// The process's own folder, removed at exit.
+const std::filesystem::path& ScratchFolder() {
+  namespace fs = std::filesystem;
+  static const fs::path folder = [] {
+    std::error_code error;
+    fs::path base = "/dev/shm";
+    if (!fs::is_directory(base, error) || access(base.c_str(), W_OK) != 0) {
+      base = fs::temp_directory_path();
+    }
+    fs::path path = base / ("groundcal-fuzz-" + std::to_string(getpid()));
+    fs::create_directories(path);
+    std::atexit([] {
+      std::error_code ignored;
+      fs::remove_all(ScratchFolder(), ignored);
+    });
+    return path;
+  }();
+  return folder;
 }
 
 }  // namespace
@@ -192,6 +216,14 @@ std::string CheckDatasetRoundTrip(const Dataset& dataset, const std::string& sta
   return RoundTrip(
       dataset, stage, "dataset", [](const Dataset& d, std::ostream& out) { WriteDataset(d, out); },
       [](std::istream& in) { return ReadDataset(in, "written"); });
+}
+
+std::string WriteScratchFile(const std::string& name, const std::uint8_t* data, std::size_t size) {
+  const std::filesystem::path path = ScratchFolder() / name;
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+  if (!out) Fail("cannot write " + path.string());
+  return path.string();
 }
 
 void QuietLogging() {

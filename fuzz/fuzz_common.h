@@ -38,6 +38,10 @@ std::string CheckResultRoundTrip(const Result& result, const std::string& stage)
 // The same for a dataset.
 std::string CheckDatasetRoundTrip(const Dataset& dataset, const std::string& stage);
 
+// Writes the input to the file `name` in a folder of this process (under /dev/shm when there is
+// one: no disk traffic; removed at exit), for the readers that take a path; returns its path.
+std::string WriteScratchFile(const std::string& name, const std::uint8_t* data, std::size_t size);
+
 // glog to stderr, everything below FATAL off (the solvers' warnings and errors would flood the
 // output).
 void QuietLogging();

@@ -7,7 +7,8 @@
 //                      without a checkerboard; tests/data/good/ and tests/data/bad/
 //   OUT_DIR/solve/     the same small datasets (no checkerboard), each with a few solver
 //                      configurations (`x-fuzz-config`, solve_config.h)
-//   OUT_DIR/track/     the same small datasets (no checkerboard)
+//   OUT_DIR/track/     the same small datasets (no checkerboard), and each as track --stdin's
+//                      lines (a header line, a frame per line; one with a line it skips)
 //   OUT_DIR/result/    the results of solve and refine (per_frame, mount) on them
 //   OUT_DIR/scenario/  datasets/scenarios/
 //   OUT_DIR/camera/    OpenCV camera files: opencv-doc's and ones written here with
@@ -15,6 +16,8 @@
 //                      tests/data/cameras/ (ROS camera_info, JSON camera objects, bad ones)
 //   OUT_DIR/target/    target files: tests/data/fuzz/target/, tests/data/bad-targets/ and a
 //                      few written with WriteTarget (line sets with overrides, a chessboard)
+//   OUT_DIR/image/     small images written by OpenCV: PNG (8- and 16-bit; grey, BGR, BGRA),
+//                      JPEG (grey, colour), BMP, TIFF, PGM, PPM; a JPEG and a PNG cut short
 //
 // Everything is made by the library's own writers, so that the seeds are valid files.
 #include <glog/logging.h>
@@ -22,7 +25,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -109,12 +115,27 @@ constexpr unsigned kSeedConfigs[] = {
     fuzz::kEstimateOffsets | fuzz::kFreeIntrinsics | fuzz::kTemporal | fuzz::kCovariance,
 };
 
+// The dataset as track --stdin reads it: the header on one line, then a frame per line.
+std::string JsonLines(const std::string& dataset_text) {
+  nlohmann::json document = nlohmann::json::parse(dataset_text);
+  const nlohmann::json frames = document["frames"];
+  document.erase("frames");
+  std::string lines = document.dump() + "\n";
+  for (const nlohmann::json& frame : frames) lines += frame.dump() + "\n";
+  return lines;
+}
+
 void AddSmallDataset(const std::string& name, const Dataset& dataset) {
   WriteSeed("dataset", name + ".json", DatasetText(dataset));
   Dataset plain = dataset;
   plain.checkerboard.reset();
   const std::string text = DatasetText(plain);
   WriteSeed("track", name + ".json", text);
+  const std::string lines = JsonLines(text);
+  WriteSeed("track", name + ".jsonl", lines);
+  WriteSeed("track", name + "-skipped.jsonl",
+            lines.substr(0, lines.find('\n') + 1) + "{\"id\": 3}\n\n" +
+                lines.substr(lines.find('\n') + 1));
   for (const unsigned config : kSeedConfigs) {
     WriteSeed("solve", name + "-config" + std::to_string(config) + ".json",
               WithConfig(text, config));
@@ -190,6 +211,32 @@ void TargetSeeds() {
   WriteSeed("target", "written-chessboard.json", board_text.str());
 }
 
+// Small images in every format the image harness tells apart, and two cut short.
+void ImageSeeds() {
+  cv::Mat grey(24, 32, CV_8UC1);
+  cv::randu(grey, 0, 255);
+  cv::Mat colour, alpha, deep;
+  cv::cvtColor(grey, colour, cv::COLOR_GRAY2BGR);
+  cv::cvtColor(grey, alpha, cv::COLOR_GRAY2BGRA);
+  grey.convertTo(deep, CV_16U, 257.0);
+  const struct {
+    const char* name;
+    const cv::Mat* image;
+  } images[] = {{"grey.png", &grey},     {"colour.png", &colour}, {"alpha.png", &alpha},
+                {"deep.png", &deep},     {"grey.jpg", &grey},     {"colour.jpg", &colour},
+                {"colour.bmp", &colour}, {"grey.tif", &grey},     {"grey.pgm", &grey},
+                {"colour.ppm", &colour}};
+  for (const auto& image : images) {
+    const std::string name = image.name;
+    std::vector<unsigned char> bytes;
+    if (!cv::imencode(name.substr(name.rfind('.')), *image.image, bytes)) continue;
+    const std::string text(bytes.begin(), bytes.end());
+    WriteSeed("image", name, text);
+    if (name == "colour.jpg" || name == "grey.png")
+      WriteSeed("image", "cut-" + name, text.substr(0, text.size() / 2));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -247,6 +294,7 @@ int main(int argc, char** argv) {
     CopySeeds("camera", source / "tests/data/cameras/bad", extension);
   }
   TargetSeeds();
+  ImageSeeds();
   CopySeeds("target", source / "tests/data/fuzz/target", ".json");
   CopySeeds("target", source / "tests/data/bad-targets", ".json");
   for (const char* extension : {".yml", ".yaml", ".xml"}) {

@@ -1,15 +1,21 @@
 // Fuzz harness: the target reader (ReadTarget, dataset-format.md "Target"). A target it accepts
 // must pass Target::Check, hold finite numbers only, give line sets that LineSet::Check accepts
 // (the chessboard's rows and columns too), and read back from what WriteTarget writes to the
-// same target (every value, bit for bit) and the same text.
+// same target (every value, bit for bit) and the same text. Then what it accepts configures the
+// detector: a Detector of a small camera (64 x 48) with the target searches a plain image and a
+// striped one, throwing nothing but groundcal::Error (every field reaches the search: the line
+// sets' markings and widths, the chessboard's pattern, the mount guess, the roi).
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
 
 #include "fuzz_common.h"
+#include "groundcal/detect.h"
 #include "groundcal/error.h"
 #include "groundcal/target.h"
 
@@ -110,9 +116,36 @@ std::string Written(const Target& target) {
   return out.str();
 }
 
+void Detect(const Target& target) {
+  static const CameraIntrinsics camera = [] {
+    CameraIntrinsics c;
+    c.width = 64;
+    c.height = 48;
+    c.fx = c.fy = 50.0;
+    c.cx = 32.0;
+    c.cy = 24.0;
+    return c;
+  }();
+  static const cv::Mat plain(48, 64, CV_8UC1, cv::Scalar(100));
+  static const cv::Mat striped = [] {
+    cv::Mat image(48, 64, CV_8UC1, cv::Scalar(60));
+    for (int c = 8; c < 64; c += 16) cv::line(image, {c, 47}, {31, 20}, cv::Scalar(220), 2);
+    for (int r = 0; r < 48; r += 12) image.rowRange(r, r + 6).colRange(0, 32) += 100;
+    return image;
+  }();
+  const Detector detector(camera, target);
+  for (const cv::Mat* image : {&plain, &striped}) {
+    const FrameDetection d = detector.Detect(*image, "f");
+    if (d.frame.rejected && d.frame.rejected->empty())
+      fuzz::Fail("Detector: a frame refused without a reason");
+  }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static const bool quiet = (fuzz::QuietLogging(), true);
+  (void)quiet;
   Target target;
   bool read = false;
   fuzz::ExpectOnlyGroundcalErrors("ReadTarget", [&] {
@@ -133,5 +166,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!SameTarget(again, target))
     fuzz::Fail("a target read back differs from the one written:\n" + text);
   if (Written(again) != text) fuzz::Fail("a target read back writes differently:\n" + text);
+  fuzz::ExpectOnlyGroundcalErrors("Detector", [&] { Detect(target); });
   return 0;
 }
