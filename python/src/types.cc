@@ -10,6 +10,7 @@
 #include "groundcal/pose.h"
 #include "groundcal/simulator.h"
 #include "groundcal/target.h"
+#include "lists.h"
 
 namespace groundcal::python {
 
@@ -58,21 +59,13 @@ bool SamePose(const GroundPose& a, const GroundPose& b) {
          a.lateral == b.lateral && a.x == b.x;
 }
 
-// A list class for std::vector<T> that is the C++ object's own (opaque), assignable from any
-// Python iterable of T.
 // copy.copy and copy.deepcopy of a value type: a copy of the C++ object. (An element taken from
-// a list is the list's own, valid while the list holds it: copy it to keep it longer.)
+// a list is the list's own: copy it to change it apart from the list.)
 template <typename T, typename Class>
 void Copyable(Class& cls) {
   cls.def("__copy__", [](const T& t) { return T(t); });
   cls.def(
       "__deepcopy__", [](const T& t, const py::dict&) { return T(t); }, py::arg("memo"));
-}
-
-template <typename T>
-void BindList(py::module_& m, const char* name) {
-  py::bind_vector<std::vector<T>>(m, name);
-  py::implicitly_convertible<py::iterable, std::vector<T>>();
 }
 
 void BindPose(py::module_& m) {
@@ -193,29 +186,34 @@ void BindDatasetTypes(py::module_& m) {
           "raw pixels, an (N, 2) float64 array (a copy: assign a whole array)");
   BindList<LineObservation>(m, "LineObservationList");
 
-  py::class_<VanishingPointObservation>(m, "VanishingPointObservation",
-                                        "A measured vanishing point of set `set`: its raw pixel.")
+  py::class_<VanishingPointObservation> vanishing_point(
+      m, "VanishingPointObservation", "A measured vanishing point of set `set`: its raw pixel.");
+  vanishing_point
       .def(py::init([](std::string set, const Eigen::Vector2d& point) {
              return VanishingPointObservation{std::move(set), point};
            }),
            py::arg("set") = "", py::arg("point") = Eigen::Vector2d::Zero().eval())
-      .def_readwrite("set", &VanishingPointObservation::set)
-      .def_readwrite("point", &VanishingPointObservation::point, "raw pixel (2,)");
+      .def_readwrite("set", &VanishingPointObservation::set);
+  PointMember(vanishing_point, "point", &VanishingPointObservation::point,
+              "raw pixel, a read-only (2,) array (a copy: assign a new one)");
   BindList<VanishingPointObservation>(m, "VanishingPointList");
 
-  py::class_<GroundPointObservation>(m, "GroundPointObservation",
-                                     "A marker with a known ground position (X, Y) and its raw "
-                                     "pixel.")
-      .def(py::init([](const Eigen::Vector2d& ground, const Eigen::Vector2d& pixel) {
-             return GroundPointObservation{ground, pixel};
-           }),
-           py::arg("ground") = Eigen::Vector2d::Zero().eval(),
-           py::arg("pixel") = Eigen::Vector2d::Zero().eval())
-      .def_readwrite("ground", &GroundPointObservation::ground)
-      .def_readwrite("pixel", &GroundPointObservation::pixel);
+  py::class_<GroundPointObservation> ground_point(
+      m, "GroundPointObservation",
+      "A marker with a known ground position (X, Y) and its raw pixel.");
+  ground_point.def(py::init([](const Eigen::Vector2d& ground, const Eigen::Vector2d& pixel) {
+                     return GroundPointObservation{ground, pixel};
+                   }),
+                   py::arg("ground") = Eigen::Vector2d::Zero().eval(),
+                   py::arg("pixel") = Eigen::Vector2d::Zero().eval());
+  PointMember(ground_point, "ground", &GroundPointObservation::ground,
+              "(X, Y) on the ground, m, a read-only (2,) array (a copy: assign a new one)");
+  PointMember(ground_point, "pixel", &GroundPointObservation::pixel,
+              "raw pixel, a read-only (2,) array (a copy: assign a new one)");
   BindList<GroundPointObservation>(m, "GroundPointList");
 
-  py::class_<Frame>(m, "Frame", "One image's observations (dataset-format.md, 'frames').")
+  py::class_<Frame> frame(m, "Frame", "One image's observations (dataset-format.md, 'frames').");
+  frame
       .def(py::init([](std::string id, std::optional<double> time) {
              Frame f;
              f.id = std::move(id);
@@ -225,27 +223,26 @@ void BindDatasetTypes(py::module_& m) {
            py::arg("id") = "", py::arg("time") = py::none())
       .def_readwrite("id", &Frame::id)
       .def_readwrite("time", &Frame::time, "s, or None")
-      .def_readwrite("lines", &Frame::lines)
-      .def_readwrite("vanishing_points", &Frame::vanishing_points)
       .def_readwrite("lateral", &Frame::lateral, "known lateral position in this frame, m")
-      .def_readwrite("ground_points", &Frame::ground_points)
-      .def_readwrite("truth", &Frame::truth)
       .def_readwrite("image", &Frame::image)
       .def_readwrite("rejected", &Frame::rejected)
       .def("__repr__", [](const Frame& f) {
         return "Frame(id=" + py::repr(py::str(f.id)).cast<std::string>() + ", " +
                std::to_string(f.lines.size()) + " lines" + (f.rejected ? ", rejected" : "") + ")";
       });
+  Member(frame, "lines", &Frame::lines);
+  Member(frame, "vanishing_points", &Frame::vanishing_points);
+  Member(frame, "ground_points", &Frame::ground_points);
+  Member(frame, "truth", &Frame::truth, "the true pose where simulated, or None");
   BindList<Frame>(m, "FrameList");
 
-  py::class_<Checkerboard>(m, "Checkerboard",
-                           "Views of a checkerboard on the ground, for the OpenCV baseline.")
-      .def(py::init<>())
+  py::class_<Checkerboard> checkerboard(
+      m, "Checkerboard", "Views of a checkerboard on the ground, for the OpenCV baseline.");
+  checkerboard.def(py::init<>())
       .def_readwrite("columns", &Checkerboard::columns)
       .def_readwrite("rows", &Checkerboard::rows)
       .def_readwrite("square", &Checkerboard::square)
       .def_readwrite("reference_view", &Checkerboard::reference_view)
-      .def_readwrite("board_origin_on_ground", &Checkerboard::board_origin_on_ground)
       .def_property(
           "views",
           [](const Checkerboard& b) {
@@ -258,14 +255,16 @@ void BindDatasetTypes(py::module_& m) {
             for (const py::handle v : views) b.views.push_back(PointsFromArray(v, "views[]"));
           },
           "raw corners of each view, a list of (N, 2) arrays (a copy)");
+  PointMember(checkerboard, "board_origin_on_ground", &Checkerboard::board_origin_on_ground,
+              "m, a read-only (2,) array (a copy: assign a new one)");
 
-  py::class_<Dataset>(m, "Dataset", "Camera, line sets and frames (dataset-format.md).")
-      .def(py::init<>())
-      .def_readwrite("camera", &Dataset::camera)
+  py::class_<Dataset> dataset(m, "Dataset", "Camera, line sets and frames (dataset-format.md).");
+  Member(dataset, "camera", &Dataset::camera);
+  Member(dataset, "line_sets", &Dataset::line_sets);
+  Member(dataset, "frames", &Dataset::frames);
+  Member(dataset, "checkerboard", &Dataset::checkerboard, "a Checkerboard, or None");
+  dataset.def(py::init<>())
       .def_readwrite("camera_x", &Dataset::camera_x, "camera_position.x, m")
-      .def_readwrite("line_sets", &Dataset::line_sets)
-      .def_readwrite("frames", &Dataset::frames)
-      .def_readwrite("checkerboard", &Dataset::checkerboard)
       .def("find_line_set", &Dataset::FindLineSet, py::return_value_policy::reference_internal,
            py::arg("name"), "The line set of that name, or None.")
       .def("check", &Dataset::Check, py::arg("source") = "<dataset>",
@@ -277,14 +276,15 @@ void BindDatasetTypes(py::module_& m) {
 }
 
 void BindResultTypes(py::module_& m) {
-  py::class_<FrameResult>(m, "FrameResult", "One frame's answer (dataset-format.md, 'Result').")
-      .def(py::init<>())
+  py::class_<FrameResult> frame_result(m, "FrameResult",
+                                       "One frame's answer (dataset-format.md, 'Result').");
+  Member(frame_result, "pose", &FrameResult::pose);
+  Member(frame_result, "pose_closed_form", &FrameResult::pose_closed_form);
+  Member(frame_result, "sigma", &FrameResult::sigma, "1 sigma of each pose number, or None");
+  frame_result.def(py::init<>())
       .def_readwrite("id", &FrameResult::id)
       .def_readwrite("ok", &FrameResult::ok)
       .def_readwrite("error", &FrameResult::error, "the reason, when not ok")
-      .def_readwrite("pose", &FrameResult::pose)
-      .def_readwrite("pose_closed_form", &FrameResult::pose_closed_form)
-      .def_readwrite("sigma", &FrameResult::sigma, "1 sigma of each pose number, or None")
       .def_readwrite("rms_px", &FrameResult::rms_px)
       .def_readwrite("inliers", &FrameResult::inliers)
       .def_readwrite("warnings", &FrameResult::warnings)
@@ -314,17 +314,17 @@ void BindResultTypes(py::module_& m) {
       .def_readwrite("cx", &Result::Intrinsics::cx)
       .def_readwrite("cy", &Result::Intrinsics::cy);
 
-  py::class_<Result>(m, "Result", "A solve's or a refinement's answer (dataset-format.md).")
-      .def(py::init<>())
+  py::class_<Result> result(m, "Result", "A solve's or a refinement's answer (dataset-format.md).");
+  Member(result, "frames", &Result::frames);
+  Member(result, "mount", &Result::mount);
+  Member(result, "mount_sigma", &Result::mount_sigma);
+  Member(result, "intrinsics", &Result::intrinsics);
+  Member(result, "summary", &Result::summary);
+  result.def(py::init<>())
       .def_readwrite("dataset", &Result::dataset)
       .def_readwrite("method", &Result::method)
-      .def_readwrite("frames", &Result::frames)
-      .def_readwrite("mount", &Result::mount)
-      .def_readwrite("mount_sigma", &Result::mount_sigma)
       .def_readwrite("mount_unobservable", &Result::mount_unobservable)
-      .def_readwrite("intrinsics", &Result::intrinsics)
       .def_readwrite("line_offsets", &Result::line_offsets)
-      .def_readwrite("summary", &Result::summary)
       .def("update_counts", &Result::UpdateCounts)
       .def("check", &Result::Check, py::arg("source") = "<result>")
       .def("__repr__", [](const Result& r) {
@@ -335,24 +335,24 @@ void BindResultTypes(py::module_& m) {
 }
 
 void BindInputs(py::module_& m) {
-  py::class_<Target>(m, "Target",
-                     "What to look for in images (dataset-format.md, 'Target'): line sets with "
-                     "their markings, or a chessboard. Read with read_target.")
-      .def(py::init<>())
+  py::class_<Target> target(m, "Target",
+                            "What to look for in images (dataset-format.md, 'Target'): line sets "
+                            "with their markings, or a chessboard. Read with read_target.");
+  Member(target, "mount_guess", &Target::mount_guess);
+  target.def(py::init<>())
       .def_property_readonly("line_sets", &Target::DatasetLineSets,
                              "the line sets as a dataset has them (a copy)")
       .def_readwrite("camera_x", &Target::camera_x)
-      .def_readwrite("mount_guess", &Target::mount_guess)
       .def_property_readonly("is_chessboard",
                              [](const Target& t) { return t.chessboard.has_value(); })
       .def("check", &Target::Check, py::arg("source") = "<target>");
 
-  py::class_<Scenario>(m, "Scenario",
-                       "A simulated drive (datasets/README.md). Read with read_scenario or "
-                       "scenario_from_json.")
-      .def_readwrite("name", &Scenario::name)
+  py::class_<Scenario> scenario(m, "Scenario",
+                                "A simulated drive (datasets/README.md). Read with read_scenario "
+                                "or scenario_from_json.");
+  Member(scenario, "camera", &Scenario::camera);
+  scenario.def_readwrite("name", &Scenario::name)
       .def_readwrite("seed", &Scenario::seed)
-      .def_readwrite("camera", &Scenario::camera)
       .def_property(
           "frames", [](const Scenario& s) { return s.drive.frames; },
           [](Scenario& s, int frames) { s.drive.frames = frames; }, "drive.frames")
