@@ -138,10 +138,13 @@ cv::Mat MatOf(const py::handle& image, py::array* keep, const std::string& what)
                      ", expected uint8 or uint16");
   }
   const py::ssize_t channels = array.ndim() == 3 ? array.shape(2) : 1;
-  if ((array.ndim() != 2 && array.ndim() != 3) ||
-      (channels != 1 && channels != 3 && channels != 4)) {
+  if (array.ndim() != 2 && array.ndim() != 3) {
     throw InputError(what + ": expected an H x W or H x W x C image (C = 1, 3 or 4), got " +
                      std::to_string(array.ndim()) + " dimensions");
+  }
+  if (channels != 1 && channels != 3 && channels != 4) {
+    throw InputError(what + ": expected an H x W or H x W x C image (C = 1, 3 or 4), got " +
+                     std::to_string(channels) + " channels");
   }
   *keep = depth == CV_8U ? py::array(py::array_t<std::uint8_t, py::array::c_style>::ensure(array))
                          : py::array(py::array_t<std::uint16_t, py::array::c_style>::ensure(array));

@@ -1,8 +1,28 @@
 // The extension `groundcal._groundcal`; the package's __init__.py re-exports it whole.
+#include <cstring>
+
 #include "bindings.h"
 #include "groundcal/error.h"
 
 namespace py = pybind11;
+
+namespace {
+
+// Raises `type` with the library's message. A message is bytes that may not be UTF-8 (a file's
+// bytes quoted in it); Python's own decoding would then drop it whole (an empty message), so
+// the bytes that are not UTF-8 are written as \xNN.
+void Raise(const py::handle& type, const char* what) {
+  PyObject* message =
+      PyUnicode_DecodeUTF8(what, static_cast<Py_ssize_t>(std::strlen(what)), "backslashreplace");
+  if (!message) {
+    PyErr_Clear();
+    message = PyUnicode_FromString("(a message that could not be decoded)");
+  }
+  PyErr_SetObject(type.ptr(), message);
+  Py_XDECREF(message);
+}
+
+}  // namespace
 
 PYBIND11_MODULE(_groundcal, m) {
   m.doc() =
@@ -24,11 +44,11 @@ PYBIND11_MODULE(_groundcal, m) {
     try {
       if (p) std::rethrow_exception(p);
     } catch (const groundcal::InputError& e) {
-      input_error(e.what());
+      Raise(input_error, e.what());
     } catch (const groundcal::DegenerateError& e) {
-      degenerate_error(e.what());
+      Raise(degenerate_error, e.what());
     } catch (const groundcal::Error& e) {
-      error(e.what());
+      Raise(error, e.what());
     }
   });
 

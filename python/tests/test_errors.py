@@ -58,3 +58,49 @@ def test_points_of_the_wrong_shape_are_refused():
 def test_a_bad_scenario_raises_its_key():
     with pytest.raises(groundcal.InputError, match="scenario"):
         groundcal.simulate({"format": "groundcal-scenario", "version": 1, "seed": -1})
+
+
+def test_a_message_with_bytes_that_are_not_utf8_is_kept():
+    # The parser quotes what it read; a message with those bytes was raised empty.
+    with pytest.raises(groundcal.InputError) as raised:
+        groundcal.dataset_from_json(b'{"format": "groundcal-dataset", "version": 1, \xff\xfe}',
+                                    source="bytes.json")
+    message = str(raised.value)
+    assert message.startswith("bytes.json: "), message
+    assert "\\xff" in message, message
+
+
+def test_pose_from_matrix_refuses_what_is_not_a_finite_rigid_transform():
+    good = groundcal.ground_from_camera(groundcal.GroundPose(yaw=3.0, pitch=-10.0, height=1.2))
+    assert groundcal.pose_from_matrix(good).height == pytest.approx(1.2)
+    nan = good.copy()
+    nan[1, 2] = np.nan
+    with pytest.raises(groundcal.InputError,
+                       match=r"ground_from_camera\[1\]\[2\]: expected a finite number, got nan"):
+        groundcal.pose_from_matrix(nan)
+    with pytest.raises(groundcal.InputError, match="ground_from_camera: .* not a rotation"):
+        groundcal.pose_from_matrix(np.diag([2.0, 2.0, 2.0, 1.0]))
+    with pytest.raises(groundcal.InputError, match="ground_from_camera: .* not a rotation"):
+        groundcal.pose_from_matrix(np.diag([1.0, 1.0, -1.0, 1.0]))
+    bottom = good.copy()
+    bottom[3, 0] = 0.5
+    with pytest.raises(groundcal.InputError, match=r"last row is not \(0, 0, 0, 1\)"):
+        groundcal.pose_from_matrix(bottom)
+    with pytest.raises(groundcal.InputError, match="rvec: expected finite numbers"):
+        groundcal.from_opencv([np.nan, 0.0, 0.0], [0.0, 0.0, 1.0])
+    with pytest.raises(groundcal.InputError, match="pose.pitch: expected a finite number, got inf"):
+        groundcal.ground_from_camera(groundcal.GroundPose(pitch=np.inf, height=1.0))
+
+
+def test_project_refuses_a_pose_not_above_the_ground():
+    camera = groundcal.Camera(width=640, height=480, fx=500.0, fy=500.0, cx=320.0, cy=240.0)
+    ground = [[5.0, 0.0]]
+    above = groundcal.project(camera, groundcal.GroundPose(pitch=-10.0, height=1.0), ground)
+    assert np.isfinite(above).all()
+    for height in (-1.0, 0.0):
+        with pytest.raises(groundcal.InputError, match="pose.height: the camera has to be above "
+                           "the ground"):
+            groundcal.project(camera, groundcal.GroundPose(pitch=-10.0, height=height), ground)
+    with pytest.raises(groundcal.InputError, match="pose.yaw: expected a finite number, got nan"):
+        groundcal.project(camera, groundcal.GroundPose(yaw=np.nan, height=1.0), ground)
+

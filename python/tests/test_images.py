@@ -109,3 +109,13 @@ def test_detect_on_opencvs_chessboard_photographs(source, cli, tmp_path):
     assert len(found) >= 5
     for f in found:
         assert sum(len(l.points) for l in f.lines) > 0
+
+
+def test_an_image_of_two_channels_is_named_so(source):
+    camera = groundcal.Camera(width=64, height=48, fx=50.0, fy=50.0, cx=32.0, cy=24.0)
+    target = groundcal.read_target(source / "datasets/targets/render_road.json")
+    detector = groundcal.Detector(camera, target)
+    with pytest.raises(groundcal.InputError, match=r"\(C = 1, 3 or 4\), got 2 channels"):
+        detector.detect(np.zeros((48, 64, 2), np.uint8))
+    with pytest.raises(groundcal.InputError, match="got 4 dimensions"):
+        detector.detect(np.zeros((48, 64, 3, 1), np.uint8))
