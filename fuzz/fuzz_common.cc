@@ -13,6 +13,7 @@
 #include <typeinfo>
 
 #include "groundcal/error.h"
+#include "groundcal/pose_parameter.h"
 
 namespace groundcal::fuzz {
 namespace {
@@ -80,7 +81,14 @@ void CheckResultNumbers(const Result& result, const std::string& stage) {
     if (frame.rms_px) CheckFinite(*frame.rms_px, where + ".rms_px");
   }
   if (result.mount) CheckPose(*result.mount, stage + ": mount");
-  if (result.mount_sigma) CheckPose(*result.mount_sigma, stage + ": mount.sigma");
+  if (result.mount_sigma) {
+    // A component held at its seed has a NaN sigma (not observed).
+    GroundPose sigma = *result.mount_sigma;
+    for (const std::string& key : result.mount_unobservable) {
+      if (const auto p = FindPoseParameter(key)) Get(sigma, *p) = 0.0;
+    }
+    CheckPose(sigma, stage + ": mount.sigma");
+  }
   if (result.intrinsics) {
     CheckFinite(result.intrinsics->fx, stage + ": intrinsics.fx");
     CheckFinite(result.intrinsics->fy, stage + ": intrinsics.fy");

@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <optional>
 
 #include "drive_variance.h"
@@ -223,7 +224,10 @@ std::optional<GroundPose> SigmaOf(const Eigen::Matrix<double, 5, 5>& cov, const 
   GroundPose s;
   std::vector<std::string> missing;
   for (const PoseParameter q : kAllPoseParameters) {
-    if (held[Index(q)]) continue;
+    if (held[Index(q)]) {  // not observed: its sigma is unknown, never 0
+      Get(s, q) = std::numeric_limits<double>::quiet_NaN();
+      continue;
+    }
     const std::optional<double> sd = SigmaOfVariance(cov(Index(q), Index(q)), PoseParameterName(q),
                                                      IsAngle(q) ? "rad^2" : "m^2", &missing);
     if (sd) Get(s, q) = IsAngle(q) ? *sd * kRadToDeg : *sd;

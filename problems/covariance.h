@@ -52,7 +52,7 @@ CovarianceStatus SchurCovariance(const RefineProblem& p, JointCovariance* covari
 // 1-sigma of the five pose numbers (deg, m) from their covariance (radians, m), in PoseParameter
 // order; none when one of them has no sigma (the result's sigma has all five), with the reason
 // in `warning` (and the log). Components in `held` (the mount's unobservable ones) are not
-// looked at.
+// looked at: their sigma is NaN (not observed).
 std::optional<GroundPose> SigmaOf(const Eigen::Matrix<double, 5, 5>& cov, const std::string& what,
                                   std::string* warning, const std::array<bool, 5>& held = {});
 

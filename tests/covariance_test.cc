@@ -246,6 +246,10 @@ TEST(SchurCovariance, RefineReportsTheSameSigmaEitherWay) {
   const Result ceres = RefineWith(dataset, nullptr, options, "", CovarianceMethod::kCeres);
   const auto expect_near = [](const GroundPose& a, const GroundPose& b, const std::string& what) {
     for (const PoseParameter p : kAllPoseParameters) {
+      if (std::isnan(Get(b, p))) {  // held: not observed either way
+        EXPECT_TRUE(std::isnan(Get(a, p))) << what << " " << PoseParameterName(p);
+        continue;
+      }
       EXPECT_NEAR(Get(a, p), Get(b, p), kTol * Get(b, p)) << what << " " << PoseParameterName(p);
     }
   };
@@ -253,7 +257,10 @@ TEST(SchurCovariance, RefineReportsTheSameSigmaEitherWay) {
   ASSERT_TRUE(ceres.mount_sigma.has_value());
   expect_near(*schur.mount_sigma, *ceres.mount_sigma, "mount");
   EXPECT_EQ(schur.mount_unobservable, std::vector<std::string>{"lateral"});
-  EXPECT_EQ(schur.mount_sigma->lateral, 0.0);  // held
+  // Held at its seed: its sigma is unknown (NaN), not 0, which claimed a perfect estimate.
+  EXPECT_TRUE(std::isnan(schur.mount_sigma->lateral)) << schur.mount_sigma->lateral;
+  EXPECT_TRUE(std::isnan(ceres.mount_sigma->lateral)) << ceres.mount_sigma->lateral;
+  EXPECT_GT(schur.mount_sigma->yaw, 0.0);
   ASSERT_EQ(schur.frames.size(), ceres.frames.size());
   for (size_t i = 0; i < schur.frames.size(); ++i) {
     ASSERT_TRUE(schur.frames[i].sigma.has_value());

@@ -73,6 +73,7 @@ TEST(MountModel, UndulatingRoad) {
   // Heading and lateral wander have no prior by default: the mount's yaw and lateral are not
   // observable, and the result says so instead of giving a sigma.
   EXPECT_EQ(moving.result.mount_unobservable, (std::vector<std::string>{"yaw", "lateral"}));
+  EXPECT_TRUE(std::isnan(s.yaw) && std::isnan(s.lateral)) << s.yaw << ", " << s.lateral;
   std::stringstream file;
   WriteResult(moving.result, file);
   EXPECT_NE(file.str().find("\"unobservable\": [\"yaw\", \"lateral\"]"), std::string::npos);

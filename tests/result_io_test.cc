@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -14,6 +15,8 @@
 
 namespace groundcal {
 namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::uint64_t Bits(double value) {
   std::uint64_t bits = 0;
@@ -116,8 +119,10 @@ Result AwkwardResult() {
   a.ok = true;
   a.pose = Pose(1.0 / 3.0, -0.0, 1e-300, 5e-324, -2.0 / 3.0);
   a.pose.x = 0.1;
-  a.pose_closed_form = Pose(0.30000000000000004, 1e23, -DBL_MAX, DBL_MIN, 4.35);
-  a.sigma = Pose(0.0, 1e-17, 0.07, 0.002, std::nextafter(0.0025, 1.0));
+  // Awkward but plausible poses (Result::Check); the extremes go into the sigma.
+  a.pose_closed_form =
+      Pose(0.30000000000000004, std::nextafter(-90.0, 0.0), -359.99999999999994, DBL_MIN, 4.35);
+  a.sigma = Pose(0.0, 1e-17, DBL_MAX, 1e23, std::nextafter(0.0025, 1.0));
   a.sigma->x = 5e-324;
   a.rms_px = 1.0 / 7.0;
   a.inliers = 57;
@@ -354,7 +359,7 @@ TEST(ResultIo, RefinedSharedBlocksAndUnobservableMountRoundTrip) {
   f.pose = GroundPose{1.0, -10.0, 0.5, 0.6, 0.3, {}};
   r.frames.push_back(f);
   r.mount = f.pose;
-  r.mount_sigma = GroundPose{0.0, 0.05, 0.06, 0.002, 0.0, {}};
+  r.mount_sigma = GroundPose{kNaN, 0.05, 0.06, 0.002, kNaN, {}};
   r.mount_unobservable = {"yaw", "lateral"};
   r.intrinsics = Result::Intrinsics{481.5, 479.25, 320.125, 239.0625};
   r.line_offsets = {{"lanes", {-1.22, 0.0, 1.2987654321}}};
@@ -362,8 +367,16 @@ TEST(ResultIo, RefinedSharedBlocksAndUnobservableMountRoundTrip) {
   std::stringstream text;
   WriteResult(r, text);
   EXPECT_NE(text.str().find("\"unobservable\": [\"yaw\", \"lateral\"]"), std::string::npos);
+  // The held numbers' sigma is not 0 but unknown: null.
+  EXPECT_NE(text.str().find("\"sigma\": {\"yaw\": null, \"pitch\": 0.05"), std::string::npos)
+      << text.str();
+  EXPECT_NE(text.str().find("\"lateral\": null}"), std::string::npos) << text.str();
   const Result back = ReadResult(text, "r.json");
   EXPECT_EQ(back.mount_unobservable, r.mount_unobservable);
+  ASSERT_TRUE(back.mount_sigma.has_value());
+  EXPECT_TRUE(std::isnan(back.mount_sigma->yaw));
+  EXPECT_TRUE(std::isnan(back.mount_sigma->lateral));
+  EXPECT_EQ(back.mount_sigma->pitch, 0.05);
   ASSERT_TRUE(back.intrinsics.has_value());
   EXPECT_EQ(back.intrinsics->fy, 479.25);
   ASSERT_EQ(back.line_offsets.size(), 1u);
@@ -371,16 +384,125 @@ TEST(ResultIo, RefinedSharedBlocksAndUnobservableMountRoundTrip) {
   std::stringstream again;
   WriteResult(back, again);
   EXPECT_EQ(again.str(), text.str());
+  // Files of the earlier version left the held numbers' keys out: read as NaN too.
+  const std::string old =
+      Replace(Replace(text.str(), "\"yaw\": null, ", ""), ", \"lateral\": null}", "}");
+  const Result back_old = ReadText(old);
+  EXPECT_TRUE(std::isnan(back_old.mount_sigma->yaw));
+  EXPECT_TRUE(std::isnan(back_old.mount_sigma->lateral));
+  EXPECT_EQ(WriteText(back_old), text.str());
   // A sigma for a number listed as unobservable is refused.
-  std::string bad = text.str();
-  bad.replace(bad.find("\"sigma\": {"), 10, "\"sigma\": {\"yaw\": 0.1, ");
-  std::stringstream in(bad);
+  std::stringstream in(Replace(text.str(), "\"yaw\": null", "\"yaw\": 0.1"));
   try {
     ReadResult(in, "r.json");
     ADD_FAILURE() << "accepted a sigma for an unobservable number";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("mount.sigma.yaw"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("r.json: mount.sigma.yaw: is listed as unobservable"),
+              std::string::npos)
+        << e.what();
   }
+  // null for a number the data observed is refused, in the mount's sigma and a frame's.
+  const std::string pitch_null = Replace(text.str(), "\"pitch\": 0.05", "\"pitch\": null");
+  try {
+    ReadText(pitch_null);
+    ADD_FAILURE() << "accepted a null sigma for an observed number";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("r.json: mount.sigma.pitch: null (not observed) is only "
+                                         "for a number listed in mount.unobservable"),
+              std::string::npos)
+        << e.what();
+  }
+  const std::string frame_null = Replace(kDocumentationExample, "\"roll\": 0.07", "\"roll\": null");
+  try {
+    ReadText(frame_null);
+    ADD_FAILURE() << "accepted a null sigma in a frame";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("r.json: frames[0].sigma.roll: expected a number"),
+              std::string::npos)
+        << e.what();
+  }
+  // In memory: a held number's sigma is NaN, never a number (0 was the old stand-in), and an
+  // observed one's is never NaN.
+  Result zero = r;
+  zero.mount_sigma->yaw = 0.0;
+  try {
+    zero.Check("r.json");
+    ADD_FAILURE() << "accepted sigma 0 for a held number";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "r.json: mount.sigma.yaw: is listed in mount.unobservable, so its sigma is NaN (not "
+              "observed), got 0.0");
+  }
+  Result nan = r;
+  nan.mount_sigma->pitch = kNaN;
+  try {
+    nan.Check("r.json");
+    ADD_FAILURE() << "accepted a NaN sigma for an observed number";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "r.json: mount.sigma.pitch: NaN (not observed) is only for a number listed in "
+              "mount.unobservable");
+  }
+}
+
+// Poses a reader accepts are plausible, as a dataset's truth must be (issue #27: export wrote
+// heights of -1, 0 and 1e300, a pitch of 200 deg and a yaw of 1e308 into a robot's transform).
+TEST(ResultIo, ImplausiblePosesAreRefusedWithTheirPath) {
+  const std::string base = kDocumentationExample;
+  const std::string frame_pose = "\"yaw\": 1.0, \"pitch\": -10.0, \"roll\": 0.5, \"height\": 0.6";
+  const std::string mount_pose = "\"mount\": {\"yaw\": 1.0, \"pitch\": -10.0";
+  const struct {
+    const char* name;
+    std::string from, to;
+    const char* expected;
+  } cases[] = {
+      {"height -1", "\"height\": 0.6, \"lateral\": 0.3},\n     \"sigma\"",
+       "\"height\": -1, \"lateral\": 0.3},\n     \"sigma\"",
+       "r.json: frames[0].pose.height: must be > 0, got -1.0"},
+      {"height 0", "\"height\": 0.6, \"lateral\": 0.3},\n     \"sigma\"",
+       "\"height\": 0, \"lateral\": 0.3},\n     \"sigma\"",
+       "r.json: frames[0].pose.height: must be > 0, got 0.0"},
+      {"height 1e300", "\"height\": 0.6, \"lateral\": 0.3},\n     \"sigma\"",
+       "\"height\": 1e300, \"lateral\": 0.3},\n     \"sigma\"",
+       "r.json: frames[0].pose.height: a ground length of 1e+300 m is beyond 1000000.0 m"},
+      {"pitch 200", frame_pose, "\"yaw\": 1.0, \"pitch\": 200, \"roll\": 0.5, \"height\": 0.6",
+       "r.json: frames[0].pose.pitch: must be within [-90.0, 90.0] deg, got 200.0"},
+      {"pitch -90.5", frame_pose, "\"yaw\": 1.0, \"pitch\": -90.5, \"roll\": 0.5, \"height\": 0.6",
+       "r.json: frames[0].pose.pitch: must be within [-90.0, 90.0] deg, got -90.5"},
+      {"yaw 1e308", frame_pose, "\"yaw\": 1e308, \"pitch\": -10.0, \"roll\": 0.5, \"height\": 0.6",
+       "r.json: frames[0].pose.yaw: must be within [-360.0, 360.0] deg, got 1e+308"},
+      {"roll -400", frame_pose, "\"yaw\": 1.0, \"pitch\": -10.0, \"roll\": -400, \"height\": 0.6",
+       "r.json: frames[0].pose.roll: must be within [-360.0, 360.0] deg, got -400.0"},
+      {"lateral 1e300", "\"lateral\": 0.3},\n     \"sigma\"",
+       "\"lateral\": 1e300},\n     \"sigma\"",
+       "r.json: frames[0].pose.lateral: a ground length of 1e+300 m is beyond"},
+      {"x 1e16", "\"lateral\": 0.3},\n     \"sigma\"",
+       "\"lateral\": 0.3, \"x\": 1e16},\n     \"sigma\"",
+       "r.json: frames[0].pose.x: a ground length of 1e+16 m is beyond"},
+      {"mount height -1", "\"height\": 0.6, \"lateral\": 0.3},\n  \"summary\"",
+       "\"height\": -1, \"lateral\": 0.3},\n  \"summary\"",
+       "r.json: mount.height: must be > 0, got -1.0"},
+      {"mount pitch 200", mount_pose, "\"mount\": {\"yaw\": 1.0, \"pitch\": 200",
+       "r.json: mount.pitch: must be within [-90.0, 90.0] deg, got 200.0"},
+      {"mount yaw 1e308", mount_pose, "\"mount\": {\"yaw\": 1e308, \"pitch\": -10.0",
+       "r.json: mount.yaw: must be within [-360.0, 360.0] deg, got 1e+308"},
+      {"closed-form seed", "\"rms_px\": 0.49",
+       "\"rms_px\": 0.49, \"pose_closed_form\": {\"yaw\": 1.0, \"pitch\": -10.0, \"roll\": 0.5, "
+       "\"height\": 0, \"lateral\": 0.3}",
+       "r.json: frames[0].pose_closed_form.height: must be > 0, got 0.0"},
+  };
+  for (const auto& c : cases) {
+    try {
+      ReadText(Replace(base, c.from, c.to));
+      ADD_FAILURE() << c.name << ": accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(c.expected, 0), 0u) << c.name << ": " << e.what();
+    }
+  }
+  // The edges of the plausible range are accepted: a camera looking straight down, a yaw of a
+  // full turn.
+  EXPECT_NO_THROW(ReadText(
+      Replace(base, frame_pose, "\"yaw\": -360, \"pitch\": -90, \"roll\": 360, \"height\": 0.6")));
 }
 
 }  // namespace

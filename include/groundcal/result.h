@@ -25,8 +25,8 @@ struct FrameResult {
   // as `warnings` when there is any.
   std::vector<std::string> warnings;
 
-  // A non-empty id; finite poses; sigma, rms_px and inliers >= 0; warnings (non-empty) only on a
-  // solved frame. Throws InputError "<source>: <path>.sigma.roll: ..." as Result::Check.
+  // A non-empty id; plausible poses (as a truth: internal::CheckGroundPose); sigma, rms_px and
+  // inliers >= 0; warnings only on a solved frame. Throws InputError as Result::Check.
   void Check(const std::string& source = "<result>", const std::string& path = "frame") const;
 };
 
@@ -42,9 +42,9 @@ struct Result {
   std::string method;   // closed_form, refined, or an OpenCV baseline's name
   std::vector<FrameResult> frames;
   std::optional<GroundPose> mount;        // the static mount, where the method has one
-  std::optional<GroundPose> mount_sigma;  // its 1 sigma
+  std::optional<GroundPose> mount_sigma;  // its 1 sigma; NaN for those of mount_unobservable
   // Mount numbers ("yaw", "pitch", "roll", "height", "lateral") that the data do not observe:
-  // held by the gauge at their seed. Written as mount.unobservable, and left out of its sigma.
+  // held by the gauge at their seed. Written as mount.unobservable, their sigma null (NaN).
   std::vector<std::string> mount_unobservable;
   // Shared blocks that the method refined, where it freed them: the intrinsics (fx, fy, cx, cy,
   // pixels; the dataset's where they were held) and each line set's offsets (m).
@@ -60,10 +60,10 @@ struct Result {
 
   // The rules of dataset-format.md's "Result" that the file format cannot express by itself
   // (the reader parses, then calls Check): a non-empty method, frames with unique ids (each as
-  // FrameResult::Check), a finite mount whose `unobservable` names pose numbers, each once, a
-  // mount sigma only with a mount, all sigma >= 0, intrinsics with fx, fy > 0, line offsets of
-  // distinct, non-empty set names with >= 2 finite numbers each, summary counts and seconds
-  // >= 0. Throws InputError "<source>: <JSON path>: <what>".
+  // FrameResult::Check), a plausible mount whose `unobservable` names pose numbers, each once, a
+  // mount sigma only with a mount, all sigma >= 0 (NaN: `unobservable`), intrinsics with fx,
+  // fy > 0, line offsets of distinct, non-empty set names with >= 2 finite numbers each, summary
+  // counts and seconds >= 0. Throws InputError "<source>: <JSON path>: <what>".
   void Check(const std::string& source = "<result>") const;
 };
 

@@ -27,7 +27,7 @@ struct OnlineEstimate {
   std::optional<GroundPose> pose;
   std::optional<GroundPose> sigma;
   // The mount so far and its sigma (none before the first used frame; a component in
-  // `unobservable` has sigma 0 in mount_sigma and means "not observed").
+  // `unobservable` is not observed: its sigma in mount_sigma is NaN).
   std::optional<GroundPose> mount;
   std::optional<GroundPose> mount_sigma;
   std::vector<PoseParameter> unobservable;

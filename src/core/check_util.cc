@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <string>
 #include <system_error>
+#include <tuple>
 
 #include "groundcal/dataset.h"
 #include "groundcal/error.h"
@@ -116,9 +117,19 @@ void CheckMinimumCount(const std::string& source, const std::string& path, std::
 }
 
 void CheckGroundPose(const std::string& source, const std::string& path, const GroundPose& pose) {
-  CheckFiniteInput(source, PathKey(path, "yaw"), pose.yaw);
-  CheckFiniteInput(source, PathKey(path, "pitch"), pose.pitch);
-  CheckFiniteInput(source, PathKey(path, "roll"), pose.roll);
+  for (const auto& [key, value, limit] :
+       {std::tuple<const char*, double, double>{"yaw", pose.yaw, kMaxPoseAngle},
+        {"pitch", pose.pitch, kMaxPosePitch},
+        {"roll", pose.roll, kMaxPoseAngle}}) {
+    CheckFiniteInput(source, PathKey(path, key), value);
+    if (std::abs(value) > limit) {
+      FailInput(source, PathKey(path, key),
+                "must be within [-" + FormatDouble(limit) + ", " + FormatDouble(limit) +
+                    "] deg, got " + FormatDouble(value) +
+                    (limit == kMaxPosePitch ? " (pitch is the optical axis's elevation)"
+                                            : " (angles are in degrees)"));
+    }
+  }
   CheckGroundDistance(source, PathKey(path, "height"), pose.height);
   if (!(pose.height > 0.0)) {
     FailInput(source, PathKey(path, "height"), "must be > 0, got " + FormatDouble(pose.height));

@@ -51,8 +51,14 @@ void CheckGroundDistance(const std::string& source, const std::string& path, dou
 void CheckMinimumCount(const std::string& source, const std::string& path, std::size_t size,
                        std::size_t min_size);
 
-// A pose given as input (a dataset frame's truth, a target's mount_guess): finite numbers,
-// height > 0, height, lateral and x within kMaxGroundDistance; fails at `<path>.<number>`.
+// The plausible range of a pose's angles, deg: yaw and roll within ±360, pitch within ±90 (the
+// range of the optical axis's elevation; ±90 itself is a camera looking straight down or up).
+constexpr double kMaxPoseAngle = 360.0;
+constexpr double kMaxPosePitch = 90.0;
+
+// A pose given as input (a dataset frame's truth, a target's mount_guess, a result's poses):
+// finite numbers, yaw and roll within kMaxPoseAngle, pitch within kMaxPosePitch, height > 0,
+// height, lateral and x within kMaxGroundDistance; fails at `<path>.<number>`.
 void CheckGroundPose(const std::string& source, const std::string& path, const GroundPose& pose);
 
 }  // namespace groundcal::internal

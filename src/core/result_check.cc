@@ -6,6 +6,7 @@
 #include <map>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "check_util.h"
 #include "groundcal/error.h"
@@ -32,20 +33,31 @@ void CheckCount(const std::string& source, const std::string& path, int value) {
   if (value < 0) FailInput(source, path, "must be >= 0, got " + std::to_string(value));
 }
 
+// A pose of a result: plausible, as a dataset's truth is (internal::CheckGroundPose).
 void CheckPose(const std::string& source, const std::string& path, const GroundPose& pose) {
-  for (const PoseParameter p : kAllPoseParameters) {
-    CheckFiniteInput(source, PathKey(path, PoseParameterName(p)), Get(pose, p));
-  }
-  if (pose.x) CheckFiniteInput(source, PathKey(path, "x"), *pose.x);
+  internal::CheckGroundPose(source, path, pose);
 }
 
-// A sigma: every number >= 0, except those named in `unobservable` (not written, not read).
+// A sigma: every number >= 0, except those named in `unobservable`, which have none: NaN ("not
+// observed"; null in a file).
 void CheckSigma(const std::string& source, const std::string& path, const GroundPose& sigma,
-                const std::vector<std::string>& unobservable = {}) {
+                const std::vector<std::string>& unobservable = {}, bool of_mount = false) {
   for (const PoseParameter p : kAllPoseParameters) {
     const char* key = PoseParameterName(p);
-    if (std::find(unobservable.begin(), unobservable.end(), key) != unobservable.end()) continue;
-    CheckNonNegative(source, PathKey(path, key), Get(sigma, p));
+    const double value = Get(sigma, p);
+    if (std::find(unobservable.begin(), unobservable.end(), key) != unobservable.end()) {
+      if (!std::isnan(value)) {
+        FailInput(source, PathKey(path, key),
+                  "is listed in mount.unobservable, so its sigma is NaN (not observed), got " +
+                      FormatDouble(value));
+      }
+      continue;
+    }
+    if (of_mount && std::isnan(value)) {
+      FailInput(source, PathKey(path, key),
+                "NaN (not observed) is only for a number listed in mount.unobservable");
+    }
+    CheckNonNegative(source, PathKey(path, key), value);
   }
   if (sigma.x) CheckNonNegative(source, PathKey(path, "x"), *sigma.x);
 }
@@ -105,7 +117,7 @@ void Result::Check(const std::string& source) const {
   }
   if (mount_sigma) {
     if (!mount) FailInput(source, "mount.sigma", "a result without a mount has no mount sigma");
-    CheckSigma(source, "mount.sigma", *mount_sigma, mount_unobservable);
+    CheckSigma(source, "mount.sigma", *mount_sigma, mount_unobservable, /*of_mount=*/true);
   }
   if (intrinsics) {
     for (const auto& [key, value] :

@@ -5,7 +5,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -34,24 +36,45 @@ GroundPose ReadPose(const JsonCursor& cursor) {
   return pose;
 }
 
-// A sigma object (1 sigma values, deg and m; Result::Check wants them >= 0); the keys in
-// `unobservable` are absent (and read as 0).
-GroundPose ReadSigma(const JsonCursor& cursor, const std::vector<std::string>& unobservable = {}) {
+// A sigma object (1 sigma values, deg and m; Result::Check wants them >= 0). A key in
+// `unobservable` has no sigma: it is null, or absent (files of earlier versions), and reads as
+// NaN ("not observed"); a number there, or null elsewhere in the mount's sigma, is refused (a
+// frame's sigma has numbers only).
+GroundPose ReadSigma(const JsonCursor& cursor, bool of_mount,
+                     const std::vector<std::string>& unobservable = {}) {
   ObjectReader object(cursor);
   GroundPose sigma;
   for (const PoseParameter p : kAllPoseParameters) {
     const char* key = PoseParameterName(p);
-    const bool absent =
+    const bool held =
         std::find(unobservable.begin(), unobservable.end(), key) != unobservable.end();
-    if (absent) {
-      if (object.Has(key)) object.FailAt(key, "is listed as unobservable, so it has no sigma");
+    const std::optional<JsonCursor> value = object.Optional(key);
+    if (held) {
+      if (value && !value->json().is_null()) {
+        value->Fail("is listed as unobservable, so it has no sigma (null, or no key)");
+      }
+      Get(sigma, p) = std::numeric_limits<double>::quiet_NaN();
       continue;
+    }
+    if (value && value->json().is_null() && of_mount) {
+      value->Fail("null (not observed) is only for a number listed in mount.unobservable");
     }
     Get(sigma, p) = object.Required(key).AsNumber();
   }
   sigma.x = object.OptionalNumber("x");
   object.Finish();
   return sigma;
+}
+
+// A sigma as JSON: the keys of `unobservable` (their sigma NaN) null.
+Json SigmaJson(GroundPose sigma, const std::string& path,
+               const std::vector<std::string>& unobservable = {}) {
+  for (const std::string& key : unobservable) {
+    if (const std::optional<PoseParameter> p = FindPoseParameter(key)) Get(sigma, *p) = 0.0;
+  }
+  Json json = internal::GroundPoseToJson(sigma, path);
+  for (const std::string& key : unobservable) json[key] = nullptr;
+  return json;
 }
 
 FrameResult ReadFrameResult(const JsonCursor& cursor) {
@@ -73,7 +96,8 @@ FrameResult ReadFrameResult(const JsonCursor& cursor) {
   }
   if (const auto pose = object.Optional("pose_closed_form"))
     frame.pose_closed_form = ReadPose(*pose);
-  if (const auto sigma = object.Optional("sigma")) frame.sigma = ReadSigma(*sigma);
+  if (const auto sigma = object.Optional("sigma"))
+    frame.sigma = ReadSigma(*sigma, /*of_mount=*/false);
   frame.rms_px = object.OptionalNumber("rms_px");
   frame.inliers = object.OptionalInt("inliers");
   if (const auto warnings = object.Optional("warnings")) {
@@ -113,7 +137,7 @@ Json FrameResultJson(const FrameResult& frame, const std::string& path) {
         internal::GroundPoseToJson(*frame.pose_closed_form, JsonPathKey(path, "pose_closed_form"));
   }
   if (frame.sigma) {
-    json["sigma"] = internal::GroundPoseToJson(*frame.sigma, JsonPathKey(path, "sigma"));
+    json["sigma"] = SigmaJson(*frame.sigma, JsonPathKey(path, "sigma"));
   }
   if (frame.rms_px) json["rms_px"] = NumberJson(*frame.rms_px, JsonPathKey(path, "rms_px"));
   if (frame.inliers) json["inliers"] = *frame.inliers;
@@ -145,7 +169,7 @@ Result ReadResult(std::istream& in, const std::string& source) {
       }
     }
     if (const auto sigma = mount_object.Optional("sigma")) {
-      result.mount_sigma = ReadSigma(*sigma, result.mount_unobservable);
+      result.mount_sigma = ReadSigma(*sigma, /*of_mount=*/true, result.mount_unobservable);
     }
     mount_object.Finish();
   }
@@ -196,9 +220,7 @@ void WriteResult(const Result& result, std::ostream& out) {
       mount["unobservable"] = std::move(list);
     }
     if (result.mount_sigma) {
-      Json sigma = internal::GroundPoseToJson(*result.mount_sigma, "mount.sigma");
-      for (const std::string& key : result.mount_unobservable) sigma.erase(key);
-      mount["sigma"] = std::move(sigma);
+      mount["sigma"] = SigmaJson(*result.mount_sigma, "mount.sigma", result.mount_unobservable);
     }
     root["mount"] = std::move(mount);
   } else if (result.mount_sigma) {
