@@ -104,6 +104,10 @@ std::vector<FrameEvaluation> EvaluateTrials(const Dataset& dataset, const Result
     throw Error(result.method + ": " + std::to_string(evaluation.without_truth) +
                 " frames have no truth in the dataset");
   }
+  if (!evaluation.not_in_dataset.empty()) {
+    throw Error(result.method + ": " + std::to_string(evaluation.not_in_dataset.size()) +
+                " frames are not in the dataset");
+  }
   std::vector<FrameEvaluation> out;
   for (const FrameEvaluation& f : evaluation.frames) {
     if (f.method == result.method) out.push_back(f);

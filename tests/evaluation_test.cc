@@ -129,18 +129,52 @@ TEST(Evaluate, GivesARowPerFrameAndEstimateInTheResultsOrder) {
   EXPECT_EQ(e.frames[2].truth.pitch, truth.pitch);
 }
 
-TEST(Evaluate, RefusesAFrameThatIsNotInTheDataset) {
+// A frame the dataset lacks has no truth to compare with: listed and left out, the others
+// evaluated (issue #26: evaluate refused the whole result).
+TEST(Evaluate, ListsAndLeavesOutAFrameThatIsNotInTheDataset) {
   const Dataset d = WorkedExampleDataset({"a"});
   Result r;
   r.method = "closed_form";
-  r.frames.resize(1);
+  r.frames.resize(2);
   r.frames[0].id = "zz";
-  try {
-    Evaluate(d, r, GroundPointOptions(), "r.json");
-    FAIL() << "no error";
-  } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()), "r.json: frame \"zz\" is not in the dataset");
-  }
+  r.frames[1].id = "a";
+  r.frames[1].ok = true;
+  r.frames[1].pose = Shifted(fixtures::WorkedExamplePose(), PoseParameter::kPitch, 0.25);
+  const Evaluation e = Evaluate(d, r, GroundPointOptions(), "r.json");
+  EXPECT_EQ(e.not_in_dataset, std::vector<std::string>{"zz"});
+  ASSERT_EQ(e.frames.size(), 1u);
+  EXPECT_EQ(e.frames[0].id, "a");
+  EXPECT_NEAR(e.frames[0].error.pitch, 0.25, 1e-12);
+}
+
+// The ground error leaves out what the estimate does not observe: an estimate without X (line
+// sets in one direction) is back-projected from the truth's X, not the dataset's camera_x.
+TEST(EvaluatePose, TheGroundErrorLeavesOutAnXTheEstimateHasNot) {
+  Dataset d = WorkedExampleDataset({"a"});
+  d.camera_x = 0.0;
+  GroundPose truth = fixtures::WorkedExamplePose();
+  truth.x = 3.0;  // the camera 3 m ahead of camera_x: nothing in one line set says so
+  GroundPose estimate = truth;
+  estimate.x.reset();
+  const FrameEvaluation row = EvaluatePose(d, truth, estimate);
+  EXPECT_TRUE(row.x_not_observed);
+  EXPECT_NEAR(row.ground_rms, 0.0, 1e-9);
+  EXPECT_NEAR(row.ground_far, 0.0, 1e-9);
+  // An estimate with its own X keeps its X error in the ground error.
+  estimate.x = 0.0;
+  const FrameEvaluation with_x = EvaluatePose(d, truth, estimate);
+  EXPECT_FALSE(with_x.x_not_observed);
+  EXPECT_NEAR(with_x.ground_rms, 3.0, 1e-9);
+  // Counted per solved frame in Evaluate.
+  d.frames[0].truth = truth;
+  Result r;
+  r.method = "closed_form";
+  r.frames.resize(1);
+  r.frames[0].id = "a";
+  r.frames[0].ok = true;
+  r.frames[0].pose = truth;
+  r.frames[0].pose.x.reset();
+  EXPECT_EQ(Evaluate(d, r).x_not_observed, 1);
 }
 
 // Library users get the readers' checks: a result or a dataset that the readers would refuse.

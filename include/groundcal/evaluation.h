@@ -35,9 +35,15 @@ struct FrameEvaluation {
   std::vector<GroundPointError> ground_points;
   double ground_rms = std::numeric_limits<double>::quiet_NaN();
   double ground_far = std::numeric_limits<double>::quiet_NaN();
+  // The estimate has no X (its line sets run in one direction, or its model has none: the
+  // dataset's camera_x stands for it) and the truth has one: the ground points are
+  // back-projected from the truth's X, so that the ground error leaves out what the estimate
+  // did not observe.
+  bool x_not_observed = false;
 };
 
-// `estimate` against `truth` in a frame of `dataset` (its camera and camera_x).
+// `estimate` against `truth` in a frame of `dataset` (its camera and camera_x); an estimate
+// without x takes the truth's x for the ground points (x_not_observed).
 FrameEvaluation EvaluatePose(const Dataset& dataset, const GroundPose& truth,
                              const GroundPose& estimate, const GroundPointOptions& ground = {});
 
@@ -47,11 +53,15 @@ struct Evaluation {
   // row, not ok, under the result's method.
   std::vector<FrameEvaluation> frames;
   int without_truth = 0;  // frames of the result whose dataset frame has no truth: no row
+  // Ids of the result's frames that the dataset does not have (no truth to compare with: no
+  // row), in the result's order.
+  std::vector<std::string> not_in_dataset;
+  int x_not_observed = 0;  // solved frames whose estimate has no X and whose truth has one
 };
 
 // Checks both first (Dataset::Check, Result::Check under RESULT_NAME: InputError as the readers
-// give). Throws InputError "RESULT_NAME: frame "ID" is not in the dataset" for a frame of the
-// result that the dataset does not have.
+// give). A frame of the result that the dataset does not have is listed in not_in_dataset and
+// left out.
 Evaluation Evaluate(const Dataset& dataset, const Result& result,
                     const GroundPointOptions& ground = {},
                     const std::string& result_name = "<result>");

@@ -33,8 +33,13 @@ FrameEvaluation EvaluatePose(const Dataset& dataset, const GroundPose& truth,
   row.estimate = estimate;
   row.truth = truth;
   row.error = PoseDifference(estimate, truth);
-  row.ground_points =
-      GroundPointErrors(dataset.camera.K(), truth, estimate, dataset.camera_x, ground);
+  // X that the estimate does not have is not its error: the truth's stands for it.
+  GroundPose seen = estimate;
+  if (!estimate.x && truth.x) {
+    seen.x = truth.x;
+    row.x_not_observed = true;
+  }
+  row.ground_points = GroundPointErrors(dataset.camera.K(), truth, seen, dataset.camera_x, ground);
   double sum = 0.0;
   bool all = !row.ground_points.empty();
   for (const GroundPointError& p : row.ground_points) {
@@ -58,8 +63,8 @@ Evaluation Evaluate(const Dataset& dataset, const Result& result, const GroundPo
   for (const FrameResult& fr : result.frames) {
     const auto it = by_id.find(fr.id);
     if (it == by_id.end()) {
-      throw InputError(result_name + ": frame " + internal::Quoted(fr.id) +
-                       " is not in the dataset");
+      out.not_in_dataset.push_back(fr.id);
+      continue;
     }
     if (!it->second->truth) {
       ++out.without_truth;
@@ -81,6 +86,7 @@ Evaluation Evaluate(const Dataset& dataset, const Result& result, const GroundPo
       row.method = method;
       out.frames.push_back(std::move(row));
     }
+    if (!fr.pose.x && it->second->truth->x) ++out.x_not_observed;
   }
   return out;
 }

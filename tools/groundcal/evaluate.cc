@@ -1,6 +1,7 @@
 // groundcal evaluate: a result against its dataset's truth, per frame (errors, or the estimates
 // next to the truth) and summarised (library: groundcal/evaluation.h).
 #include <gflags/gflags.h>
+#include <glog/logging.h>
 
 #include <iostream>
 #include <string>
@@ -27,6 +28,20 @@ DEFINE_double(ground_far, groundcal::GroundPointOptions{}.x_far,
 
 namespace groundcal::cli {
 namespace {
+
+// "\"a\", \"b\", ... (12 frames)": a few ids, for a message (each cut to 60 bytes, control
+// characters as '?', so that a hostile id keeps the message on one short line).
+std::string SomeIds(const std::vector<std::string>& ids) {
+  constexpr std::size_t kShown = 5, kBytes = 60;
+  std::string text;
+  for (std::size_t k = 0; k < ids.size() && k < kShown; ++k) {
+    std::string id = ids[k].substr(0, kBytes);
+    for (char& c : id) c = static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? '?' : c;
+    text += (k ? ", \"" : "\"") + id + (ids[k].size() > kBytes ? "...\"" : "\"");
+  }
+  if (ids.size() > kShown) text += ", ... (" + std::to_string(ids.size()) + " frames)";
+  return text;
+}
 
 // A ground error that is NaN (the estimate does not bring every point back to the ground) as
 // an empty CSV field or a dash.
@@ -105,13 +120,34 @@ int RunEvaluate() {
   const Result result = ReadResultFile(FLAGS_result);
   const Evaluation evaluation = Evaluate(dataset, result, gp, FLAGS_result);
   const std::vector<FrameEvaluation>& rows = evaluation.frames;
+  const std::size_t missing = evaluation.not_in_dataset.size();
   if (rows.empty()) {
-    throw InputError(FLAGS_dataset + ": no frame of the result has a truth pose to compare with");
+    throw InputError(
+        FLAGS_dataset + ": no frame of the result has a truth pose to compare with" +
+        (missing > 0
+             ? " (" + std::to_string(missing) + " of its " + std::to_string(result.frames.size()) +
+                   " frames are not in the dataset: " + SomeIds(evaluation.not_in_dataset) +
+                   "; a result of another dataset?)"
+             : std::string()));
   }
+  if (missing > 0) {
+    LOG(WARNING) << FLAGS_result << ": " << missing << " of its " << result.frames.size()
+                 << " frames are not in " << FLAGS_dataset << " ("
+                 << SomeIds(evaluation.not_in_dataset) << "): left out of the evaluation";
+  }
+  // What the estimates do not observe is not their error.
+  const std::string x_note =
+      evaluation.x_not_observed == 0
+          ? ""
+          : "X: " + std::to_string(evaluation.x_not_observed) +
+                " solved frames have no X of their own (line sets in one direction do not observe "
+                "it; the mount model has none): their ground error takes the truth's X, so it "
+                "leaves X out.\n";
   const int exit_code = result.summary.failed > 0 ? kExitFramesFailed : kExitOk;
   std::ostream& out = std::cout;
   if (FLAGS_csv) {
     WriteCsv(rows, out);
+    if (!x_note.empty()) LOG(INFO) << x_note;
     return exit_code;
   }
   if (FLAGS_poses) {
@@ -122,7 +158,10 @@ int RunEvaluate() {
   out << "\nSummary over " << result.summary.ok << " solved frames of " << result.summary.frames
       << " (" << result.summary.failed << " failed";
   if (evaluation.without_truth > 0) out << ", " << evaluation.without_truth << " without truth";
-  out << ")\n";
+  if (missing > 0) {
+    out << ", " << missing << " not in the dataset: " << SomeIds(evaluation.not_in_dataset);
+  }
+  out << ")\n" << x_note;
   WriteSummaryText(Summarize(rows), out);
   return exit_code;
 }
