@@ -125,6 +125,19 @@ void OnlineOptions::Check() const {
   if (!(change_threshold > 0.0 && std::isfinite(change_threshold))) {
     fail("change_threshold: must be a positive number");
   }
+  if (!(change_calibration >= 0.0 && std::isfinite(change_calibration))) {
+    fail("change_calibration: must be a number >= 0");
+  }
+  if (!(memory > 0.0 && std::isfinite(memory))) fail("memory: must be a number of seconds > 0");
+  if (process_noise) {
+    for (const PoseParameter q : kAllPoseParameters) {
+      const double v = (*process_noise)[Index(q)];
+      if (!(v >= 0.0 && std::isfinite(v))) {
+        fail(std::string("process_noise.") + PoseParameterName(q) + ": must be >= 0 (" +
+             PoseParameterUnit(q) + "/sqrt(s))");
+      }
+    }
+  }
   if (change_confirm < 1) fail("change_confirm: must be at least 1");
   for (const MountLimit& limit : limits) {
     if (std::isnan(limit.min) || std::isnan(limit.max) || !(limit.min <= limit.max)) {
@@ -239,9 +252,40 @@ struct OnlineCalibrator::State {
   long points_marginalised = 0;
   std::deque<Eigen::VectorXd> scores;  // the marginalised frames' (newest kOnlineScoreHistory)
   Eigen::MatrixXd score_mean_cov;      // CovarianceOfMean of the score series (at the last update)
-  Eigen::MatrixXd score_sum_cov;       // CovarianceOfSum over change_frames
-  int series_length = 0;               // of the series those two came from
-  int recomputed_at = -1;              // frames_used when they were computed
+  // The change test's sums: change_frames, twice, four times as many ... while fewer than the
+  // window; and each one's CovarianceOfSum under a steady mount, from the series without its
+  // newest change_windows.back() frames (a knock's own scores would hide it).
+  std::vector<int> change_windows;
+  std::vector<Eigen::MatrixXd> score_sum_covs;
+  static constexpr int kChangeSums = 8;
+  // The drive's own z^2 (the test's values while valid or invalid), the newest
+  // kOnlineScoreHistory, once they are older than the longest sum (the newer ones wait in
+  // change_pending: they may hold a knock); the threshold they set, recomputed every
+  // kThresholdPeriod frames. They outlive a reset: they are the road's, not the mount's.
+  std::deque<double> change_history;
+  std::deque<double> change_pending;
+  double change_threshold = 0.0;
+  int threshold_age = 0;
+  static constexpr int kThresholdPeriod = 10;
+  static constexpr std::size_t kMinChangeHistory = 200;
+  double ChangeThreshold();
+  void RecordChange(double z2);
+  // The process noise's effect: per mount component (mount block's order) the sum of the
+  // marginalised frames' weights in the prior and of their squares (1 each without a walk: their
+  // count), which the drive's covariance and the sigma floor take as the frames the prior holds.
+  std::array<double, 5> prior_weight{};
+  std::array<double, 5> prior_weight_sq{};
+  long marginalised = 0;  // frames marginalised since the reset (body_square_sum's)
+  // The used frames' interval (s), over the whole stream (kUntimedFramesPerSecond without times).
+  double interval_sum = 0.0;
+  long interval_count = 0;
+  std::optional<double> previous_time;
+  double FrameInterval() const;
+  // The random walk's sigma per sqrt(s), mount block's order (radians or m).
+  Vector5 ProcessNoise() const;
+  void ApplyProcessNoise();
+  int series_length = 0;                 // of the series those two came from
+  int recomputed_at = -1;                // frames_used when they were computed
   Matrix5 covariance = Matrix5::Zero();  // the mount's information inverse (unscaled)
   // The line groups: index of each set's first group among all, their offsets' sigma.
   std::vector<int> first_group;
@@ -304,7 +348,12 @@ struct OnlineCalibrator::State {
   double SigmaFloor(PoseParameter q) const;
   static constexpr double kUntimedFramesPerSecond = 30.0;
   double CovarianceScale() const;
-  double ChangeChi2() const;
+  struct ChangeStatistic {
+    double z2 = 0.0;  // the largest z^2 (0: the test does not run yet)
+    PoseParameter component = PoseParameter::kPitch;
+    int frames = 0;  // of the sum that gave it
+  };
+  ChangeStatistic ChangeTest() const;
   GroundPose MountEstimate() const;
 };
 
@@ -357,7 +406,14 @@ void OnlineCalibrator::State::Reset() {
   points_marginalised = 0;
   scores.clear();
   score_mean_cov.resize(0, 0);
-  score_sum_cov.resize(0, 0);
+  if (change_windows.empty()) {
+    for (int k = options.change_frames; k < options.window; k *= 2) change_windows.push_back(k);
+    score_sum_covs.assign(change_windows.size(), Eigen::MatrixXd());
+  }
+  change_pending.clear();
+  prior_weight = {};
+  prior_weight_sq = {};
+  marginalised = 0;
   series_length = 0;
   recomputed_at = -1;
   covariance.setZero();
@@ -451,6 +507,49 @@ void OnlineCalibrator::State::AddFrame(std::unique_ptr<WindowFrame> w) {
   window.push_back(std::move(w));
 }
 
+double OnlineCalibrator::State::FrameInterval() const {
+  return interval_count > 0 ? interval_sum / interval_count : 1.0 / kUntimedFramesPerSecond;
+}
+
+Vector5 OnlineCalibrator::State::ProcessNoise() const {
+  Vector5 q = Vector5::Zero();
+  const double dt = FrameInterval();
+  for (const PoseParameter c : kAllPoseParameters) {
+    const int k = problems::MountIndex(c);
+    if (p->mount_held[k]) continue;
+    if (options.process_noise) {
+      q[k] = (*options.process_noise)[Index(c)] * (IsAngle(c) ? kDegToRad : 1.0);
+      continue;
+    }
+    // The walk over `memory` seconds as large as the sigma that the information of that many
+    // seconds of frames gives: q^2 memory = 1 / (memory / dt * mean information).
+    double information = 0.0;
+    for (const auto& w : window) information += w->information(k, k);
+    information /= std::max<std::size_t>(1, window.size());
+    if (information > 0.0) q[k] = std::sqrt(dt / information) / options.memory;
+  }
+  return q;
+}
+
+// The random walk over one frame's interval into the prior: its covariance grows by q^2 dt, and
+// each marginalised frame's weight in it shrinks as the information does.
+void OnlineCalibrator::State::ApplyProcessNoise() {
+  const Vector5 q = ProcessNoise();
+  if (!(q.maxCoeff() > 0.0)) return;
+  Matrix5 covariance_prior, information;
+  if (!InverseOnFree(prior_information, p->mount_held, &covariance_prior)) return;  // none yet
+  covariance_prior.diagonal() += q.cwiseAbs2() * FrameInterval();
+  if (!InverseOnFree(covariance_prior, p->mount_held, &information)) return;
+  for (int k = 0; k < 5; ++k) {
+    if (p->mount_held[k] || !(prior_information(k, k) > 0.0)) continue;
+    const double shrink = std::clamp(information(k, k) / prior_information(k, k), 0.0, 1.0);
+    prior_weight[k] *= shrink;
+    prior_weight_sq[k] *= shrink * shrink;
+  }
+  prior_information = information;
+  prior->Set(prior_information, prior_mean);
+}
+
 // The oldest frame into the prior: its information and gradient on the mount at the current
 // solution (the last Evaluate), its body eliminated. Its cost near the solution m0 is
 // const + s^T (m - m0) + (m - m0)^T S (m - m0) / 2, so the prior (L, mu) becomes
@@ -458,6 +557,11 @@ void OnlineCalibrator::State::AddFrame(std::unique_ptr<WindowFrame> w) {
 void OnlineCalibrator::State::Marginalise() {
   WindowFrame& w = *window.front();
   const Vector5 m0 = w.evaluated_at;  // where its information and score were taken
+  ApplyProcessNoise();
+  for (int k = 0; k < 5; ++k) {
+    prior_weight[k] += 1.0;
+    prior_weight_sq[k] += 1.0;
+  }
   const Matrix5 information = prior_information + w.information;
   Matrix5 inverse;
   if (!InverseOnFree(information, p->mount_held, &inverse)) {
@@ -474,6 +578,7 @@ void OnlineCalibrator::State::Marginalise() {
   }
   if (w.offset_coupling.size() > 0) offset_coupling_marginalised += w.offset_coupling;
   for (int k = 0; k < 5; ++k) body_square_sum[k] += w.state.body[k] * w.state.body[k];
+  ++marginalised;
   chi2_marginalised += w.chi2;
   points_marginalised += w.points;
   scores.push_back(w.score);
@@ -747,9 +852,14 @@ double OnlineCalibrator::State::SigmaFloor(PoseParameter q) const {
   if (!(prior > 0.0) || std::isinf(prior)) return 0.0;
   // The drive's length, one frame's interval included; frames without a time (an image folder)
   // are taken as kUntimedFramesPerSecond apart.
-  const double span = first_time && last_time
-                          ? (*last_time - *first_time) * frames_used / std::max(1, frames_used - 1)
-                          : frames_used / kUntimedFramesPerSecond;
+  // With a process noise, the part of it the prior still holds: the frames' weights' equivalent
+  // count, (sum w)^2 / sum w^2.
+  const int k = problems::MountIndex(q);
+  const double w = prior_weight[k] + window.size(), w2 = prior_weight_sq[k] + window.size();
+  const double held = w2 > 0.0 ? std::min(1.0, w * w / w2 / frames_used) : 1.0;
+  const double span = held * (first_time && last_time ? (*last_time - *first_time) * frames_used /
+                                                            std::max(1, frames_used - 1)
+                                                      : frames_used / kUntimedFramesPerSecond);
   const double tau = options.correlation_time;
   if (!(span > 2.0 * tau)) return prior;
   // The motion's RMS, from the bodies (deg or m).
@@ -799,7 +909,14 @@ void OnlineCalibrator::State::UpdateScoreStatistics() {
   if (recomputed_at >= 0 && frames_used - recomputed_at < std::max(1, length / 20)) return;
   const std::vector<Eigen::VectorXd> series = ScoreSeries();
   score_mean_cov = problems::CovarianceOfMean(series, kOnlineMaxLag);
-  score_sum_cov = problems::CovarianceOfSum(series, options.change_frames);
+  const int newest = std::min(change_windows.empty() ? 0 : change_windows.back(), length);
+  const std::vector<Eigen::VectorXd> older(series.begin(), series.end() - newest);
+  for (size_t j = 0; j < change_windows.size(); ++j) {
+    const int k = change_windows[j];
+    if (static_cast<int>(older.size()) >= kChangeSums * k) {
+      score_sum_covs[j] = problems::CovarianceOfSum(older, k);
+    }
+  }
   series_length = length;
   recomputed_at = frames_used;
 }
@@ -842,26 +959,70 @@ Matrix5 OnlineCalibrator::State::MountCovarianceOfData(double scale) const {
       std::any_of(p->mount_held.begin(), p->mount_held.end(), [](bool h) { return h; });
   if (!any_held && frames_used >= problems::kMinFramesForDriveVariance &&
       score_mean_cov.rows() == 5) {
-    const double n = frames_used;
-    return covariance * (n * series_length * score_mean_cov) * covariance;
+    // The frames' scores weighted as the prior holds them (1 each without a process noise:
+    // the variance of the sum of frames_used scores, n L CovarianceOfMean).
+    Vector5 n;
+    for (int k = 0; k < 5; ++k) n[k] = std::sqrt(prior_weight_sq[k] + window.size());
+    return covariance * (n.asDiagonal() * (series_length * score_mean_cov) * n.asDiagonal()) *
+           covariance;
   }
   return scale * covariance;
 }
 
-// The change test: the newest change_frames scores' sum against its covariance under a steady
-// mount, chi2 per observed component; 0 when the series is too short to say (four sums' worth).
-double OnlineCalibrator::State::ChangeChi2() const {
-  const int k = options.change_frames;
-  if (score_sum_cov.rows() != 5 || series_length < 4 * k || static_cast<int>(window.size()) < k) {
-    return 0.0;
-  }
+// The change test: the sum of the newest k scores for each k of change_windows against its
+// covariance under a steady mount, z^2 per observed component; the largest. 0 where the series
+// older than the longest sum is too short to say (four sums' worth).
+OnlineCalibrator::State::ChangeStatistic OnlineCalibrator::State::ChangeTest() const {
+  ChangeStatistic best;
   Vector5 sum = Vector5::Zero();
-  for (int i = 0; i < k; ++i) sum += window[window.size() - 1 - i]->score;
-  Matrix5 inverse;
-  if (!InverseOnFree(score_sum_cov, p->mount_held, &inverse)) return 0.0;
-  int free = 0;
-  for (int q = 0; q < 5; ++q) free += p->mount_held[q] ? 0 : 1;
-  return free > 0 ? sum.dot(inverse * sum) / free : 0.0;
+  Matrix5 information = Matrix5::Zero();
+  int taken = 0;
+  for (size_t j = 0; j < change_windows.size(); ++j) {
+    const int k = change_windows[j];
+    if (k > static_cast<int>(window.size())) break;
+    for (; taken < k; ++taken) {
+      sum += window[window.size() - 1 - taken]->score;
+      information += window[window.size() - 1 - taken]->information;
+    }
+    const Eigen::MatrixXd& v = score_sum_covs[j];
+    Matrix5 inverse;
+    if (v.rows() != 5 || !InverseOnFree(information, p->mount_held, &inverse)) continue;
+    // The step the newest k frames alone would take from the mount, and its covariance.
+    const Vector5 step = -inverse * sum;
+    const Matrix5 step_cov = inverse * Matrix5(v) * inverse.transpose();
+    for (const PoseParameter q : kAllPoseParameters) {
+      const int c = problems::MountIndex(q);
+      if (p->mount_held[c] || !(step_cov(c, c) > 0.0)) continue;
+      const double z2 = step[c] * step[c] / step_cov(c, c);
+      if (z2 > best.z2) best = {z2, q, k};
+    }
+  }
+  return best;
+}
+
+// The threshold: change_threshold, or change_calibration times the 99th percentile of the drive's
+// own z^2 where that is higher (once kMinChangeHistory values are known).
+double OnlineCalibrator::State::ChangeThreshold() {
+  if (threshold_age-- > 0 && change_threshold > 0.0) return change_threshold;
+  threshold_age = kThresholdPeriod - 1;
+  change_threshold = options.change_threshold;
+  if (options.change_calibration > 0.0 && change_history.size() >= kMinChangeHistory) {
+    std::vector<double> values(change_history.begin(), change_history.end());
+    const auto q = values.begin() + static_cast<long>(0.99 * (values.size() - 1));
+    std::nth_element(values.begin(), q, values.end());
+    change_threshold = std::max(change_threshold, options.change_calibration * *q);
+  }
+  return change_threshold;
+}
+
+void OnlineCalibrator::State::RecordChange(double z2) {
+  change_pending.push_back(z2);
+  const size_t lag = change_windows.empty() ? 0 : static_cast<size_t>(change_windows.back());
+  while (change_pending.size() > lag) {
+    change_history.push_back(change_pending.front());
+    change_pending.pop_front();
+  }
+  while (static_cast<int>(change_history.size()) > kOnlineScoreHistory) change_history.pop_front();
 }
 
 GroundPose OnlineCalibrator::State::MountEstimate() const {
@@ -909,6 +1070,7 @@ void OnlineCalibrator::State::Rewhiten() {
   for (const auto& w : window) frames.push_back(w->frame);
   if (options.refine.vanishing_point_sigma == 0.0) sigma_vp = sigma;
   sigma_px = sigma;
+  score_sum_covs.assign(change_windows.size(), Eigen::MatrixXd());  // of the old whitening
   Reset();
   for (const Frame& f : frames) Process(f, /*check=*/false);
 }
@@ -975,6 +1137,13 @@ OnlineEstimate OnlineCalibrator::State::Process(const Frame& frame, bool check) 
     }
   }
   if (w) {
+    if (frame.time) {
+      if (previous_time && *frame.time > *previous_time) {
+        interval_sum += *frame.time - *previous_time;
+        ++interval_count;
+      }
+      previous_time = frame.time;
+    }
     if (static_cast<int>(window.size()) >= options.window) Marginalise();
     AddFrame(std::move(w));
     try {
@@ -1145,14 +1314,17 @@ OnlineEstimate OnlineCalibrator::Update(const Frame& frame) {
       case TrackState::kValid:
       case TrackState::kInvalid: {
         if (!e.used) break;
-        e.change_chi2 = s.ChangeChi2();
-        s.change_run = e.change_chi2 > o.change_threshold ? s.change_run + 1 : 0;
+        const State::ChangeStatistic change = s.ChangeTest();
+        const double threshold = s.ChangeThreshold();
+        e.change_chi2 = change.z2;
+        s.RecordChange(change.z2);
+        s.change_run = change.z2 > threshold ? s.change_run + 1 : 0;
         if (s.change_run >= o.change_confirm) {
           // The camera moved on the vehicle: start again from this frame.
-          s.reset_reason = "the newest " + std::to_string(o.change_frames) +
-                           " frames contradict the mount (change chi2 " + Format(e.change_chi2) +
-                           " per component > " + Format(o.change_threshold) + " for " +
-                           std::to_string(o.change_confirm) +
+          s.reset_reason = "the newest " + std::to_string(change.frames) +
+                           " frames contradict the mount (their " +
+                           PoseParameterName(change.component) + " z^2 " + Format(change.z2) +
+                           " > " + Format(threshold) + ", for " + std::to_string(o.change_confirm) +
                            " frames): the camera was knocked or remounted; recalibrating from "
                            "frame " +
                            frame.id;

@@ -114,11 +114,27 @@ struct OnlineOptions {
   // that covariance said 0.13. Frames without a time (an image folder) are taken as 30 per second
   // for it.
   double correlation_time = 1.5;  // s, >= 0
+  // The mount's random walk (process noise), per component in PoseParameter order (deg/sqrt(s),
+  // m/sqrt(s)), added to the marginalised prior's covariance as each frame leaves the window, so
+  // that the prior forgets: an error the frames left in it (a knock the change test did not see)
+  // is pulled out by the newest frames, and the mount's sigma says how much the prior still
+  // knows. Empty: from the drive, so that the prior holds about `memory` seconds of it: each
+  // component's walk over `memory` seconds is as large as the sigma that the information of
+  // that many seconds of frames gives (the window's frames' mean information on it, the frames'
+  // interval). A 0 holds that component's prior as it is.
+  std::optional<std::array<double, 5>> process_noise;
+  double memory = 30.0;     // s, > 0: the drive's own process noise (above)
   int confirm_frames = 10;  // hysteresis: frames in a row before valid, invalid or back (>= 1)
-  int change_frames = 20;   // the newest frames the change test sums (>= 2, < window)
-  double change_threshold = 10.0;  // chi2 per observed component that counts as a change (> 0)
-  int change_confirm = 5;          // frames in a row above it before recalibrating (>= 1)
-  std::vector<MountLimit> limits;  // empty: no limits
+  // The change test sums the newest change_frames frames' scores, and 2, 4, ... times as many
+  // while fewer than the window (>= 2, < window).
+  int change_frames = 20;
+  // The largest z^2 (per component and sum) that counts as a change: at least this (> 0), and
+  // at least change_calibration times the 99th percentile of the drive's own z^2 so far (its
+  // steady mount: a road whose scores have heavier tails than a Gaussian's raises it; 0: off).
+  double change_threshold = 25.0;
+  double change_calibration = 2.0;  // >= 0
+  int change_confirm = 5;           // frames in a row above it before recalibrating (>= 1)
+  std::vector<MountLimit> limits;   // empty: no limits
 
   // Throws InputError naming the option.
   void Check() const;

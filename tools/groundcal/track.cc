@@ -58,13 +58,24 @@ DEFINE_double(correlation_time, kOnlineDefaults.correlation_time,
               "track: the body motion's correlation time, s: the mount's sigma is at least its "
               "prior's until twice this is driven, then the motion's RMS times the sigma of an "
               "exponentially correlated motion's mean over the seconds driven");
+DEFINE_string(process_noise, "",
+              "track: the mount's random walk, yaw,pitch,roll (deg/sqrt(s)),height,lateral "
+              "(m/sqrt(s)), so that what the frames that left the window said is forgotten; "
+              "empty: from the drive, so that the prior holds about --memory seconds of its "
+              "frames' information");
+DEFINE_double(memory, kOnlineDefaults.memory,
+              "track: the seconds of the drive the mount's prior holds with the drive's own "
+              "process noise (empty --process-noise)");
 DEFINE_int32(confirm_frames, kOnlineDefaults.confirm_frames,
              "track: frames in a row a state change needs (hysteresis)");
 DEFINE_int32(change_frames, kOnlineDefaults.change_frames,
              "track: the newest frames the change test compares with the mount");
 DEFINE_double(change_threshold, kOnlineDefaults.change_threshold,
-              "track: the change test's chi2 per observed mount component that counts as the "
-              "camera moved");
+              "track: the change test's z^2 (one mount component's sum of the newest frames' "
+              "scores over its sigma, squared) that counts as the camera moved, at least");
+DEFINE_double(change_calibration, kOnlineDefaults.change_calibration,
+              "track: the change test's threshold is also at least this times the 99th "
+              "percentile of the drive's own z^2 so far (0: off)");
 DEFINE_int32(change_confirm, kOnlineDefaults.change_confirm,
              "track: frames in a row above the threshold before recalibrating");
 DEFINE_string(limits, "",
@@ -97,6 +108,16 @@ OnlineOptions OnlineOptionsFromFlags() {
   o.confirm_frames = FLAGS_confirm_frames;
   o.change_frames = FLAGS_change_frames;
   o.change_threshold = FLAGS_change_threshold;
+  o.change_calibration = FLAGS_change_calibration;
+  o.memory = FLAGS_memory;
+  if (!FLAGS_process_noise.empty()) {
+    const std::vector<double> noise = ParseNumbers(FLAGS_process_noise, "process-noise");
+    if (noise.size() != 5) {
+      throw InputError("--process-noise: give five numbers (yaw,pitch,roll,height,lateral)");
+    }
+    o.process_noise.emplace();
+    for (int k = 0; k < 5; ++k) (*o.process_noise)[k] = noise[k];
+  }
   o.change_confirm = FLAGS_change_confirm;
   std::stringstream limits(FLAGS_limits);
   for (std::string item; std::getline(limits, item, ',');) {
@@ -288,7 +309,10 @@ const Verb& TrackVerb() {
                "correlation_time",
                "confirm_frames",
                "change_frames",
+               "process_noise",
+               "memory",
                "change_threshold",
+               "change_calibration",
                "change_confirm",
                "limits",
                "loss",
