@@ -112,5 +112,57 @@ TEST(MedianPose, EachNumbersMedianAndItsRobustSpread) {
   EXPECT_THROW(MedianPose({}), InputError);
 }
 
+// Yaw and roll wrap at +-180: a series about 180 has its median there, with the spread of the
+// series, where a component-by-component median would give a number near 0 with a spread of
+// about 180 deg (the roll of Bouguet's chessboard photographs: -30.7 +- 36 deg).
+TEST(MedianPose, AnglesOnTheCircle) {
+  std::vector<GroundPose> poses;
+  const std::vector<double> yaws = {179.0, -179.5, 178.0, -178.0, 179.5, -177.0, 176.0};
+  const std::vector<double> rolls = {-176.5, 174.1, -179.5, -166.7, 177.0, -170.0, 172.0};
+  for (std::size_t k = 0; k < yaws.size(); ++k)
+    poses.push_back(
+        GroundPose{yaws[k], -40.0 - static_cast<double>(k), rolls[k], 0.5, 0.1, std::nullopt});
+  const auto [median, sigma] = MedianPose(poses);
+  // Unwrapped: 179, 180.5, 178, 182, 179.5, 183, 176: sorted, the middle one is 179.5.
+  EXPECT_NEAR(median.yaw, 179.5, 1e-9);
+  // |x - 179.5| = 0.5, 1, 1.5, 2.5, 0, 3.5, 3.5: their median 1.5.
+  EXPECT_NEAR(sigma.yaw, 1.4826 * 1.5 / std::sqrt(7.0), 1e-9);
+  // Rolls unwrapped: 183.5, 174.1, 180.5, 193.3, 177, 190, 172: the middle one 180.5, which is
+  // -179.5 once wrapped back.
+  EXPECT_NEAR(median.roll, -179.5, 1e-9);
+  EXPECT_LT(sigma.roll, 10.0 / std::sqrt(7.0));
+  EXPECT_NEAR(median.pitch, -43.0, 1e-12);  // no wrap: the plain median
+  // The same series turned by any whole number of turns, or shifted to about 0, gives the same
+  // median (wrapped) and the same spread.
+  for (const double shift : {-180.0, 360.0, 90.0}) {
+    std::vector<GroundPose> turned = poses;
+    for (GroundPose& p : turned) p.yaw = std::remainder(p.yaw + shift, 360.0);
+    const auto [m, s] = MedianPose(turned);
+    EXPECT_NEAR(std::remainder(m.yaw - (179.5 + shift), 360.0), 0.0, 1e-9) << shift;
+    EXPECT_NEAR(s.yaw, sigma.yaw, 1e-9) << shift;
+  }
+}
+
+TEST(CalibrationYaml, TheSelfCheck) {
+  Calibration c = Example();
+  {
+    cv::FileStorage fs(CalibrationYaml(c), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+    EXPECT_TRUE(fs["model_fits"].empty());  // not checked: not said
+  }
+  c.checked = true;
+  c.per_frame_rms_px = 0.15;
+  c.problem = "the frames do not share one mount: residual 113.65 px against 0.15 px per frame";
+  c.model_choice = "the per-frame model";
+  cv::FileStorage fs(CalibrationYaml(c), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  EXPECT_EQ(static_cast<int>(fs["model_fits"]), 0);
+  EXPECT_EQ(static_cast<std::string>(fs["model_problem"]), c.problem);
+  EXPECT_EQ(static_cast<std::string>(fs["model_choice"]), c.model_choice);
+  EXPECT_DOUBLE_EQ(static_cast<double>(fs["per_frame_rms_px"]), 0.15);
+  c.problem.clear();
+  cv::FileStorage fits(CalibrationYaml(c), cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  EXPECT_EQ(static_cast<int>(fits["model_fits"]), 1);
+  EXPECT_TRUE(fits["model_problem"].empty());
+}
+
 }  // namespace
 }  // namespace groundcal

@@ -20,8 +20,9 @@ namespace groundcal {
 struct Calibration {
   std::string model;  // the refinement's model: mount or per_frame
   // The camera-to-ground pose and its 1 sigma (deg, m). The mount model's static mount; the
-  // per-frame model's median of the frames' poses, with sigma 1.4826 MAD / sqrt(frames), or the
-  // frames' median sigma / sqrt(frames) where that is larger (few frames).
+  // per-frame model's median of the frames' poses (angles on the circle: MedianPose), with sigma
+  // 1.4826 MAD / sqrt(frames), or the frames' median sigma / sqrt(frames) where that is larger
+  // (few frames).
   GroundPose pose;
   std::optional<GroundPose> sigma;
   std::string pose_from;                  // "mount" or "median of N per-frame poses"
@@ -34,6 +35,15 @@ struct Calibration {
   std::vector<std::pair<std::string, std::string>> refused;  // id, reason
   std::string version;                                       // groundcal's
   std::string command_line;
+  // The self-check of the answer (model_check.h, CheckModel), where the caller made it: `checked`,
+  // the per-frame model's residual RMS on the same frames (with the mount model), and, when the
+  // model does not fit the frames, the sentence that says so (`problem`; empty when it fits):
+  // then the pose is no answer. `model_choice`: why the model is the one used, where the caller
+  // chose it (a chessboard: the per-frame model).
+  bool checked = false;
+  std::optional<double> per_frame_rms_px;
+  std::string problem;
+  std::string model_choice;
 };
 
 // The calibration of a refinement of `dataset` (groundcal calibrate, report; the Python module's
@@ -56,8 +66,10 @@ int DecimalsFor(std::optional<double> sigma, int at_least);
 std::string CalibrationYaml(const Calibration& calibration);
 
 // The per-frame model's summary pose: each number's median over `poses`, and 1.4826 times its
-// median absolute deviation over sqrt(poses) as its sigma. Throws InputError when `poses` is
-// empty.
+// median absolute deviation over sqrt(poses) as its sigma. Angles (yaw, pitch, roll) are taken on
+// the circle: unwrapped about their circular mean (CircularMeanDeg, circular.h) before the median
+// and the deviations, the median wrapped back to [-180, 180]; rolls of 179 and -179 deg have the
+// median 180 and a deviation of 1 deg, not 0 and 179. Throws InputError when `poses` is empty.
 std::pair<GroundPose, GroundPose> MedianPose(const std::vector<GroundPose>& poses);
 
 }  // namespace groundcal

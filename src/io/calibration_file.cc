@@ -7,8 +7,10 @@
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "groundcal/circular.h"
 #include "groundcal/error.h"
 #include "groundcal/export.h"
 
@@ -95,6 +97,13 @@ std::string CalibrationYaml(const Calibration& c) {
   fs << "command_line" << c.command_line;
   fs << "model" << c.model;
   fs << "pose_from" << c.pose_from;
+  // The self-check (model_check.h, CheckModel): model_fits 1 or 0, and when 0 the sentence.
+  if (!c.model_choice.empty()) fs << "model_choice" << c.model_choice;
+  if (c.checked) {
+    fs << "model_fits" << (c.problem.empty() ? 1 : 0);
+    if (!c.problem.empty()) fs << "model_problem" << c.problem;
+    if (c.per_frame_rms_px) fs << "per_frame_rms_px" << *c.per_frame_rms_px;
+  }
   // Angles in degrees, lengths in metres (dataset-format.md, "Result").
   fs << "pose"
      << "{";
@@ -169,9 +178,12 @@ std::pair<GroundPose, GroundPose> MedianPose(const std::vector<GroundPose>& pose
   for (const PoseParameter k : kAllPoseParameters) {
     std::vector<double> values;
     for (const GroundPose& p : poses) values.push_back(Get(p, k));
+    // Angles on the circle: unwrapped about their circular mean (a roll of 179 and one of -179
+    // are 2 deg apart, not 358), the median wrapped back to [-180, 180].
+    if (IsAngle(k)) values = UnwrappedAboutDeg(std::move(values), CircularMeanDeg(values));
     const double m = median_of(values);
     for (double& v : values) v = std::abs(v - m);
-    Get(median, k) = m;
+    Get(median, k) = IsAngle(k) ? WrappedDeg(m) : m;
     Get(sigma, k) = 1.4826 * median_of(values) / std::sqrt(static_cast<double>(poses.size()));
   }
   return {median, sigma};
