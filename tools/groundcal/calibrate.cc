@@ -22,12 +22,15 @@
 #include "groundcal/closed_form.h"
 #include "groundcal/dataset.h"
 #include "groundcal/error.h"
+#include "groundcal/model_check.h"
 #include "groundcal/output_file.h"
 #include "groundcal/pose_parameter.h"
 #include "groundcal/refine.h"
 #include "groundcal/result.h"
+#include "groundcal/target.h"
 
 DECLARE_string(debug_dir);
+DECLARE_string(target);
 
 namespace groundcal::cli {
 namespace {
@@ -124,9 +127,15 @@ int RunCalibrate() {
   for (const char* name : kOutputs) outputs.push_back({"--out", FLAGS_out + "/" + name});
   RefuseOutputOverInput(DetectInputs(), outputs);
   RefineOptions options = RefineOptionsFromFlags();
-  // A calibration's defaults (CalibrationDefaults) where a flag does not say otherwise.
+  // A calibration's defaults (CalibrationDefaults) where a flag does not say otherwise; the model
+  // the target's (CalibrationModel: per_frame for a chessboard, held by hand).
   const RefineOptions defaults = CalibrationDefaults();
-  if (!FlagIsSet("model")) options.model = defaults.model;
+  std::string model_choice;
+  if (!FlagIsSet("model")) {
+    const Target target = ReadTargetFile(FLAGS_target);
+    options.model = CalibrationModel(target);
+    model_choice = CalibrationModelChoice(target, "--model mount");
+  }
   if (!FlagIsSet("loss")) options.loss = defaults.loss;
   if (!FlagIsSet("threads")) options.threads = defaults.threads;
   options.Check();
@@ -170,7 +179,17 @@ int RunCalibrate() {
     return kExitFramesFailed;
   }
 
-  const Calibration c = CalibrationOfRun(dataset, refined, camera);
+  // The answer checked against what the frames show (CheckModel): not an answer when the model
+  // does not explain them.
+  const ModelCheck check = CheckModel(dataset, refined, options, "--model per_frame");
+  times.Done("check");
+  Calibration c = CalibrationOfRun(dataset, refined, camera);
+  c.checked = true;
+  c.per_frame_rms_px = check.per_frame_rms_px;
+  c.problem = check.problem;
+  c.model_choice = model_choice;
+  if (!model_choice.empty()) std::cerr << "groundcal calibrate: " << model_choice << "\n";
+  if (!check.fits) std::cerr << "groundcal calibrate: not an answer: " << check.problem << "\n";
   folder.Write("calibration.yaml", CalibrationYaml(c));
   folder.Commit();
   if (debug) debug->Commit();
@@ -185,7 +204,8 @@ int RunCalibrate() {
   times.Done("report");
   LOG(INFO) << "calibrate took " << times.Text();
 
-  std::cout << "camera to ground (" << c.pose_from << ", 1 sigma):\n";
+  std::cout << "camera to ground (" << c.pose_from << ", 1 sigma"
+            << (check.fits ? "" : "; not an answer: the model does not fit the frames") << "):\n";
   for (const PoseParameter p : kAllPoseParameters) {
     std::cout << "  " << Number(p, Get(c.pose, p), SigmaOf(c, p), IsAngle(p) ? 3 : 4) << "\n";
   }
@@ -198,6 +218,11 @@ int RunCalibrate() {
               << " bird's-eye views in " << folder.PathOf("bev");
   }
   std::cout << "\nreport: " << folder.PathOf("report.html") << std::endl;
+  if (!check.fits) {
+    // Said again last, where the eye falls when the run ends.
+    std::cerr << "groundcal calibrate: no calibration: " << check.problem << "\n";
+    return kExitFramesFailed;
+  }
   if (!c.refused.empty()) {
     std::cerr << "refused frames, by reason:\n" << ReasonsCounted(dataset, &refined);
     return kExitFramesFailed;
@@ -212,7 +237,8 @@ const Verb& CalibrateVerb() {
     Verb v = {
         "calibrate",
         "groundcal calibrate --images PATH... --camera CAM --target T --out DIR "
-        "[detect's flags] [refine's flags: --model mount (default) | per_frame, ...]",
+        "[detect's flags] [refine's flags: --model mount (default; per_frame for a chessboard) | "
+        "per_frame, ...]",
         "groundcal calibrate --images '/usr/share/doc/opencv-doc/examples/data/left0[1-9].jpg' "
         "--camera /usr/share/doc/opencv-doc/examples/data/left_intrinsics.yml "
         "--target tests/data/targets/opencv-left-chessboard.json --out left-calibration "

@@ -174,6 +174,15 @@ void WriteReport(const Dataset& dataset, const std::string& dataset_path, const 
        << ".frame img{width:250px}.refused{color:#c00}.note{color:#a60}\n"
        << "</style></head>\n<body>\n<h1>Camera to ground</h1>\n";
   md << "# Camera to ground\n\n";
+  // The self-check first (calibrate: CheckModel): a model that does not fit is no answer.
+  if (!c.problem.empty()) {
+    html << "<p class=\"refused\"><strong>Not an answer: " << Html(c.problem) << ".</strong></p>\n";
+    md << "**Not an answer: " << c.problem << ".**\n\n";
+  }
+  if (!c.model_choice.empty()) {
+    html << "<p class=\"note\">Model: " << Html(c.model_choice) << ".</p>\n";
+    md << "Model: " << c.model_choice << ".\n\n";
+  }
   html << "<p>" << Html(c.pose_from == "mount" ? "The static mount" : "The " + c.pose_from)
        << ", 1&sigma;:</p>\n<table class=\"answer\"><tr><th class=\"l\"></th><th>value</th>"
        << "<th>1&sigma;</th><th class=\"l\">unit</th></tr>\n";
