@@ -3,7 +3,9 @@
 // cv::solvePnP on the same 54 corners (its dataset.json's rows): rotation median <= 0.05 deg,
 // height median <= 0.05 %. The right camera's intrinsics come from cv::calibrateCamera on its
 // photographs (opencv-doc ships none of its own that hold across the image), written as OpenCV's
-// calibration file. Skipped, saying so, without opencv-doc.
+// calibration file. Skipped, saying so, without opencv-doc. And Bouguet's hand-held photographs
+// (../shared/realdata, skipped, saying so, where absent): calibrate's defaults give the per-frame
+// answer of one board corner, the mount model is refused in words.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -13,12 +15,15 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <vector>
 
+#include "groundcal/calibration_file.h"
+#include "groundcal/circular.h"
 #include "groundcal/dataset.h"
 #include "groundcal/pose.h"
 #include "groundcal/result.h"
@@ -158,6 +163,146 @@ TEST(CalibrateChessboard, RightPhotographsAgreeWithSolvePnP) {
   EXPECT_GE(a.frames, 10u);
   EXPECT_LE(a.median_rotation_deg, 0.05);
   EXPECT_LE(a.median_height, 0.0005);
+}
+
+// Bouguet's Camera Calibration Toolbox example (../shared/realdata/bouguet-calib-example, whose
+// licence keeps it out of the project): 20 photographs of a board held by hand. calibrate with
+// its defaults chooses the per-frame model for a chessboard and says so; the board's origin is
+// at one corner in every frame (the board's symmetry would let it jump to the opposite one, yaw
+// by 180 deg); the per-frame median within 0.1 deg of solvePnP's (the same corners, the same
+// labelling, the published intrinsics). With --model mount the check refuses the answer: exit 1
+// with the sentence, on stderr and at the top of the report.
+const fs::path kBouguet = testing::SourcePath("../shared/realdata/bouguet-calib-example");
+
+struct CalibrateRun {
+  int code = -1;
+  std::string err;
+};
+
+CalibrateRun Calibrate(const std::string& flags, const fs::path& out) {
+  const fs::path err = out.string() + ".err";
+  const std::string command =
+      std::string("'") + GROUNDCAL_CLI + "' calibrate --images '" + (kBouguet / "images").string() +
+      "' --camera '" + testing::SourcePath("tests/data/cameras/bouguet-calib-example.yml") +
+      "' --target '" + testing::SourcePath("tests/data/targets/bouguet-chessboard.json") +
+      "' --out '" + out.string() + "' --pictures-every 0 --quiet " + flags + " >/dev/null 2>'" +
+      err.string() + "'";
+  const int code = std::system(command.c_str());
+  CalibrateRun run;
+  run.code = WIFEXITED(code) ? WEXITSTATUS(code) : -1;
+  std::ifstream in(err);
+  run.err.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  fs::remove(err);
+  return run;
+}
+
+std::string FileText(const fs::path& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+TEST(CalibrateBouguet, TheDefaultsGiveThePerFrameAnswerOfOneCorner) {
+  if (!fs::exists(kBouguet / "images/Image1.tif")) {
+    GTEST_SKIP() << "Bouguet's photographs are not here (" << kBouguet.string() << "): not tested";
+  }
+  const fs::path out =
+      fs::temp_directory_path() / ("groundcal_bouguet_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const CalibrateRun run = Calibrate("", out);
+  EXPECT_LE(run.code, 1) << run.err;
+  EXPECT_NE(run.err.find("the per-frame model: the target is a chessboard"), std::string::npos)
+      << run.err;
+  const Dataset dataset = ReadDatasetFile((out / "dataset.json").string());
+  const Result refined = ReadResultFile((out / "refined.json").string());
+  cv::FileStorage yaml((out / "calibration.yaml").string(), cv::FileStorage::READ);
+  ASSERT_TRUE(yaml.isOpened());
+  EXPECT_EQ(static_cast<std::string>(yaml["model"]), "per_frame");
+  EXPECT_EQ(static_cast<int>(yaml["model_fits"]), 1);
+  const double rms = static_cast<double>(yaml["rms_px"]);
+  GroundPose median;
+  median.yaw = static_cast<double>(yaml["pose"]["yaw"]);
+  median.pitch = static_cast<double>(yaml["pose"]["pitch"]);
+  median.roll = static_cast<double>(yaml["pose"]["roll"]);
+  yaml.release();
+  EXPECT_LT(rms, 0.5);
+
+  cv::Mat K(3, 3, CV_64F);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) K.at<double>(r, c) = dataset.camera.K()(r, c);
+  std::vector<GroundPose> pnp_poses, ours;
+  for (const Frame& frame : dataset.frames) {
+    if (frame.rejected) continue;
+    const auto found = std::find_if(refined.frames.begin(), refined.frames.end(),
+                                    [&](const FrameResult& f) { return f.id == frame.id; });
+    ASSERT_TRUE(found != refined.frames.end() && found->ok) << frame.id;
+    std::vector<cv::Point3d> board;
+    std::vector<cv::Point2d> pixels;
+    for (const LineObservation& line : frame.lines) {
+      if (line.set != "rows") continue;
+      for (std::size_t c = 0; c < line.points.size(); ++c) {
+        board.emplace_back(c * 0.03, line.index * 0.03, 0.0);
+        pixels.emplace_back(line.points[c].x(), line.points[c].y());
+      }
+    }
+    ASSERT_EQ(board.size(), 156u) << frame.id;
+    cv::Mat rvec, tvec;
+    ASSERT_TRUE(cv::solvePnP(board, pixels, K, dataset.camera.distortion, rvec, tvec, false,
+                             cv::SOLVEPNP_ITERATIVE));
+    OpenCvExtrinsics e;
+    e.rvec = Eigen::Vector3d(rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2));
+    e.tvec = Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+    pnp_poses.push_back(FromBoardOnGround(e, Eigen::Vector2d::Zero()).ToPose());
+    ours.push_back(found->pose);
+  }
+  fs::remove_all(out);
+  EXPECT_GE(ours.size(), 19u);
+  // One corner: every frame's yaw within a quarter turn of the frames' circular mean (with the
+  // origin at either corner as the image happens to show it, 8 of the 19 frames were a half
+  // turn off), and its lateral on the same side.
+  std::vector<double> yaws;
+  for (const GroundPose& p : ours) yaws.push_back(p.yaw);
+  const double mean = CircularMeanDeg(yaws);
+  int off = 0;
+  for (const double yaw : yaws) off += std::abs(WrappedDeg(yaw - mean)) > 90.0 ? 1 : 0;
+  EXPECT_EQ(off, 0) << "frames whose board origin is at another corner";
+  // The median (angles on the circle) against solvePnP's.
+  const GroundPose pnp = MedianPose(pnp_poses).first;
+  std::printf(
+      "Bouguet, calibrate's defaults: %zu frames, residual RMS %.3f px; median yaw %.3f, pitch "
+      "%.3f, roll %.3f deg against solvePnP's %.3f, %.3f, %.3f\n",
+      ours.size(), rms, median.yaw, median.pitch, median.roll, pnp.yaw, pnp.pitch, pnp.roll);
+  EXPECT_LE(std::abs(WrappedDeg(median.yaw - pnp.yaw)), 0.1);
+  EXPECT_LE(std::abs(median.pitch - pnp.pitch), 0.1);
+  EXPECT_LE(std::abs(WrappedDeg(median.roll - pnp.roll)), 0.1);
+}
+
+TEST(CalibrateBouguet, TheMountModelIsRefusedInWords) {
+  if (!fs::exists(kBouguet / "images/Image1.tif")) {
+    GTEST_SKIP() << "Bouguet's photographs are not here (" << kBouguet.string() << "): not tested";
+  }
+  const fs::path out =
+      fs::temp_directory_path() / ("groundcal_bouguet_mount_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  const CalibrateRun run = Calibrate("--model mount", out);
+  EXPECT_EQ(run.code, 1) << run.err;
+  EXPECT_NE(run.err.find("not an answer: the frames do not share one mount: residual "),
+            std::string::npos)
+      << run.err;
+  EXPECT_NE(run.err.find("for photographs taken by hand use --model per_frame"), std::string::npos)
+      << run.err;
+  const std::string report = FileText(out / "report.md");
+  EXPECT_EQ(report.find("# Camera to ground\n\n**Not an answer: the frames do not share one mount"),
+            0u)
+      << report.substr(0, 300);
+  cv::FileStorage yaml((out / "calibration.yaml").string(), cv::FileStorage::READ);
+  EXPECT_EQ(static_cast<int>(yaml["model_fits"]), 0);
+  const double rms = static_cast<double>(yaml["rms_px"]);
+  const double per_frame = static_cast<double>(yaml["per_frame_rms_px"]);
+  std::printf("Bouguet, --model mount: residual RMS %.2f px against %.3f px per frame\n", rms,
+              per_frame);
+  EXPECT_GT(rms, 3.0 * per_frame);
+  yaml.release();
+  fs::remove_all(out);
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "groundcal/camera.h"
+#include "groundcal/circular.h"
 #include "groundcal/closed_form.h"
 #include "groundcal/dataset.h"
 #include "groundcal/error.h"
@@ -635,6 +636,67 @@ TEST(ChessboardMode, OpenCvSamplesAgreeWithSolvePnP) {
       rotation.size(), median_rotation, rotation.back(), 100 * median_height, 100 * height.back());
   EXPECT_LE(median_rotation, 0.05);
   EXPECT_LE(median_height, 0.0005);
+}
+
+// The board's symmetry: its origin may be taken at the opposite corner (yaw 180 deg away, X and
+// lateral the board's size). The corner nearest a prior's yaw (the previous frames', the mount
+// guess) is taken, so that a sequence's poses are of one corner.
+TEST(ChessboardMode, TheOriginIsTheCornerNearestThePriorsYaw) {
+  const std::string dir = "/usr/share/doc/opencv-doc/examples/data/";
+  if (!fs::exists(dir + "left01.jpg") || !fs::exists(dir + "left_intrinsics.yml")) {
+    GTEST_SKIP() << "opencv-doc's sample images are not installed (" << dir << ")";
+  }
+  const CameraIntrinsics camera = ReadCameraFile(dir + "left_intrinsics.yml");
+  Target target;
+  target.chessboard = TargetChessboard{9, 6, 0.025};
+  const Detector detector(camera, target);
+  std::vector<cv::Mat> images;
+  std::vector<double> image_rule;
+  for (const char* name : {"left01", "left02", "left03", "left04"}) {
+    images.push_back(cv::imread(dir + name + ".jpg", cv::IMREAD_UNCHANGED));
+    const FrameDetection d = detector.Detect(images.back(), name);
+    ASSERT_FALSE(d.frame.rejected) << name;
+    ASSERT_TRUE(d.closed_form);
+    image_rule.push_back(d.closed_form->yaw);
+    // A prior half a turn away: the same corners, labelled from the opposite corner.
+    GroundPose prior = *d.closed_form;
+    prior.yaw = WrappedDeg(prior.yaw + 170.0);
+    const FrameDetection turned = detector.Detect(images.back(), name, prior);
+    ASSERT_TRUE(turned.closed_form) << name;
+    EXPECT_NEAR(std::abs(WrappedDeg(turned.closed_form->yaw - d.closed_form->yaw)), 180.0, 1e-4)
+        << name;
+    EXPECT_NEAR(turned.closed_form->pitch, d.closed_form->pitch, 1e-4) << name;
+    EXPECT_NEAR(turned.closed_form->height, d.closed_form->height, 1e-6) << name;
+    ASSERT_EQ(turned.frame.lines.size(), d.frame.lines.size());
+    EXPECT_EQ(turned.frame.lines[0].points.front(), d.frame.lines[5].points.back()) << name;
+    // A prior near the image's rule keeps it.
+    prior.yaw = WrappedDeg(d.closed_form->yaw + 30.0);
+    EXPECT_EQ(detector.Detect(images.back(), name, prior).frame.lines[0].points,
+              d.frame.lines[0].points)
+        << name;
+  }
+  // A mount guess half a turn from the first frame's rule: every frame of the sequence at the
+  // guess's corner.
+  target.mount_guess =
+      GroundPose{WrappedDeg(image_rule[0] + 180.0), -30.0, 0.0, 0.4, 0.0, std::nullopt};
+  const Detector guessed(camera, target);
+  SequenceDetector sequence(guessed);
+  for (std::size_t k = 0; k < images.size(); ++k) {
+    const FrameDetection d = sequence.Next(images[k], "f" + std::to_string(k));
+    if (d.frame.rejected) continue;  // the guess's pitch and height are rough
+    ASSERT_TRUE(d.closed_form);
+    EXPECT_LT(std::abs(WrappedDeg(d.closed_form->yaw - target.mount_guess->yaw)), 90.0) << k;
+  }
+  // Without a guess: the first frame's rule, then the frames before's circular mean.
+  SequenceDetector plain(detector);
+  std::vector<double> yaws;
+  for (std::size_t k = 0; k < images.size(); ++k) {
+    const FrameDetection d = plain.Next(images[k], "f" + std::to_string(k));
+    ASSERT_TRUE(d.closed_form) << k;
+    yaws.push_back(d.closed_form->yaw);
+  }
+  EXPECT_NEAR(yaws[0], image_rule[0], 1e-9);
+  for (const double yaw : yaws) EXPECT_LT(std::abs(WrappedDeg(yaw - CircularMeanDeg(yaws))), 90.0);
 }
 
 }  // namespace

@@ -117,7 +117,10 @@ class Detector {
   // The markings in `image`: 8- or 16-bit, 1, 3 or 4 channels (colour as BGR, as cv::imread
   // gives it), of the camera's size (InputError "<what>: the image is WxH, the camera's WxH"
   // otherwise). `prior` (the previous frame's pose, or the target's mount_guess when absent)
-  // narrows the search. A frame in which the target is not found is returned with `rejected`.
+  // narrows the search; for a chessboard, its yaw chooses the corner of the board's origin (the
+  // board's symmetry: the labelling whose closed-form yaw is nearest it; without either, the
+  // board's x up the image). A frame in which the target is not found is returned with
+  // `rejected`.
   FrameDetection Detect(const cv::Mat& image, const std::string& id,
                         const std::optional<GroundPose>& prior = std::nullopt) const;
 
@@ -135,6 +138,7 @@ class Detector {
 
   const std::vector<DetectionLineSet>& line_sets() const { return line_sets_; }
   bool IsChessboard() const { return target_.chessboard.has_value(); }
+  const Target& target() const { return target_; }
   // A dataset with the camera, the target's camera_position.x and the detection line sets; no
   // frames.
   Dataset DatasetHeader() const;
@@ -153,6 +157,10 @@ class Detector {
   // The reason a frame's pose is refused against the target's mount_guess (more than
   // DetectOptions::max_guess_angle_deg or max_guess_height_ratio off), or nullopt.
   std::optional<std::string> FarFromTheMountGuess(const GroundPose& pose) const;
+  // A chessboard's frame relabelled at the corner (internal::ChessboardTurns: the board's
+  // symmetry) whose closed-form yaw is nearest `yaw` (deg, on the circle); as it is when no
+  // labelling solves.
+  void TurnChessboardTowards(double yaw, Frame* frame) const;
 
   CameraIntrinsics camera_;
   Target target_;
@@ -160,7 +168,10 @@ class Detector {
   std::vector<DetectionLineSet> line_sets_;
 };
 
-// The frames of a sequence in order, as `groundcal detect` searches them: each near the last
+// The frames of a sequence in order, as `groundcal detect` searches them: a chessboard in the
+// whole image of each, its origin at the corner nearest the mount guess's yaw or else the
+// circular mean of the yaws of the frames before (the first: the board's x up the image), so
+// that the frames' poses and their median are of one corner; lines each near the last
 // frame used (Detector::DetectNear), the whole image every `whole_image_every`-th frame (lines
 // that come into view, an obstacle passed, are found again there) and where the band search
 // fails; a frame refused with the last frame's pose as the prior is searched again without it (a
@@ -176,6 +187,7 @@ class SequenceDetector {
   int whole_image_every_;
   std::optional<FrameDetection> last_used_;  // without its segments
   int in_bands_ = 0;                         // frames searched in bands since the whole image
+  std::vector<double> board_yaws_;           // a chessboard's: the used frames' closed-form yaw
 };
 
 // Frame selection over a sequence: a frame not yet refused whose vanishing point of a set lies

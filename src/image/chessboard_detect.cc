@@ -58,22 +58,29 @@ Grid Transposed(const Grid& g) {
   return out;
 }
 
-// Of the labellings of the corners that keep the board's handedness (the camera above it: the
+// The labellings of the corners that keep the board's handedness (the camera above it: the
 // board's x step turned clockwise by a quarter in the image is its y step, cross > 0 with j
-// down), the one whose x step points most nearly up the image (board x along X, forward) and y
-// step right (along -Y). A square pattern may also be turned by a quarter.
-Grid Oriented(Grid g) {
+// down): `g` (its handedness made right) and the board turned by a half; a square pattern may
+// also be turned by a quarter either way.
+std::vector<Grid> Turns(Grid g) {
   auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return a.x() * b.y() - a.y() * b.x();
   };
   if (cross(ColumnStep(g), RowStep(g)) < 0.0) g = Reversed(g, true, false);
-  std::vector<Grid> candidates = {g, Reversed(g, true, true)};
+  std::vector<Grid> turns = {g, Reversed(g, true, true)};
   if (g.size() == g.front().size()) {
     // A quarter turn: transpose, then reverse the new columns (keeps the handedness).
     const Grid t = Reversed(Transposed(g), false, true);
-    candidates.push_back(t);
-    candidates.push_back(Reversed(t, true, true));
+    turns.push_back(t);
+    turns.push_back(Reversed(t, true, true));
   }
+  return turns;
+}
+
+// Of the turns, the one whose x step points most nearly up the image (board x along X, forward)
+// and y step right (along -Y).
+Grid Oriented(const Grid& g) {
+  const std::vector<Grid> candidates = Turns(g);
   const Grid* best = nullptr;
   double best_score = -1e300;
   for (const Grid& c : candidates) {
@@ -85,6 +92,27 @@ Grid Oriented(Grid g) {
     }
   }
   return *best;
+}
+
+// The frame's lines of a grid: set `rows` (index r: the corners of row r, along board x) and
+// `columns` (index c).
+std::vector<LineObservation> GridLines(const Grid& grid) {
+  std::vector<LineObservation> lines;
+  for (std::size_t r = 0; r < grid.size(); ++r) {
+    LineObservation line;
+    line.set = "rows";
+    line.index = static_cast<int>(r);
+    line.points = grid[r];
+    lines.push_back(std::move(line));
+  }
+  for (std::size_t c = 0; c < grid.front().size(); ++c) {
+    LineObservation line;
+    line.set = "columns";
+    line.index = static_cast<int>(c);
+    for (const auto& row : grid) line.points.push_back(row[c]);
+    lines.push_back(std::move(line));
+  }
+  return lines;
 }
 
 }  // namespace
@@ -117,23 +145,28 @@ FrameDetection DetectChessboard(const cv::Mat& grey, const TargetChessboard& boa
       const cv::Point2f& p = corners[static_cast<std::size_t>(r) * board.columns + c];
       grid[r][c] = Eigen::Vector2d(p.x, p.y);
     }
-  grid = Oriented(std::move(grid));
-  // Set `rows` (index r: the corners of row r, along board x) and `columns` (index c).
-  for (std::size_t r = 0; r < grid.size(); ++r) {
-    LineObservation line;
-    line.set = "rows";
-    line.index = static_cast<int>(r);
-    line.points = grid[r];
-    detection.frame.lines.push_back(std::move(line));
-  }
-  for (std::size_t c = 0; c < grid.front().size(); ++c) {
-    LineObservation line;
-    line.set = "columns";
-    line.index = static_cast<int>(c);
-    for (const auto& row : grid) line.points.push_back(row[c]);
-    detection.frame.lines.push_back(std::move(line));
-  }
+  detection.frame.lines = GridLines(Oriented(grid));
   return detection;
+}
+
+std::vector<Frame> ChessboardTurns(const Frame& frame, const TargetChessboard& board) {
+  Grid grid(board.rows, std::vector<Eigen::Vector2d>(board.columns));
+  std::size_t corners = 0;
+  for (const LineObservation& line : frame.lines) {
+    if (line.set != "rows" || line.index < 0 || line.index >= board.rows ||
+        line.points.size() != static_cast<std::size_t>(board.columns))
+      continue;
+    grid[line.index] = line.points;
+    corners += line.points.size();
+  }
+  if (corners != static_cast<std::size_t>(board.rows) * board.columns) return {frame};
+  std::vector<Frame> turns;
+  for (const Grid& g : Turns(grid)) {
+    Frame turned = frame;
+    turned.lines = GridLines(g);
+    turns.push_back(std::move(turned));
+  }
+  return turns;
 }
 
 }  // namespace groundcal::internal

@@ -103,6 +103,13 @@ std::optional<Eigen::Vector3d> VanishingRayOfLines(const Eigen::Matrix3d& K,
 FrameDetection DetectChessboard(const cv::Mat& grey, const TargetChessboard& board,
                                 const std::string& id);
 
+// A chessboard's symmetry: its origin may be taken at the opposite corner (yaw turned by 180 deg,
+// X and lateral by the board's size), or for a square pattern at any corner. The frame (of
+// DetectChessboard) relabelled at each corner its symmetry allows, keeping the handedness: the
+// frame itself first, then the board turned by a half (and, when square, by a quarter either
+// way). A frame whose lines are not the whole board: itself alone.
+std::vector<Frame> ChessboardTurns(const Frame& frame, const TargetChessboard& board);
+
 // Painted lines, tape, joints and edges: segments, vanishing points, association, sub-pixel
 // edges (marking_detect.cc).
 FrameDetection DetectMarkings(const cv::Mat& grey, const CameraIntrinsics& camera,

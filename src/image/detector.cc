@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "detect_internal.h"
+#include "groundcal/circular.h"
 #include "groundcal/closed_form.h"
 #include "groundcal/detect.h"
 #include "groundcal/error.h"
@@ -100,8 +101,28 @@ FrameDetection Detector::Detect(const cv::Mat& image, const std::string& id,
                                                     prior ? prior : target_.mount_guess, id);
   detection.frame.id = id;
   detection.vanishing_rays.resize(line_sets_.size());
+  if (target_.chessboard && !detection.frame.rejected) {
+    const std::optional<GroundPose>& reference = prior ? prior : target_.mount_guess;
+    if (reference) TurnChessboardTowards(reference->yaw, &detection.frame);
+  }
   if (!detection.frame.rejected) SolveAndCheck(detection);
   return detection;
+}
+
+void Detector::TurnChessboardTowards(double yaw, Frame* frame) const {
+  const Dataset header = DatasetHeader();
+  std::optional<double> best_turn;
+  for (Frame& turned : internal::ChessboardTurns(*frame, *target_.chessboard)) {
+    try {
+      const double turn = std::abs(WrappedDeg(SolveFrame(header, turned).pose.ToPose().yaw - yaw));
+      if (!best_turn || turn < *best_turn - 1e-9) {
+        best_turn = turn;
+        frame->lines = std::move(turned.lines);
+      }
+    } catch (const Error&) {
+      // Not solved in this labelling: another, or the frame as it is (SolveAndCheck says why).
+    }
+  }
 }
 
 FrameDetection Detector::DetectNear(const cv::Mat& image, const std::string& id,
@@ -270,6 +291,20 @@ SequenceDetector::SequenceDetector(const Detector& detector, int whole_image_eve
 FrameDetection SequenceDetector::Next(const cv::Mat& image, const std::string& id) {
   std::optional<GroundPose> prior;
   if (last_used_) prior = last_used_->closed_form;
+  if (detector_.IsChessboard()) {
+    // The board's origin at the corner that keeps its yaw nearest the mount guess, or else the
+    // circular mean of the frames' so far (the first frame: the image's rule), so that the
+    // frames' series and their median mean one corner.
+    std::optional<GroundPose> reference;
+    if (!detector_.target().mount_guess && !board_yaws_.empty()) {
+      reference.emplace();
+      reference->yaw = CircularMeanDeg(board_yaws_);
+    }
+    FrameDetection detection = detector_.Detect(image, id, reference);
+    if (!detection.frame.rejected && detection.closed_form)
+      board_yaws_.push_back(detection.closed_form->yaw);
+    return detection;
+  }
   FrameDetection detection = last_used_ && in_bands_ + 1 < whole_image_every_
                                  ? detector_.DetectNear(image, id, *last_used_)
                                  : detector_.Detect(image, id, prior);
