@@ -190,6 +190,10 @@ class Calibration:
     frames: int
     used: list[str]
     refused: list[Tuple[str, str]]
+    checked: bool
+    per_frame_rms_px: Optional[float]
+    problem: str  # empty when the model fits the frames; else why the pose is no answer
+    model_choice: str
     def yaml(self) -> str: ...
 
 class CalibrationRun:
@@ -361,7 +365,8 @@ def detect(images: Iterable[np.ndarray], camera: Camera, target: Target,
            ids: Optional[Sequence[str]] = None, times: Optional[Sequence[float]] = None,
            whole_image_every: int = 10) -> Dataset: ...
 def calibrate(images: Iterable[np.ndarray], camera: Camera, target: Target, *,
-              model: str = "mount", loss: str = "cauchy", loss_scale: float = 1.0,
+              model: Optional[str] = None,  # per_frame for a chessboard, else mount
+              loss: str = "cauchy", loss_scale: float = 1.0,
               pixel_sigma: float = 0.0, estimate_offsets: Optional[bool] = None,
               free_intrinsics: Union[str, Sequence[str]] = "",
               temporal_sigma: Optional[Sequence[Sigma]] = None, body_pitch_sigma: float = 1.0,

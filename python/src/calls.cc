@@ -13,6 +13,7 @@
 #include "groundcal/closed_form.h"
 #include "groundcal/detect.h"
 #include "groundcal/error.h"
+#include "groundcal/model_check.h"
 #include "groundcal/refine.h"
 #include "groundcal/simulator.h"
 #include "groundcal/target.h"
@@ -71,21 +72,26 @@ void SetTemporalSigma(const py::handle& value, RefineOptions* o) {
 // The keyword arguments of refine and calibrate, in the order of `groundcal refine --help`'s
 // flags (tools/groundcal/refine.cc), as the parameters, the values and the py::args with
 // defaults from `d`. One list, three views: a name cannot go missing from one of them.
-#define GROUNDCAL_REFINE_PARAMETERS                                                              \
-  const std::string &model, const std::string &loss, double loss_scale, double pixel_sigma,      \
+// calibrate's model is its own (None: the target's, CalibrationModel): the others after it.
+#define GROUNDCAL_REFINE_PARAMETERS_AFTER_MODEL                                                  \
+  const std::string &loss, double loss_scale, double pixel_sigma,                                \
       const py::object &estimate_offsets, const py::object &free_intrinsics,                     \
       const py::object &temporal_sigma, double body_pitch_sigma, double body_roll_sigma,         \
       double body_heave_sigma, const py::object &heading_sigma, const py::object &lateral_sigma, \
       const std::string &linear_solver, int threads, int max_iterations, bool covariance
+#define GROUNDCAL_REFINE_PARAMETERS \
+  const std::string &model, GROUNDCAL_REFINE_PARAMETERS_AFTER_MODEL
 #define GROUNDCAL_REFINE_VALUES                                                            \
   model, loss, loss_scale, pixel_sigma, estimate_offsets, free_intrinsics, temporal_sigma, \
       body_pitch_sigma, body_roll_sigma, body_heave_sigma, heading_sigma, lateral_sigma,   \
       linear_solver, threads, max_iterations, covariance
-#define GROUNDCAL_REFINE_ARGS(d, offsets_default)                                               \
-  py::arg("model") = RefineModelName(d.model), py::arg("loss") = LossTypeName(d.loss),          \
-  py::arg("loss_scale") = d.loss_scale, py::arg("pixel_sigma") = d.pixel_sigma,                 \
-  py::arg("estimate_offsets") = offsets_default, py::arg("free_intrinsics") = "",               \
-  py::arg("temporal_sigma") = py::none(), py::arg("body_pitch_sigma") = d.body_pitch_sigma,     \
+#define GROUNDCAL_REFINE_ARGS(d, offsets_default) \
+  py::arg("model") = RefineModelName(d.model), GROUNDCAL_REFINE_ARGS_AFTER_MODEL(d, offsets_default)
+#define GROUNDCAL_REFINE_ARGS_AFTER_MODEL(d, offsets_default)                                   \
+  py::arg("loss") = LossTypeName(d.loss), py::arg("loss_scale") = d.loss_scale,                 \
+  py::arg("pixel_sigma") = d.pixel_sigma, py::arg("estimate_offsets") = offsets_default,        \
+  py::arg("free_intrinsics") = "", py::arg("temporal_sigma") = py::none(),                      \
+  py::arg("body_pitch_sigma") = d.body_pitch_sigma,                                             \
   py::arg("body_roll_sigma") = d.body_roll_sigma,                                               \
   py::arg("body_heave_sigma") = d.body_heave_sigma,                                             \
   py::arg("heading_sigma") = PriorSigmaDefault(d.heading_sigma),                                \
@@ -316,6 +322,11 @@ void BindCalls(py::module_& m) {
       .def_readonly("frames", &Calibration::frames)
       .def_readonly("used", &Calibration::used)
       .def_readonly("refused", &Calibration::refused)
+      .def_readonly("checked", &Calibration::checked)
+      .def_readonly("per_frame_rms_px", &Calibration::per_frame_rms_px)
+      .def_readonly("problem", &Calibration::problem,
+                    "empty when the model fits the frames; else why the pose is no answer")
+      .def_readonly("model_choice", &Calibration::model_choice)
       .def("yaml", &CalibrationYaml, "calibration.yaml's text.");
   py::class_<CalibrationRun>(m, "CalibrationRun", "What calibrate gives.")
       .def_readonly("dataset", &CalibrationRun::dataset, "the detections")
@@ -327,7 +338,11 @@ void BindCalls(py::module_& m) {
   m.def(
       "calibrate",
       [](const py::iterable& images, const CameraIntrinsics& camera, const Target& target,
-         GROUNDCAL_REFINE_PARAMETERS, const py::object& ids, const py::object& times) {
+         const std::optional<std::string>& model_given, GROUNDCAL_REFINE_PARAMETERS_AFTER_MODEL,
+         const py::object& ids, const py::object& times) {
+        // The model: the one given, or the target's (the command line's choice).
+        const std::string model =
+            model_given ? *model_given : RefineModelName(CalibrationModel(target));
         // The options checked before the images are searched (minutes, for a long recording):
         // estimate_offsets None looks at the target's line sets, which the detections have.
         Dataset target_sets;
@@ -336,19 +351,39 @@ void BindCalls(py::module_& m) {
         CalibrationRun run;
         run.dataset =
             DetectSequence(images, camera, target, ids, times, SequenceDetector::kWholeImageEvery);
-        py::gil_scoped_release unlocked;
-        run.closed_form = SolveDataset(run.dataset, ClosedFormOptions{}, "<images>");
-        run.refined = Refine(run.dataset, o, "<images>");
-        run.calibration = CalibrationFromResult(run.dataset, run.refined, camera);
-        run.calibration.version = GROUNDCAL_VERSION;
-        run.calibration.command_line = "groundcal.calibrate (Python)";
+        {
+          py::gil_scoped_release unlocked;
+          run.closed_form = SolveDataset(run.dataset, ClosedFormOptions{}, "<images>");
+          run.refined = Refine(run.dataset, o, "<images>");
+          // The answer checked against what the frames show, as the command line does.
+          const ModelCheck check = CheckModel(run.dataset, run.refined, o, "model='per_frame'");
+          run.calibration = CalibrationFromResult(run.dataset, run.refined, camera);
+          run.calibration.checked = true;
+          run.calibration.per_frame_rms_px = check.per_frame_rms_px;
+          run.calibration.problem = check.problem;
+          if (!model_given)
+            run.calibration.model_choice = CalibrationModelChoice(target, "model='mount'");
+          run.calibration.version = GROUNDCAL_VERSION;
+          run.calibration.command_line = "groundcal.calibrate (Python)";
+        }
+        // A model that does not fit is no answer: a warning (UserWarning) with the command
+        // line's sentence; calibration.problem holds it.
+        if (!run.calibration.problem.empty()) {
+          py::module_::import("warnings")
+              .attr("warn")("groundcal.calibrate: not an answer: " + run.calibration.problem,
+                            py::module_::import("builtins").attr("UserWarning"), 2);
+        }
         return run;
       },
-      arg("images"), arg("camera"), arg("target"), py::kw_only(),
-      GROUNDCAL_REFINE_ARGS(c, py::none()), arg("ids") = py::none(), arg("times") = py::none(),
+      arg("images"), arg("camera"), arg("target"), py::kw_only(), arg("model") = py::none(),
+      GROUNDCAL_REFINE_ARGS_AFTER_MODEL(c, py::none()), arg("ids") = py::none(),
+      arg("times") = py::none(),
       "detect, the closed form and refine with a calibration's defaults (groundcal calibrate: "
-      "the mount model, a Cauchy loss, every core; estimate_offsets None: when the target's "
-      "offsets have a sigma), and the calibration.");
+      "model None: the per-frame model for a chessboard target, the mount model otherwise; a "
+      "Cauchy loss, every core; estimate_offsets None: when the target's offsets have a sigma), "
+      "and the calibration, checked: where the model does not explain the frames (a mount that "
+      "the frames do not share, residuals far above a given pixel_sigma), a UserWarning with the "
+      "reason, which calibration.problem holds.");
 }
 
 }  // namespace groundcal::python

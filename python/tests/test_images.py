@@ -4,6 +4,7 @@ gives OpenCV's pixels) against the command line, and OpenCV's chessboard photogr
 import pathlib
 import pickle
 import re
+import warnings
 
 import numpy as np
 import pytest
@@ -109,3 +110,30 @@ def test_detect_on_opencvs_chessboard_photographs(source, cli, tmp_path):
     assert len(found) >= 5
     for f in found:
         assert sum(len(l.points) for l in f.lines) > 0
+
+
+@pytest.mark.skipif(not (CHESSBOARD / "left01.jpg").exists(),
+                    reason="opencv-doc's chessboard photographs are not installed")
+def test_calibrate_checks_its_answer_on_photographs_taken_by_hand(source):
+    camera = groundcal.read_camera(CHESSBOARD / "left_intrinsics.yml")
+    target = groundcal.read_target(source / "tests/data/targets/opencv-left-chessboard.json")
+    paths = [CHESSBOARD / f"left0{k}.jpg" for k in range(1, 10)]
+    images = [np.asarray(Image.open(p).convert("L")) for p in paths]
+    ids = [p.stem for p in paths]
+    # The defaults: a chessboard is held by hand, so the per-frame model, said; it fits.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        run = groundcal.calibrate(images, camera, target, ids=ids, threads=1)
+    c = run.calibration
+    assert c.model == "per_frame" and "chessboard" in c.model_choice
+    assert c.checked and c.problem == "" and c.per_frame_rms_px is None
+    # The mount model, asked for: not an answer, in words, as a warning.
+    with pytest.warns(UserWarning, match="the frames do not share one mount: residual .* px "
+                      r"against .* px per frame; for photographs taken by hand use "
+                      r"model='per_frame'"):
+        run = groundcal.calibrate(images, camera, target, ids=ids, threads=1, model="mount")
+    c = run.calibration
+    assert c.model == "mount" and c.model_choice == ""
+    assert c.problem.startswith("the frames do not share one mount")
+    assert c.rms_px > 3 * c.per_frame_rms_px
+    assert "model_fits: 0" in c.yaml()

@@ -70,10 +70,10 @@ def test_the_keyword_arguments_are_the_command_lines_flags_with_its_defaults(cli
     assert sorted(flags) == sorted(ours)
     for name, text in flags.items():
         assert same(text, ours[name]), (name, text, ours[name])
-    # calibrate takes the same options (its own defaults: the mount model, a Cauchy loss).
+    # calibrate takes the same options (its own defaults: the target's model, a Cauchy loss).
     calibrate = signature_defaults(groundcal.calibrate)
     assert set(flags) <= set(calibrate)
-    assert calibrate["model"] == "'mount'" and calibrate["loss"] == "'cauchy'"
+    assert calibrate["model"] == "None" and calibrate["loss"] == "'cauchy'"
 
 
 def test_options_are_checked_with_the_command_lines_messages(source):
