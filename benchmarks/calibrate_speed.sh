@@ -42,7 +42,7 @@ import csv, sys
 rows = list(csv.reader(open(sys.argv[1])))[1:]
 t = {k: float(v) for k, v in rows}
 frames, pictures, cores = sys.argv[2], sys.argv[3], sys.argv[4]
-steps = ["detect", "closed form", "refine", "pictures", "report"]
+steps = ["detect", "closed form", "refine", "check", "pictures", "report"]
 largest = max(steps, key=lambda k: t.get(k, 0.0))
 print("## calibrate, end to end\n")
 print("`benchmarks/calibrate_speed.sh`: render_undulating_road's %s frames of 1280x720 through "
@@ -51,7 +51,7 @@ print("`benchmarks/calibrate_speed.sh`: render_undulating_road's %s frames of 12
       "calibrate's log, wall time.\n" % (frames, pictures, cores))
 print("| step | s | share |\n|---|---|---|")
 for k in steps + ["total"]:
-    print("| %s | %.2f | %s |" % (k, t[k], "%.0f %%" % (100 * t[k] / t["total"]) if k != "total" else ""))
+    print("| %s | %.2f | %s |" % (k, t.get(k, 0.0), "%.0f %%" % (100 * t.get(k, 0.0) / t["total"]) if k != "total" else ""))
 print("| the whole process (start-up, reading the images' list) | %.2f | |\n" % t["wall (process)"])
 ok = t["wall (process)"] < 60.0
 print("Target: under a minute for 300 frames with the report: %s (%.1f s). The largest step: %s "
