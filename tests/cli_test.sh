@@ -32,6 +32,8 @@ for verb in simulate solve refine compare evaluate render detect calibrate overl
     check "$verb $h: exit 0, usage and example" \
       '[ $code -eq 0 ] && grep -q "^Usage: groundcal $verb " "$work/help_$verb.out" && grep -q "^Example: groundcal $verb " "$work/help_$verb.out"'
   done
+  check "$verb: --log and --v listed" \
+    'grep -qx -- "  --log" "$work/help_$verb.out" && grep -qx -- "  --v=int32" "$work/help_$verb.out"'
 done
 # Each verb's own flags, with dashes, types and the defaults of the options structs.
 help_has() { grep -qxF -- "$2" "$work/help_$1.out"; }
@@ -39,7 +41,7 @@ check "solve: --multi-set=VALUE" 'help_has solve "  --multi-set=VALUE"'
 check "solve: --situation default auto" 'grep -q "(default: auto)" "$work/help_solve.out"'
 check "solve: --outlier-threshold default 2" 'grep -A1 -- "--outlier-threshold=double" "$work/help_solve.out" | grep -q "(default: 2)$"'
 check "solve: no refine flags" '! grep -q -- "--loss" "$work/help_solve.out"'
-check "refine: 18 flags" '[ $(grep -c "^  --" "$work/help_refine.out") -eq 18 ]'
+check "refine: 18 flags, and --log and --v" '[ $(grep -c "^  --" "$work/help_refine.out") -eq 20 ]'
 check "refine: --loss-scale default 1" 'grep -A1 -- "--loss-scale=double" "$work/help_refine.out" | grep -q "(default: 1)$"'
 check "refine: --model default per_frame" 'grep -A1 -- "--model=VALUE" "$work/help_refine.out" | grep -q "(default: per_frame)$"'
 check "refine: --heading-sigma default none" 'grep -A1 -- "--heading-sigma=VALUE" "$work/help_refine.out" | grep -q "(default: none)$"'
@@ -71,6 +73,19 @@ bad "--dataset is required" solve --out r
 bad "--temporal_sigma: give five numbers" refine --dataset d --out r --temporal-sigma 1,2
 bad "--ground_near and --ground_far" evaluate --dataset d --result r --ground-near 5 --ground-far 3
 bad "situation: 'z' is not one of auto, a, b, c, d, e" solve --dataset d --out r --situation z
+bad "--free_intrinsics: ',' has an empty name" refine --dataset d --out r --free-intrinsics=,
+bad "--free_intrinsics: 'fx,' has an empty name" refine --dataset d --out r --free-intrinsics fx,
+# `--out -` is the standard output where a verb says so (track), else refused: never a file "-".
+cli_path=$(cd "$(dirname "$cli")" && pwd)/$(basename "$cli")
+for verb in solve refine compare; do
+  set +e
+  (cd "$work" && "$cli_path" "$verb" --dataset d --out - >"$work/dash.out" 2>"$work/dash.err")
+  code=$?
+  set -e
+  check "$verb --out -: exit 2, refused, no file '-'" \
+    '[ $code -eq 2 ] && grep -qF -- "--out -: $verb writes to a path, not to '"'"'-'"'"'" "$work/dash.err" && [ ! -e "$work/-" ]'
+done
+bad "--debug_dir -: detect writes to a path" detect --images a.png --camera c --target t --out d --debug-dir -
 
 # Dashes and underscores, both value forms, --noBOOL: the same result.
 "$cli" simulate --scenario "$src/datasets/scenarios/floor_grid.json" --out "$work/grid.json" 2>/dev/null
@@ -85,6 +100,19 @@ same() { cmp -s <(grep -v '"seconds"' "$work/$1") <(grep -v '"seconds"' "$work/$
 check "dashes and underscores give the same result" 'same a.json b.json'
 check "the flags act (best differs from all)" '! same a.json c.json'
 check "--noBOOL and --no-BOOL, the last one counts" 'same a.json d.json'
+
+# Messages for a person start with "groundcal VERB:" (a warning's with "warning:"); --log and --v
+# give glog's prefix (severity, date, time, thread, file:line); --v is every verb's.
+run plain solve --dataset "$work/grid.json" --out "$work/p.json"
+check "a message without glog's prefix" 'grep -q "^groundcal solve: solved 20 of 20 frames" "$work/plain.err"'
+run logged solve --dataset "$work/grid.json" --out "$work/p.json" --log
+check "--log: glog's prefix" 'grep -Eq "^I[0-9]{8} [0-9:.]{15} +[0-9]+ solve.cc:[0-9]+\] solved 20 of 20" "$work/logged.err"'
+run verbose refine --dataset "$work/grid.json" --out "$work/p.json" --v=1
+check "--v=1: Ceres' report, with glog's prefix" 'grep -q "Solver Summary" "$work/verbose.err" && grep -Eq "^I[0-9]{8} .*refine.cc:[0-9]+\] refined" "$work/verbose.err"'
+set +e
+echo "not json" | "$cli" track --stdin --dataset-header "$work/grid.json" >/dev/null 2>"$work/warned.err"
+set -e
+check "a warning says so" 'grep -q "^groundcal track: warning: <stdin>:1: " "$work/warned.err"'
 
 # evaluate: the error table, the poses, the CSV; exit 1 when the result has failed frames.
 run eval evaluate --dataset "$work/grid.json" --result "$work/a.json"

@@ -40,10 +40,10 @@ def test_the_keyword_arguments_are_track_s_flags(cli):
         assert float(flags[name]) == float(ours[name]), name
     assert [float(v) for v in flags["target_sigma"].split(",")] == \
         [float(v) for v in ours["target_sigma"].strip("[]").split(",")]
-    # track's own defaults, which its help gives in words beside the shared flags'.
-    assert "track: 1 unless given" in text and ours["heading_sigma"] == "1.0"
-    assert "track: 0.3 unless given" in text and ours["lateral_sigma"] == "0.3"
-    assert "track: 1 per frame unless given" in text and ours["max_iterations"] == "1"
+    # track's own defaults of the flags it shares with refine.
+    assert float(flags["heading_sigma"]) == float(ours["heading_sigma"]) == 1.0
+    assert float(flags["lateral_sigma"]) == float(ours["lateral_sigma"]) == 0.3
+    assert int(flags["max_iterations"]) == int(ours["max_iterations"]) == 1
 
 
 def test_bad_options_and_limits(source):

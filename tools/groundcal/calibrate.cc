@@ -207,6 +207,23 @@ int RunCalibrate() {
 
 }  // namespace
 
+const std::vector<VerbDefault>& CalibrateDefaults() {
+  static const std::vector<VerbDefault> defaults = [] {
+    // A calibration's refinement (CalibrationDefaults: the mount model, a Cauchy loss, every
+    // core) where it is not refine's; a default that the input decides says how in its note.
+    std::vector<VerbDefault> d = RefineDefaultsOf(CalibrationDefaults());
+    for (VerbDefault& row : d) {
+      if (row.flag == "threads") row.note = "every core";
+    }
+    d.push_back({"estimate_offsets", "",
+                 "true when a line set of the target has an offset_sigma > 0, else false"});
+    d.insert(d.end(), DetectDefaults().begin(), DetectDefaults().end());
+    d.insert(d.end(), ViewDefaults().begin(), ViewDefaults().end());
+    return d;
+  }();
+  return defaults;
+}
+
 const Verb& CalibrateVerb() {
   static const Verb verb = [] {
     Verb v = {
@@ -223,6 +240,7 @@ const Verb& CalibrateVerb() {
         "images"};
     v.flags.insert(v.flags.end(), RefineFlags().begin(), RefineFlags().end());
     v.flags.insert(v.flags.end(), ViewFlags().begin(), ViewFlags().end());
+    v.defaults = CalibrateDefaults();
     return v;
   }();
   return verb;

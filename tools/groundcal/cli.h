@@ -27,6 +27,19 @@ DECLARE_string(out);
 
 namespace groundcal::cli {
 
+// A verb's own default of a flag, where it is not the flag's (the options struct's that the flag
+// sets): calibrate's --model mount, track's --max-iterations 1. Declared once, in the verb's
+// `defaults`: ParseVerbFlags makes `value` the flag's default before it reads the arguments (so
+// FLAGS_NAME holds it unless the flag is given, and FlagIsSet stays false), and --help prints it.
+struct VerbDefault {
+  std::string flag;  // the gflags name: "max_iterations"
+  // The value as a command line would give it; empty where the default is a rule that `note`
+  // says ("true when the target gives an offset_sigma"), not one value.
+  std::string value;
+  // What --help says after the value: "every core"; where the input decides, how.
+  std::string note;
+};
+
 struct Verb {
   const char* name;
   const char* usage;    // one line, as in `groundcal --help`
@@ -39,6 +52,11 @@ struct Verb {
   // The flag whose list the arguments that are not flags extend (detect: the paths after
   // `--images`, as a shell's glob gives them), or nullptr: such an argument is refused.
   const char* positional = nullptr;
+  // The verb's own defaults (VerbDefault), at most one per flag.
+  std::vector<VerbDefault> defaults = {};
+  // `--out -` writes to standard output (track); for the other verbs ParseVerbFlags refuses it
+  // (and `--debug-dir -`), never writing a file named "-".
+  bool out_may_be_stdout = false;
 };
 
 // One per file, in tools/groundcal/VERB.cc.
@@ -64,11 +82,15 @@ std::optional<int> ParseVerbFlags(const Verb& verb, int argc, char** argv);
 const std::string& CommandLine();
 // The arguments that ParseVerbFlags took as the verb's `positional` flag's, in order.
 const std::vector<std::string>& PositionalArguments();
-// Usage, example, and each flag with its description and default.
+// Usage, example, and each flag with its description and the default this verb uses: the
+// verb's own (VerbDefault: "(default: VALUE; NOTE)", "(without it: NOTE)" for a rule) or the
+// flag's ("(default: VALUE)"; nothing for an empty string).
 void PrintVerbHelp(const Verb& verb, std::ostream& out);
 
 // The number a flag's text (or one item of its list) spells, whole; nullopt otherwise.
 std::optional<double> ParseNumber(const std::string& text);
+// The shortest text of `value` that reads back to it (0.03 as "0.03", not gflags' %.17g).
+std::string ShortestText(double value);
 // The comma-separated numbers of a flag's text ("1,0.3,0.75"); throws InputError "--FLAG: 'x'
 // is not a number".
 std::vector<double> ParseNumbers(const std::string& text, const char* flag);
@@ -103,6 +125,9 @@ bool FlagIsSet(const char* name);
 // files they name, for RefuseOutputOverInput.
 std::vector<std::string> DetectImagePaths();
 std::vector<FlagPath> DetectInputs();
+// The defaults of detect's flags that are a rule, not a value (--end: to the end of the video),
+// for every verb that takes them.
+const std::vector<VerbDefault>& DetectDefaults();
 // Detects the target in every frame of the images (a progress bar unless --quiet) and selects
 // the frames: a dataset whose frames' `image` is relative to `relative_to`. The --debug-dir files
 // go into `debug` when given (not committed); `camera_used` receives the camera read.
@@ -123,6 +148,9 @@ std::string RefusedFramesText(const Dataset& dataset, std::size_t shown);
 // --pictures-every), which calibrate takes too, and the options they give (checked).
 const std::vector<const char*>& ViewFlags();
 ViewOptions ViewOptionsFromFlags();
+// The pictures' flags' defaults that are a rule (--pictures-every: kDefaultPictures frames spread
+// over the recording...), for every verb that takes them.
+const std::vector<VerbDefault>& ViewDefaults();
 // A verb that draws a dataset and a result into a folder (overlay, bev, report): --dataset,
 // --result, --out, the pictures' flags and --quiet.
 Verb PictureVerb(const char* name, const char* usage, const char* example, int (*run)());
@@ -143,6 +171,11 @@ std::vector<std::size_t> PictureFrames(const Dataset& dataset, const Result& res
 int WriteViews(const Dataset& dataset, const std::string& dataset_path, const Result& result,
                const std::string& out, ViewKind kind, const ViewOptions& options);
 
+// calibrate's defaults (calibrate.cc), where they are not the flags' own: the refinement's
+// (CalibrationDefaults), the target's offset_sigma for --estimate-offsets, detect's and the
+// pictures' rules. The one table of them: --help prints it, ParseVerbFlags makes its values the
+// flags' defaults, RunCalibrate applies its rules (a default the target decides says so here).
+const std::vector<VerbDefault>& CalibrateDefaults();
 // The library's CalibrationFromResult (calibration_file.h) with this program's version and command
 // line (calibrate.cc).
 Calibration CalibrationOfRun(const Dataset& dataset, const Result& refined,
@@ -161,6 +194,10 @@ void WriteReport(const Dataset& dataset, const std::string& dataset_path, const 
 // (checked: throws InputError).
 const std::vector<const char*>& RefineFlags();
 RefineOptions RefineOptionsFromFlags();
+// The refinement's flags as `options` would set them, one VerbDefault per flag whose text differs
+// from the flag's own default (RefineOptions{}'s): the defaults of a verb that refines with other
+// options (calibrate: CalibrationDefaults(), track: OnlineOptions{}.refine).
+std::vector<VerbDefault> RefineDefaultsOf(const RefineOptions& options);
 // Refine(), or, when the refinement cannot run on this dataset (DegenerateError), a result in
 // which every frame failed for that reason. `source` names the dataset in messages.
 Result RefineOrFailedFrames(const Dataset& dataset, const RefineOptions& options,

@@ -187,6 +187,10 @@ const Verb& CompareVerb() {
               "groundcal compare --dataset road.json --out road-comparison",
               {"dataset", "out", "methods"},
               &RunCompare};
+    // Given, each method must run; by default those the dataset cannot run are left out.
+    v.defaults = {{"methods", FLAGS_methods,
+                   "those the dataset cannot run left out: opencv_static without a checkerboard "
+                   "session, opencv_pnp without ground points"}};
     v.flags.insert(v.flags.end(), GroundPointFlags().begin(), GroundPointFlags().end());
     v.flags.insert(v.flags.end(), RefineFlags().begin(), RefineFlags().end());
     return v;

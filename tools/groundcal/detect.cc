@@ -42,7 +42,7 @@ DEFINE_int32(every, groundcal::ImageSourceOptions{}.every,
              "detect: every N-th video frame (or image) from the first");
 DEFINE_double(start, groundcal::ImageSourceOptions{}.start,
               "detect: video: the first frame's time, s");
-DEFINE_double(end, 0.0, "detect: video: read the frames before this time, s (unset: to the end)");
+DEFINE_double(end, 0.0, "detect: video: read the frames before this time, s");
 DEFINE_string(debug_dir, "",
               "detect: a folder for ID.json per frame: the segments, each set's vanishing ray, "
               "the lines' points, the reason a frame is refused");
@@ -300,6 +300,11 @@ int RunDetect() {
 
 }  // namespace
 
+const std::vector<VerbDefault>& DetectDefaults() {
+  static const std::vector<VerbDefault> defaults = {{"end", "", "to the end of the video"}};
+  return defaults;
+}
+
 const Verb& DetectVerb() {
   static const Verb verb = {
       "detect",
@@ -311,7 +316,8 @@ const Verb& DetectVerb() {
       {"images", "camera", "target", "out", "every", "start", "end", "debug_dir",
        "whole_image_every", "quiet"},
       &RunDetect,
-      "images"};
+      "images",
+      DetectDefaults()};
   return verb;
 }
 

@@ -36,8 +36,7 @@ DEFINE_string(format, "",
               "line), urdf (a fixed joint), opencv (cv::FileStorage YAML: rvec, tvec, 4x4, "
               "sigma), json (4x4 ground_from_camera and camera_from_ground), camera_info (the "
               "intrinsics as ROS camera_info YAML)");
-DEFINE_string(frame, "",
-              "export: the id of the frame whose pose to export (default: the result's mount)");
+DEFINE_string(frame, "", "export: the id of the frame whose pose to export");
 DEFINE_string(base_link, "0,0,0",
               "export: ros, urdf: base_link's origin x,y,z in the ground frame, m (its axes are "
               "the ground frame's)");
@@ -155,7 +154,9 @@ const Verb& ExportVerb() {
       "camera_tf.yaml",
       {"result", "format", "out", "frame", "base_link", "camera_frame", "dataset", "camera",
        "camera_name"},
-      &RunExport};
+      &RunExport,
+      nullptr,
+      {{"frame", "", "the result's mount"}}};
   return verb;
 }
 

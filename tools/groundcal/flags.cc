@@ -17,6 +17,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <string>
 #include <utility>
@@ -29,13 +31,31 @@ DEFINE_string(dataset, "", "the dataset file (JSON, dataset-format.md)");
 DEFINE_string(out, "",
               "where to write: a dataset (simulate, detect), a result (solve, refine), a "
               "directory (compare, render), a file (export)");
+DEFINE_bool(log, false,
+            "messages on stderr with glog's prefix (severity, date, time, thread, file:line), as "
+            "for a log; without it a message starts with `groundcal VERB:`");
+DECLARE_int32(v);  // glog's
 
 namespace groundcal::cli {
 namespace {
 
+// The flags that every verb takes, after its own in its --help, each with the description
+// --help gives it (nullptr: gflags').
+struct CommonFlag {
+  const char* name;
+  const char* description;
+};
+constexpr CommonFlag kCommonFlags[] = {
+    {"log", nullptr},
+    {"v",
+     "glog's verbosity: the VLOG(N) messages for N <= this (1: Ceres' reports, the online "
+     "calibrator's figures; 2: each iteration), and glog's prefix as with --log"}};
+
 bool Takes(const Verb& verb, const std::string& name) {
   return std::any_of(verb.flags.begin(), verb.flags.end(),
-                     [&](const char* f) { return name == f; });
+                     [&](const char* f) { return name == f; }) ||
+         std::any_of(std::begin(kCommonFlags), std::end(kCommonFlags),
+                     [&](const CommonFlag& f) { return name == f.name; });
 }
 
 std::vector<std::string>& Positional() {
@@ -73,6 +93,16 @@ std::optional<int> ParseVerbFlags(const Verb& verb, int argc, char** argv) {
     std::string quoted = "'";
     for (const char c : a) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
     line += (i ? " " : "") + (plain ? a : quoted + "'");
+  }
+  // The verb's own defaults become its flags' defaults: FLAGS_NAME holds them, FlagIsSet stays
+  // false, and --help prints them.
+  for (const VerbDefault& d : verb.defaults) {
+    CHECK(Takes(verb, d.flag)) << verb.name << "'s default of a flag it does not take: " << d.flag;
+    if (d.value.empty()) continue;
+    CHECK(!gflags::SetCommandLineOptionWithMode(d.flag.c_str(), d.value.c_str(),
+                                                gflags::SET_FLAGS_DEFAULT)
+               .empty())
+        << verb.name << "'s default --" << d.flag << "=" << d.value;
   }
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
@@ -123,6 +153,13 @@ std::optional<int> ParseVerbFlags(const Verb& verb, int argc, char** argv) {
     if (gflags::SetCommandLineOption(name.c_str(), value->c_str()).empty()) {
       return bad("--" + name + ": '" + *value + "' is not a valid " + info.type);
     }
+    if (*value == "-" && (name == "debug_dir" || (name == "out" && !verb.out_may_be_stdout))) {
+      return bad("--" + name + " -: " + verb.name + " writes to a path, not to '-' (" +
+                 (name == "out" ? "a file's contents go to the standard output with --out "
+                                  "/dev/stdout; "
+                                : "") +
+                 "a file named - would be ./-)");
+    }
   }
   return std::nullopt;
 }
@@ -131,17 +168,46 @@ const std::vector<std::string>& PositionalArguments() { return Positional(); }
 
 void PrintVerbHelp(const Verb& verb, std::ostream& out) {
   out << "Usage: " << verb.usage << "\nExample: " << verb.example << "\n\nFlags:\n";
-  for (const char* flag : verb.flags) {
+  std::vector<std::pair<const char*, const char*>> flags;  // name, description (or nullptr)
+  for (const char* flag : verb.flags) flags.emplace_back(flag, nullptr);
+  for (const CommonFlag& f : kCommonFlags) flags.emplace_back(f.name, f.description);
+  for (const auto& [flag, description] : flags) {
     gflags::CommandLineFlagInfo info;
     if (!gflags::GetCommandLineFlagInfo(flag, &info)) continue;
+    if (description) info.description = description;
     std::string name = info.name;
     std::replace(name.begin(), name.end(), '_', '-');  // both spellings are accepted
     out << "  --" << name;
     if (info.type != "bool") out << "=" << (info.type == "string" ? "VALUE" : info.type);
     out << "\n      " << info.description;
-    if (!info.default_value.empty()) out << " (default: " << info.default_value << ")";
+    const auto own = std::find_if(verb.defaults.begin(), verb.defaults.end(),
+                                  [&](const VerbDefault& d) { return d.flag == info.name; });
+    if (own != verb.defaults.end()) {
+      // The value is the flag's default now (ParseVerbFlags), or a rule without one.
+      if (own->value.empty()) {
+        out << " (without it: " << own->note << ")";
+      } else {
+        out << " (default: " << own->value << (own->note.empty() ? "" : "; " + own->note) << ")";
+      }
+    } else if (info.type == "double") {
+      out << " (default: " << ShortestText(std::stod(info.default_value)) << ")";
+    } else if (!info.default_value.empty()) {
+      out << " (default: " << info.default_value << ")";
+    }
     out << '\n';
   }
+}
+
+std::string ShortestText(double value) {
+  char text[64];
+  // Fixed point where it is short ("20", "0.03"), else the exponent form ("1e-06").
+  const bool fixed = value != 0.0 && std::fabs(value) >= 1e-4 && std::fabs(value) < 1e15;
+  for (int digits = fixed ? 0 : 1; digits <= 17; ++digits) {
+    std::snprintf(text, sizeof text, fixed ? "%.*f" : "%.*g", digits, value);
+    if (ParseNumber(text) == value) return text;
+  }
+  std::snprintf(text, sizeof text, "%.17g", value);
+  return text;
 }
 
 void RequireFlag(const std::string& value, const char* flag) {

@@ -5,10 +5,12 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include <algorithm>
 #include <array>
 #include <sstream>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "cli.h"
 #include "groundcal/dataset.h"
@@ -22,7 +24,7 @@ namespace {
 const RefineOptions kDefaults{};
 
 // A sigma as a flag gives it: a number, or none (no prior).
-std::string SigmaText(double sigma) { return sigma == kNoPrior ? "none" : Significant(sigma, 17); }
+std::string SigmaText(double sigma) { return sigma == kNoPrior ? "none" : ShortestText(sigma); }
 
 // --temporal_sigma: five sigmas, or empty when all five are 0 (none).
 std::string TemporalSigmaText(const std::array<double, 5>& sigma) {
@@ -45,6 +47,27 @@ std::string FreeIntrinsicsText(const RefineOptions& o) {
     if (free) text += (text.empty() ? "" : ",") + std::string(name);
   }
   return text;
+}
+
+// Each refinement flag (RefineFlags' order) with its text for `o`, as a command line gives it.
+std::vector<std::pair<const char*, std::string>> RefineFlagTexts(const RefineOptions& o) {
+  const auto boolean = [](bool b) { return std::string(b ? "true" : "false"); };
+  return {{"model", RefineModelName(o.model)},
+          {"loss", LossTypeName(o.loss)},
+          {"loss_scale", ShortestText(o.loss_scale)},
+          {"pixel_sigma", ShortestText(o.pixel_sigma)},
+          {"estimate_offsets", boolean(o.estimate_offsets)},
+          {"free_intrinsics", FreeIntrinsicsText(o)},
+          {"temporal_sigma", TemporalSigmaText(o.temporal_sigma)},
+          {"body_pitch_sigma", ShortestText(o.body_pitch_sigma)},
+          {"body_roll_sigma", ShortestText(o.body_roll_sigma)},
+          {"body_heave_sigma", ShortestText(o.body_heave_sigma)},
+          {"heading_sigma", SigmaText(o.heading_sigma)},
+          {"lateral_sigma", SigmaText(o.lateral_sigma)},
+          {"linear_solver", LinearSolverName(o.linear_solver)},
+          {"threads", std::to_string(o.threads)},
+          {"max_iterations", std::to_string(o.max_iterations)},
+          {"covariance", boolean(o.covariance)}};
 }
 
 }  // namespace
@@ -76,16 +99,16 @@ DEFINE_double(body_heave_sigma, kDefaults.body_heave_sigma,
               "refine --model mount: prior sigma of body heave, m (0: held at 0)");
 DEFINE_string(heading_sigma, groundcal::cli::SigmaText(kDefaults.heading_sigma),
               "refine --model mount: prior sigma of heading wander, deg, or none (no prior: "
-              "the mount yaw is then held at its seed, not observable; track: 1 unless given)");
+              "the mount yaw is then held at its seed, not observable)");
 DEFINE_string(lateral_sigma, groundcal::cli::SigmaText(kDefaults.lateral_sigma),
               "refine --model mount: prior sigma of lateral wander, m, or none (no prior: the "
-              "mount lateral is then held at its seed, not observable; track: 0.3 unless given)");
+              "mount lateral is then held at its seed, not observable)");
 DEFINE_string(linear_solver, groundcal::LinearSolverName(kDefaults.linear_solver),
               "refine: auto, dense_schur, sparse_schur, iterative_schur, "
               "sparse_normal_cholesky, dense_qr");
 DEFINE_int32(threads, kDefaults.threads, "refine: threads for Ceres");
 DEFINE_int32(max_iterations, kDefaults.max_iterations,
-             "refine: solver iterations at most (track: 1 per frame unless given)");
+             "refine: solver iterations at most (track: per frame)");
 DEFINE_bool(covariance, kDefaults.covariance, "refine: compute the 1-sigma uncertainties");
 
 namespace groundcal::cli {
@@ -167,6 +190,16 @@ Result RefineOrFailedFrames(const Dataset& dataset, const RefineOptions& options
   }
 }
 
+std::vector<VerbDefault> RefineDefaultsOf(const RefineOptions& options) {
+  const auto theirs = RefineFlagTexts(kDefaults);
+  const auto ours = RefineFlagTexts(options);
+  std::vector<VerbDefault> defaults;
+  for (std::size_t k = 0; k < ours.size(); ++k) {
+    if (ours[k].second != theirs[k].second) defaults.push_back({ours[k].first, ours[k].second, ""});
+  }
+  return defaults;
+}
+
 const std::vector<const char*>& RefineFlags() {
   static const std::vector<const char*> flags = {"model",
                                                  "loss",
@@ -197,6 +230,13 @@ RefineOptions RefineOptionsFromFlags() {
   std::vector<std::string> intrinsics;
   std::stringstream list(FLAGS_free_intrinsics);
   for (std::string name; std::getline(list, name, ',');) intrinsics.push_back(name);
+  // "" frees none; a list with an empty name in it (",", "fx,") is a mistake, not "none".
+  if (!FLAGS_free_intrinsics.empty() &&
+      (FLAGS_free_intrinsics.back() == ',' ||
+       std::find(intrinsics.begin(), intrinsics.end(), "") != intrinsics.end())) {
+    throw InputError("--free_intrinsics: '" + FLAGS_free_intrinsics +
+                     "' has an empty name: give some of fx, fy, cx, cy, comma-separated");
+  }
   options.SetFreeIntrinsics(intrinsics, "--free_intrinsics");
   options.temporal_sigma.fill(0.0);  // empty: none
   if (!FLAGS_temporal_sigma.empty()) {

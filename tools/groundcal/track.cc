@@ -10,11 +10,14 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "cli.h"
 #include "groundcal/dataset.h"
@@ -80,11 +83,7 @@ constexpr std::size_t kMaxLineBytes = std::size_t{64} << 20;
 OnlineOptions OnlineOptionsFromFlags() {
   OnlineOptions o;
   RefineOptions refine = RefineOptionsFromFlags();
-  refine.model = RefineModel::kMount;
-  // track's own defaults where the batch's differ (online.h).
-  if (!FlagIsSet("max_iterations")) refine.max_iterations = kOnlineDefaults.refine.max_iterations;
-  if (!FlagIsSet("heading_sigma")) refine.heading_sigma = kOnlineDefaults.refine.heading_sigma;
-  if (!FlagIsSet("lateral_sigma")) refine.lateral_sigma = kOnlineDefaults.refine.lateral_sigma;
+  refine.model = RefineModel::kMount;  // track's own defaults: the verb's `defaults`
   o.refine = refine;
   o.window = FLAGS_window;
   o.min_frames = FLAGS_min_frames;
@@ -303,6 +302,16 @@ const Verb& TrackVerb() {
                "max_iterations"},
               &RunTrack,
               "images"};
+    // Where the online calibrator's refinement options differ from the batch's (online.h): one
+    // step per frame, a heading and a lateral prior.
+    // (--model is not track's: always mount.)
+    for (VerbDefault& d : RefineDefaultsOf(kOnlineDefaults.refine)) {
+      if (std::find(v.flags.begin(), v.flags.end(), d.flag) != v.flags.end()) {
+        v.defaults.push_back(std::move(d));
+      }
+    }
+    v.defaults.insert(v.defaults.end(), DetectDefaults().begin(), DetectDefaults().end());
+    v.out_may_be_stdout = true;
     return v;
   }();
   return verb;

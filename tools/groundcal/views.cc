@@ -33,8 +33,7 @@ DEFINE_double(bev_half_width, groundcal::ViewOptions{}.half_width,
 DEFINE_double(bev_resolution, groundcal::ViewOptions{}.metres_per_pixel,
               "bev, calibrate: the bird's-eye view's metres per pixel");
 DEFINE_int32(pictures_every, 1,
-             "overlay, bev, report, calibrate: pictures of every N-th frame (0: none); without "
-             "it, 20 frames spread over the recording and every refused or unsolved frame");
+             "overlay, bev, report, calibrate: pictures of every N-th frame (0: none)");
 
 namespace groundcal::cli {
 namespace fs = std::filesystem;
@@ -48,6 +47,14 @@ ViewOptions ViewOptionsFromFlags() {
   o.Check();
   if (FLAGS_pictures_every < 0) throw InputError("--pictures-every must be 0 or more");
   return o;
+}
+
+const std::vector<VerbDefault>& ViewDefaults() {
+  static const std::vector<VerbDefault> defaults = {
+      {"pictures_every", "",
+       std::to_string(kDefaultPictures) +
+           " frames spread over the recording, and every refused or unsolved frame"}};
+  return defaults;
 }
 
 const std::vector<const char*>& ViewFlags() {
@@ -176,6 +183,7 @@ Verb PictureVerb(const char* name, const char* usage, const char* example, int (
   Verb v = {name, usage, example, {"dataset", "result", "out"}, run};
   v.flags.insert(v.flags.end(), ViewFlags().begin(), ViewFlags().end());
   v.flags.push_back("quiet");
+  v.defaults = ViewDefaults();
   return v;
 }
 
