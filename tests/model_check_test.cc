@@ -84,7 +84,8 @@ TEST(CheckModel, AHandHeldSetIsNoMount) {
   const ModelCheck check = CheckModel(d, refined, mount, "--model per_frame");
   ASSERT_TRUE(check.per_frame_rms_px);
   std::cout << "hand-held: mount residual " << check.rms_px << " px, per frame "
-            << *check.per_frame_rms_px << " px\n";
+            << *check.per_frame_rms_px << " px; the body's motion " << check.body_ratio
+            << " times its prior\n";
   // The body took up most of the frames' differences: the residuals are only twice the
   // per-frame model's, the body's motion many times its priors.
   EXPECT_FALSE(check.fits);

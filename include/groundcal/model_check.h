@@ -37,7 +37,7 @@ struct ModelCheckOptions {
   // heading or lateral where given one) at most this many times its prior's sigma, RMS over the
   // frames: the mount model takes up any motion in the body, so that its residuals alone can be
   // small for photographs taken by hand (12 such frames: 0.63 px against 0.29 px per frame, the
-  // body's roll 24 times its prior). Refine warns of a body beyond 1.5 times its prior.
+  // body 12 times its prior: model_check_test). Refine warns of a body beyond 1.5 times its prior.
   double max_body_ratio = 3.0;
 };
 

@@ -371,7 +371,7 @@ void BindCalls(py::module_& m) {
         if (!run.calibration.problem.empty()) {
           py::module_::import("warnings")
               .attr("warn")("groundcal.calibrate: not an answer: " + run.calibration.problem,
-                            py::module_::import("builtins").attr("UserWarning"), 2);
+                            py::module_::import("builtins").attr("UserWarning"), 1);
         }
         return run;
       },
