@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -66,7 +67,8 @@ Result TestResult() {
   Result r;
   r.method = "refined";
   r.mount = GroundPose{2.5, -7.25, 1.75, 1.42, -0.37, std::nullopt};
-  r.mount_sigma = GroundPose{0.0, 0.031, 0.045, 0.0021, 0.0, std::nullopt};
+  constexpr double kNotObserved = std::numeric_limits<double>::quiet_NaN();
+  r.mount_sigma = GroundPose{kNotObserved, 0.031, 0.045, 0.0021, kNotObserved, std::nullopt};
   r.mount_unobservable = {"yaw", "lateral"};
   FrameResult ok;
   ok.id = "000007";
@@ -226,6 +228,47 @@ TEST(SelectPose, SaysWhatIsMissing) {
             "frame's pose (solved frames: \"000007\")");
 }
 
+// A pose with numbers held at their seed is not exported as if measured (issue #26): the error
+// names them and how to observe them.
+TEST(CheckObservedForExport, NamesTheHeldNumbersAndTheWaysToObserveThem) {
+  const Result r = TestResult();
+  const ExportedPose mount = SelectPose(r, "", kCameraX, "r.json");
+  try {
+    CheckObservedForExport(mount, "--allow-unobserved");
+    ADD_FAILURE() << "a held yaw and lateral passed";
+  } catch (const InputError& e) {
+    const std::string message = e.what();
+    EXPECT_EQ(message.rfind("r.json: the mount's yaw and lateral are not observed (held at their "
+                            "seed",
+                            0),
+              0u)
+        << message;
+    for (const char* part :
+         {"--heading-sigma", "--lateral-sigma", "--model per_frame", "give --allow-unobserved"}) {
+      EXPECT_NE(message.find(part), std::string::npos) << part << " in " << message;
+    }
+  }
+  Result yaw_only = r;
+  yaw_only.mount_unobservable = {"yaw"};
+  yaw_only.mount_sigma->lateral = 0.01;
+  try {
+    CheckObservedForExport(SelectPose(yaw_only, "", kCameraX, "r.json"), "allow_unobserved=True");
+    ADD_FAILURE() << "a held yaw passed";
+  } catch (const InputError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("the mount's yaw is not observed (held at its seed"), std::string::npos)
+        << message;
+    EXPECT_EQ(message.find("--lateral-sigma"), std::string::npos) << message;
+    EXPECT_NE(message.find("give allow_unobserved=True"), std::string::npos) << message;
+  }
+  // A frame's pose, and a mount with everything observed, pass.
+  EXPECT_NO_THROW(CheckObservedForExport(SelectPose(r, "000007", kCameraX, "r.json"), "-"));
+  Result observed = r;
+  observed.mount_unobservable.clear();
+  observed.mount_sigma = GroundPose{0.1, 0.031, 0.045, 0.0021, 0.01, std::nullopt};
+  EXPECT_NO_THROW(CheckObservedForExport(SelectPose(observed, "", kCameraX, "r.json"), "-"));
+}
+
 TEST(RobotFrames, RefusesNamesAndOffsetsThatCannotBeWritten) {
   RobotFrames f = TestFrames();
   EXPECT_NO_THROW(f.Check());
@@ -297,8 +340,9 @@ TEST(OpenCvExport, FileStorageReadsItAndProjectPointsAgrees) {
     EXPECT_EQ(static_cast<double>(fs["pose"]["roll"]), e.pose.roll);
     EXPECT_EQ(static_cast<double>(fs["pose"]["x"]), e.ground_from_camera.translation.x());
     EXPECT_EQ(static_cast<double>(fs["sigma"]["pitch"]), e.sigma->pitch);
-    // Held numbers have no sigma.
-    EXPECT_EQ(fs["sigma"]["yaw"].empty(), e.of == "mount");
+    // Held numbers have no sigma: NaN (.Nan), never 0 (which an absent key would read as).
+    EXPECT_EQ(std::isnan(static_cast<double>(fs["sigma"]["yaw"])), e.of == "mount");
+    EXPECT_FALSE(fs["sigma"]["yaw"].empty());
     cv::Mat rvec, tvec, m, inverse;
     fs["rvec"] >> rvec;
     fs["tvec"] >> tvec;
@@ -346,7 +390,8 @@ TEST(JsonExport, NlohmannReadsTheMatrices) {
     EXPECT_EQ(j.at("format"), "groundcal-export");
     EXPECT_EQ(j.at("pose_of"), e.of);
     EXPECT_EQ(j.at("pose").at("x").get<double>(), e.ground_from_camera.translation.x());
-    EXPECT_EQ(j.at("sigma").contains("lateral"), e.of != "mount");
+    // A held number's sigma is null (not observed).
+    EXPECT_EQ(j.at("sigma").at("lateral").is_null(), e.of == "mount");
     Eigen::Matrix4d m, inverse;
     for (int i = 0; i < 4; ++i) {
       for (int k = 0; k < 4; ++k) {

@@ -87,4 +87,16 @@ struct ExportedPose {
 ExportedPose SelectPose(const Result& result, const std::string& frame_id, double camera_x,
                         const std::string& source);
 
+// "yaw", "yaw and lateral", "yaw, pitch and lateral".
+std::string NamesInWords(const std::vector<std::string>& names);
+// How to have the mount numbers of `unobservable` (held at their seed) estimated, as the end of
+// a sentence: "refine or calibrate again with --heading-sigma S (...) and ..., or with --model
+// per_frame (...)"; "" when none is named.
+std::string HowToObserve(const std::vector<std::string>& unobservable);
+// Throws InputError "<result>: the mount's yaw and lateral are not observed (...): to observe
+// them, <HowToObserve>; to export the seed anyway, give ALLOW (...)" when the pose has a number
+// held at its seed (`unobservable`): a robot must not load a seed as a measurement. `allow` names
+// the override (--allow-unobserved, or Python's allow_unobserved=True).
+void CheckObservedForExport(const ExportedPose& pose, const std::string& allow);
+
 }  // namespace groundcal

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "check_util.h"
 #include "groundcal/error.h"
@@ -137,6 +138,47 @@ ExportedPose SelectPose(const Result& result, const std::string& frame_id, doubl
   }
   e.ground_from_camera = GroundFromCamera::FromPose(e.pose, camera_x);
   return e;
+}
+
+std::string NamesInWords(const std::vector<std::string>& names) {
+  std::string text;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    text += (k == 0 ? "" : k + 1 == names.size() ? " and " : ", ") + names[k];
+  }
+  return text;
+}
+
+std::string HowToObserve(const std::vector<std::string>& unobservable) {
+  // The body motion whose free split holds each mount number (refine.h), and its prior's flag.
+  static const struct {
+    const char* number;
+    const char* flag;
+  } kPriors[] = {{"yaw", "--heading-sigma S (a prior on the vehicle's heading wander, deg)"},
+                 {"lateral", "--lateral-sigma S (a prior on its lateral wander in the lane, m)"},
+                 {"pitch", "--body-pitch-sigma S (a prior on the body's pitch, deg)"},
+                 {"roll", "--body-roll-sigma S (a prior on the body's roll, deg)"},
+                 {"height", "--body-heave-sigma S (a prior on the body's heave, m)"}};
+  std::vector<std::string> flags;
+  for (const auto& prior : kPriors) {
+    if (std::find(unobservable.begin(), unobservable.end(), prior.number) != unobservable.end()) {
+      flags.push_back(prior.flag);
+    }
+  }
+  if (flags.empty()) return "";
+  return "refine or calibrate again with " + NamesInWords(flags) +
+         ", or with --model per_frame (each frame's own pose, and their median)";
+}
+
+void CheckObservedForExport(const ExportedPose& e, const std::string& allow) {
+  if (e.unobservable.empty()) return;
+  const bool one = e.unobservable.size() == 1;
+  throw InputError(e.result + ": the " + e.of + "'s " + NamesInWords(e.unobservable) +
+                   (one ? " is" : " are") + " not observed (held at " +
+                   (one ? "its seed" : "their seed") +
+                   ", the frames' mean closed-form value, with no sigma), and a robot would load " +
+                   (one ? "it" : "them") + " as measured: to observe " + (one ? "it" : "them") +
+                   ", " + HowToObserve(e.unobservable) + "; to export the seed anyway, give " +
+                   allow + " (the file then lists " + (one ? "it" : "them") + " as unobservable)");
 }
 
 }  // namespace groundcal

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iterator>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <sstream>
@@ -122,12 +123,17 @@ std::string PoseText(const ExportedPose& e) {
       e.pose, e.ground_from_camera.translation.x(), [](PoseParameter) { return true; }, "pose");
 }
 
-// Sigma of the numbers that have one (x's where the pose has its own x); "" without a sigma.
-std::string SigmaText(const ExportedPose& e) {
+// Sigma of the five numbers (x's where the pose has its own x), `held` for those held at their
+// seed (not observed: no sigma); "" without a sigma.
+std::string SigmaText(const ExportedPose& e, const std::string& held) {
   if (!e.sigma) return "";
-  const std::optional<double> x = e.pose.x && e.sigma->x ? e.sigma->x : std::nullopt;
-  return PoseFlow(
-      *e.sigma, x, [&](PoseParameter p) { return !IsUnobservable(e, p); }, "sigma");
+  std::string text;
+  for (const PoseParameter p : kAllPoseParameters) {
+    text += (text.empty() ? "" : ", ") + std::string(PoseParameterName(p)) + ": " +
+            (IsUnobservable(e, p) ? held : Number(Get(*e.sigma, p), "sigma"));
+  }
+  if (e.pose.x && e.sigma->x) text += ", x: " + Number(*e.sigma->x, "sigma");
+  return text;
 }
 
 std::string Vector3Text(const Eigen::Vector3d& v, const char* separator, const std::string& what) {
@@ -159,7 +165,9 @@ void WritePoseNode(cv::FileStorage& fs, const char* name, const GroundPose& pose
                    std::optional<double> x, const ExportedPose& e, bool sigma) {
   fs << name << "{";
   for (const PoseParameter p : kAllPoseParameters) {
-    if (!sigma || !IsUnobservable(e, p)) fs << PoseParameterName(p) << Get(pose, p);
+    // A number held at its seed has no sigma: NaN (.Nan, which cv::FileStorage reads back).
+    const bool held = sigma && IsUnobservable(e, p);
+    fs << PoseParameterName(p) << (held ? std::numeric_limits<double>::quiet_NaN() : Get(pose, p));
   }
   if (x) fs << "x" << *x;
   fs << "}";
@@ -228,7 +236,7 @@ std::string RosTransformYaml(const ExportedPose& e, const RobotFrames& frames) {
       << "  base_link_in_ground: [" << Vector3Text(frames.base_link_in_ground, ", ", what) << "]\n"
       << "  # the camera in groundcal's ground frame: deg, m\n"
       << "  pose: {" << PoseText(e) << "}\n";
-  if (e.sigma) out << "  sigma: {" << SigmaText(e) << "}\n";
+  if (e.sigma) out << "  sigma: {" << SigmaText(e, ".nan") << "}\n";
   out << "  unobservable: [";
   for (std::size_t k = 0; k < e.unobservable.size(); ++k) {
     out << (k ? ", " : "") << e.unobservable[k];
@@ -250,7 +258,7 @@ std::string UrdfJointXml(const ExportedPose& e, const RobotFrames& frames) {
       << " (x forward, y left, z up),\n"
       << "     rpy fixed-axis roll about x, pitch about y, yaw about z (radians).\n"
       << "     groundcal pose (deg, m): " << PoseText(e) << "\n";
-  if (e.sigma) out << "     sigma (deg, m): " << SigmaText(e) << "\n";
+  if (e.sigma) out << "     sigma (deg, m): " << SigmaText(e, "not observed") << "\n";
   if (!e.unobservable.empty()) {
     out << "     unobservable (held at their seed):";
     for (const std::string& name : e.unobservable) out << " " << name;
@@ -317,8 +325,11 @@ std::string ExportJson(const ExportedPose& e) {
   if (e.sigma) {
     GroundPose sigma = *e.sigma;
     if (!e.pose.x) sigma.x.reset();
+    for (const PoseParameter p : kAllPoseParameters) {
+      if (IsUnobservable(e, p)) Get(sigma, p) = 0.0;  // written as null
+    }
     Json s = internal::GroundPoseToJson(sigma, "sigma");
-    for (const std::string& name : e.unobservable) s.erase(name);
+    for (const std::string& name : e.unobservable) s[name] = nullptr;  // not observed
     root["sigma"] = std::move(s);
   }
   root["unobservable"] = e.unobservable;

@@ -8,6 +8,10 @@
 // --base-link and --camera-frame are refused there. The camera's X where the pose has none (the
 // usual case: X is not observed by lines along X) is --dataset's camera_position.x, else 0.
 //
+// A pose with a number held at its seed (the result's mount.unobservable: yaw and lateral of a
+// mount refined without --heading-sigma / --lateral-sigma) is refused unless --allow-unobserved
+// says to write it; the files then list those numbers as unobservable, without a sigma.
+//
 // camera_info: the image size and distortion come from --camera (any camera file) or --dataset
 // (its camera), the one the result was solved with; where the result refined the intrinsics
 // (`intrinsics`: refine --free-intrinsics), its fx, fy, cx, cy replace the file's.
@@ -44,6 +48,9 @@ DEFINE_string(base_link, "0,0,0",
 DEFINE_string(camera_frame, groundcal::RobotFrames{}.camera,
               "export: ros, urdf: the name of the camera's optical frame (the child frame)");
 DEFINE_string(camera_name, "camera", "export: camera_info: its camera_name");
+DEFINE_bool(allow_unobserved, false,
+            "export: write a pose with numbers the data did not observe (the result's "
+            "mount.unobservable, held at their seed); without it such a pose is refused, exit 2");
 
 namespace groundcal::cli {
 namespace {
@@ -117,6 +124,7 @@ int RunExport() {
     RefuseFlag("camera_name", "camera-name", "camera_info", format);
   } else {
     RefuseFlag("frame", "frame", "ros, urdf, opencv or json", format);
+    RefuseFlag("allow_unobserved", "allow-unobserved", "ros, urdf, opencv or json", format);
   }
   const RobotFrames frames = FramesFromFlags();
   const Result result = ReadResultFile(FLAGS_result);
@@ -131,6 +139,7 @@ int RunExport() {
   } else {
     const ExportedPose pose =
         SelectPose(result, FLAGS_frame, dataset ? dataset->camera_x : 0.0, FLAGS_result);
+    if (!FLAGS_allow_unobserved) CheckObservedForExport(pose, "--allow-unobserved");
     if (!pose.pose.x && !dataset) {
       LOG(INFO) << "the camera's X is 0: the result's pose has none, and --dataset D would give "
                    "its camera_position.x";
@@ -150,11 +159,12 @@ const Verb& ExportVerb() {
   static const Verb verb = {
       "export",
       "groundcal export --result R --format ros|urdf|opencv|json|camera_info --out F "
-      "[--frame ID] [--base-link x,y,z] [--camera-frame NAME] [--dataset D | --camera CAM]",
+      "[--frame ID] [--base-link x,y,z] [--camera-frame NAME] [--dataset D | --camera CAM] "
+      "[--allow-unobserved]",
       "groundcal export --result refined.json --format ros --base-link -1.2,0,0.3 --out "
       "camera_tf.yaml",
       {"result", "format", "out", "frame", "base_link", "camera_frame", "dataset", "camera",
-       "camera_name"},
+       "camera_name", "allow_unobserved"},
       &RunExport};
   return verb;
 }
