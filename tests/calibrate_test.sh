@@ -51,6 +51,16 @@ check "pitch within 3 sigma of the truth" 'within "$(value pitch "$work/mount.ou
 check "roll within 3 sigma of the truth" 'within "$(value roll "$work/mount.out")" 0.7 "$(sigma roll "$work/mount.out")" 3'
 check "height within 3 sigma of the truth" 'within "$(value height "$work/mount.out")" 1.35 "$(sigma height "$work/mount.out")" 3'
 check "the held numbers say so" 'grep -q "yaw .* (not observed: held at its seed)" "$work/mount.out"'
+held="yaw and lateral are not observed: nothing in these frames tells them apart from the vehicle's own motion, so they are held at their seed"
+check "... and one sentence says what that means and how to change it" \
+  'grep -qF "$held" "$work/mount.out" && grep -qF -- "--heading-sigma S" "$work/mount.out"'
+check "the report says it too, and 'not observed' for their sigma" \
+  'grep -qF "$held" "$work/cal/report.html" && grep -qF "<td>not observed</td>" "$work/cal/report.html" && grep -qF "$held" "$work/cal/report.md"'
+check "calibration.yaml: their sigma .Nan (NaN, never 0), and the sentence as a comment" \
+  'grep -qx "   yaw: .Nan" "$work/cal/calibration.yaml" && grep -qx "   lateral: .Nan" "$work/cal/calibration.yaml" && grep -qF "# $held" "$work/cal/calibration.yaml"'
+run held_export export --result "$work/cal/refined.json" --format urdf --out "$work/cam.urdf"
+check "export --format urdf of the drive's mount: exit 2 naming the held yaw ($code)" \
+  '[ $code -eq 2 ] && grep -qF "the mount'"'"'s yaw and lateral are not observed" "$work/held_export.err" && [ ! -e "$work/cam.urdf" ]'
 check "the images are relative to --out" 'grep -q "\"image\": \"../road/000000.jpg\"" "$work/cal/dataset.json"'
 run evaluate evaluate --dataset "$work/road/dataset.json" --result "$work/cal/refined.json"
 check "refined.json is a result evaluate reads" '[ $code -eq 0 ]'

@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -22,7 +23,8 @@ Calibration Example() {
   c.model = "mount";
   c.pose_from = "mount";
   c.pose = GroundPose{1.2, -6.0, 0.7, 1.35, 0.4, std::nullopt};
-  c.sigma = GroundPose{0.0, 0.05, 0.04, 0.002, 0.0, std::nullopt};
+  constexpr double kNotObserved = std::numeric_limits<double>::quiet_NaN();
+  c.sigma = GroundPose{kNotObserved, 0.05, 0.04, 0.002, kNotObserved, std::nullopt};
   c.unobservable = {"yaw", "lateral"};
   c.camera_x = 1.8;
   c.camera.width = 1280;
@@ -50,9 +52,18 @@ TEST(CalibrationYaml, OpenCvReadsTheTransformAndTheIntrinsics) {
   EXPECT_DOUBLE_EQ(static_cast<double>(fs["pose"]["pitch"]), -6.0);
   EXPECT_DOUBLE_EQ(static_cast<double>(fs["pose"]["height"]), 1.35);
   EXPECT_DOUBLE_EQ(static_cast<double>(fs["pose"]["x"]), 1.8);  // the camera's, no x of its own
-  // The numbers held at their seed have no sigma.
-  EXPECT_TRUE(fs["sigma"]["yaw"].empty());
-  EXPECT_TRUE(fs["sigma"]["lateral"].empty());
+  // The numbers held at their seed have no sigma: NaN, never 0 (an absent key reads as 0).
+  EXPECT_FALSE(fs["sigma"]["yaw"].empty());
+  EXPECT_TRUE(std::isnan(static_cast<double>(fs["sigma"]["yaw"])));
+  EXPECT_TRUE(std::isnan(static_cast<double>(fs["sigma"]["lateral"])));
+  EXPECT_FALSE(SigmaOf(c, PoseParameter::kYaw).has_value());
+  // ... and the file says in words what that means and how to change it.
+  const std::string text = CalibrationYaml(c);
+  EXPECT_NE(text.find("# yaw and lateral are not observed: nothing in these frames tells them "
+                      "apart from the vehicle's own motion, so they are held at their seed"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("--heading-sigma S"), std::string::npos) << text;
   EXPECT_DOUBLE_EQ(static_cast<double>(fs["sigma"]["roll"]), 0.04);
   ASSERT_EQ(fs["unobservable"].size(), 2u);
 

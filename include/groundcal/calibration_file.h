@@ -46,8 +46,12 @@ Calibration CalibrationFromResult(const Dataset& dataset, const Result& refined,
                                   const CameraIntrinsics& camera);
 
 // The 1 sigma of one number of the pose; nullopt when there is none or the number is held
-// (`unobservable`).
+// (`unobservable`: its sigma in `sigma` is NaN).
 std::optional<double> SigmaOf(const Calibration& calibration, PoseParameter parameter);
+// One sentence for a person: what "held at its seed" means for the numbers of `unobservable`
+// and how to have them estimated ("yaw and lateral are not observed: ..."); "" when there is
+// none. calibrate's printout, calibration.yaml's comment and the report say it.
+std::string HeldAtSeedSentence(const std::vector<std::string>& unobservable);
 // Decimals to print a value and its sigma with: the sigma to two significant digits, at least
 // `at_least`.
 int DecimalsFor(std::optional<double> sigma, int at_least);

@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
@@ -76,7 +77,22 @@ std::optional<double> SigmaOf(const Calibration& c, PoseParameter parameter) {
   const std::string name = PoseParameterName(parameter);
   if (std::find(c.unobservable.begin(), c.unobservable.end(), name) != c.unobservable.end())
     return std::nullopt;
-  return Get(*c.sigma, parameter);
+  const double sigma = Get(*c.sigma, parameter);
+  if (std::isnan(sigma)) return std::nullopt;
+  return sigma;
+}
+
+std::string HeldAtSeedSentence(const std::vector<std::string>& unobservable) {
+  if (unobservable.empty()) return "";
+  const bool one = unobservable.size() == 1;
+  const std::string how = HowToObserve(unobservable);
+  return NamesInWords(unobservable) + (one ? " is" : " are") +
+         " not observed: nothing in these frames tells " + (one ? "it" : "them") +
+         " apart from the vehicle's own motion, so " + (one ? "it is" : "they are") + " held at " +
+         (one ? "its seed" : "their seed") + " (the frames' mean closed-form value) and " +
+         (one ? "has" : "have") + " no sigma" +
+         (how.empty() ? "" : "; to estimate " + std::string(one ? "it" : "them") + ", " + how) +
+         ".";
 }
 
 int DecimalsFor(std::optional<double> sigma, int at_least) {
@@ -102,14 +118,18 @@ std::string CalibrationYaml(const Calibration& c) {
   fs << "x" << c.pose.x.value_or(c.camera_x);
   fs << "}";
   if (c.sigma) {
+    // A number held at its seed is not observed: its sigma is NaN (.Nan, which cv::FileStorage
+    // reads as NaN), never 0.
     fs << "sigma"
        << "{";
     for (const PoseParameter p : kAllPoseParameters) {
-      if (const std::optional<double> sigma = SigmaOf(c, p)) fs << PoseParameterName(p) << *sigma;
+      const std::optional<double> sigma = SigmaOf(c, p);
+      fs << PoseParameterName(p) << sigma.value_or(std::numeric_limits<double>::quiet_NaN());
     }
     if (c.pose.x && c.sigma->x) fs << "x" << *c.sigma->x;
     fs << "}";
   }
+  if (!c.unobservable.empty()) fs.writeComment(HeldAtSeedSentence(c.unobservable));
   fs << "unobservable"
      << "[";
   for (const std::string& name : c.unobservable) fs << name;

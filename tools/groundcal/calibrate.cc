@@ -189,6 +189,7 @@ int RunCalibrate() {
   for (const PoseParameter p : kAllPoseParameters) {
     std::cout << "  " << Number(p, Get(c.pose, p), SigmaOf(c, p), IsAngle(p) ? 3 : 4) << "\n";
   }
+  if (!c.unobservable.empty()) std::cout << HeldAtSeedSentence(c.unobservable) << "\n";
   std::cout << "frames: " << c.used.size() << " of " << c.frames << " used, " << c.refused.size()
             << " refused";
   if (c.rms_px) std::printf("; residual RMS %.2f px", *c.rms_px);

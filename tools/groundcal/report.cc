@@ -112,11 +112,12 @@ std::string Url(const std::string& name) {
   return out;
 }
 
-// "1.3501" and "0.0206", to the sigma's second significant digit; "held at its seed" without one.
+// "1.3501" and "0.0206", to the sigma's second significant digit; "not observed" without one
+// (held at its seed: the sentence under the table says what that means).
 std::pair<std::string, std::string> ValueAndSigma(double value, std::optional<double> sigma,
                                                   int digits) {
   digits = DecimalsFor(sigma, digits);
-  char v[64], s[64] = "held at its seed";
+  char v[64], s[64] = "not observed";
   std::snprintf(v, sizeof v, "%.*f", digits, value);
   if (sigma) std::snprintf(s, sizeof s, "%.*f", digits, *sigma);
   return {v, s};
@@ -187,6 +188,11 @@ void WriteReport(const Dataset& dataset, const std::string& dataset_path, const 
        << " |\n";
   }
   html << "</table>\n";
+  if (!c.unobservable.empty()) {
+    const std::string held = HeldAtSeedSentence(c.unobservable);
+    html << "<p class=\"note\">" << Html(held) << "</p>\n";
+    md << "\n" << held << "\n";
+  }
   char summary[256];
   std::snprintf(summary, sizeof summary, "Frames: %zu of %d used, %zu refused%s", c.used.size(),
                 c.frames, c.refused.size(), c.rms_px ? "; residual RMS " : "");
