@@ -26,15 +26,28 @@ cp "$src/datasets/examples/undulating_road.json" "$d"
 "$cli" solve --dataset "$d" --out "$work/cf.json" 2>/dev/null
 
 base=-1.25,0.1,0.35
+# The mount refined without --heading-sigma and --lateral-sigma holds yaw and lateral at their
+# seed: not exported as if measured (exit 2, naming them and how to observe them), nothing
+# written; --allow-unobserved writes them, listed as unobservable.
+for format in ros urdf opencv json; do
+  run "held_$format" export --result "$work/r.json" --format "$format" --out "$work/held.$format" \
+    --dataset "$d"
+  check "$format: a held yaw and lateral refused, exit 2 ($code)" \
+    '[ $code -eq 2 ] && grep -qF "$work/r.json: the mount'"'"'s yaw and lateral are not observed (held at their seed" "$work/held_$format.err" && grep -qF -- "--heading-sigma" "$work/held_$format.err" && grep -qF -- "--lateral-sigma" "$work/held_$format.err" && grep -qF -- "give --allow-unobserved" "$work/held_$format.err" && [ ! -e "$work/held.$format" ]'
+done
+allow=--allow-unobserved
 run ros export --result "$work/r.json" --format ros --out "$work/tf.yaml" --dataset "$d" \
-  --base-link "$base" --camera-frame front_camera_optical
+  --base-link "$base" --camera-frame front_camera_optical "$allow"
 check "ros: exit 0 ($code)" '[ $code -eq 0 ]'
 run urdf export --result "$work/r.json" --format urdf --out "$work/cam.urdf" --dataset "$d" \
-  --base-link "$base" --camera-frame front_camera_optical
+  --base-link "$base" --camera-frame front_camera_optical "$allow"
 check "urdf: exit 0 ($code)" '[ $code -eq 0 ]'
-run json export --result "$work/r.json" --format json --out "$work/e.json" --dataset "$d"
+check "urdf --allow-unobserved: the comment names the held numbers" \
+  'grep -qF "unobservable (held at their seed): yaw lateral" "$work/cam.urdf" && grep -qF "yaw: not observed" "$work/cam.urdf"'
+run json export --result "$work/r.json" --format json --out "$work/e.json" --dataset "$d" "$allow"
 check "json: exit 0 ($code)" '[ $code -eq 0 ]'
-run opencv export --result "$work/r.json" --format opencv --out "$work/cv.yml" --dataset "$d"
+run opencv export --result "$work/r.json" --format opencv --out "$work/cv.yml" --dataset "$d" \
+  "$allow"
 check "opencv: exit 0 ($code)" '[ $code -eq 0 ]'
 check "opencv: cv::FileStorage's YAML with the 4x4 node ground_from_camera" \
   'head -1 "$work/cv.yml" | grep -qx "%YAML:1.0" && grep -q "^ground_from_camera: !!opencv-matrix" "$work/cv.yml" && grep -q "^rvec: " "$work/cv.yml" && grep -q "^sigma:" "$work/cv.yml"'
@@ -98,7 +111,9 @@ print('command', ' '.join(args[:4]), named['--frame-id'], named['--child-frame-i
 agree('command', quaternion_matrix(*(float(named['--q' + k]) for k in 'xyzw')),
       [float(named['--' + k]) for k in 'xyz'], base)
 print('ros base_link', ros['groundcal']['base_link_in_ground'] == base)
-print('ros sigma', sorted(ros['groundcal']['sigma']) == sorted(set(['yaw', 'pitch', 'roll', 'height', 'lateral']) - set(ros['groundcal']['unobservable'])))
+sig, held = ros['groundcal']['sigma'], ros['groundcal']['unobservable']
+print('ros sigma', held == ['yaw', 'lateral'] and sorted(sig) == sorted(['yaw', 'pitch', 'roll', 'height', 'lateral']) and all(math.isnan(sig[k]) == (k in held) for k in sig) and all(sig[k] > 0 for k in sig if k not in held))
+print('json sigma', [k for k in e['sigma'] if e['sigma'][k] is None] == ['yaw', 'lateral'])
 robot = ET.parse(work + '/cam.urdf').getroot()
 joint = robot.find('joint')
 print('urdf frames', joint.find('parent').get('link'), joint.find('child').get('link'), joint.get('type'))
@@ -124,7 +139,8 @@ check "ros: the transform agrees with json's, base_link moved" 'has "ros agrees 
 check "ros: the ROS 2 command line, named arguments" 'has "command ros2 run tf2_ros static_transform_publisher base_link front_camera_optical"'
 check "ros: the command line agrees" 'has "command agrees True"'
 check "ros: base_link_in_ground" 'has "ros base_link True"'
-check "ros: sigma of the observable numbers only" 'has "ros sigma True"'
+check "ros: sigma of the observable numbers, .nan for the held ones" 'has "ros sigma True"'
+check "json: sigma null for the held numbers" 'has "json sigma True"'
 check "urdf: a fixed joint base_link -> --camera-frame" 'has "urdf frames base_link front_camera_optical fixed"'
 check "urdf: its origin agrees with json's" 'has "urdf agrees True"'
 check "--frame: that frame's pose" 'has "frame pose_of frame 000010" && has "frame differs True" && has "frame agrees True"'
@@ -208,6 +224,27 @@ bad "give one of --camera CAM or --dataset D" --result "$r" --format camera_info
 bad "refusing to write over an input" --result "$r" --format json --out "$r"
 check "the result is untouched" '"$cli" evaluate --dataset "$d" --result "$r" >/dev/null 2>&1'
 bad "unknown flag --bogus" --result "$r" --format json --bogus "${out[@]}"
+bad "--allow-unobserved applies to --format ros, urdf, opencv or json" --result "$r" \
+  --format camera_info --dataset "$d" --allow-unobserved "${out[@]}"
+# Implausible poses (issue #27: each was exported with exit 0): refused by the result reader,
+# naming the file and the JSON path.
+implausible() {  # $1: name, $2: Python statement on the result `j`, $3: the message's path part
+  /usr/bin/python3 - "$r" "$work/$1.json" "$2" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+exec(sys.argv[3])
+json.dump(j, open(sys.argv[2], 'w'))
+PY
+  bad "$work/$1.json: $3" --result "$work/$1.json" --format urdf --allow-unobserved "${out[@]}"
+}
+implausible height_negative "j['mount']['height'] = -1" "mount.height: must be > 0, got -1.0"
+implausible height_zero "j['mount']['height'] = 0" "mount.height: must be > 0, got 0.0"
+implausible height_huge "j['mount']['height'] = 1e300" "mount.height: a ground length of 1e+300 m"
+implausible pitch_200 "j['mount']['pitch'] = 200" "mount.pitch: must be within [-90.0, 90.0] deg"
+implausible yaw_huge "j['mount']['yaw'] = 1e308" "mount.yaw: must be within [-360.0, 360.0] deg"
+implausible frame_lateral "j['frames'][0]['pose']['lateral'] = 1e300" \
+  "frames[0].pose.lateral: a ground length of 1e+300 m"
+implausible frame_x "j['frames'][0]['pose']['x'] = 1e16" "frames[0].pose.x: a ground length of 1e+16 m"
 run nothing export --result "$r" --format json --frame nope --out "$work/new.json"
 check "a refused export writes no file" '[ $code -eq 2 ] && [ ! -e "$work/new.json" ]'
 finish export_cli_test
