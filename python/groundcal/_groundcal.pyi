@@ -146,7 +146,7 @@ class Result:
     method: str
     frames: FrameResultList
     mount: Optional[GroundPose]
-    mount_sigma: Optional[GroundPose]
+    mount_sigma: Optional[GroundPose]  # NaN for the numbers of mount_unobservable
     mount_unobservable: list[str]
     intrinsics: Optional[ResultIntrinsics]
     line_offsets: list[Tuple[str, list[float]]]
@@ -181,7 +181,7 @@ class Detector:
 class Calibration:
     model: str
     pose: GroundPose
-    sigma: Optional[GroundPose]
+    sigma: Optional[GroundPose]  # NaN for the numbers of unobservable
     pose_from: str
     unobservable: list[str]
     camera_x: float
@@ -327,7 +327,7 @@ def scenario_from_json(text: str, source: str = "<string>") -> Scenario: ...
 # groundcal export: the texts (written to `path` when given).
 def export(result: Result, format: str, path: Optional[Path] = None, *, frame: str = "",
            base_link: npt.ArrayLike = ..., camera_frame: str = "camera_optical_frame",
-           camera_x: float = 0.0) -> str: ...
+           camera_x: float = 0.0, allow_unobserved: bool = False) -> str: ...
 def camera_info(camera: Camera, camera_name: str = "camera", path: Optional[Path] = None) -> str: ...
 
 # Geometry.

@@ -157,7 +157,7 @@ void BindFiles(py::module_& m) {
       "export",
       [](const Result& result, const std::string& format, const py::object& path,
          const std::string& frame, const std::optional<Eigen::Vector3d>& base_link,
-         const std::optional<std::string>& camera_frame, double camera_x) {
+         const std::optional<std::string>& camera_frame, double camera_x, bool allow_unobserved) {
         const ExportFormat f = ParseExportFormat(format);
         if (!ExportsPose(f)) {
           throw InputError("format: camera_info is the camera's intrinsics: groundcal.camera_info");
@@ -172,21 +172,24 @@ void BindFiles(py::module_& m) {
         if (base_link) frames.base_link_in_ground = *base_link;
         CheckFrameName(frames.camera, "camera_frame");
         frames.Check();
-        const std::string text =
-            ExportPoseText(f, SelectPose(result, frame, camera_x, "<result>"), frames);
+        const ExportedPose pose = SelectPose(result, frame, camera_x, "<result>");
+        if (!allow_unobserved) CheckObservedForExport(pose, "allow_unobserved=True");
+        const std::string text = ExportPoseText(f, pose, frames);
         if (!path.is_none()) WriteFileAtomically(PathOf(path), text);
         return text;
       },
       arg("result"), arg("format"), arg("path") = py::none(), py::kw_only(), arg("frame") = "",
       arg("base_link") = py::none(), arg("camera_frame") = py::none(), arg("camera_x") = 0.0,
+      arg("allow_unobserved") = false,
       "The result's mount (or frame `frame`'s pose) as groundcal export writes it: format ros "
       "(base_link -> the camera's optical frame: TransformStamped YAML and the "
       "static_transform_publisher command), urdf (a fixed joint), opencv (cv::FileStorage YAML) "
       "or json. `base_link`: base_link's origin in the ground frame (ros, urdf; default 0, 0, 0); "
       "`camera_frame`: the optical frame (ros, urdf; default camera_optical_frame); `camera_x`: "
       "the "
-      "camera's X where the pose has none (the dataset's camera_x). Written to `path` when given; "
-      "the text is returned.");
+      "camera's X where the pose has none (the dataset's camera_x). A mount with numbers held at "
+      "their seed (mount_unobservable) raises InputError unless `allow_unobserved`. Written to "
+      "`path` when given; the text is returned.");
   m.def(
       "camera_info",
       [](const CameraIntrinsics& camera, const std::string& camera_name, const py::object& path) {

@@ -1,6 +1,7 @@
 """detect and calibrate on NumPy images: rendered road frames (PNG, so that Python's decoder
 gives OpenCV's pixels) against the command line, and OpenCV's chessboard photographs."""
 
+import math
 import pathlib
 import pickle
 import re
@@ -92,6 +93,42 @@ def test_calibrate_gives_the_command_lines_calibration(rendered_road, source, cl
     for name in ("yaw", "pitch", "roll", "height", "lateral"):
         assert getattr(c.pose, name) == theirs[name], name
     assert c.yaml().startswith("%YAML:1.0") and "format: groundcal-calibration" in c.yaml()
+
+
+def test_a_number_held_at_its_seed_has_no_sigma_and_is_not_exported(rendered_road, source, cli,
+                                                                     tmp_path):
+    """Issue #26: yaw and lateral of a drive's mount, held at their seed, had sigma 0.0 in Python
+    and were exported into a robot's transform as if measured."""
+    camera = groundcal.read_camera(rendered_road / "camera.json")
+    target = groundcal.read_target(source / "datasets/targets/render_road.json")
+    images, ids = images_of(rendered_road)
+    run = groundcal.calibrate(images, camera, target, ids=ids, threads=1)
+    c = run.calibration
+    assert c.unobservable == ["yaw", "lateral"]
+    for sigma in (c.sigma, run.refined.mount_sigma):
+        assert math.isnan(sigma.yaw) and math.isnan(sigma.lateral)
+        assert sigma.pitch > 0 and sigma.roll > 0 and sigma.height > 0
+    with pytest.raises(groundcal.InputError,
+                       match=r"the mount's yaw and lateral are not observed .*--heading-sigma"
+                             r".*give allow_unobserved=True"):
+        groundcal.export(run.refined, "urdf")
+    assert "unobservable (held at their seed): yaw lateral" in groundcal.export(
+        run.refined, "urdf", allow_unobserved=True)
+    # The command line: calibrate says what "held at its seed" means, and export --format urdf
+    # refuses the held yaw (exit 2) unless --allow-unobserved.
+    out = cli("calibrate", "--images", rendered_road, "--camera", rendered_road / "camera.json",
+              "--target", source / "datasets/targets/render_road.json", "--out", tmp_path / "cal",
+              "--quiet", "--pictures-every", "0", "--threads", "1")
+    assert "yaw and lateral are not observed: nothing in these frames tells them apart" in out.stdout
+    refused = cli("export", "--result", tmp_path / "cal/refined.json", "--format", "urdf", "--out",
+                  tmp_path / "cam.urdf", check=False)
+    assert refused.returncode == 2 and "yaw and lateral are not observed" in refused.stderr
+    assert not (tmp_path / "cam.urdf").exists()
+    cli("export", "--result", tmp_path / "cal/refined.json", "--format", "urdf", "--out",
+        tmp_path / "cam.urdf", "--allow-unobserved")
+    assert "unobservable (held at their seed): yaw lateral" in (tmp_path / "cam.urdf").read_text()
+    yaml_text = (tmp_path / "cal/calibration.yaml").read_text()
+    assert re.search(r"^   yaw: \.Nan$", yaml_text, re.M), yaml_text
 
 
 CHESSBOARD = pathlib.Path("/usr/share/doc/opencv-doc/examples/data")

@@ -2,6 +2,7 @@
 being the command line's flags with their defaults, and the GIL released while Ceres works."""
 
 import json
+import math
 import threading
 import time
 
@@ -32,6 +33,9 @@ def test_the_mount_of_a_simulated_drive_is_found_within_its_sigma(source):
     # Without the priors, yaw and lateral are held at their seed and have no sigma.
     held = groundcal.refine(d, model="mount", max_iterations=5)
     assert held.mount_unobservable == ["yaw", "lateral"]
+    # Not 0 (issue #26): NaN, unknown.
+    assert math.isnan(held.mount_sigma.yaw) and math.isnan(held.mount_sigma.lateral)
+    assert held.mount_sigma.pitch > 0
 
 
 def test_per_frame_refinement_from_given_poses(source):
