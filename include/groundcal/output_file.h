@@ -9,6 +9,8 @@
 // (SIGKILL, power loss) before its rename can leave such a hidden temporary behind, never a
 // partial destination; the next write to the same destination removes the temporaries of writers
 // that are no longer running (the PID is not a live process and no one holds the lock on it).
+// A program that calls RemoveTemporariesOnSignals (the command line does) removes its
+// temporaries itself when SIGTERM, SIGINT or SIGHUP ends it.
 #pragma once
 
 #include <functional>
@@ -31,6 +33,14 @@ void WriteFileAtomically(const std::string& path, const std::string& text);
 // being written, through a 64 kB buffer). When `write` throws, the file is not replaced and the
 // exception passes on; a failing write to the disk throws Error as above.
 void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write);
+
+// Installs handlers of SIGTERM, SIGINT and SIGHUP that remove the temporary files and folders
+// being written (the hidden `.NAME.tmp-PID-XXXXXX` above; at most 64 at a time, which is far
+// more than any writer holds) and then end the process by the same signal, as it would have
+// ended without them (a signal the program was started to ignore stays ignored). For a program (the
+// command line), not a library's host: Python keeps its own SIGINT. SIGKILL cannot be caught; its
+// temporaries wait for the next write.
+void RemoveTemporariesOnSignals();
 
 // A folder of output files that appears whole or not at all:
 //
@@ -71,11 +81,12 @@ class OutputFolder {
   void Commit();
 
  private:
-  std::string path_;       // the destination, as given
-  std::string target_;     // the destination with its symbolic links resolved
-  std::string staging_;    // the temporary folder
-  bool in_place_ = false;  // the destination existed: staging_ is inside it
-  int lock_fd_ = -1;       // the temporary folder, flock'ed while this object lives
+  std::string path_;         // the destination, as given
+  std::string target_;       // the destination with its symbolic links resolved
+  std::string staging_;      // the temporary folder
+  bool in_place_ = false;    // the destination existed: staging_ is inside it
+  int lock_fd_ = -1;         // the temporary folder, flock'ed while this object lives
+  int temporary_slot_ = -1;  // its entry for RemoveTemporariesOnSignals
   std::vector<std::string> names_;
   bool committed_ = false;
 };

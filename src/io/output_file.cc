@@ -6,8 +6,10 @@
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <csignal>
 #include <cstdlib>
@@ -88,6 +90,93 @@ std::string FollowLinks(const std::string& given) {
     target.resize(static_cast<std::size_t>(n));
     path = WithoutTrailingSlashes(target.front() == '/' ? target : Join(Parent(path), target));
   }
+}
+
+// The temporaries being written, where a signal handler can read them (RemoveTemporariesOnSignals):
+// a fixed table of paths, each slot free, being filled, or in use.
+constexpr int kTemporarySlots = 64;
+constexpr std::size_t kTemporaryPathBytes = 4096;
+enum SlotState : int { kFree = 0, kFilling = 1, kInUse = 2 };
+struct TemporarySlot {
+  std::atomic<int> state{kFree};
+  bool folder = false;
+  char path[kTemporaryPathBytes] = {};
+};
+static_assert(std::atomic<int>::is_always_lock_free, "read in a signal handler");
+TemporarySlot g_temporaries[kTemporarySlots];
+
+// Enters a temporary in the table; returns its slot, or -1 when the table is full or the path too
+// long (the temporary then waits for the next write, as after SIGKILL).
+int EnterTemporary(const std::string& path, bool folder) {
+  if (path.size() >= kTemporaryPathBytes) return -1;
+  for (int k = 0; k < kTemporarySlots; ++k) {
+    int expected = kFree;
+    if (g_temporaries[k].state.compare_exchange_strong(expected, kFilling)) {
+      g_temporaries[k].folder = folder;
+      std::memcpy(g_temporaries[k].path, path.c_str(), path.size() + 1);
+      g_temporaries[k].state.store(kInUse, std::memory_order_release);
+      return k;
+    }
+  }
+  return -1;
+}
+
+// Once the temporary is gone (renamed into place or removed).
+void LeaveTemporary(int slot) {
+  if (slot >= 0) g_temporaries[slot].state.store(kFree, std::memory_order_release);
+}
+
+// A temporary file in the table while this lives.
+class RegisteredTemporary {
+ public:
+  explicit RegisteredTemporary(const std::string& path) : slot_(EnterTemporary(path, false)) {}
+  ~RegisteredTemporary() { LeaveTemporary(slot_); }
+  RegisteredTemporary(const RegisteredTemporary&) = delete;
+  RegisteredTemporary& operator=(const RegisteredTemporary&) = delete;
+
+ private:
+  int slot_;
+};
+
+// Async-signal-safe: removes the files of the folder `path` (a temporary folder holds files
+// only), then the folder.
+void RemoveFolderInHandler(const char* path) {
+  for (int pass = 0; pass < 3; ++pass) {
+    const int fd = ::open(path, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+    if (fd < 0) return;
+#ifdef SYS_getdents64
+    alignas(8) char buffer[8192];
+    for (;;) {
+      const long n = ::syscall(SYS_getdents64, fd, buffer, sizeof buffer);
+      if (n <= 0) break;
+      for (long at = 0; at < n;) {
+        // struct linux_dirent64: inode (8 bytes), offset (8), record length (2), type (1), name.
+        unsigned short length = 0;
+        std::memcpy(&length, buffer + at + 16, sizeof length);
+        const char* name = buffer + at + 19;
+        if (std::strcmp(name, ".") != 0 && std::strcmp(name, "..") != 0) ::unlinkat(fd, name, 0);
+        at += length;
+      }
+    }
+#endif
+    ::close(fd);
+    if (::rmdir(path) == 0 || errno != ENOTEMPTY) return;  // a file written meanwhile: again
+  }
+}
+
+void RemoveTemporariesAndExit(int signal_number) {
+  const int saved = errno;
+  for (TemporarySlot& slot : g_temporaries) {
+    if (slot.state.load(std::memory_order_acquire) != kInUse) continue;
+    if (slot.folder) {
+      RemoveFolderInHandler(slot.path);
+    } else {
+      ::unlink(slot.path);
+    }
+  }
+  errno = saved;
+  // The handler was reset on entry (SA_RESETHAND): the signal ends the process once it returns.
+  ::raise(signal_number);
 }
 
 // ".NAME.tmp-PID-" followed by six random characters.
@@ -269,6 +358,7 @@ void ReplaceFile(const std::string& path, const Filler& fill) {
   std::string temp;
   Fd fd(CreateTemporaryFile(dir, prefix, &temp));
   if (fd.get() < 0) throw CannotWrite(path, "cannot create a file in " + dir, errno);
+  const RegisteredTemporary registered(temp);
   try {
     FillTemporary(&fd, target, path, fill);
     if (::rename(temp.c_str(), target.c_str()) != 0) {
@@ -282,6 +372,19 @@ void ReplaceFile(const std::string& path, const Filler& fill) {
 }
 
 }  // namespace
+
+void RemoveTemporariesOnSignals() {
+  struct sigaction action {};
+  action.sa_handler = &RemoveTemporariesAndExit;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESETHAND;
+  for (const int s : {SIGTERM, SIGINT, SIGHUP}) {
+    // A signal the program was started to ignore (nohup, a shell's background job) stays so.
+    struct sigaction old {};
+    if (::sigaction(s, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+    ::sigaction(s, &action, nullptr);
+  }
+}
 
 void WriteFileAtomically(const std::string& path, const std::string& text) {
   ReplaceFile(path, [&text](int fd) { WriteAll(fd, text); });
@@ -319,6 +422,7 @@ OutputFolder::OutputFolder(const std::string& path) : path_(path) {
       throw CannotWrite(path, "cannot create a folder in " + staging_dir, errno);
     }
   }
+  temporary_slot_ = EnterTemporary(staging_, /*folder=*/true);
   lock_fd_ = ::open(staging_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (lock_fd_ >= 0) ::flock(lock_fd_, LOCK_EX | LOCK_NB);
 }
@@ -328,6 +432,7 @@ OutputFolder::~OutputFolder() {
     std::error_code ignored;
     std::filesystem::remove_all(staging_, ignored);
   }
+  LeaveTemporary(temporary_slot_);
   if (lock_fd_ >= 0) ::close(lock_fd_);
 }
 
@@ -367,6 +472,8 @@ void OutputFolder::Commit() {
     }
     if (::rename(staging_.c_str(), target_.c_str()) == 0) {
       committed_ = true;
+      LeaveTemporary(temporary_slot_);
+      temporary_slot_ = -1;
       SyncFolder(Parent(target_), path_);
       return;
     }
@@ -392,6 +499,8 @@ void OutputFolder::Commit() {
     }
     committed_ = true;
     ::rmdir(staging_.c_str());
+    LeaveTemporary(temporary_slot_);
+    temporary_slot_ = -1;
     SyncFolder(target_, path_);
   }
 }

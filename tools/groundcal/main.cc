@@ -26,6 +26,7 @@
 
 #include "cli.h"
 #include "groundcal/error.h"
+#include "groundcal/output_file.h"
 #include "guard.h"
 
 DECLARE_bool(log);  // flags.cc
@@ -122,6 +123,8 @@ int main(int argc, char** argv) {
   google::InitGoogleLogging(argv[0]);
 #endif
   FLAGS_logtostderr = true;
+  // SIGTERM, SIGINT, SIGHUP: the hidden temporaries of the outputs removed, then the same end.
+  groundcal::RemoveTemporariesOnSignals();
   // Main guards the verbs; this catches what the usage and the verb lookup could throw.
   return groundcal::cli::RunGuarded(
       "", [&] { return groundcal::cli::Main(argc, argv); }, std::cerr);
