@@ -114,6 +114,23 @@ echo "not json" | "$cli" track --stdin --dataset-header "$work/grid.json" >/dev/
 set -e
 check "a warning says so" 'grep -q "^groundcal track: warning: <stdin>:1: " "$work/warned.err"'
 
+# File names: one that is not UTF-8 is refused up front, named (the result records it as a JSON
+# string: it failed at the end, "invalid UTF-8 byte", naming nothing); UTF-8 ones are fine. A
+# loop of symbolic links says so (detect's images said "no such file or directory").
+cp "$work/grid.json" "$work/b"$'\xff'".json"
+run latin solve --dataset "$work/b"$'\xff'".json" --out "$work/latin.json"
+check "a dataset named with a byte that is not UTF-8: exit 2, named, nothing written" \
+  '[ $code -eq 2 ] && grep -qF -- "--dataset '"'$work/b\\xFF.json'"': the name is not UTF-8" "$work/latin.err" && [ ! -e "$work/latin.json" ]'
+run latin_out solve --dataset "$work/grid.json" --out "$work/r"$'\xfe'".json"
+check "an output named so: exit 2" '[ $code -eq 2 ] && grep -qF -- "--out" "$work/latin_out.err" && [ ! -e "$work/r"$'"'\\xfe'"'".json" ]'
+run utf8 solve --dataset "$work/grid.json" --out "$work/"$'\xc3\xa9t\xc3\xa9'".json"
+check "a UTF-8 name (été.json): written" '[ $code -eq 0 ] && [ -s "$work/"$'"'\\xc3\\xa9t\\xc3\\xa9'"'".json" ]'
+ln -s loop_b "$work/loop_a"
+ln -s loop_a "$work/loop_b"
+bad "loop_a: Too many levels of symbolic links (a loop of symbolic links?)" detect --images "$work/loop_a" \
+  --camera "$src/tests/data/cameras/left-camera.json" --target "$src/tests/data/targets/opencv-left-chessboard.json" --out "$work/d.json"
+bad "loop_a: cannot open the dataset: Too many levels of symbolic links" solve --dataset "$work/loop_a" --out "$work/r.json"
+
 # evaluate: the error table, the poses, the CSV; exit 1 when the result has failed frames.
 run eval evaluate --dataset "$work/grid.json" --result "$work/a.json"
 check "evaluate: exit 0 and the tables" \

@@ -213,8 +213,13 @@ ImageSource::ImageSource(const std::vector<std::string>& paths, const ImageSourc
       impl_->files.insert(impl_->files.end(), matched.begin(), matched.end());
       continue;
     }
+    // (A loop of symbolic links is not "missing": status() says why it cannot follow it.)
+    if (ec && ec != std::errc::no_such_file_or_directory) {
+      throw InputError(
+          path + ": " + ec.message() +
+          (ec == std::errc::too_many_symbolic_link_levels ? " (a loop of symbolic links?)" : ""));
+    }
     if (!fs::exists(status)) throw InputError(path + ": no such file or directory");
-    if (ec) throw InputError(path + ": " + ec.message());
     if (fs::is_directory(status)) {
       const std::vector<std::string> listed = FolderImages(path);
       if (listed.empty()) {

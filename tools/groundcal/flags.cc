@@ -58,6 +58,50 @@ bool Takes(const Verb& verb, const std::string& name) {
                      [&](const CommonFlag& f) { return name == f.name; });
 }
 
+// The flags that name a file or folder read or written. Their names go into what is written (a
+// result's `dataset`, calibrate's command line), as JSON strings, which are UTF-8.
+constexpr const char* kPathFlags[] = {"dataset", "out",    "result",         "scenario",
+                                      "camera",  "target", "dataset_header", "debug_dir"};
+
+// The length of the well-formed UTF-8 sequence at text[i] (no overlong forms, no surrogates, at
+// most U+10FFFF), or 0.
+std::size_t Utf8Length(const std::string& text, std::size_t i) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(text[k]); };
+  const unsigned char c = byte(i);
+  if (c < 0x80) return 1;
+  const std::size_t n = c >= 0xF0 ? 4 : c >= 0xE0 ? 3 : c >= 0xC2 ? 2 : 0;
+  if (n == 0 || c > 0xF4 || i + n > text.size()) return 0;
+  for (std::size_t k = 1; k < n; ++k) {
+    if ((byte(i + k) & 0xC0) != 0x80) return 0;
+  }
+  const unsigned char d = byte(i + 1);
+  if ((c == 0xE0 && d < 0xA0) || (c == 0xED && d > 0x9F) || (c == 0xF0 && d < 0x90) ||
+      (c == 0xF4 && d > 0x8F)) {
+    return 0;
+  }
+  return n;
+}
+
+// `text` with the bytes that are not UTF-8 shown as \xNN; nullopt when it is UTF-8.
+std::optional<std::string> NotUtf8(const std::string& text) {
+  std::string shown;
+  bool bad = false;
+  for (std::size_t i = 0; i < text.size();) {
+    const std::size_t n = Utf8Length(text, i);
+    if (n == 0) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02X", static_cast<unsigned char>(text[i]));
+      shown += hex;
+      bad = true;
+      ++i;
+    } else {
+      shown.append(text, i, n);
+      i += n;
+    }
+  }
+  return bad ? std::optional<std::string>(shown) : std::nullopt;
+}
+
 std::vector<std::string>& Positional() {
   static std::vector<std::string> arguments;
   return arguments;
@@ -152,6 +196,13 @@ std::optional<int> ParseVerbFlags(const Verb& verb, int argc, char** argv) {
     }
     if (gflags::SetCommandLineOption(name.c_str(), value->c_str()).empty()) {
       return bad("--" + name + ": '" + *value + "' is not a valid " + info.type);
+    }
+    const bool path = std::any_of(std::begin(kPathFlags), std::end(kPathFlags),
+                                  [&](const char* f) { return name == f; });
+    if (const std::optional<std::string> shown = path ? NotUtf8(*value) : std::nullopt) {
+      return bad("--" + name + " '" + *shown +
+                 "': the name is not UTF-8 text (the outputs record file names as JSON strings, "
+                 "which are): rename it");
     }
     if (*value == "-" && (name == "debug_dir" || (name == "out" && !verb.out_may_be_stdout))) {
       return bad("--" + name + " -: " + verb.name + " writes to a path, not to '-' (" +
