@@ -832,6 +832,128 @@ TEST(DatasetIo, MalformedDatasetsAreRefusedWithTheirPath) {
   }
 }
 
+// ---- frame by frame (ReadDatasetFileFrames: solve's and track's reader) ---------------------
+
+std::string WriteTempFile(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + "/dataset_io_test_" + name + ".json";
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  return path;
+}
+
+// The message of reading `path` whole, "" when it reads.
+std::string WholeError(const std::string& path) {
+  try {
+    ReadDatasetFile(path);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// The dataset read frame by frame (the header as `start` had it, the frames in order), and the
+// message when it fails ("" when not); `each` may not see frames before `start`.
+struct Streamed {
+  Dataset dataset;
+  std::string error;
+  bool started = false;
+};
+
+Streamed ReadStreamed(const std::string& path) {
+  Streamed r;
+  try {
+    const Dataset header = ReadDatasetFileFrames(
+        path,
+        [&](const Dataset& h) {
+          EXPECT_FALSE(r.started) << "start called twice";
+          EXPECT_TRUE(h.frames.empty());
+          r.started = true;
+          r.dataset = h;
+        },
+        [&](const Frame& frame) {
+          EXPECT_TRUE(r.started) << "a frame before the header";
+          r.dataset.frames.push_back(frame);
+        });
+    r.dataset.checkerboard = header.checkerboard;
+  } catch (const InputError& e) {
+    r.error = e.what();
+  }
+  return r;
+}
+
+TEST(DatasetIo, FramesOneByOneAreTheFileReadWhole) {
+  for (const std::string name : {"paper_track", "floor_grid", "undulating_road"}) {
+    const std::string path = testing::SourcePath("datasets/examples/" + name + ".json");
+    const Dataset whole = ReadDatasetFile(path);
+    const Streamed streamed = ReadStreamed(path);
+    EXPECT_EQ(streamed.error, "") << name;
+    EXPECT_EQ(WriteText(streamed.dataset), WriteText(whole)) << name;
+  }
+  // The checkerboard before the frames, and the frames before the camera (then read whole).
+  const Dataset example = ReadText(CompleteExample());
+  const std::string text = WriteText(example);
+  const std::size_t frames = text.find("  \"frames\": "), board = text.find("  \"checkerboard\": ");
+  ASSERT_LT(frames, board);
+  const std::string board_first = text.substr(0, frames) +
+                                  text.substr(board, text.size() - board - 2) + ",\n" +
+                                  text.substr(frames, board - frames - 2) + "\n}\n";
+  const std::size_t camera = text.find("  \"camera\": ");
+  const std::string frames_first = text.substr(0, camera) + text.substr(frames, board - frames) +
+                                   text.substr(camera, frames - camera) + text.substr(board);
+  for (const std::string& variant : {board_first, frames_first}) {
+    const std::string path = WriteTempFile("reordered", variant);
+    ASSERT_EQ(WholeError(path), "") << variant;
+    const Streamed streamed = ReadStreamed(path);
+    EXPECT_EQ(streamed.error, "");
+    EXPECT_EQ(WriteText(streamed.dataset), text);
+  }
+}
+
+// Every malformed file gives the message that reading it whole gives, and no frame at or after
+// the first one that breaks a rule reaches `each`.
+TEST(DatasetIo, FramesOneByOneRefuseWhatTheWholeReaderRefuses) {
+  std::vector<Malformed> cases = MalformedCases();
+  // Repeats that the fixed-size id filter must catch, far apart and next to each other, and a
+  // repeat after a frame that breaks another rule (that one reported, as the whole reader does).
+  std::string many =
+      "{\"format\": \"groundcal-dataset\", \"version\": 1, \"camera\": {\"width\": "
+      "640, \"height\": 480, \"fx\": 500, \"fy\": 500, \"cx\": 320, \"cy\": 240}, "
+      "\"line_sets\": [{\"name\": \"a\", \"offsets\": [0, 1]}], \"frames\": [";
+  const auto frame = [](const std::string& id, double time) {
+    return "{\"id\": \"" + id + "\", \"time\": " + std::to_string(time) +
+           ", \"lines\": [{\"set\": \"a\", \"index\": 0, \"points\": [[1, 2], [3, 4]]}]}";
+  };
+  std::string far_repeat = many, near_repeat = many, time_then_repeat = many;
+  for (int k = 0; k < 3000; ++k) {
+    const std::string sep = k == 0 ? "" : ", ";
+    far_repeat += sep + frame(k == 2500 ? "f17" : "f" + std::to_string(k), k);
+    near_repeat += sep + frame(k == 7 ? "f6" : "f" + std::to_string(k), k);
+    time_then_repeat += sep + frame(k == 2000 ? "f1" : "f" + std::to_string(k), k == 1000 ? -1 : k);
+  }
+  cases.push_back({"repeat far apart", far_repeat + "]}",
+                   "frames[2500].id: frame id \"f17\" is also frames[17]"});
+  cases.push_back(
+      {"repeat next", near_repeat + "]}", "frames[7].id: frame id \"f6\" is also frames[6]"});
+  cases.push_back({"time before a repeat", time_then_repeat + "]}", "frames[1000].time"});
+  for (const Malformed& c : cases) {
+    const std::string path = WriteTempFile("malformed", c.text);
+    const std::string whole = WholeError(path);
+    std::string expected = c.expected;  // named by the file here, not "test.json"
+    if (expected.rfind("test.json: ", 0) == 0) expected = path + expected.substr(9);
+    EXPECT_NE(whole.find(expected), std::string::npos) << c.name << ": " << whole;
+    const Streamed streamed = ReadStreamed(path);
+    EXPECT_EQ(streamed.error, whole) << c.name;
+    // The frames given are those before the first one refused (a repeated id is confirmed once
+    // the file is read: the frames after it were given).
+    const std::size_t at = whole.find(": frames[");
+    if (at != std::string::npos && whole.find("invalid JSON") == std::string::npos &&
+        whole.find("ids must be unique") == std::string::npos) {
+      const std::size_t bad = std::stoul(whole.substr(at + 9));
+      EXPECT_LE(streamed.dataset.frames.size(), bad) << c.name;
+    }
+  }
+}
+
 TEST(DatasetIo, ParseErrorsGiveLineAndColumn) {
   try {
     ReadText("{\n  \"format\": \"groundcal-dataset\",\n  \"version\": tru\n}");

@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <functional>
 #include <iosfwd>
 #include <map>
 #include <memory>
@@ -146,19 +147,25 @@ struct Dataset {
 // ids and non-decreasing times. Dataset::Check uses it. Keeps the ids seen, nothing else.
 class FrameSequenceCheck {
  public:
-  // `dataset` must outlive the check.
-  FrameSequenceCheck(const Dataset& dataset, std::string source = "<dataset>");
+  // `dataset` must outlive the check. With `keep_ids` false the ids are neither kept nor
+  // checked (a reader of a long file that checks them in fixed memory; FailRepeatedId).
+  FrameSequenceCheck(const Dataset& dataset, std::string source = "<dataset>",
+                     bool keep_ids = true);
   // Checks the next frame, `frames[N]` in messages. A frame refused is not counted: the next
   // one is checked in its place.
   void Add(const Frame& frame);
   std::size_t frames() const { return count_; }
   // Fails unless at least one frame was added.
   void Finish() const;
+  // The error of frames[index], whose id is that of frames[first] (InputError at its `id`).
+  [[noreturn]] static void FailRepeatedId(const std::string& source, std::size_t index,
+                                          const std::string& id, std::size_t first);
 
  private:
   const Dataset& dataset_;
   std::string source_;
   std::size_t count_ = 0;
+  bool keep_ids_ = true;
   std::map<std::string, std::size_t> frame_of_id_;
   std::optional<double> last_time_;  // of frames[last_timed_], the last frame with a time
   std::size_t last_timed_ = 0;
@@ -184,6 +191,22 @@ Dataset ReadDatasetHeaderFile(const std::string& path);
 // parses a frame; its rules within a dataset are Frame::Check's (the caller's). Throws
 // InputError "<source>: <path>: <what>".
 Frame ReadFrameJson(const std::string& text, const std::string& source);
+
+// A dataset file read frame by frame, for recordings too long to hold (groundcal solve and
+// track): `start` is given the header (camera, camera_position, line sets; the checkerboard where
+// the file gives it before the frames) once its rules hold, then `each` every frame in the file's
+// order once its rules hold (Frame::Check within the header, unique ids, times that do not
+// decrease). The memory is one frame's, not the recording's. The file's problems are
+// ReadDatasetFile's, with its messages and in its order, thrown once the file is read: a frame
+// that breaks a rule and the frames after it never reach `each`, but earlier ones did (and, for a
+// repeated id, the frames after its first use), so the caller discards what it made of them
+// (output to a temporary file: output_file.h). Ids are compared in fixed memory (a filter of
+// 8 MiB) and a repeat it suspects is confirmed by reading the file's ids again; a path that is not
+// a regular file (a pipe) keeps its ids instead. A file whose frames come before its camera or
+// line sets is read whole first, as ReadDatasetFile reads it. Returns the header (no frames).
+Dataset ReadDatasetFileFrames(const std::string& path,
+                              const std::function<void(const Dataset& header)>& start,
+                              const std::function<void(const Frame& frame)>& each);
 
 // Writers use full precision, so that a file read back gives the same numbers bit for bit.
 void WriteDataset(const Dataset& dataset, std::ostream& out);

@@ -329,8 +329,15 @@ void Dataset::CheckHeader(const std::string& source) const {
   }
 }
 
-FrameSequenceCheck::FrameSequenceCheck(const Dataset& dataset, std::string source)
-    : dataset_(dataset), source_(std::move(source)) {}
+FrameSequenceCheck::FrameSequenceCheck(const Dataset& dataset, std::string source, bool keep_ids)
+    : dataset_(dataset), source_(std::move(source)), keep_ids_(keep_ids) {}
+
+void FrameSequenceCheck::FailRepeatedId(const std::string& source, std::size_t index,
+                                        const std::string& id, std::size_t first) {
+  FailInput(source, PathKey(PathIndex("frames", index), "id"),
+            "frame id " + Quoted(id) + " is also frames[" + std::to_string(first) +
+                "]: ids must be unique");
+}
 
 void FrameSequenceCheck::Add(const Frame& frame) {
   // A refused frame leaves the check as it was: the next one is checked as frames[k] again.
@@ -338,9 +345,7 @@ void FrameSequenceCheck::Add(const Frame& frame) {
   const std::string path = PathIndex("frames", k);
   frame.Check(dataset_, source_, path);
   if (const auto it = frame_of_id_.find(frame.id); it != frame_of_id_.end()) {
-    FailInput(source_, PathKey(path, "id"),
-              "frame id " + Quoted(frame.id) + " is also frames[" + std::to_string(it->second) +
-                  "]: ids must be unique");
+    FailRepeatedId(source_, k, frame.id, it->second);
   }
   if (frame.time && last_time_ && *frame.time < *last_time_) {
     FailInput(source_, PathKey(path, "time"),
@@ -348,7 +353,7 @@ void FrameSequenceCheck::Add(const Frame& frame) {
                   std::to_string(last_timed_) + "].time " + FormatDouble(*last_time_) +
                   ": times must not decrease");
   }
-  frame_of_id_.emplace(frame.id, k);
+  if (keep_ids_) frame_of_id_.emplace(frame.id, k);
   if (frame.time) {
     last_time_ = frame.time;
     last_timed_ = k;

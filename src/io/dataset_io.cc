@@ -2,13 +2,17 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
+#include <new>
 #include <set>
 #include <sstream>
+#include <tuple>
 #include <utility>
 
 #include "camera_json.h"
@@ -265,6 +269,54 @@ Json CheckerboardJson(const Checkerboard& board) {
 
 namespace {
 
+// The root's members before its frames: format, version, camera, camera_position, line sets
+// (the caller reads the rest).
+Dataset ReadHeaderMembers(ObjectReader& root) {
+  internal::ReadFormatAndVersion(root, kDatasetFormat, kDatasetVersion);
+  Dataset dataset;
+  dataset.camera = internal::ReadCameraJson(root.Required("camera"));
+  if (const auto position = root.Optional("camera_position")) {
+    ObjectReader position_object(*position);
+    dataset.camera_x = position_object.NumberOr("x", 0.0);
+    position_object.Finish();
+  }
+  for (const JsonCursor& set : root.Required("line_sets").AsArray()) {
+    dataset.line_sets.push_back(ReadLineSet(set));
+  }
+  return dataset;
+}
+
+// The rest of a dataset document whose frames the parser handed over (`frames`, or `count` of
+// them taken one by one; the first error reading one in `frame_error`), in the order in which the
+// reader reports a file's problems: the header's, the frames' reading, the checkerboard's, the
+// unknown keys; then, with `check`, the rules (Dataset::Check). With `header_only` the frames
+// may be missing or empty.
+Dataset ReadDatasetRoot(const Json& document, const std::string& source, bool header_only,
+                        std::vector<Frame> frames, const std::exception_ptr& frame_error,
+                        bool check = true) {
+  ObjectReader root{JsonCursor(document, source)};
+  Dataset dataset = ReadHeaderMembers(root);
+  const std::optional<JsonCursor> frames_json =
+      header_only ? root.Optional("frames") : std::optional<JsonCursor>(root.Required("frames"));
+  if (frames_json) {
+    frames_json->AsArray();  // an array (whose elements went to the parser's consumer)
+    if (frame_error) std::rethrow_exception(frame_error);
+    dataset.frames = std::move(frames);
+  }
+  if (const auto board = root.Optional("checkerboard")) {
+    dataset.checkerboard = ReadCheckerboard(*board);
+  }
+  root.Finish();
+  if (!check) return dataset;
+  if (header_only && dataset.frames.empty()) {
+    dataset.CheckHeader(source);
+    if (dataset.checkerboard) dataset.checkerboard->Check(dataset.camera, source, "checkerboard");
+  } else {
+    dataset.Check(source);
+  }
+  return dataset;
+}
+
 // A dataset file; with `header_only` its frames may be missing or empty (a header for frames
 // given one at a time), and only the header's rules and those of the frames it has hold.
 Dataset ReadDatasetDocument(std::istream& in, const std::string& source, bool header_only) {
@@ -284,40 +336,173 @@ Dataset ReadDatasetDocument(std::istream& in, const std::string& source, bool he
   };
   Json document = internal::ParseJson(in, source, "frames", each);
   const internal::ScopedJsonRelease release(document);
-  ObjectReader root{JsonCursor(document, source)};
-  internal::ReadFormatAndVersion(root, kDatasetFormat, kDatasetVersion);
+  return ReadDatasetRoot(document, source, header_only, std::move(frames), frame_error);
+}
 
-  Dataset dataset;
-  dataset.camera = internal::ReadCameraJson(root.Required("camera"));
-  if (const auto position = root.Optional("camera_position")) {
-    ObjectReader position_object(*position);
-    dataset.camera_x = position_object.NumberOr("x", 0.0);
-    position_object.Finish();
+// Frame ids seen, in fixed memory: a Bloom filter of 2^26 bits (8 MiB, allocated on the first id
+// and touched only where ids fall, so that a short file costs a few pages), 6 hashes. It never
+// misses an id seen; it takes a new id for one seen with a probability of about 4e-7 after 10^6
+// ids (so about 0.1 such ids in a 10^6-frame file), which the reader then looks up exactly.
+class FrameIdFilter {
+ public:
+  // Adds `id`; false when it was certainly not added before.
+  bool Add(const std::string& id) {
+    if (!bits_) {
+      bits_.reset(static_cast<std::uint64_t*>(std::calloc(kBits / 64, sizeof(std::uint64_t))));
+      if (!bits_) throw std::bad_alloc();
+    }
+    const std::uint64_t h1 = std::hash<std::string>()(id);
+    // A second hash from the first (splitmix64's finaliser), odd so that the probes differ.
+    std::uint64_t h2 = h1 + 0x9e3779b97f4a7c15ULL;
+    h2 = (h2 ^ (h2 >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    h2 = (h2 ^ (h2 >> 27)) * 0x94d049bb133111ebULL;
+    h2 = (h2 ^ (h2 >> 31)) | 1;
+    bool seen = true;
+    for (std::uint64_t k = 0; k < kHashes; ++k) {
+      const std::uint64_t bit = (h1 + k * h2) & (kBits - 1);
+      std::uint64_t& word = bits_[bit >> 6];
+      const std::uint64_t mask = std::uint64_t{1} << (bit & 63);
+      if ((word & mask) == 0) {
+        seen = false;
+        word |= mask;
+      }
+    }
+    return seen;
   }
-  for (const JsonCursor& set : root.Required("line_sets").AsArray()) {
-    dataset.line_sets.push_back(ReadLineSet(set));
-  }
-  const std::optional<JsonCursor> frames_json =
-      header_only ? root.Optional("frames") : std::optional<JsonCursor>(root.Required("frames"));
-  if (frames_json) {
-    frames_json->AsArray();  // an array (whose elements went to `each`)
-    if (frame_error) std::rethrow_exception(frame_error);
-    dataset.frames = std::move(frames);
-  }
-  if (const auto board = root.Optional("checkerboard")) {
-    dataset.checkerboard = ReadCheckerboard(*board);
-  }
-  root.Finish();
-  if (header_only && dataset.frames.empty()) {
-    dataset.CheckHeader(source);
-    if (dataset.checkerboard) dataset.checkerboard->Check(dataset.camera, source, "checkerboard");
-  } else {
-    dataset.Check(source);
-  }
-  return dataset;
+
+ private:
+  static constexpr std::uint64_t kBits = std::uint64_t{1} << 26;
+  static constexpr std::uint64_t kHashes = 6;
+  struct Free {
+    void operator()(std::uint64_t* p) const { std::free(p); }
+  };
+  std::unique_ptr<std::uint64_t[], Free> bits_;
+};
+
+// The ids the filter took for repeats: at most this many are kept (they are, but for about one in
+// ten 10^6-frame files, true repeats, and the first true repeat comes before the others); past it
+// the second reading checks every id exactly.
+constexpr std::size_t kMaxIdCandidates = 1024;
+
+// The first frame (by index, before `limit`) whose id repeats an earlier one's, reading the file
+// again: among `candidates` (the ids the filter took for repeats), or every id when `all`.
+// Returns (index, first index, id).
+std::optional<std::tuple<std::size_t, std::size_t, std::string>> FindRepeatedId(
+    const std::string& path, const std::set<std::string>& candidates, bool all, std::size_t limit) {
+  std::ifstream in = internal::OpenInputFile(path, "dataset");
+  std::map<std::string, std::size_t> first;
+  std::optional<std::tuple<std::size_t, std::size_t, std::string>> found;
+  const auto each = [&](std::size_t index, Json& element) {
+    if (found || index >= limit || !element.is_object()) return;
+    const auto id = element.find("id");
+    if (id == element.end() || !id->is_string()) return;
+    const std::string& text = id->get_ref<const std::string&>();
+    if (!all && candidates.count(text) == 0) return;
+    const auto [it, added] = first.emplace(text, index);
+    if (!added) found.emplace(index, it->second, text);
+  };
+  Json document = internal::ParseJson(in, path, "frames", each);
+  internal::ReleaseWithoutAllocating(document);
+  return found;
 }
 
 }  // namespace
+
+Dataset ReadDatasetFileFrames(const std::string& path,
+                              const std::function<void(const Dataset& header)>& start,
+                              const std::function<void(const Frame& frame)>& each) {
+  // A file can be read twice, to confirm a repeated id; a pipe cannot: it keeps its ids.
+  std::error_code error;
+  const bool regular = std::filesystem::is_regular_file(path, error);
+  std::ifstream in = internal::OpenInputFile(path, "dataset");
+  const std::string& source = path;
+
+  // Streaming, once the members before the frames give a header whose rules hold; otherwise (a
+  // header after the frames, or one with an error) the frames are held and the file read as
+  // ReadDatasetFile reads it, which also reports its errors in its order.
+  std::optional<Dataset> header;
+  std::optional<FrameSequenceCheck> sequence;
+  std::vector<Frame> held;
+  std::exception_ptr read_error, rule_error;
+  std::size_t count = 0, rule_error_index = 0;
+  FrameIdFilter filter;
+  std::set<std::string> candidates;
+  bool all_ids = false;
+
+  const auto on_start = [&](const Json& before) {
+    try {
+      ObjectReader root{JsonCursor(before, source)};
+      if (!root.Has("camera") || !root.Has("line_sets")) return;
+      Dataset h = ReadHeaderMembers(root);
+      if (const auto board = root.Optional("checkerboard")) {
+        h.checkerboard = ReadCheckerboard(*board);
+        h.checkerboard->Check(h.camera, source, "checkerboard");
+      }
+      h.CheckHeader(source);
+      header = std::move(h);
+    } catch (const InputError&) {
+      return;  // reported at the end, in the file's order
+    }
+    sequence.emplace(*header, source, /*keep_ids=*/!regular);
+    start(*header);
+  };
+  const auto on_frame = [&](std::size_t index, Json& element) {
+    if (read_error) return;
+    Frame frame;
+    try {
+      frame = ReadFrame(JsonCursor(element, source, JsonPathIndex("frames", index)));
+    } catch (const InputError&) {
+      read_error = std::current_exception();
+      return;
+    }
+    ++count;
+    if (!header) {
+      held.push_back(std::move(frame));
+      return;
+    }
+    if (rule_error) return;
+    try {
+      sequence->Add(frame);
+    } catch (const InputError&) {
+      rule_error = std::current_exception();
+      rule_error_index = index;
+      return;
+    }
+    if (regular && filter.Add(frame.id)) {
+      if (candidates.size() < kMaxIdCandidates) {
+        candidates.insert(frame.id);
+      } else {
+        all_ids = true;
+      }
+    }
+    each(frame);
+  };
+  Json document = internal::ParseJson(in, source, "frames", on_start, on_frame);
+  const internal::ScopedJsonRelease release(document);
+
+  if (!header) {  // read whole
+    Dataset dataset = ReadDatasetRoot(document, source, false, std::move(held), read_error);
+    const std::vector<Frame> frames = std::move(dataset.frames);
+    dataset.frames.clear();
+    start(dataset);
+    for (const Frame& frame : frames) each(frame);
+    return dataset;
+  }
+  // The file's problems in ReadDatasetFile's order: reading, then the rules.
+  Dataset dataset = ReadDatasetRoot(document, source, false, {}, read_error, /*check=*/false);
+  dataset.CheckHeader(source);
+  if (count == 0) sequence->Finish();  // "frames: ... at least 1"
+  if (!candidates.empty() || all_ids) {
+    const std::size_t limit = rule_error ? rule_error_index : count;
+    if (const auto repeat = FindRepeatedId(path, candidates, all_ids, limit)) {
+      FrameSequenceCheck::FailRepeatedId(source, std::get<0>(*repeat), std::get<2>(*repeat),
+                                         std::get<1>(*repeat));
+    }
+  }
+  if (rule_error) std::rethrow_exception(rule_error);
+  if (dataset.checkerboard) dataset.checkerboard->Check(dataset.camera, source, "checkerboard");
+  return dataset;
+}
 
 Dataset ReadDataset(std::istream& in, const std::string& source) {
   return ReadDatasetDocument(in, source, /*header_only=*/false);
@@ -345,10 +530,6 @@ struct DatasetWriter::State {
   State(const Dataset& h, std::ostream& o, std::string s, bool c)
       : header(h), out(o), source(std::move(s)), check(c), sequence(header, source) {}
 
-  // The root's items are indented by 2; "frames": puts the frames' array at column 12.
-  static constexpr std::size_t kIndent = 2;
-  static constexpr char kFramesKey[] = "\"frames\": ";
-
   // The root's keys before the frames, as WriteDataset orders them.
   Json HeaderJson() const {
     Json root = Json::object();
@@ -366,44 +547,13 @@ struct DatasetWriter::State {
     return root;
   }
 
-  // The text of the root from "{" to `"frames": `.
-  std::string Prefix() const {
-    std::string text = "{\n";
-    const Json root = HeaderJson();
-    for (const auto& item : root.items()) {
-      const std::string key = Json(item.key()).dump() + ": ";
-      text += std::string(kIndent, ' ') + key;
-      internal::EmitJson(item.value(), kIndent, kIndent + key.size(), &text);
-      text += ",\n";
-    }
-    return text + std::string(kIndent, ' ') + kFramesKey;
-  }
-
-  // One frame of the frames' array laid out over several lines.
-  void WriteFrame(const Json& frame, bool first) {
-    std::string text = first ? "[\n" : ",\n";
-    text += std::string(2 * kIndent, ' ');
-    internal::EmitJson(frame, 2 * kIndent, 2 * kIndent, &text);
-    out << text;
-  }
-
-  // Whether the held frames' array still fits on the line after `"frames": `.
-  bool HeldFitOnOneLine() const {
-    std::string text;
-    internal::EmitJson(Json(held), kIndent, kIndent + sizeof(kFramesKey) - 1, &text);
-    return text.find('\n') == std::string::npos;
-  }
-
   Dataset header;  // without frames
   std::ostream& out;
   std::string source;
   bool check;
   FrameSequenceCheck sequence;
+  std::optional<internal::StreamedJsonRoot> root;  // once the header is checked
   std::size_t count = 0;
-  // Until the frames' array is known not to fit on one line, the frames are held (a handful: a
-  // line has 100 columns) so that a tiny dataset gets WriteJson's one-line array.
-  std::vector<Json> held;
-  bool streaming = false;
   bool finished = false;
 };
 
@@ -413,9 +563,11 @@ DatasetWriter::DatasetWriter(const Dataset& header, std::ostream& out, const std
   if (!header.frames.empty()) {
     throw Error("DatasetWriter: the header holds frames; give them to Add() one by one");
   }
-  if (!check) return;
-  header.CheckHeader(source);
-  if (header.checkerboard) header.checkerboard->Check(header.camera, source, "checkerboard");
+  if (check) {
+    header.CheckHeader(source);
+    if (header.checkerboard) header.checkerboard->Check(header.camera, source, "checkerboard");
+  }
+  state_->root.emplace(state_->HeaderJson(), "frames", out);
 }
 
 DatasetWriter::~DatasetWriter() = default;
@@ -430,17 +582,7 @@ void DatasetWriter::Add(const Frame& frame) {
   if (st.check) st.sequence.Add(frame);
   Json json = FrameJson(frame, path);
   ++st.count;
-  if (st.streaming) {
-    st.WriteFrame(json, /*first=*/false);
-  } else {
-    st.held.push_back(std::move(json));
-    if (!st.HeldFitOnOneLine()) {
-      st.streaming = true;
-      st.out << st.Prefix();
-      for (std::size_t k = 0; k < st.held.size(); ++k) st.WriteFrame(st.held[k], k == 0);
-      st.held.clear();
-    }
-  }
+  st.root->Add(std::move(json));
   if (!st.out) throw Error("cannot write the dataset: the output stream failed");
 }
 
@@ -449,22 +591,9 @@ void DatasetWriter::Finish() {
   if (st.finished) throw Error("DatasetWriter::Finish called twice");
   st.finished = true;
   if (st.check) st.sequence.Finish();
-  if (!st.streaming) {  // small enough for WriteJson to lay out whole
-    Json root = st.HeaderJson();
-    root["frames"] = Json(std::move(st.held));
-    if (st.header.checkerboard) root["checkerboard"] = CheckerboardJson(*st.header.checkerboard);
-    internal::WriteJson(root, st.out);
-    return;
-  }
-  std::string text = "\n" + std::string(State::kIndent, ' ') + "]";
-  if (st.header.checkerboard) {
-    const std::string key = "\"checkerboard\": ";
-    text += ",\n" + std::string(State::kIndent, ' ') + key;
-    internal::EmitJson(CheckerboardJson(*st.header.checkerboard), State::kIndent,
-                       State::kIndent + key.size(), &text);
-  }
-  st.out << text << "\n}\n";
-  st.out.flush();
+  Json after = Json::object();
+  if (st.header.checkerboard) after["checkerboard"] = CheckerboardJson(*st.header.checkerboard);
+  st.root->Finish(after);
   if (!st.out) throw Error("cannot write the dataset: the output stream failed");
 }
 

@@ -245,9 +245,12 @@ class DocumentBuilder {
  public:
   explicit DocumentBuilder(Json* root) : root_(root) { stack_.reserve(kMaxJsonDepth); }
   // The root object's array `key`: its elements to `each` as each is complete (ParseJson).
-  void HandOver(const std::string* key, const JsonElementConsumer* each) {
+  // `start`, when not null, is called as the array opens, with the root's members before it.
+  void HandOver(const std::string* key, const JsonElementConsumer* each,
+                const JsonArrayStart* start) {
     hand_over_key_ = key;
     hand_over_ = each;
+    hand_over_start_ = start;
   }
 
   bool null() { return Insert(Json(nullptr)); }
@@ -409,6 +412,16 @@ class DocumentBuilder {
     level.value = Place(object ? Json::object() : Json::array());
     level.object = object;
     stack_.push_back(std::move(level));
+    if (hand_over_start_ != nullptr && !object && IsHandedOver(stack_.size())) {
+      // The root's members before the array (the last member is the array's own key).
+      Json before = Json::object();
+      const std::vector<Member>& members = stack_[0].members;
+      for (std::size_t i = 0; i + 1 < members.size(); ++i) {
+        before.get_ref<Json::object_t&>().Container::emplace_back(members[i].first,
+                                                                  members[i].second);
+      }
+      (*hand_over_start_)(before);
+    }
     return true;
   }
 
@@ -431,6 +444,7 @@ class DocumentBuilder {
   Json* root_;
   const std::string* hand_over_key_ = nullptr;
   const JsonElementConsumer* hand_over_ = nullptr;
+  const JsonArrayStart* hand_over_start_ = nullptr;
   std::vector<Level> stack_;
   std::string error_;
   std::string error_path_;
@@ -441,12 +455,13 @@ class DocumentBuilder {
 
 Json Parse(std::streambuf* source, const std::string& source_name, const JsonLimits& limits,
            const std::string* hand_over_key = nullptr,
-           const JsonElementConsumer* hand_over = nullptr) {
+           const JsonElementConsumer* hand_over = nullptr,
+           const JsonArrayStart* hand_over_start = nullptr) {
   BoundedInput input(source, limits);
   std::istream stream(&input);
   Json document;
   DocumentBuilder builder(&document);
-  builder.HandOver(hand_over_key, hand_over);
+  builder.HandOver(hand_over_key, hand_over, hand_over_start);
   bool ok = false;
   try {
     ok = Json::sax_parse(stream, &builder);
@@ -547,6 +562,12 @@ Json ParseJson(std::istream& in, const std::string& source, const std::string& a
                const JsonElementConsumer& each) {
   if (in.fail() || in.rdbuf() == nullptr) throw InputError(source + ": cannot read the input");
   return Parse(in.rdbuf(), source, JsonLimits(), &array_key, &each);
+}
+
+Json ParseJson(std::istream& in, const std::string& source, const std::string& array_key,
+               const JsonArrayStart& start, const JsonElementConsumer& each) {
+  if (in.fail() || in.rdbuf() == nullptr) throw InputError(source + ": cannot read the input");
+  return Parse(in.rdbuf(), source, JsonLimits(), &array_key, &each, &start);
 }
 
 std::ifstream OpenInputFile(const std::string& path, const std::string& what) {

@@ -447,6 +447,66 @@ void WriteJson(const Json& document, std::ostream& out) {
   if (!out) throw Error("cannot write JSON: the output stream failed");
 }
 
+StreamedJsonRoot::StreamedJsonRoot(Json before, std::string array_key, std::ostream& out)
+    : before_(std::move(before)), array_key_(std::move(array_key)), out_(out) {}
+
+std::string StreamedJsonRoot::Prefix() const {
+  std::string text = "{\n";
+  for (const auto& item : before_.items()) {
+    const std::string key = Json(item.key()).dump() + ": ";
+    text += std::string(kIndent, ' ') + key;
+    EmitJson(item.value(), kIndent, kIndent + key.size(), &text);
+    text += ",\n";
+  }
+  return text + std::string(kIndent, ' ') + Json(array_key_).dump() + ": ";
+}
+
+// One element of the array laid out over several lines: the array's elements are indented by 4.
+void StreamedJsonRoot::WriteElement(const Json& element, bool first) {
+  std::string text = first ? "[\n" : ",\n";
+  text += std::string(2 * kIndent, ' ');
+  EmitJson(element, 2 * kIndent, 2 * kIndent, &text);
+  out_ << text;
+}
+
+bool StreamedJsonRoot::HeldFitOnOneLine() const {
+  std::string text;
+  EmitJson(Json(held_), kIndent, kIndent + Json(array_key_).dump().size() + 2, &text);
+  return text.find('\n') == std::string::npos;
+}
+
+void StreamedJsonRoot::Add(Json element) {
+  if (streaming_) {
+    WriteElement(element, /*first=*/false);
+  } else {
+    held_.push_back(std::move(element));
+    if (!HeldFitOnOneLine()) {
+      streaming_ = true;
+      out_ << Prefix();
+      for (std::size_t k = 0; k < held_.size(); ++k) WriteElement(held_[k], k == 0);
+      held_.clear();
+    }
+  }
+}
+
+void StreamedJsonRoot::Finish(const Json& after) {
+  if (!streaming_) {  // small enough for WriteJson to lay out whole
+    Json root = before_;
+    root[array_key_] = Json(std::move(held_));
+    for (const auto& item : after.items()) root[item.key()] = item.value();
+    WriteJson(root, out_);
+    return;
+  }
+  std::string text = "\n" + std::string(kIndent, ' ') + "]";
+  for (const auto& item : after.items()) {
+    const std::string key = Json(item.key()).dump() + ": ";
+    text += ",\n" + std::string(kIndent, ' ') + key;
+    EmitJson(item.value(), kIndent, kIndent + key.size(), &text);
+  }
+  out_ << text << "\n}\n";
+  out_.flush();
+}
+
 // ---- poses -----------------------------------------------------------------------------------
 
 void ReadFormatAndVersion(ObjectReader& root, const std::string& format, int version) {

@@ -138,6 +138,12 @@ Json ParseJson(std::istream& in, const std::string& source, const JsonLimits& li
 using JsonElementConsumer = std::function<void(std::size_t index, Json& element)>;
 Json ParseJson(std::istream& in, const std::string& source, const std::string& array_key,
                const JsonElementConsumer& each);
+// The same, with `start` called once as that array opens, before its first element, with the
+// root object's members before it (a copy: an object, usually small): a reader of a dataset's
+// header, which a file gives before its frames, can then take each frame as it comes.
+using JsonArrayStart = std::function<void(const Json& members_before)>;
+Json ParseJson(std::istream& in, const std::string& source, const std::string& array_key,
+               const JsonArrayStart& start, const JsonElementConsumer& each);
 
 // Frees `value`'s arrays and objects from the leaves up, allocating nothing. nlohmann's own
 // destructor moves the children of a wide array into a vector as long as the array: when memory
@@ -347,6 +353,36 @@ void WriteJson(const Json& document, std::ostream& out);
 // `indent` (the root: 0, 0), appended to `out`, without a final newline. For writers that put a
 // document together piece by piece (DatasetWriter) and must give WriteJson's text.
 void EmitJson(const Json& value, std::size_t indent, std::size_t column, std::string* out);
+
+// A root object written with one of its arrays given element by element, for documents too long
+// to hold whole (DatasetWriter's frames, ResultWriter's): the text is WriteJson's of the whole
+// document byte for byte, and the memory one element's (while the array may still fit on one line
+// after its key, the few elements so far are held, so that a tiny array gets WriteJson's one-line
+// layout).
+//
+//   StreamedJsonRoot root(before, "frames", out);  // before: the root's members before the array
+//   for (...) root.Add(element);
+//   root.Finish(after);                            // after: the members after it
+class StreamedJsonRoot {
+ public:
+  StreamedJsonRoot(Json before, std::string array_key, std::ostream& out);
+  // The caller checks the stream after each (WriteJson's Error when Finish writes the document
+  // whole).
+  void Add(Json element);
+  void Finish(const Json& after);  // once
+
+ private:
+  static constexpr std::size_t kIndent = 2;  // of the root's items
+  std::string Prefix() const;                // from "{" to `"<array_key>": `
+  void WriteElement(const Json& element, bool first);
+  bool HeldFitOnOneLine() const;
+
+  Json before_;
+  std::string array_key_;
+  std::ostream& out_;
+  std::vector<Json> held_;
+  bool streaming_ = false;
+};
 
 // ---- groundcal's own objects, shared by the dataset, result and scenario files ---------------
 
