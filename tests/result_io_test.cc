@@ -7,10 +7,14 @@
 #include <cstring>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "groundcal/closed_form.h"
+#include "groundcal/dataset.h"
 #include "groundcal/error.h"
 #include "groundcal/result.h"
+#include "test_util.h"
 
 namespace groundcal {
 namespace {
@@ -381,6 +385,69 @@ TEST(ResultIo, RefinedSharedBlocksAndUnobservableMountRoundTrip) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("mount.sigma.yaw"), std::string::npos) << e.what();
   }
+}
+
+// The frame-by-frame writer (solve's) against WriteResult, byte for byte: `result`'s frames given
+// one at a time, the rest at the end.
+std::string Streamed(const Result& result) {
+  std::ostringstream out;
+  ResultWriter writer(result.dataset, result.method, out);
+  for (const FrameResult& frame : result.frames) writer.Add(frame);
+  EXPECT_EQ(writer.frames(), result.frames.size());
+  Result rest = result;
+  rest.frames.clear();
+  writer.Finish(rest);
+  return out.str();
+}
+
+TEST(ResultWriter, WritesWhatWriteResultWritesFrameByFrame) {
+  std::vector<std::pair<std::string, Result>> results;
+  // solve's results on the examples, with failed frames and warnings (situation c needs a known
+  // lateral: most frames fail) and without.
+  for (const std::string name : {"paper_track", "floor_grid", "undulating_road"}) {
+    const Dataset d = ReadDatasetFile(testing::SourcePath("datasets/examples/" + name + ".json"));
+    results.emplace_back(name, SolveDataset(d, {}, name + ".json"));
+    ClosedFormOptions c;
+    c.situation = Situation::kC;
+    results.emplace_back(name + " c", SolveDataset(d, c, name + ".json"));
+  }
+  // The refined results of the fuzzers' seeds (mount, sigma, unobservable, shared blocks).
+  for (const std::string seed :
+       {"closed-form", "all-failed", "refined-mount", "refined-per-frame"}) {
+    results.emplace_back(
+        seed, ReadResultFile(testing::SourcePath("tests/data/fuzz/result/seed-" + seed + ".json")));
+  }
+  results.emplace_back("awkward", AwkwardResult());
+  results.emplace_back("documentation", ReadText(kDocumentationExample));
+  // Small enough for one line of frames, and none at all (every frame rejected).
+  Result tiny;
+  tiny.dataset = "d";
+  tiny.method = "m";
+  FrameResult f;
+  f.id = "0";
+  f.error = "e";
+  tiny.frames = {f};
+  tiny.UpdateCounts();
+  results.emplace_back("tiny", tiny);
+  tiny.frames.clear();
+  tiny.UpdateCounts();
+  results.emplace_back("empty", tiny);
+  int failed_frames = 0, several_lines = 0;
+  for (const auto& [name, result] : results) {
+    EXPECT_EQ(Streamed(result), WriteText(result)) << name;
+    for (const FrameResult& frame : result.frames) failed_frames += frame.ok ? 0 : 1;
+    several_lines += result.frames.size() > 10 ? 1 : 0;
+  }
+  EXPECT_GT(failed_frames, 10);  // the cases hold what they are meant to
+  EXPECT_GE(several_lines, 3);
+  std::ostringstream one_line;
+  WriteResult(results.back().second, one_line);
+  EXPECT_NE(one_line.str().find("\"frames\": []"), std::string::npos) << one_line.str();
+
+  // A number it cannot write throws, as WriteResult does.
+  Result bad = AwkwardResult();
+  bad.frames[0].pose.yaw = std::nan("");
+  EXPECT_THROW(Streamed(bad), Error);
 }
 
 }  // namespace

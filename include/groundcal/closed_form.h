@@ -130,6 +130,12 @@ ClosedFormSolution SolveFrame(const Dataset& dataset, const Frame& frame,
 void CheckLineSetObservations(const Eigen::Matrix3d& K, const LineSetView& view,
                               const ClosedFormOptions& options = {});
 
+// One frame of SolveDataset's result (the frame checked by the caller; not a `rejected` one):
+// its pose, or the reason it cannot be solved. `dataset` gives the camera and line sets (its
+// frames are not used), for frames read one by one (groundcal solve).
+FrameResult SolveFrameResult(const Dataset& dataset, const Frame& frame,
+                             const ClosedFormOptions& options = {});
+
 // Every frame; a frame that cannot be solved gets its error and the others are still solved.
 Result SolveDataset(const Dataset& dataset, const ClosedFormOptions& options = {},
                     const std::string& dataset_name = "");

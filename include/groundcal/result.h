@@ -1,7 +1,9 @@
 // Result files of `groundcal solve` and `groundcal refine` (dataset-format.md, "Result").
 #pragma once
 
+#include <cstddef>
 #include <iosfwd>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -71,5 +73,37 @@ Result ReadResult(std::istream& in, const std::string& source = "<stream>");
 Result ReadResultFile(const std::string& path);
 void WriteResult(const Result& result, std::ostream& out);
 void WriteResultFile(const Result& result, const std::string& path);
+
+namespace internal {
+class StreamedJsonRoot;
+}
+
+// A result written frame by frame, for recordings too long to hold (groundcal solve): the text is
+// WriteResult's byte for byte, and the memory one frame's.
+//
+//   ResultWriter writer(dataset_name, "closed_form", out);
+//   for (...) writer.Add(frame_result);
+//   writer.Finish(rest);  // rest: the mount, intrinsics, line offsets and summary; no frames
+//
+// Throws Error on a non-finite number or a failing stream; the caller discards the partial text
+// (write to a temporary file: groundcal/output_file.h).
+class ResultWriter {
+ public:
+  ResultWriter(const std::string& dataset, const std::string& method, std::ostream& out);
+  ~ResultWriter();
+  ResultWriter(const ResultWriter&) = delete;
+  ResultWriter& operator=(const ResultWriter&) = delete;
+
+  void Add(const FrameResult& frame);
+  std::size_t frames() const { return count_; }
+  // `rest.dataset` and `rest.method` are not used (the constructor's are).
+  void Finish(const Result& rest);
+
+ private:
+  std::ostream& out_;
+  std::unique_ptr<internal::StreamedJsonRoot> root_;
+  std::size_t count_ = 0;
+  bool finished_ = false;
+};
 
 }  // namespace groundcal

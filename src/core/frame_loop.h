@@ -13,6 +13,23 @@
 
 namespace groundcal::internal {
 
+// One frame's result: `solve(frame, &frame_result)` fills the pose (and rms_px), or throws
+// DegenerateError, whose reason the result then holds.
+template <typename SolveOne>
+FrameResult SolveOneFrame(const Frame& frame, SolveOne solve) {
+  FrameResult fr;
+  fr.id = frame.id;
+  try {
+    solve(frame, &fr);
+    fr.ok = true;
+  } catch (const DegenerateError& e) {
+    fr = FrameResult();
+    fr.id = frame.id;
+    fr.error = e.what();
+  }
+  return fr;
+}
+
 // `solve(frame, &frame_result)` fills the pose (and rms_px) of one frame, or throws
 // DegenerateError.
 template <typename SolveOne>
@@ -22,19 +39,7 @@ Result SolveEachFrame(const Dataset& dataset, const std::string& method,
   Result result;
   result.dataset = dataset_name;
   result.method = method;
-  for (const Frame& frame : dataset.frames) {
-    FrameResult fr;
-    fr.id = frame.id;
-    try {
-      solve(frame, &fr);
-      fr.ok = true;
-    } catch (const DegenerateError& e) {
-      fr = FrameResult();
-      fr.id = frame.id;
-      fr.error = e.what();
-    }
-    result.frames.push_back(std::move(fr));
-  }
+  for (const Frame& frame : dataset.frames) result.frames.push_back(SolveOneFrame(frame, solve));
   result.UpdateCounts();
   result.summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -239,6 +239,28 @@ ClosedFormSolution SolveFrame(const Dataset& dataset, const Frame& frame,
   }
 }
 
+namespace {
+
+// SolveDataset's solve of one frame.
+void SolveInto(const Dataset& dataset, const Frame& frame, const ClosedFormOptions& options,
+               FrameResult* fr) {
+  const ClosedFormSolution s = SolveFrame(dataset, frame, options);
+  fr->pose = s.Pose();
+  fr->rms_px = s.rms_px;
+  fr->warnings = s.warnings;
+  if (!IsFinite(fr->pose) || !std::isfinite(s.rms_px)) {
+    throw DegenerateError("frame " + frame.id + ": the solution is not finite");
+  }
+}
+
+}  // namespace
+
+FrameResult SolveFrameResult(const Dataset& dataset, const Frame& frame,
+                             const ClosedFormOptions& options) {
+  return internal::SolveOneFrame(
+      frame, [&](const Frame& f, FrameResult* fr) { SolveInto(dataset, f, options, fr); });
+}
+
 Result SolveDataset(const Dataset& dataset, const ClosedFormOptions& options,
                     const std::string& dataset_name) {
   options.Check();
@@ -246,15 +268,8 @@ Result SolveDataset(const Dataset& dataset, const ClosedFormOptions& options,
   Dataset storage;
   const Dataset& used = WithoutRejectedFrames(dataset, &storage);
   return internal::SolveEachFrame(
-      used, "closed_form", dataset_name, [&](const Frame& frame, FrameResult* fr) {
-        const ClosedFormSolution s = SolveFrame(used, frame, options);
-        fr->pose = s.Pose();
-        fr->rms_px = s.rms_px;
-        fr->warnings = s.warnings;
-        if (!IsFinite(fr->pose) || !std::isfinite(s.rms_px)) {
-          throw DegenerateError("frame " + frame.id + ": the solution is not finite");
-        }
-      });
+      used, "closed_form", dataset_name,
+      [&](const Frame& frame, FrameResult* fr) { SolveInto(used, frame, options, fr); });
 }
 
 }  // namespace groundcal

@@ -177,7 +177,10 @@ Result ReadResultFile(const std::string& path) {
   return ReadResult(in, path);
 }
 
-void WriteResult(const Result& result, std::ostream& out) {
+namespace {
+
+// The result's document (WriteResult's); ResultWriter takes the members around its frames.
+Json ResultJson(const Result& result) {
   Json root = Json::object();
   root["format"] = kResultFormat;
   root["version"] = kResultVersion;
@@ -229,7 +232,56 @@ void WriteResult(const Result& result, std::ostream& out) {
   summary["failed"] = result.summary.failed;
   summary["seconds"] = NumberJson(result.summary.seconds, "summary.seconds");
   root["summary"] = std::move(summary);
-  internal::WriteJson(root, out);
+  return root;
+}
+
+// The members of `root` before (`after` false) or after its frames.
+Json MembersAround(const Json& root, bool after) {
+  Json members = Json::object();
+  bool past = false;
+  for (const auto& item : root.items()) {
+    if (item.key() == "frames") {
+      past = true;
+    } else if (past == after) {
+      members[item.key()] = item.value();
+    }
+  }
+  return members;
+}
+
+Json ResultHead(const std::string& dataset, const std::string& method) {
+  Result head;
+  head.dataset = dataset;
+  head.method = method;
+  return MembersAround(ResultJson(head), /*after=*/false);
+}
+
+}  // namespace
+
+void WriteResult(const Result& result, std::ostream& out) {
+  internal::WriteJson(ResultJson(result), out);
+}
+
+ResultWriter::ResultWriter(const std::string& dataset, const std::string& method, std::ostream& out)
+    : out_(out),
+      root_(std::make_unique<internal::StreamedJsonRoot>(ResultHead(dataset, method), "frames",
+                                                         out)) {}
+
+ResultWriter::~ResultWriter() = default;
+
+void ResultWriter::Add(const FrameResult& frame) {
+  if (finished_) throw Error("ResultWriter::Add after Finish");
+  root_->Add(FrameResultJson(frame, JsonPathIndex("frames", count_)));
+  ++count_;
+  if (!out_) throw Error("cannot write JSON: the output stream failed");
+}
+
+void ResultWriter::Finish(const Result& rest) {
+  if (finished_) throw Error("ResultWriter::Finish called twice");
+  if (!rest.frames.empty()) throw Error("ResultWriter::Finish: give the frames to Add()");
+  finished_ = true;
+  root_->Finish(MembersAround(ResultJson(rest), /*after=*/true));
+  if (!out_) throw Error("cannot write JSON: the output stream failed");
 }
 
 void WriteResultFile(const Result& result, const std::string& path) {

@@ -90,10 +90,24 @@ void RefuseOutputOverInput(const std::vector<FlagPath>& inputs,
                            const std::vector<FlagPath>& outputs, bool stdout_is_output = false);
 // The reasons of the first failed frames, on stderr.
 void WarnAboutFailedFrames(const Result& result);
+// The same for frames solved one by one: the first reasons kept, the others counted.
+class FailedFrames {
+ public:
+  void Add(const FrameResult& frame);
+  std::size_t count() const { return count_; }
+  void Warn() const;
+
+ private:
+  static constexpr std::size_t kShown = 10;
+  std::vector<std::string> first_;
+  std::size_t count_ = 0;
+};
 // Says how many frames of `dataset` are marked `rejected` (left out by solve and refine), and
 // returns kExitFramesFailed with a message when `result` has no frame at all (every frame was
 // rejected), else -1.
 int ReportRejectedFrames(const Dataset& dataset, const Result& result);
+// The same from the counts: `rejected` of the dataset's `frames`, `solved` in the result.
+int ReportRejectedFrames(std::size_t rejected, std::size_t frames, std::size_t solved);
 
 // Whether the user gave the flag (not its default).
 bool FlagIsSet(const char* name);

@@ -176,22 +176,35 @@ void RefuseOutputOverInput(const std::vector<FlagPath>& inputs,
   }
 }
 
+void FailedFrames::Add(const FrameResult& frame) {
+  if (frame.ok) return;
+  if (first_.size() < kShown) first_.push_back(frame.error);
+  ++count_;
+}
+
+void FailedFrames::Warn() const {
+  for (const std::string& error : first_) LOG(WARNING) << error;
+  if (count_ > kShown) LOG(WARNING) << "... and " << count_ - kShown << " more frames failed";
+}
+
 void WarnAboutFailedFrames(const Result& result) {
-  int shown = 0;
-  for (const FrameResult& f : result.frames) {
-    if (!f.ok && shown++ < 10) LOG(WARNING) << f.error;
-  }
-  if (shown > 10) LOG(WARNING) << "... and " << shown - 10 << " more frames failed";
+  FailedFrames failed;
+  for (const FrameResult& f : result.frames) failed.Add(f);
+  failed.Warn();
 }
 
 int ReportRejectedFrames(const Dataset& dataset, const Result& result) {
   std::size_t rejected = 0;
   for (const Frame& frame : dataset.frames) rejected += frame.rejected ? 1 : 0;
+  return ReportRejectedFrames(rejected, dataset.frames.size(), result.frames.size());
+}
+
+int ReportRejectedFrames(std::size_t rejected, std::size_t frames, std::size_t solved) {
   if (rejected > 0) {
-    LOG(INFO) << rejected << " of " << dataset.frames.size()
+    LOG(INFO) << rejected << " of " << frames
               << " frames are marked rejected (by detect) and are left out";
   }
-  if (result.frames.empty()) {
+  if (solved == 0) {
     LOG(ERROR) << "no frame to solve: every frame of the dataset is marked rejected";
     return kExitFramesFailed;
   }

@@ -2,9 +2,13 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include <chrono>
+#include <cstddef>
+
 #include "cli.h"
 #include "groundcal/closed_form.h"
 #include "groundcal/dataset.h"
+#include "groundcal/output_file.h"
 #include "groundcal/result.h"
 
 DEFINE_string(situation, groundcal::SituationName(groundcal::ClosedFormOptions{}.situation),
@@ -33,15 +37,46 @@ int RunSolve() {
   options.reject_outliers = FLAGS_reject_outliers;
   options.outlier_threshold = FLAGS_outlier_threshold;
   options.Check();
-  const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
-  const Result result = SolveDataset(dataset, options, FLAGS_dataset);
-  WriteResultFile(result, FLAGS_out);
-  if (const int code = ReportRejectedFrames(dataset, result); code >= 0) return code;
-  WarnAboutFailedFrames(result);
-  LOG(INFO) << "solved " << result.summary.ok << " of " << result.summary.frames
-            << " frames in closed form (" << result.summary.failed << " failed) in "
-            << result.summary.seconds << " s -> " << FLAGS_out;
-  return result.summary.failed > 0 ? kExitFramesFailed : kExitOk;
+  // Frames in, results out, one at a time: the memory does not grow with the recording. The
+  // result goes to a temporary that replaces --out only when the whole dataset was read and
+  // solved (a file with an error leaves --out as it was).
+  std::size_t rejected = 0;
+  FailedFrames failed;
+  Result rest;  // the counts and time; the frames went to the writer
+  WriteFileAtomically(FLAGS_out, [&](std::ostream& out) {
+    ResultWriter writer(FLAGS_dataset, "closed_form", out);
+    Dataset header;
+    double seconds = 0.0;
+    ReadDatasetFileFrames(
+        FLAGS_dataset, [&](const Dataset& h) { header = h; },
+        [&](const Frame& frame) {
+          if (frame.rejected) {
+            ++rejected;
+            return;
+          }
+          const auto start = std::chrono::steady_clock::now();
+          const FrameResult result = SolveFrameResult(header, frame, options);
+          seconds +=
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          failed.Add(result);
+          writer.Add(result);
+        });
+    rest.summary.frames = static_cast<int>(writer.frames());
+    rest.summary.failed = static_cast<int>(failed.count());
+    rest.summary.ok = rest.summary.frames - rest.summary.failed;
+    rest.summary.seconds = seconds;
+    writer.Finish(rest);
+  });
+  if (const int code =
+          ReportRejectedFrames(rejected, rejected + rest.summary.frames, rest.summary.frames);
+      code >= 0) {
+    return code;
+  }
+  failed.Warn();
+  LOG(INFO) << "solved " << rest.summary.ok << " of " << rest.summary.frames
+            << " frames in closed form (" << rest.summary.failed << " failed) in "
+            << rest.summary.seconds << " s -> " << FLAGS_out;
+  return rest.summary.failed > 0 ? kExitFramesFailed : kExitOk;
 }
 
 }  // namespace
