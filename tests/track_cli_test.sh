@@ -95,6 +95,84 @@ check "--stdin: the estimate is written before the input ends" '[ "$(wc -l < "$w
 exec 3>&-
 wait $pid
 
+# A clock's jump (#27.5): one frame with time 1e9 is skipped, reported with its line number, and
+# the frames after it are used; a real jump (3 frames in a row going on from it) is taken; a bad
+# first time is left behind (the calibration starts again); before, every frame after the 1e9 was
+# refused as "before the last frame's".
+python3 - "$work/drive.json" "$work" <<'PY'
+import json, sys
+frames = json.load(open(sys.argv[1]))["frames"]
+def write(name, edit):
+    with open(f"{sys.argv[2]}/{name}.jsonl", "w") as f:
+        for i, frame in enumerate(frames):
+            f.write(json.dumps(edit(i, dict(frame))) + "\n")
+def glitch(i, frame):
+    if i == 30: frame["time"] = 1e9
+    return frame
+def pause(i, frame):
+    if i >= 30: frame["time"] += 600.0
+    return frame
+def first(i, frame):
+    if i == 0: frame["time"] = 1e9
+    return frame
+write("glitch", glitch)
+write("pause", pause)
+write("first", first)
+PY
+for case in glitch pause first; do
+  set +e
+  "$cli" track --stdin --dataset-header "$work/header.json" --loss huber < "$work/$case.jsonl" \
+    > "$work/$case.out" 2> "$work/$case.err"
+  code=$?
+  set -e
+  python3 - "$work/$case.out" > "$work/$case.check" <<'PY'
+import json, sys
+lines = [json.loads(l) for l in open(sys.argv[1])]
+print("count", len(lines))
+print("refused", sum(not e["used"] for e in lines))
+print("last", lines[-1]["id"], lines[-1]["used"], lines[-1]["state"])
+PY
+  check "--stdin $case: exit 0 ($code)" '[ $code -eq 0 ]'
+done
+check "--stdin: the 1e9 frame skipped, its line named" \
+  'grep -q "<stdin>:31: frame 000030: time 1000000000 s is .* more than --max-time-gap 10 s: skipped" "$work/glitch.err"'
+check "--stdin: after the 1e9 frame, every frame used" \
+  'grep -qx "count 199" "$work/glitch.check" && grep -qx "refused 0" "$work/glitch.check" && grep -qx "last 000199 True valid" "$work/glitch.check"'
+check "--stdin: the skip counted at the end" 'grep -q "1 frames skipped for a time jump" "$work/glitch.err"'
+check "--stdin: a pause of 600 s: 2 frames skipped, then the stream goes on" \
+  'grep -qx "count 198" "$work/pause.check" && grep -q "time jumped from .* to 6" "$work/pause.err" && grep -qx "last 000199 True valid" "$work/pause.check"'
+check "--stdin: a bad first time: left behind after 3 frames, the calibration again" \
+  'grep -q "jumped back from 1000000000 s" "$work/first.err" && grep -qx "last 000199 True valid" "$work/first.check"'
+run gap track --stdin --dataset-header "$work/header.json" --max-time-gap 0 < /dev/null
+check "--max-time-gap 0: exit 2" '[ $code -eq 2 ] && grep -q "max-time-gap" "$work/gap.err"'
+
+# Standard input empty, a directory, closed: said in words.
+run empty track --stdin --dataset-header "$work/header.json" < /dev/null
+check "--stdin empty: exit 1, said" \
+  '[ $code -eq 1 ] && grep -q "standard input ended before any frame (it was empty)" "$work/empty.err"'
+run directory track --stdin --dataset-header "$work/header.json" < "$work"
+check "--stdin a directory: exit 2, said" \
+  '[ $code -eq 2 ] && grep -q "standard input is a directory" "$work/directory.err"'
+run closed track --stdin --dataset-header "$work/header.json" <&-
+check "--stdin closed: exit 2, said" \
+  '[ $code -eq 2 ] && grep -q "cannot read standard input" "$work/closed.err"'
+
+# --dataset is read frame by frame: a file that breaks a rule after many frames is refused with
+# the whole reader's message (the repeated id), and --out stays as it was.
+python3 - "$work/drive.json" "$work/repeat.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+d["frames"][150]["id"] = d["frames"][20]["id"]
+json.dump(d, open(sys.argv[2], "w"))
+PY
+echo keep > "$work/repeat.jsonl"
+run repeat track --dataset "$work/repeat.json" --out "$work/repeat.jsonl" --quiet
+check "--dataset with a repeated id: exit 2, the message of the reader, --out kept" \
+  '[ $code -eq 2 ] && grep -q "frames\[150\].id: frame id \"000020\" is also frames\[20\]: ids must be unique" "$work/repeat.err" && [ "$(cat "$work/repeat.jsonl")" = keep ]'
+run repeat_pipe track --dataset <(cat "$work/repeat.json") --out "$work/repeat.jsonl" --quiet
+check "--dataset from a pipe with a repeated id: exit 2, the same message" \
+  '[ $code -eq 2 ] && grep -q "frames\[150\].id: frame id \"000020\" is also frames\[20\]: ids must be unique" "$work/repeat_pipe.err"'
+
 # The rendered road through the image front end.
 python3 - "$src/datasets/scenarios/render_road.json" "$work/render.json" <<'PY'
 import json, sys

@@ -9,10 +9,16 @@
 //                                      on stderr and skipped.
 #include <gflags/gflags.h>
 #include <glog/logging.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <cerrno>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -67,6 +73,11 @@ DEFINE_double(change_threshold, kOnlineDefaults.change_threshold,
               "camera moved");
 DEFINE_int32(change_confirm, kOnlineDefaults.change_confirm,
              "track: frames in a row above the threshold before recalibrating");
+DEFINE_double(max_time_gap, 10.0,
+              "track --stdin: a frame whose time lies more than this many seconds after or before "
+              "the last frame's is skipped as a clock's jump, unless 3 frames in a row go on from "
+              "it (a pause, a clock set back): the third is then taken and the stream goes on "
+              "from it (after a jump back the calibration starts again)");
 DEFINE_string(limits, "",
               "track: allowed ranges of the mount, e.g. pitch=-10:-2,height=1:2 (deg, m); a "
               "mount outside them is invalid");
@@ -129,8 +140,66 @@ std::string OutputFolderOf(const std::string& out) {
 
 // What the run says at its end, on stderr.
 struct Tally {
-  std::size_t frames = 0, used = 0, malformed = 0;
+  std::size_t frames = 0, used = 0, malformed = 0, jumped = 0;
+  bool any_line = false;  // --stdin: a line that is not blank
   OnlineEstimate last;
+};
+
+// track --stdin's guard against a clock's jump: a frame whose time lies more than `max_gap` s
+// from the last frame's taken is skipped, so that one bad time (1e9) does not make every later
+// frame "before the last" (the calibrator refuses times that decrease). A real jump (a pause in
+// the stream, a clock set back) is told from a glitch by the frames after it: when kConfirm
+// frames in a row go on from the jump (each at most `max_gap` s after the one before), the last
+// of them is taken and the stream goes on from its time; after a jump back the calibration
+// starts again (its frames must come in time order). Frames without a time are not looked at.
+class TimeJumpGuard {
+ public:
+  static constexpr int kConfirm = 3;
+  enum class Verdict { kTake, kSkip, kRestart };
+  explicit TimeJumpGuard(double max_gap) : max_gap_(max_gap) {}
+
+  // kSkip with the reason in `why`; kRestart: take the frame into a new calibration.
+  Verdict Check(const Frame& frame, std::string* why) {
+    if (!frame.time) return Verdict::kTake;
+    const double t = *frame.time;
+    if (!last_ || std::abs(t - *last_) <= max_gap_) {
+      // In step (a small step back is the calibrator's to refuse); a jump before was a glitch.
+      run_ = 0;
+      if (!last_ || t > *last_) last_ = t;
+      return Verdict::kTake;
+    }
+    const bool forward = t > *last_;
+    if (run_ > 0 && run_forward_ == forward && t >= run_last_ && t <= run_last_ + max_gap_) {
+      ++run_;
+    } else {
+      run_ = 1;
+      run_forward_ = forward;
+    }
+    run_last_ = t;
+    const std::string from = Significant(*last_, 10);
+    if (run_ < kConfirm) {
+      *why = "frame " + frame.id + ": time " + Significant(t, 10) + " s is " +
+             Significant(std::abs(t - *last_), 10) + " s " + (forward ? "after" : "before") +
+             " the last frame's " + from + " s, more than --max-time-gap " +
+             Significant(max_gap_, 10) + " s: skipped as a clock's jump (" +
+             std::to_string(kConfirm) + " frames in a row that go on from it are a real jump)";
+      return Verdict::kSkip;
+    }
+    last_ = t;
+    run_ = 0;
+    LOG(WARNING) << "frame " << frame.id << ": the stream's time jumped "
+                 << (forward ? "" : "back ") << "from " << from << " s to " << Significant(t, 10)
+                 << " s (" << kConfirm << " frames in a row); "
+                 << (forward ? "it goes on from there" : "the calibration starts again");
+    return forward ? Verdict::kTake : Verdict::kRestart;
+  }
+
+ private:
+  double max_gap_;
+  std::optional<double> last_;  // the last time taken
+  int run_ = 0;                 // frames in a row past the gap that follow each other
+  bool run_forward_ = true;
+  double run_last_ = 0.0;
 };
 
 void Take(const OnlineEstimate& e, std::ostream& out, Tally* tally, bool flush) {
@@ -147,6 +216,7 @@ void Take(const OnlineEstimate& e, std::ostream& out, Tally* tally, bool flush) 
 int Finish(const Tally& t, const std::string& where) {
   LOG(INFO) << "tracked " << t.frames << " frames (" << t.used << " used"
             << (t.malformed ? ", " + std::to_string(t.malformed) + " malformed lines skipped" : "")
+            << (t.jumped ? ", " + std::to_string(t.jumped) + " frames skipped for a time jump" : "")
             << ") -> " << where;
   if (t.last.mount) {
     const GroundPose& m = *t.last.mount;
@@ -177,15 +247,34 @@ bool ReadLine(std::istream& in, std::string* line, bool* too_long) {
   return any;
 }
 
+// Standard input as track --stdin reads it: InputError (exit 2) for one that cannot be read as a
+// stream of lines (closed, a directory).
+void CheckStandardInput() {
+  struct stat st {};
+  if (::fstat(STDIN_FILENO, &st) != 0) {
+    throw InputError(std::string("track --stdin: cannot read standard input: ") +
+                     std::strerror(errno) + " (pipe the frames in, one JSON object per line)");
+  }
+  if (S_ISDIR(st.st_mode)) {
+    throw InputError(
+        "track --stdin: standard input is a directory, not a stream of frames (pipe the frames "
+        "in, one JSON object per line)");
+  }
+}
+
 int RunStdin(const OnlineOptions& options) {
   RequireFlag(FLAGS_dataset_header, "dataset-header");
+  if (!(FLAGS_max_time_gap > 0.0)) throw InputError("--max-time-gap: give a number of seconds > 0");
+  CheckStandardInput();
   const Dataset header = ReadDatasetHeaderFile(FLAGS_dataset_header);
-  OnlineCalibrator calibrator(header, options);
+  auto calibrator = std::make_unique<OnlineCalibrator>(header, options);
+  TimeJumpGuard guard(FLAGS_max_time_gap);
   Tally tally;
   std::string line;
   bool too_long = false;
   for (std::size_t number = 1; ReadLine(std::cin, &line, &too_long); ++number) {
     if (line.find_first_not_of(" \t\r") == std::string::npos && !too_long) continue;
+    tally.any_line = true;
     const std::string source = "<stdin>:" + std::to_string(number);
     if (too_long) {
       LOG(WARNING) << source << ": line longer than " << (kMaxLineBytes >> 20) << " MB, skipped";
@@ -200,7 +289,28 @@ int RunStdin(const OnlineOptions& options) {
       ++tally.malformed;
       continue;
     }
-    Take(calibrator.Update(frame), std::cout, &tally, /*flush=*/true);
+    std::string jump;
+    switch (guard.Check(frame, &jump)) {
+      case TimeJumpGuard::Verdict::kSkip:
+        LOG(WARNING) << source << ": " << jump;
+        ++tally.jumped;
+        continue;
+      case TimeJumpGuard::Verdict::kRestart:
+        calibrator = std::make_unique<OnlineCalibrator>(header, options);
+        break;
+      case TimeJumpGuard::Verdict::kTake:
+        break;
+    }
+    Take(calibrator->Update(frame), std::cout, &tally, /*flush=*/true);
+  }
+  if (std::cin.bad() || std::ferror(stdin) != 0) {
+    throw InputError(std::string("track --stdin: cannot read standard input: ") +
+                     (errno != 0 ? std::strerror(errno) : "a read error") + " (after " +
+                     std::to_string(tally.frames) + " frames)");
+  }
+  if (!tally.any_line) {
+    LOG(WARNING) << "track --stdin: standard input ended before any frame (it was empty): "
+                    "nothing to track; give one JSON frame object per line";
   }
   return Finish(tally, "standard output");
 }
@@ -231,13 +341,20 @@ int RunTrack() {
   // Written whole at the end (a run that fails leaves --out as it was), or to stdout as it goes.
   const auto run = [&](std::ostream& out) {
     if (!FLAGS_dataset.empty()) {
-      const Dataset dataset = ReadDatasetFile(FLAGS_dataset);
-      OnlineCalibrator calibrator(dataset, options);
-      ProgressBar progress("track", dataset.frames.size(), !FLAGS_quiet);
-      for (const Frame& frame : dataset.frames) {
-        Take(calibrator.Update(frame), out, &tally, to_stdout);
-        progress.Update(tally.frames);
-      }
+      // Frame by frame as the file is read: the memory does not grow with the recording. A file
+      // that breaks the dataset's rules is refused (exit 2) when it has been read, --out as it
+      // was (what went to standard output stays).
+      std::unique_ptr<OnlineCalibrator> calibrator;
+      ProgressBar progress("track", std::nullopt, !FLAGS_quiet);
+      ReadDatasetFileFrames(
+          FLAGS_dataset,
+          [&](const Dataset& header) {
+            calibrator = std::make_unique<OnlineCalibrator>(header, options);
+          },
+          [&](const Frame& frame) {
+            Take(calibrator->Update(frame), out, &tally, to_stdout);
+            progress.Update(tally.frames);
+          });
       return;
     }
     std::unique_ptr<OnlineCalibrator> calibrator;
@@ -290,6 +407,7 @@ const Verb& TrackVerb() {
                "change_frames",
                "change_threshold",
                "change_confirm",
+               "max_time_gap",
                "limits",
                "loss",
                "loss_scale",
