@@ -158,10 +158,11 @@ if(GROUNDCAL_BUILD_BENCHMARKS)
 endif()
 add_subdirectory(fuzz)
 if(GROUNDCAL_BUILD_PYTHON)
-  if(GROUNDCAL_SANITIZE OR GROUNDCAL_FUZZ)
-    # An instrumented extension does not load into an uninstrumented interpreter.
-    message(STATUS "groundcal: the Python module is not built with the sanitizers")
+  if(GROUNDCAL_FUZZ)
+    message(STATUS "groundcal: the Python module is not built for fuzzing")
   else()
+    # Under GROUNDCAL_SANITIZE the module is instrumented too and only its lifetime tests run,
+    # in an interpreter with the sanitizer's runtime preloaded (python/CMakeLists.txt).
     add_subdirectory(python)
   endif()
 endif()

@@ -48,7 +48,20 @@ foreach(f ${GROUNDCAL_PYTHON_FILES})
   install(FILES ${GROUNDCAL_PYTHON_PACKAGE}/${f} DESTINATION ${GROUNDCAL_PYTHON_INSTALL_DIR}/groundcal)
 endforeach()
 
-if(GROUNDCAL_BUILD_TESTS)
+if(GROUNDCAL_BUILD_TESTS AND GROUNDCAL_SANITIZE)
+  # The sanitized module in Debian's uninstrumented interpreter: AddressSanitizer's runtime has
+  # to be loaded first (LD_PRELOAD); the interpreter's own allocations at exit are not leaks of
+  # ours (detect_leaks=0). Only the lifetime sequences run here (seconds), the rest of the suite
+  # in the Release build.
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+    OUTPUT_VARIABLE GROUNDCAL_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
+  add_test(NAME python_lifetimes_asan
+    COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_BINARY_DIR}/python
+      LD_PRELOAD=${GROUNDCAL_LIBASAN} ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
+      UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+      ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+      ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_lifetimes.py)
+elseif(GROUNDCAL_BUILD_TESTS)
   # pytest on the module in the build tree; the tests run the command line too (GROUNDCAL_CLI).
   add_test(NAME python_module
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_BINARY_DIR}/python
