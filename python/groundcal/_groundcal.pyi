@@ -2,10 +2,11 @@
 
 Angles are in degrees and lengths in metres, as in every groundcal file. Points and pixels are
 NumPy arrays of shape (N, 2), float64; a property that gives one gives a copy (assign a whole
-array to change it); a single point reads as a read-only (2,) view. The lists of a dataset or a
+array to change it); a single point reads as a read-only (2,) copy. The lists of a dataset or a
 result (frames, lines, line sets...) are the object's own: `dataset.frames[0].id = "a"` changes
-the dataset, and an element taken from one is valid while the list holds it (copy.copy it to
-keep it). An object is for one thread at a time.
+the dataset. An element taken from one behaves as in a Python list: the list's element while it
+is in the list (wherever insert, pop or growth move it), an object of its own with its values
+once it leaves (python/README.md). An object is for one thread at a time.
 """
 
 import os

@@ -28,6 +28,12 @@
 
 #include "bindings.h"
 
+// The registry's layout (internals::registered_instances, value_and_holder) is pybind11 2's, as
+// Debian 12 ships it (2.10); a free-threaded build shards it.
+#if PYBIND11_VERSION_MAJOR != 2 || defined(Py_GIL_DISABLED)
+#error "python/src/lists.h reads pybind11 2's registry of instances: check it against this pybind11"
+#endif
+
 namespace groundcal::python {
 
 // A Python wrapper whose value lies inside an object that is about to move or go away.
