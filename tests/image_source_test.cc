@@ -283,6 +283,37 @@ TEST_F(ImageSourceTest, ImagesAreRefusedByTheirHeadersSizeBeforeDecoding) {
   }
 }
 
+// Files longer than the first bytes read for the header: a TIFF whose directory follows its
+// pixels (libtiff's order) and a JPEG are read whole and decoded, their size still checked.
+TEST_F(ImageSourceTest, LargeFilesAreReadWholeAfterTheirHeader) {
+  cv::Mat noise(600, 700, CV_8UC1);
+  cv::randu(noise, 0, 255);
+  ASSERT_TRUE(cv::imwrite(Path("a.tif"), noise));
+  ASSERT_TRUE(cv::imwrite(Path("b.jpg"), noise, {cv::IMWRITE_JPEG_QUALITY, 100}));
+  ASSERT_GT(fs::file_size(Path("a.tif")), 256u << 10);
+  ASSERT_GT(fs::file_size(Path("b.jpg")), 256u << 10);
+  ImageSourceOptions options;
+  options.width = 700;
+  options.height = 600;
+  ImageSource source({dir_.string()}, options);
+  const std::vector<SourceFrame> frames = ReadAll(source);
+  ASSERT_EQ(frames.size(), 2u);
+  for (const SourceFrame& frame : frames) {
+    EXPECT_FALSE(frame.rejected) << *frame.rejected;
+    EXPECT_EQ(frame.width, 700);
+  }
+  EXPECT_EQ(cv::norm(*frames[0].grey, noise, cv::NORM_INF), 0.0);
+  options.width = 640;
+  options.height = 480;
+  options.size_of = "the camera's";
+  EXPECT_EQ(ErrorOf([&] {
+              ImageSource other({Path("a.tif")}, options);
+              SourceFrame frame;
+              other.Next(frame);
+            }),
+            Path("a.tif") + ": the image is 700x600, the camera's is 640x480");
+}
+
 // A damaged header is a refused frame that says what is wrong; so is a format OpenCV could
 // decode but groundcal does not read (a WebP named .png: its decoder could allocate any size).
 TEST_F(ImageSourceTest, DamagedHeadersAreRefusedFrames) {

@@ -14,10 +14,11 @@
 // (`000000.jpg` is frame "000000", so a rendered dataset's frames join with detect's); two
 // files with the same stem are refused (InputError naming both), before any is read; so is a
 // path that is not UTF-8 (the message shows its other bytes as \xNN), whose id and image a
-// dataset could not hold. A file is read whole, its header read (PNG, JPEG, BMP, TIFF, PNM, told
-// by the first bytes, not the extension), then decoded (cv::IMREAD_UNCHANGED): a file that
-// cannot be read (missing, permission denied) throws InputError, and so does a header whose size
-// is not the options' (the camera's) or beyond kMaxImagePixels, before anything is decoded. A
+// dataset could not hold. A file's header is read first (PNG, JPEG, BMP, TIFF, PNM, told by the
+// first bytes, not the extension; from its first 256 kB, or the whole file when they do not hold
+// it), then the file whole, then it is decoded (cv::IMREAD_UNCHANGED): a file that cannot be
+// read (missing, permission denied) throws InputError, and so does a header whose size is not
+// the options' (the camera's) or beyond kMaxImagePixels, before the rest is read or decoded. A
 // file that is read but is none of those formats, whose header is damaged, a JPEG cut short (no
 // end-of-image marker: libjpeg would grey the missing rows), one that cannot be decoded, or that
 // decodes to a pixel format ToGrey8 refuses, is a refused frame (`rejected`: "cannot decode FILE

@@ -189,6 +189,22 @@ std::vector<unsigned char> ReadBytes(const std::string& path) {
   return bytes;
 }
 
+// The first `count` bytes of a file (fewer when it is shorter); InputError when it cannot be
+// read.
+std::vector<unsigned char> ReadHead(const std::string& path, std::size_t count) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot read: " + ErrnoText(errno));
+  std::vector<unsigned char> bytes(count);
+  in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(count));
+  if (in.bad()) throw InputError(path + ": cannot read: " + ErrnoText(errno));
+  bytes.resize(static_cast<std::size_t>(in.gcount()));
+  return bytes;
+}
+
+// The bytes read first, for the header: every PNG, BMP and PNM header, and a JPEG's frame header
+// behind its metadata segments (EXIF, ICC: up to 64 kB each), lie within them.
+constexpr std::size_t kHeadBytes = 256 << 10;
+
 std::string FrameNumber(long long k) {
   char text[32];
   std::snprintf(text, sizeof text, "%06lld", k);
@@ -411,8 +427,18 @@ void CheckImageSize(const ImageSourceOptions& options, const std::string& file, 
 // with `rejected` saying why, when it is no image groundcal reads, or cannot be decoded.
 cv::Mat DecodeFile(const std::string& file, const ImageSourceOptions& options,
                    std::string* rejected) {
-  const std::vector<unsigned char> bytes = ReadBytes(file);
-  // The header first: its format, and its size against the options' and the pixel limit.
+  // The header first, from the file's first bytes: its size against the options' and the pixel
+  // limit before the rest is read (a file of 2 GB that declares 32000 x 32000 pixels is not
+  // read whole). A header the first bytes do not hold (a TIFF's directory at its end) is read
+  // from the whole file, still before decoding.
+  std::vector<unsigned char> bytes = ReadHead(file, kHeadBytes);
+  {
+    const ImageHeader head = ReadImageHeader(bytes);
+    if (head.format && head.problem.empty()) {
+      CheckImageSize(options, file, head.width, head.height);
+    }
+  }
+  if (bytes.size() == kHeadBytes) bytes = ReadBytes(file);
   const ImageHeader header = ReadImageHeader(bytes);
   const std::string cannot = "cannot decode " + file;
   if (bytes.empty()) {
