@@ -50,16 +50,22 @@ endforeach()
 
 if(GROUNDCAL_BUILD_TESTS AND GROUNDCAL_SANITIZE)
   # The sanitized module in Debian's uninstrumented interpreter: AddressSanitizer's runtime has
-  # to be loaded first (LD_PRELOAD); the interpreter's own allocations at exit are not leaks of
-  # ours (detect_leaks=0). Only the lifetime sequences run here (seconds), the rest of the suite
-  # in the Release build.
-  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
-    OUTPUT_VARIABLE GROUNDCAL_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
+  # to be loaded first (LD_PRELOAD), and libstdc++ with it (the interpreter does not link it, and
+  # without it ASan's interceptor of C++ throws finds nothing: "CHECK failed ... real___cxa_throw"
+  # at the first exception); the interpreter's own allocations at exit are not leaks of ours
+  # (detect_leaks=0); -s so that a report reaches the log (pytest's capture dies with the abort).
+  # Only the lifetime sequences run here (seconds), the rest of the suite in the Release build.
+  foreach(lib libasan.so libstdc++.so)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${lib}
+      OUTPUT_VARIABLE path OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND GROUNDCAL_ASAN_PRELOAD ${path})
+  endforeach()
+  string(REPLACE ";" ":" GROUNDCAL_ASAN_PRELOAD "${GROUNDCAL_ASAN_PRELOAD}")
   add_test(NAME python_lifetimes_asan
     COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_BINARY_DIR}/python
-      LD_PRELOAD=${GROUNDCAL_LIBASAN} ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
+      LD_PRELOAD=${GROUNDCAL_ASAN_PRELOAD} ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
       UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-      ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+      ${Python3_EXECUTABLE} -m pytest -q -s -p no:cacheprovider
       ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_lifetimes.py)
 elseif(GROUNDCAL_BUILD_TESTS)
   # pytest on the module in the build tree; the tests run the command line too (GROUNDCAL_CLI).
