@@ -415,8 +415,8 @@ Dataset AwkwardDataset() {
   d.line_sets[0].direction_deg = 1.0 / 3.0;
   // The offsets of a set lie at least kMinOffsetSeparation apart: of the tiny numbers (1e-300,
   // 5e-324, DBL_MIN, -0.0), which the distortion and the points hold, only -0.0 is an offset.
-  // Ground lengths lie within kMaxGroundDistance: the huge ones (DBL_MAX, 1e23, ...) are the
-  // time's and the roll's.
+  // Ground lengths lie within kMaxGroundDistance and a truth's angles within ±360 deg (pitch
+  // ±90): the huge ones (DBL_MAX, 1e23, ...) are the times'.
   d.line_sets[0].offsets.clear();
   for (const double o : kAwkward) {
     if (std::abs(o) >= kMinOffsetSeparation && std::abs(o) <= kMaxGroundDistance) {
@@ -437,13 +437,13 @@ Dataset AwkwardDataset() {
   f.ground_points[0].ground = {std::nextafter(kMaxGroundDistance, 0.0), -kMaxGroundDistance};
   f.truth->yaw = 1.0 / 3.0;
   f.truth->pitch = -0.0;
-  f.truth->roll = 1e23;
+  f.truth->roll = -359.99999999999994;
   f.truth->height = 5e-324;
   f.truth->lateral = 0.1;
   f.truth->x = -1e-300;
   Frame second = f;
   second.id = "second";
-  second.time = 0.1;
+  second.time = 1e23;
   second.truth.reset();
   second.lateral.reset();
   second.vanishing_points.clear();
