@@ -83,5 +83,6 @@ foreach(script ${GROUNDCAL_SHELL_TESTS})
 endforeach()
 
 # views_test draws hostile poses (issue 27): a drawing loop that never ends fails here, not CI's
-# own limit (the test takes about a second of CPU; the limit is no speed figure).
-set_tests_properties(views_test PROPERTIES TIMEOUT 300)
+# own limit (the test takes about a second of CPU; the limit is no speed figure, and is CTest's
+# usual default: at nice 19 on the loaded 2-core machine the test took over 300 s).
+set_tests_properties(views_test PROPERTIES TIMEOUT 1500)
