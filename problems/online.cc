@@ -86,6 +86,15 @@ bool InverseOnFree(const Matrix5& m, const std::array<bool, 5>& held, Matrix5* i
   return true;
 }
 
+// The sigma of the mean over T seconds of a motion whose autocorrelation is exp(-|t| / tau) (an
+// Ornstein-Uhlenbeck process), over its sigma: the root of 2x - 2x^2 (1 - exp(-1/x)), x = tau / T
+// (2 tau / T for T >> tau).
+double MeanSigmaFactor(double tau, double seconds) {
+  if (!(tau > 0.0)) return 0.0;
+  const double x = tau / seconds;
+  return std::sqrt(2.0 * x - 2.0 * x * x * (1.0 - std::exp(-1.0 / x)));
+}
+
 std::string Format(double value, int precision = 3) {
   std::ostringstream out;
   out.precision(precision);
@@ -129,6 +138,9 @@ void OnlineOptions::Check() const {
     fail("change_calibration: must be a number >= 0");
   }
   if (!(memory > 0.0 && std::isfinite(memory))) fail("memory: must be a number of seconds > 0");
+  if (!(detect_seconds >= 0.0 && std::isfinite(detect_seconds))) {
+    fail("detect_seconds: must be a number of seconds >= 0");
+  }
   if (process_noise) {
     for (const PoseParameter q : kAllPoseParameters) {
       const double v = (*process_noise)[Index(q)];
@@ -268,6 +280,7 @@ struct OnlineCalibrator::State {
   int threshold_age = 0;
   static constexpr int kThresholdPeriod = 10;
   static constexpr std::size_t kMinChangeHistory = 200;
+  static constexpr double kEarlyThresholdFactor = 1.5;
   double ChangeThreshold();
   void RecordChange(double z2);
   // The process noise's effect: per mount component (mount block's order) the sum of the
@@ -299,6 +312,7 @@ struct OnlineCalibrator::State {
   TrackState state = TrackState::kCalibrating;
   int run = 0;         // frames in a row that meet the condition for the next state
   int change_run = 0;  // frames in a row the change test fired
+  int unseen_run = 0;  // frames in a row valid or invalid with a change the test would not see
   std::string reset_reason;
 
   void Reset();
@@ -347,6 +361,8 @@ struct OnlineCalibrator::State {
   // process of that correlation time (online.h). 0 for a component without a prior.
   double SigmaFloor(PoseParameter q) const;
   static constexpr double kUntimedFramesPerSecond = 30.0;
+  // The RMS of a body component over the frames since the reset (deg or m).
+  double MotionRms(PoseParameter q) const;
   double CovarianceScale() const;
   struct ChangeStatistic {
     double z2 = 0.0;  // the largest z^2 (0: the test does not run yet)
@@ -354,6 +370,11 @@ struct OnlineCalibrator::State {
     int frames = 0;  // of the sum that gave it
   };
   ChangeStatistic ChangeTest() const;
+  // The smallest change of each mount component (PoseParameter order, deg or m) that the change
+  // test sees within options.detect_seconds at `threshold`: sqrt(threshold) times the sigma of the
+  // step of the longest sum it can take (the window's newest frames), scaled to
+  // options.detect_seconds as 1 / sqrt(time); false while it cannot say (no sum's covariance yet).
+  bool DetectableChange(double threshold, std::array<double, 5>* change) const;
   GroundPose MountEstimate() const;
 };
 
@@ -855,25 +876,25 @@ double OnlineCalibrator::State::SigmaFloor(PoseParameter q) const {
   // With a process noise, the part of it the prior still holds: the frames' weights' equivalent
   // count, (sum w)^2 / sum w^2.
   const int k = problems::MountIndex(q);
-  const double w = prior_weight[k] + window.size(), w2 = prior_weight_sq[k] + window.size();
-  const double held = w2 > 0.0 ? std::min(1.0, w * w / w2 / frames_used) : 1.0;
+  const double weight = prior_weight[k] + window.size(),
+               weight_sq = prior_weight_sq[k] + window.size();
+  const double held =
+      weight_sq > 0.0 ? std::min(1.0, weight * weight / weight_sq / frames_used) : 1.0;
   const double span = held * (first_time && last_time ? (*last_time - *first_time) * frames_used /
                                                             std::max(1, frames_used - 1)
                                                       : frames_used / kUntimedFramesPerSecond);
   const double tau = options.correlation_time;
   if (!(span > 2.0 * tau)) return prior;
-  // The motion's RMS, from the bodies (deg or m).
+  return MotionRms(q) * MeanSigmaFactor(tau, span);
+}
+
+double OnlineCalibrator::State::MotionRms(PoseParameter q) const {
   double sum = body_square_sum[problems::BodyIndex(q)];
   for (const auto& w : window) {
     const double b = w->state.body[problems::BodyIndex(q)];
     sum += b * b;
   }
-  const double rms = std::sqrt(sum / frames_used) * (IsAngle(q) ? kRadToDeg : 1.0);
-  // The variance of the mean over T of a motion whose autocorrelation is exp(-|t| / tau) (an
-  // Ornstein-Uhlenbeck process), over its variance: 2x - 2x^2 (1 - exp(-1/x)), x = tau / T;
-  // 2 tau / T for T >> tau.
-  const double x = tau / span;
-  return rms * std::sqrt(2.0 * x - 2.0 * x * x * (1.0 - std::exp(-1.0 / x)));
+  return std::sqrt(sum / std::max(1, frames_used)) * (IsAngle(q) ? kRadToDeg : 1.0);
 }
 
 void OnlineCalibrator::State::EvaluateWindow(bool all_fresh) {
@@ -1000,13 +1021,53 @@ OnlineCalibrator::State::ChangeStatistic OnlineCalibrator::State::ChangeTest() c
   return best;
 }
 
+bool OnlineCalibrator::State::DetectableChange(double threshold,
+                                               std::array<double, 5>* change) const {
+  Matrix5 information = Matrix5::Zero();
+  int taken = 0, longest = -1;
+  Matrix5 step_cov;
+  for (size_t j = 0; j < change_windows.size(); ++j) {
+    const int k = change_windows[j];
+    if (k > static_cast<int>(window.size())) break;
+    for (; taken < k; ++taken) information += window[window.size() - 1 - taken]->information;
+    Matrix5 inverse;
+    if (score_sum_covs[j].rows() != 5 || !InverseOnFree(information, p->mount_held, &inverse)) {
+      continue;
+    }
+    step_cov = inverse * Matrix5(score_sum_covs[j]) * inverse.transpose();
+    longest = k;
+  }
+  const double seconds = longest * FrameInterval();
+  for (const PoseParameter q : kAllPoseParameters) {
+    const int c = problems::MountIndex(q);
+    // Without a sum's covariance yet: the body's motion as an exponentially correlated one of
+    // correlation_time (the sigma floor's model), once twice that is driven.
+    const double prior = problems::BodySigma(options.refine, q);
+    double sd = 0.0;
+    if (longest >= 0) {
+      sd = std::sqrt(std::max(step_cov(c, c), 0.0) * seconds / options.detect_seconds);
+    } else if (frames_used * FrameInterval() > 2.0 * options.correlation_time && prior > 0.0 &&
+               !std::isinf(prior)) {
+      sd = MotionRms(q) * MeanSigmaFactor(options.correlation_time, options.detect_seconds) /
+           (IsAngle(q) ? kRadToDeg : 1.0);
+    } else {
+      return false;
+    }
+    (*change)[Index(q)] =
+        p->mount_held[c] ? 0.0 : std::sqrt(threshold) * sd * (IsAngle(q) ? kRadToDeg : 1.0);
+  }
+  return true;
+}
+
 // The threshold: change_threshold, or change_calibration times the 99th percentile of the drive's
 // own z^2 where that is higher (once kMinChangeHistory values are known).
 double OnlineCalibrator::State::ChangeThreshold() {
   if (threshold_age-- > 0 && change_threshold > 0.0) return change_threshold;
   threshold_age = kThresholdPeriod - 1;
   change_threshold = options.change_threshold;
-  if (options.change_calibration > 0.0 && change_history.size() >= kMinChangeHistory) {
+  if (options.change_calibration > 0.0 && change_history.size() < kMinChangeHistory) {
+    change_threshold *= kEarlyThresholdFactor;  // the drive's own statistics not known yet
+  } else if (options.change_calibration > 0.0) {
     std::vector<double> values(change_history.begin(), change_history.end());
     const auto q = values.begin() + static_cast<long>(0.99 * (values.size() - 1));
     std::nth_element(values.begin(), q, values.end());
@@ -1299,6 +1360,27 @@ OnlineEstimate OnlineCalibrator::Update(const Frame& frame) {
   if (e.mount) {
     std::string missing;
     const double progress = Progress(o, e, &missing);
+    // valid also needs that a change of 3 target sigma would be seen within options.detect_seconds.
+    const auto unseen = [&s, &o](const OnlineEstimate& x) {
+      std::array<double, 5> change{};
+      if (!(o.detect_seconds > 0.0) || !x.mount_sigma ||
+          !s.DetectableChange(s.ChangeThreshold(), &change)) {
+        return std::string();
+      }
+      std::string why;
+      for (const PoseParameter q : kAllPoseParameters) {
+        if (std::find(x.unobservable.begin(), x.unobservable.end(), q) != x.unobservable.end()) {
+          continue;
+        }
+        if (change[Index(q)] <= 3.0 * o.target_sigma[Index(q)]) continue;
+        why += std::string(why.empty() ? "" : "; ") + "a change of " + PoseParameterName(q) +
+               " below " + Format(change[Index(q)]) + " " + PoseParameterUnit(q) +
+               " would not be seen within " + Format(o.detect_seconds) +
+               " s at this body motion (needs <= 3 times its target sigma)";
+      }
+      return why;
+    };
+    if (missing.empty()) missing = unseen(e);
     const std::string broken = BrokenLimit(o, *e.mount);
     switch (s.state) {
       case TrackState::kCalibrating:
@@ -1337,6 +1419,17 @@ OnlineEstimate OnlineCalibrator::Update(const Frame& frame) {
           e.change_chi2 = chi2;
           break;
         }
+        // A mount whose change the test could not see in time is not valid any more (the body's
+        // motion grew): calibrating, until it could again.
+        const std::string cannot_see = unseen(e);
+        s.unseen_run = cannot_see.empty() ? 0 : s.unseen_run + 1;
+        if (s.unseen_run >= o.confirm_frames) {
+          s.state = TrackState::kCalibrating;
+          s.run = 0;
+          s.unseen_run = 0;
+          s.reset_reason.clear();
+          break;
+        }
         const bool outside = !broken.empty();
         const bool wrong = (s.state == TrackState::kValid) == outside;
         s.run = wrong ? s.run + 1 : 0;
@@ -1350,6 +1443,10 @@ OnlineEstimate OnlineCalibrator::Update(const Frame& frame) {
     e.state = s.state;
     std::string again_missing;
     const double p = e.mount ? Progress(o, e, &again_missing) : progress;
+    if (e.mount && again_missing.empty() && s.state != TrackState::kValid &&
+        s.state != TrackState::kInvalid) {
+      again_missing = unseen(e);
+    }
     if (s.state == TrackState::kValid || s.state == TrackState::kInvalid) {
       e.progress = 100.0;
       e.state_reason = s.state == TrackState::kInvalid ? BrokenLimit(o, *e.mount)

@@ -132,9 +132,18 @@ struct OnlineOptions {
   // at least change_calibration times the 99th percentile of the drive's own z^2 so far (its
   // steady mount: a road whose scores have heavier tails than a Gaussian's raises it; 0: off).
   double change_threshold = 25.0;
-  double change_calibration = 2.0;  // >= 0
+  double change_calibration = 1.5;  // >= 0
   int change_confirm = 5;           // frames in a row above it before recalibrating (>= 1)
-  std::vector<MountLimit> limits;   // empty: no limits
+  // > 0: valid also needs that a change of each observed component by 3 times its target sigma
+  // would be seen by the change test within this many seconds (its threshold times the sigma
+  // of the step of its longest sum, scaled as 1 / sqrt(time); before the sums' covariance is
+  // known, the body's RMS as an exponentially correlated motion of correlation_time), and a
+  // valid or invalid mount turns calibrating again when that fails for confirm_frames frames:
+  // valid is then never reported with the mount more than 3 sigma off for longer than this
+  // without the change being reported. At a rough body motion (a 2-s mean of the pitch's
+  // sigma near 0.3 deg) it is not valid at all. 0: off.
+  double detect_seconds = 0.0;
+  std::vector<MountLimit> limits;  // empty: no limits
 
   // Throws InputError naming the option.
   void Check() const;

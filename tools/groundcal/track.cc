@@ -76,6 +76,10 @@ DEFINE_double(change_threshold, kOnlineDefaults.change_threshold,
 DEFINE_double(change_calibration, kOnlineDefaults.change_calibration,
               "track: the change test's threshold is also at least this times the 99th "
               "percentile of the drive's own z^2 so far (0: off)");
+DEFINE_double(detect_seconds, kOnlineDefaults.detect_seconds,
+              "track: > 0: valid also needs that a change of 3 target sigma in any observed "
+              "mount component would be reported within this many seconds at the drive's body "
+              "motion (0: off)");
 DEFINE_int32(change_confirm, kOnlineDefaults.change_confirm,
              "track: frames in a row above the threshold before recalibrating");
 DEFINE_string(limits, "",
@@ -109,6 +113,7 @@ OnlineOptions OnlineOptionsFromFlags() {
   o.change_frames = FLAGS_change_frames;
   o.change_threshold = FLAGS_change_threshold;
   o.change_calibration = FLAGS_change_calibration;
+  o.detect_seconds = FLAGS_detect_seconds;
   o.memory = FLAGS_memory;
   if (!FLAGS_process_noise.empty()) {
     const std::vector<double> noise = ParseNumbers(FLAGS_process_noise, "process-noise");
@@ -313,6 +318,7 @@ const Verb& TrackVerb() {
                "memory",
                "change_threshold",
                "change_calibration",
+               "detect_seconds",
                "change_confirm",
                "limits",
                "loss",
