@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -105,6 +107,76 @@ TEST(OnlineCalibrator, ReportsARemountAndConvergesAgain) {
   EXPECT_LE(recalibrating - 15.0, 2.0);
   ASSERT_GE(valid_again, 0.0) << "not valid again";
   EXPECT_LE(valid_again - 15.0, 10.0);
+}
+
+// A drive whose body pitches and rolls as exponentially correlated motions (RMS deg, correlation
+// tau s), the road's sinusoids from a Lorentzian spectrum, as benchmarks/track_drives.py's
+// motion_drive (its random phases from std::mt19937_64; its heave a few cm), at 2 / tau m/s.
+Scenario BodyMotion(double pitch, double roll, double tau, double noise, double fps, int frames,
+                    std::uint64_t seed) {
+  Scenario s = Road(fps, frames, seed);
+  const double wheelbase = s.vehicle.wheelbase, track = s.vehicle.track;
+  const double speed = 2.0 / tau, scale = speed / s.drive.speed;
+  const double f_lo = 0.04 / tau, f_hi = 0.8 * speed / wheelbase, df = 1.0 / 200.0;
+  std::mt19937_64 random(seed);
+  const auto phase = [&random] { return 360.0 * static_cast<double>(random() >> 11) * 0x1p-53; };
+  s.road = RoadOptions{};
+  s.road.type = RoadType::kSinusoids;
+  double total = 0.0;
+  for (double f = df; f <= f_hi; f += df) {
+    if (f >= f_lo) total += 1.0 / (1.0 + std::pow(2.0 * M_PI * f * tau, 2));
+  }
+  for (double f = df; f <= f_hi; f += df) {
+    if (f < f_lo) continue;
+    const double share = 1.0 / (1.0 + std::pow(2.0 * M_PI * f * tau, 2)) / total;
+    const double wavelength = speed / f, x = M_PI * wheelbase / wavelength;
+    const double a_pitch = std::sqrt(2.0 * share) * pitch * M_PI / 180.0;
+    const double a_roll = std::sqrt(2.0 * share) * roll * M_PI / 180.0;
+    s.road.sinusoids.push_back({a_pitch * wheelbase / (2.0 * std::max(std::abs(std::sin(x)), 0.3)),
+                                wavelength, phase(), TrackSelection::kBoth});
+    const double b = a_roll * track / (2.0 * std::max(std::abs(std::cos(x)), 0.3));
+    const double p = phase();
+    s.road.sinusoids.push_back({b, wavelength, p, TrackSelection::kLeft});
+    s.road.sinusoids.push_back({b, wavelength, p + 180.0, TrackSelection::kRight});
+  }
+  s.drive.speed = speed;
+  s.drive.lateral_wander.wavelength *= scale;
+  s.drive.lateral_wander.amplitude *= scale;
+  s.drive.heading_wander.wavelength *= scale;
+  s.observation.sigma_px = noise;
+  return s;
+}
+
+// Issue #26's held-out drive: body pitch 0.3 deg and roll 0.5 deg RMS, 0.5 s correlation, 0.5 px
+// noise, 20 fps, the pitch knocked by +1 deg at 30 s (1 deg is 5.4 sigma of a 2-second mean of
+// that pitch). Reported recalibrating within 2 s, valid again at the new mount within 10 s after
+// that, never recalibrating before. It stayed valid for the whole second half before the
+// change test went per component and over longer sums (its chi2 per component 1.5-4.7 against
+// 10), its mount ending 4.5 sigma off.
+TEST(OnlineCalibrator, ReportsAKnockAtARoughBodyMotion) {
+  Scenario s = BodyMotion(0.3, 0.5, 0.5, 0.5, 20.0, 1200, 3);
+  s.mount_change = MountChange{};
+  s.mount_change->time = 30.0;
+  s.mount_change->pitch = 1.0;
+  const Dataset d = Simulate(s);
+  const std::vector<OnlineEstimate> e = Track(d, Huber());
+  double recalibrating = -1.0, valid_again = -1.0;
+  for (const OnlineEstimate& x : e) {
+    if (*x.time < 30.0) {
+      EXPECT_NE(x.state, TrackState::kRecalibrating) << "at " << *x.time << " s";
+      continue;
+    }
+    if (recalibrating < 0.0 && x.state == TrackState::kRecalibrating) recalibrating = *x.time;
+    if (recalibrating >= 0.0 && valid_again < 0.0 && x.state == TrackState::kValid) {
+      valid_again = *x.time;
+      EXPECT_NEAR(x.mount->pitch, s.mount.pitch + 1.0, 3.0 * x.mount_sigma->pitch);
+    }
+  }
+  ASSERT_GE(recalibrating, 30.0) << "the knock was not reported";
+  EXPECT_LE(recalibrating - 30.0, 2.0);
+  ASSERT_GE(valid_again, 0.0) << "not valid again";
+  EXPECT_LE(valid_again - recalibrating, 10.0);
+  RecordProperty("reported_after_s", std::to_string(recalibrating - 30.0));
 }
 
 // Calibrating says what it lacks and how far it is; valid comes once the targets hold for
@@ -227,6 +299,18 @@ TEST(OnlineCalibrator, RefusesOptionsItCannotHonour) {
   o = {};
   o.change_frames = o.window;
   refused(o, "change_frames");
+  o = {};
+  o.memory = 0.0;
+  refused(o, "memory");
+  o = {};
+  o.process_noise = std::array<double, 5>{0.0, -0.01, 0.0, 0.0, 0.0};
+  refused(o, "process_noise.pitch");
+  o = {};
+  o.change_calibration = -1.0;
+  refused(o, "change_calibration");
+  o = {};
+  o.detect_seconds = NAN;
+  refused(o, "detect_seconds");
   o = {};
   o.target_sigma[3] = 0.0;
   refused(o, "target_sigma.height");
