@@ -41,13 +41,21 @@
 //   invalid        converged, but the mount lies outside the limits set: when the targets are
 //                  met with the mount outside them, or once valid for confirm_frames frames in a
 //                  row outside them (back to valid the same way).
-// Change test (in the valid and invalid states): the sum G of the newest change_frames frames'
-// scores on the mount (each frame's gradient with its body eliminated, at the current solution)
-// against its covariance V under a steady mount, from the drive's own score series (the sum's
-// covariance from the series' autocovariance: a road wave keeps consecutive frames' scores
-// correlated): chi2 = G^T V^-1 G per observed component. Above change_threshold for
-// change_confirm frames in a row, the state turns recalibrating. It runs once the series holds
-// four sums' worth of frames.
+// Change test (in the valid and invalid states): for the newest k = change_frames frames, and
+// 2k, 4k ... while fewer than the window, the step they alone would take from the mount (their
+// information inverse times the sum G of their scores on the mount, each frame's gradient with
+// its body eliminated) against its covariance under a steady mount, from the drive's own score
+// series older than the longest sum (the sum's covariance from the series' autocovariance: a
+// road wave keeps consecutive frames' scores correlated; kept over a reset, as the road's):
+// z^2 = step^2 / variance per observed component, the largest over the components and sums.
+// Above the threshold (change_threshold, and change_calibration times the 99th percentile of
+// the drive's own z^2, below) for change_confirm frames in a row, the state turns
+// recalibrating. Per component and in the mount's own terms, a knock of one component keeps its
+// whole z^2 (a chi2 averaged over five components, against 10, missed a 1 deg knock at a body
+// pitch of 0.3 deg RMS: issue #26). A sum runs once the series older than it holds eight sums'
+// worth of frames.
+// Process noise: the mount takes a random walk (process_noise), so that the prior forgets; the
+// drive's covariance and the sigma floor weigh the frames as the prior holds them.
 // Not supported online (Check() refuses them): the per_frame model, temporal priors, estimated
 // offsets and intrinsics.
 #pragma once

@@ -225,7 +225,7 @@ class OnlineCalibrator:
     def __init__(self, header: Dataset, *, window: int = 100, min_frames: int = 20,
                  target_sigma: Sequence[float] = (1.0, 0.3, 0.75, 0.02, 0.25),
                  correlation_time: float = 1.5, confirm_frames: int = 10,
-                 change_frames: int = 20, change_threshold: float = 10.0,
+                 change_frames: int = 20, change_threshold: float = 25.0,
                  change_confirm: int = 5, limits: dict = ..., loss: str = "trivial",
                  loss_scale: float = 1.0, pixel_sigma: float = 0.0,
                  body_pitch_sigma: float = 1.0, body_roll_sigma: float = 1.0,
