@@ -198,7 +198,8 @@ def motion_range(groundcal, base, out_dir, seeds):
             off, which = off_runs(lines, s, 30.0)
             ok_d = d is not None and d <= zone
             ok_v = v is not None and v <= 10.0
-            ok_off = off <= (d if d is not None else 30.0) + 2.0
+            # Detected: no longer than the detection time plus 2 s; never: 5 s (issue #26).
+            ok_off = off <= (d + 2.0 if d is not None else 5.0)
             stats["drives"] += 1
             stats["detect"] += ok_d
             stats["back"] += ok_d and ok_v
@@ -259,7 +260,8 @@ def motion_range(groundcal, base, out_dir, seeds):
             stats["false"], stats["false_drives"], n,
             ", ".join("%d: %.1f" % (c + 1, worst_by_class[c]) for c in range(5))),
         "motion range: %d of %d drives never valid more than 3σ off for longer than the "
-        "detection time plus 2 s" % (stats["off"], 2 * n)]
+        "detection time plus 2 s (5 s where never detected; 2 s without a knock)" % (
+            stats["off"], 2 * n)]
     return md, summary
 
 
