@@ -50,6 +50,7 @@ def cli_defaults(cli):
     """refine's flags and their defaults, as `groundcal refine --help` prints them."""
     flags = flag_defaults(cli("refine", "--help").stdout)
     del flags["dataset"], flags["out"]
+    del flags["log"], flags["v"]  # every verb's: the messages' prefix, glog's verbosity
     return flags
 
 
