@@ -35,6 +35,29 @@ for verb in simulate solve refine compare evaluate render detect calibrate overl
   check "$verb: --log and --v listed" \
     'grep -qx -- "  --log" "$work/help_$verb.out" && grep -qx -- "  --v=int32" "$work/help_$verb.out"'
 done
+# Each verb's example (its --help's "Example:") runs as written from the repository's root, in the
+# order of the usage (an example may read what an earlier one wrote); the photographs' verbs
+# need opencv-doc.
+mkdir "$work/root"
+src_dir=$(cd "$src" && pwd)
+ln -s "$src_dir/datasets" "$work/root/datasets"
+ln -s "$src_dir/tests" "$work/root/tests"
+mkdir "$work/bin"  # `groundcal` on the PATH, as the examples call it
+ln -s "$(cd "$(dirname "$cli")" && pwd)/$(basename "$cli")" "$work/bin/groundcal"
+for verb in simulate solve refine compare evaluate render detect calibrate overlay bev report track export; do
+  example=$(sed -n 's/^Example: //p' "$work/help_$verb.out")
+  if [[ "$example" == *opencv-doc* || "$example" == *left-calibration* ]] &&
+    [ ! -f /usr/share/doc/opencv-doc/examples/data/left01.jpg ]; then
+    echo "note: no opencv-doc photographs: $verb's example not run"
+    continue
+  fi
+  set +e
+  (cd "$work/root" && PATH="$work/bin:$PATH" && eval "$example" >/dev/null 2>"$work/example.err")
+  code=$?
+  set -e
+  check "$verb's example runs as written: exit $code ($(tail -1 "$work/example.err"))" '[ $code -eq 0 ]'
+done
+
 # Each verb's own flags, with dashes, types and the defaults of the options structs.
 help_has() { grep -qxF -- "$2" "$work/help_$1.out"; }
 check "solve: --multi-set=VALUE" 'help_has solve "  --multi-set=VALUE"'

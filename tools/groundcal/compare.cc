@@ -181,12 +181,13 @@ int RunCompare() {
 
 const Verb& CompareVerb() {
   static const Verb verb = [] {
-    Verb v = {"compare",
-              "groundcal compare --dataset D [--methods closed_form,refined,opencv_static,"
-              "opencv_pnp] --out DIR",
-              "groundcal compare --dataset road.json --out road-comparison",
-              {"dataset", "out", "methods"},
-              &RunCompare};
+    Verb v = {
+        "compare",
+        "groundcal compare --dataset D [--methods closed_form,refined,opencv_static,"
+        "opencv_pnp] --out DIR",
+        "groundcal compare --dataset datasets/examples/undulating_road.json --out road-comparison",
+        {"dataset", "out", "methods"},
+        &RunCompare};
     // Given, each method must run; by default those the dataset cannot run are left out.
     v.defaults = {{"methods", FLAGS_methods,
                    "those the dataset cannot run left out: opencv_static without a checkerboard "

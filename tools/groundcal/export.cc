@@ -150,7 +150,7 @@ const Verb& ExportVerb() {
       "export",
       "groundcal export --result R --format ros|urdf|opencv|json|camera_info --out F "
       "[--frame ID] [--base-link x,y,z] [--camera-frame NAME] [--dataset D | --camera CAM]",
-      "groundcal export --result refined.json --format ros --base-link -1.2,0,0.3 --out "
+      "groundcal export --result road-refined.json --format ros --base-link -1.2,0,0.3 --out "
       "camera_tf.yaml",
       {"result", "format", "out", "frame", "base_link", "camera_frame", "dataset", "camera",
        "camera_name"},

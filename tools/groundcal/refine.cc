@@ -263,13 +263,15 @@ RefineOptions RefineOptionsFromFlags() {
 
 const Verb& RefineVerb() {
   static const Verb verb = [] {
-    Verb v = {"refine",
-              "groundcal refine --dataset D --out R [--model per_frame|mount] [--loss cauchy "
-              "--loss-scale 1.0] ...",
-              "groundcal refine --dataset road.json --out road-refined.json --model mount "
-              "--loss cauchy",
-              {"dataset", "out"},
-              &RunRefine};
+    Verb v = {
+        "refine",
+        "groundcal refine --dataset D --out R [--model per_frame|mount] [--loss cauchy "
+        "--loss-scale 1.0] ...",
+        "groundcal refine --dataset datasets/examples/undulating_road.json --out road-refined.json "
+        "--model mount "
+        "--loss cauchy",
+        {"dataset", "out"},
+        &RunRefine};
     v.flags.insert(v.flags.end(), RefineFlags().begin(), RefineFlags().end());
     return v;
   }();

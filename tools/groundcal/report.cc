@@ -292,10 +292,11 @@ int RunReport() {
 }  // namespace
 
 const Verb& ReportVerb() {
-  static const Verb verb = PictureVerb(
-      "report", "groundcal report --dataset D --result R --out DIR",
-      "groundcal report --dataset cal/dataset.json --result cal/refined.json --out cal-report",
-      &RunReport);
+  static const Verb verb =
+      PictureVerb("report", "groundcal report --dataset D --result R --out DIR",
+                  "groundcal report --dataset left-calibration/dataset.json --result "
+                  "left-calibration/refined.json --out left-report",
+                  &RunReport);
   return verb;
 }
 

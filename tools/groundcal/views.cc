@@ -190,18 +190,21 @@ Verb PictureVerb(const char* name, const char* usage, const char* example, int (
 const Verb& OverlayVerb() {
   static const Verb verb = PictureVerb(
       "overlay", "groundcal overlay --dataset D --result R --out DIR [--pictures-every N]",
-      "groundcal overlay --dataset cal/dataset.json --result cal/refined.json "
-      "--out cal-overlays",
+      "groundcal overlay --dataset left-calibration/dataset.json --result "
+      "left-calibration/refined.json "
+      "--out left-overlays",
       &RunOverlay);
   return verb;
 }
 
 const Verb& BevVerb() {
-  static const Verb verb = PictureVerb(
-      "bev",
-      "groundcal bev --dataset D --result R --out DIR [--bev-near M --bev-far M "
-      "--bev-half-width M --bev-resolution M] [--pictures-every N]",
-      "groundcal bev --dataset cal/dataset.json --result cal/refined.json --out cal-bev", &RunBev);
+  static const Verb verb =
+      PictureVerb("bev",
+                  "groundcal bev --dataset D --result R --out DIR [--bev-near M --bev-far M "
+                  "--bev-half-width M --bev-resolution M] [--pictures-every N]",
+                  "groundcal bev --dataset left-calibration/dataset.json --result "
+                  "left-calibration/refined.json --out left-bev",
+                  &RunBev);
   return verb;
 }
 
