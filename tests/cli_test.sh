@@ -3,7 +3,10 @@
 # flags with their defaults (the options structs' defaults) and exits 0; flags take dashes or
 # underscores, --noBOOL, --NAME=VALUE and --NAME VALUE; bad usage (unknown verb or flag, a flag
 # of another verb, a missing or malformed value, a stray argument) exits 2 with a message that
-# names it; evaluate prints its tables and CSV, exit 1 when the result has failed frames.
+# names it; every verb's example runs as written; --free-intrinsics with an empty name, `--out -`
+# (but track's), a file name that is not UTF-8 are refused; a loop of symbolic links says so;
+# messages start with "groundcal VERB:", --log and --v (every verb's) give glog's prefix;
+# evaluate prints its tables and CSV, exit 1 when the result has failed frames.
 # Arguments: <groundcal cli> <source dir> <build dir>.
 set -euo pipefail
 cli=$1

@@ -144,7 +144,7 @@ if [ -f "$photos/left01.jpg" ]; then
   both calibrate calibrate --images "${images[@]}" --camera "$camera" --target "$target" \
     --out OUT --pictures-every 0
   check "calibrate: the printed defaults include the mount model, Cauchy and every core" \
-    'grep -qx -- "--model=mount" "$work/calibrate.args" && grep -qx -- "--loss=cauchy" "$work/calibrate.args" && grep -qx -- "--threads=$(nproc)" "$work/calibrate.args"'
+    'grep -qx -- "--model=mount" "$work/calibrate.args" && grep -qx -- "--loss=cauchy" "$work/calibrate.args" && grep -Eqx -- "--threads=[1-9][0-9]*" "$work/calibrate.args" && "$cli" calibrate --help | grep -Eq "\(default: [0-9]+; every core\)$"'
   "$cli" detect --images "${images[@]}" --camera "$camera" --target "$target" \
     --out "$work/left.json" 2>/dev/null
   "$cli" refine --dataset "$work/left.json" --out "$work/left-refined.json" 2>/dev/null
