@@ -2,8 +2,9 @@
 # Every verb's --help tells the defaults that verb uses: each verb runs once with its defaults and
 # once with every default its --help prints given explicitly (--FLAG=VALUE, the value before a
 # "; note"), and the two runs must write the same (files and standard output; the run's seconds,
-# latency and command line left out, numbers equal to 1e-9: calibrate refines on every core, whose
-# sums may differ in the last digit). A default that is a rule, not a value ("without it: ..."),
+# latency and command line left out, numbers equal to 1e-6: calibrate refines on every core, whose
+# sums differ in the last digits, up to 3e-9 of a sigma on a loaded machine; a wrong default
+# changes far more). A default that is a rule, not a value ("without it: ..."),
 # cannot be given and is left out. calibrate, detect and the pictures need opencv-doc's photos
 # (skipped, saying so, without them).
 # Arguments: <groundcal cli> <source dir> <build dir>.
@@ -46,7 +47,7 @@ def lines(path):
     return [l for l in text.splitlines() if not ignored.search(l)], None
 def close(x, y):
     x, y = float(x), float(y)
-    return abs(x - y) <= 1e-9 * max(abs(x), abs(y)) + 1e-12
+    return abs(x - y) <= 1e-6 * max(abs(x), abs(y)) + 1e-9
 def same_file(p, q):
     (lp, bp), (lq, bq) = lines(p), lines(q)
     if lp is None or lq is None:
@@ -144,7 +145,7 @@ if [ -f "$photos/left01.jpg" ]; then
   both calibrate calibrate --images "${images[@]}" --camera "$camera" --target "$target" \
     --out OUT --pictures-every 0
   check "calibrate: the printed defaults include the mount model, Cauchy and every core" \
-    'grep -qx -- "--model=mount" "$work/calibrate.args" && grep -qx -- "--loss=cauchy" "$work/calibrate.args" && grep -Eqx -- "--threads=[1-9][0-9]*" "$work/calibrate.args" && "$cli" calibrate --help | grep -Eq "\(default: [0-9]+; every core\)$"'
+    'grep -qx -- "--model=mount" "$work/calibrate.args" && grep -qx -- "--loss=cauchy" "$work/calibrate.args" && grep -Eqx -- "--threads=[1-9][0-9]*" "$work/calibrate.args" && grep -Eq "\(default: [0-9]+; every core\)$" <("$cli" calibrate --help)'
   "$cli" detect --images "${images[@]}" --camera "$camera" --target "$target" \
     --out "$work/left.json" 2>/dev/null
   "$cli" refine --dataset "$work/left.json" --out "$work/left-refined.json" 2>/dev/null
