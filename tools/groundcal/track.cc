@@ -411,7 +411,7 @@ const Verb& TrackVerb() {
     Verb v = {"track",
               "groundcal track (--dataset D | --images PATH... --camera CAM --target T) --out "
               "R.jsonl | --stdin --dataset-header H",
-              "groundcal track --dataset road.json --out road-track.jsonl",
+              "groundcal track --dataset datasets/examples/undulating_road.json --out road-track.jsonl",
               {"dataset",
                "out",
                "stdin",
