@@ -140,12 +140,12 @@ if [ -f "$photos/left01.jpg" ]; then
   camera=$photos/left_intrinsics.yml
   target=$src/tests/data/targets/opencv-left-chessboard.json
   both detect detect --images "${images[@]}" --camera "$camera" --target "$target" --out OUT
-  # calibrate: the mount model, Cauchy, every core; without pictures, which are drawn from
+  # calibrate: Cauchy, every core, the model the target decides (per_frame for this chessboard); without pictures, which are drawn from
   # refined.json (the pictures' verbs below check theirs).
   both calibrate calibrate --images "${images[@]}" --camera "$camera" --target "$target" \
     --out OUT --pictures-every 0
-  check "calibrate: the printed defaults include the mount model, Cauchy and every core" \
-    'grep -qx -- "--model=mount" "$work/calibrate.args" && grep -qx -- "--loss=cauchy" "$work/calibrate.args" && grep -Eqx -- "--threads=[1-9][0-9]*" "$work/calibrate.args" && grep -Eq "\(default: [0-9]+; every core\)$" <("$cli" calibrate --help)'
+  check "calibrate: the printed defaults include Cauchy and every core, and the model the target decides" \
+    'grep -qx -- "--loss=cauchy" "$work/calibrate.args" && grep -Eqx -- "--threads=[1-9][0-9]*" "$work/calibrate.args" && ! grep -q -- "--model=" "$work/calibrate.args" && grep -Eq "\(default: [0-9]+; every core\)$" <("$cli" calibrate --help) && grep -q "(without it: mount; per_frame for a chessboard target" <("$cli" calibrate --help)'
   "$cli" detect --images "${images[@]}" --camera "$camera" --target "$target" \
     --out "$work/left.json" 2>/dev/null
   "$cli" refine --dataset "$work/left.json" --out "$work/left-refined.json" 2>/dev/null

@@ -253,6 +253,12 @@ const std::vector<VerbDefault>& CalibrateDefaults() {
     std::vector<VerbDefault> d = RefineDefaultsOf(CalibrationDefaults());
     for (VerbDefault& row : d) {
       if (row.flag == "threads") row.note = "every core";
+      if (row.flag == "model") {  // CalibrationModel: the target decides
+        row.value.clear();
+        row.note =
+            "mount; per_frame for a chessboard target, whose board is held by hand or "
+            "moved between photographs";
+      }
     }
     d.push_back({"estimate_offsets", "",
                  "true when a line set of the target has an offset_sigma > 0, else false"});
