@@ -147,18 +147,18 @@ int RunCalibrate() {
   // Everything the run writes against the inputs and the other outputs, before it writes: the
   // folder's files, then each frame's debug file as it comes, then the pictures (which could
   // be the images).
-  OutputCheck outputs(DetectInputs());
-  for (const char* name : kOutputs) outputs.Claim({"--out", folder.PathOf(name)});
+  OutputCheck written(DetectInputs());
+  for (const char* name : kOutputs) written.Claim({"--out", folder.PathOf(name)});
   for (const char* name : {"report.html", "report.md", "plots/pose.png", "plots/residuals.png"}) {
-    outputs.Claim({"--out", folder.PathOf(name)});
+    written.Claim({"--out", folder.PathOf(name)});
   }
   CameraIntrinsics camera;
   StepTimes times;
-  const Dataset dataset = DetectFromFlags(FLAGS_out, debug ? &*debug : nullptr, &camera, &outputs);
-  outputs.AddInputs(ImageFilesOf(dataset, FLAGS_out));
+  const Dataset dataset = DetectFromFlags(FLAGS_out, debug ? &*debug : nullptr, &camera, &written);
+  written.AddInputs(ImageFilesOf(dataset, FLAGS_out));
   for (const Frame& f : dataset.frames) {
-    outputs.Claim({"--out", folder.PathOf("overlays/" + f.id + ".png")});
-    outputs.Claim({"--out", folder.PathOf("bev/" + f.id + ".png")});
+    written.Claim({"--out", folder.PathOf("overlays/" + f.id + ".png")});
+    written.Claim({"--out", folder.PathOf("bev/" + f.id + ".png")});
   }
   times.Done("detect");
   folder.Write("dataset.json", Text(dataset));
