@@ -8,6 +8,7 @@
 #include "groundcal/camera.h"
 #include "groundcal/error.h"
 #include "groundcal/pose_parameter.h"
+#include "groundcal/result.h"
 #include "pose_models.h"
 #include "refine_problem.h"
 
@@ -52,10 +53,11 @@ FrameResult MakeFrameResult(const RefineProblem& p, size_t i, const NoiseEstimat
   if (!uncertainty.mount_warning.empty()) fr.warnings.push_back(uncertainty.mount_warning);
   const std::string yaw_roll = YawRollWarning(fr.pose);
   if (!yaw_roll.empty()) fr.warnings.push_back(yaw_roll);
-  if (!IsFinite(fr.pose) || !(fr.pose.height > 0.0)) {
+  const std::string implausible = IsFinite(fr.pose) ? ImplausiblePose(fr.pose) : "not finite";
+  if (!implausible.empty()) {
     fr = FrameResult();
     fr.id = f.frame->id;
-    fr.error = "frame " + fr.id + ": the refinement diverged for this frame";
+    fr.error = "frame " + fr.id + ": the refinement diverged for this frame (" + implausible + ")";
   } else {
     fr.ok = true;
   }
@@ -96,6 +98,23 @@ Result MakeResult(const RefineProblem& p, const NoiseEstimate& noise,
     if (uncertainty.mount_sigma) result.mount_sigma = uncertainty.mount_sigma;
     for (const PoseParameter q : kAllPoseParameters) {
       if (p.mount_held[MountIndex(q)]) result.mount_unobservable.push_back(PoseParameterName(q));
+    }
+  }
+  if (result.mount) {
+    // A mount no reader would take back (a height below the ground, say) is not an answer, and
+    // neither are the frames' poses made from it.
+    const std::string implausible = ImplausiblePose(*result.mount);
+    if (!implausible.empty()) {
+      for (FrameResult& frame : result.frames) {
+        if (!frame.ok) continue;
+        FrameResult failed;
+        failed.id = frame.id;
+        failed.error = "frame " + frame.id + ": the mount model diverged (" + implausible + ")";
+        frame = std::move(failed);
+      }
+      result.mount.reset();
+      result.mount_sigma.reset();
+      result.mount_unobservable.clear();
     }
   }
   const RefineOptions& o = p.options;

@@ -8,6 +8,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -89,6 +90,39 @@ TEST(ResultIo, DocumentationExampleParses) {
   EXPECT_EQ(result.summary.ok, 1);
   EXPECT_EQ(result.summary.failed, 1);
   EXPECT_EQ(result.summary.seconds, 0.001);
+}
+
+// What a writer must not write is what the reader refuses: ImplausiblePose says it in words, and
+// a pose it passes reads back.
+TEST(ResultIo, ImplausiblePoseIsWhatTheReaderRefuses) {
+  GroundPose pose;
+  pose.yaw = 1.0;
+  pose.pitch = -7.0;
+  pose.roll = 0.5;
+  pose.height = 1.4;
+  pose.lateral = 0.2;
+  EXPECT_EQ(ImplausiblePose(pose), "");
+  Result result;
+  FrameResult frame;
+  frame.id = "a";
+  frame.ok = true;
+  result.frames.push_back(frame);
+  for (const auto& [field, value, words] :
+       {std::tuple<double GroundPose::*, double, const char*>{&GroundPose::height, -1.0, "height"},
+        {&GroundPose::height, 2e6, "height"},
+        {&GroundPose::pitch, 100.0, "pitch"},
+        {&GroundPose::yaw, 400.0, "yaw"},
+        {&GroundPose::lateral, 1e16, "lateral"}}) {
+    GroundPose bad = pose;
+    bad.*field = value;
+    const std::string why = ImplausiblePose(bad);
+    EXPECT_NE(why.find(words), std::string::npos) << why;
+    result.frames[0].pose = bad;
+    result.UpdateCounts();
+    std::stringstream text;
+    WriteResult(result, text);
+    EXPECT_THROW(ReadResult(text), InputError) << words;
+  }
 }
 
 TEST(ResultIo, UpdateCounts) {

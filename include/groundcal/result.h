@@ -69,6 +69,12 @@ struct Result {
   void Check(const std::string& source = "<result>") const;
 };
 
+// Why `pose` is not one a result may hold, in words (the result reader's rule, a truth's:
+// height > 0, |pitch| <= 90 deg, |yaw| and |roll| <= 360 deg, lengths within 10^6 m); empty when
+// it may. solve and refine fail a frame whose pose may not (and refine a mount), so that every
+// result they write reads back.
+std::string ImplausiblePose(const GroundPose& pose);
+
 Result ReadResult(std::istream& in, const std::string& source = "<stream>");
 Result ReadResultFile(const std::string& path);
 void WriteResult(const Result& result, std::ostream& out);

@@ -150,4 +150,13 @@ void Result::Check(const std::string& source) const {
   CheckNonNegative(source, "summary.seconds", summary.seconds);
 }
 
+std::string ImplausiblePose(const GroundPose& pose) {
+  try {
+    internal::CheckGroundPose("the pose", "", pose);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 }  // namespace groundcal

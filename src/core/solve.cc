@@ -10,6 +10,7 @@
 #include "groundcal/error.h"
 #include "groundcal/pose_parameter.h"
 #include "groundcal/projection.h"
+#include "groundcal/result.h"
 
 namespace groundcal {
 namespace {
@@ -250,6 +251,11 @@ void SolveInto(const Dataset& dataset, const Frame& frame, const ClosedFormOptio
   fr->warnings = s.warnings;
   if (!IsFinite(fr->pose) || !std::isfinite(s.rms_px)) {
     throw DegenerateError("frame " + frame.id + ": the solution is not finite");
+  }
+  const std::string implausible = ImplausiblePose(fr->pose);
+  if (!implausible.empty()) {
+    throw DegenerateError("frame " + frame.id + ": the solution is implausible (" + implausible +
+                          ")");
   }
 }
 
