@@ -289,7 +289,11 @@ struct OnlineCalibrator::State {
   std::array<double, 5> prior_weight{};
   std::array<double, 5> prior_weight_sq{};
   long marginalised = 0;  // frames marginalised since the reset (body_square_sum's)
-  // The used frames' interval (s), over the whole stream (kUntimedFramesPerSecond without times).
+  // The used frames' interval (s), over the whole stream (kUntimedFramesPerSecond without times),
+  // pauses left out (an interval over kPauseIntervals times the mean of the first
+  // kMinIntervalsForPause or more).
+  static constexpr double kPauseIntervals = 10.0;
+  static constexpr long kMinIntervalsForPause = 5;
   double interval_sum = 0.0;
   long interval_count = 0;
   std::optional<double> previous_time;
@@ -1199,8 +1203,13 @@ OnlineEstimate OnlineCalibrator::State::Process(const Frame& frame, bool check) 
   }
   if (w) {
     if (frame.time) {
-      if (previous_time && *frame.time > *previous_time) {
-        interval_sum += *frame.time - *previous_time;
+      // A pause (a stream's gap, a recording stopped and started) is no frame interval: once a
+      // few are known, one over kPauseIntervals times their mean is left out of it, so that the
+      // random walk, the sigma floor and the detection time stay at the frames' own rate.
+      const double dt = previous_time ? *frame.time - *previous_time : 0.0;
+      if (dt > 0.0 && (interval_count < kMinIntervalsForPause ||
+                       dt <= kPauseIntervals * interval_sum / interval_count)) {
+        interval_sum += dt;
         ++interval_count;
       }
       previous_time = frame.time;

@@ -909,6 +909,27 @@ TEST(DatasetIo, FramesOneByOneAreTheFileReadWhole) {
   }
 }
 
+// A camera_position after the frames would have changed the camera's X they were read with: the
+// frame-by-frame reader refuses it, naming it (the whole reader takes it).
+TEST(DatasetIo, FramesOneByOneRefuseACameraPositionAfterTheFrames) {
+  std::string text = WriteText(ReadText(kBase));
+  const std::size_t position = text.find("  \"camera_position\": ");
+  ASSERT_NE(position, std::string::npos);
+  ASSERT_NE(ReadText(kBase).camera_x, 0.0);  // a camera_position that the frames need
+  const std::size_t line_end = text.find('\n', position) + 1;
+  const std::string member = text.substr(position, line_end - position);  // "...},\n"
+  text.erase(position, line_end - position);
+  ASSERT_NE(text.find("  \"frames\": "), std::string::npos);
+  const std::string moved =
+      text.substr(0, text.size() - 2) + ",\n" + member.substr(0, member.size() - 2) + "\n}\n";
+  const std::string path = WriteTempFile("position_after", moved);
+  ASSERT_EQ(WholeError(path), "") << moved;
+  EXPECT_EQ(ReadDatasetFile(path).camera_x, ReadText(kBase).camera_x);
+  const Streamed streamed = ReadStreamed(path);
+  EXPECT_NE(streamed.error.find("camera_position: comes after `frames`"), std::string::npos)
+      << streamed.error;
+}
+
 // Every malformed file gives the message that reading it whole gives, and no frame at or after
 // the first one that breaks a rule reaches `each`.
 TEST(DatasetIo, FramesOneByOneRefuseWhatTheWholeReaderRefuses) {

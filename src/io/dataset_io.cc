@@ -491,6 +491,14 @@ Dataset ReadDatasetFileFrames(const std::string& path,
   // The file's problems in ReadDatasetFile's order: reading, then the rules.
   Dataset dataset = ReadDatasetRoot(document, source, false, {}, read_error, /*check=*/false);
   dataset.CheckHeader(source);
+  // The frames went out with the members before them: a camera_position after the frames would
+  // have changed what they were read with (the camera's X). Refused, not used wrongly. (The
+  // checkerboard, which groundcal writes after the frames, is no frame's business.)
+  if (dataset.camera_x != header->camera_x) {
+    internal::FailInput(source, "camera_position",
+                        "comes after `frames`, which are read frame by frame with the members "
+                        "before them: put it before `frames` (as groundcal writes a dataset)");
+  }
   if (count == 0) sequence->Finish();  // "frames: ... at least 1"
   if (!candidates.empty() || all_ids) {
     const std::size_t limit = rule_error ? rule_error_index : count;
