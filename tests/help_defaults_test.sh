@@ -126,7 +126,7 @@ both evaluate evaluate --dataset "$work/grid.json" --result "$work/grid-refined.
 both track track --dataset "$examples/undulating_road.json" --out OUT
 skip='^--camera-name='
 both export export --result "$work/grid-refined.json" --frame 000003 --format ros --out OUT
-skip='^--(base-link|camera-frame)='
+skip='^--(base-link|camera-frame|allow-unobserved)='
 both export_camera_info export --result "$work/grid-refined.json" --dataset "$work/grid.json" \
   --format camera_info --out OUT
 skip='^$'
