@@ -9,13 +9,6 @@ cli=$1
 src=$2
 # shellcheck source=../tests/shell_check.sh
 source "$src/tests/shell_check.sh"
-run() {
-  local name=$1; shift
-  set +e
-  "$cli" "$@" >"$work/$name.out" 2>"$work/$name.err"
-  code=$?
-  set -e
-}
 d=$src/datasets/examples/paper_track.json  # one line set along X: X is not observed
 "$cli" solve --dataset "$d" --out "$work/r.json" 2>/dev/null
 frames=$(/usr/bin/python3 -c 'import json, sys; print(len(json.load(open(sys.argv[1]))["frames"]))' "$d")
