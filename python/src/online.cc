@@ -80,9 +80,10 @@ void BindOnline(py::module_& m) {
       .def(py::init([](const Dataset& header, int window, int min_frames,
                        const std::array<double, 5>& target_sigma, double correlation_time,
                        int confirm_frames, int change_frames, double change_threshold,
-                       int change_confirm, const py::dict& limits, const std::string& loss,
-                       double loss_scale, double pixel_sigma, double body_pitch_sigma,
-                       double body_roll_sigma, double body_heave_sigma,
+                       int change_confirm, const py::object& process_noise, double memory,
+                       double change_calibration, double detect_seconds, const py::dict& limits,
+                       const std::string& loss, double loss_scale, double pixel_sigma,
+                       double body_pitch_sigma, double body_roll_sigma, double body_heave_sigma,
                        const py::object& heading_sigma, const py::object& lateral_sigma,
                        int threads, int max_iterations) {
              OnlineOptions o;
@@ -94,6 +95,12 @@ void BindOnline(py::module_& m) {
              o.change_frames = change_frames;
              o.change_threshold = change_threshold;
              o.change_confirm = change_confirm;
+             if (!process_noise.is_none()) {
+               o.process_noise = process_noise.cast<std::array<double, 5>>();
+             }
+             o.memory = memory;
+             o.change_calibration = change_calibration;
+             o.detect_seconds = detect_seconds;
              o.limits = LimitsOf(limits);
              o.refine.loss = ParseLossType(loss);
              o.refine.loss_scale = loss_scale;
@@ -113,8 +120,11 @@ void BindOnline(py::module_& m) {
            arg("target_sigma") = d.target_sigma, arg("correlation_time") = d.correlation_time,
            arg("confirm_frames") = d.confirm_frames, arg("change_frames") = d.change_frames,
            arg("change_threshold") = d.change_threshold, arg("change_confirm") = d.change_confirm,
-           arg("limits") = py::dict(), arg("loss") = LossTypeName(d.refine.loss),
-           arg("loss_scale") = d.refine.loss_scale, arg("pixel_sigma") = d.refine.pixel_sigma,
+           arg("process_noise") = py::none(), arg("memory") = d.memory,
+           arg("change_calibration") = d.change_calibration,
+           arg("detect_seconds") = d.detect_seconds, arg("limits") = py::dict(),
+           arg("loss") = LossTypeName(d.refine.loss), arg("loss_scale") = d.refine.loss_scale,
+           arg("pixel_sigma") = d.refine.pixel_sigma,
            arg("body_pitch_sigma") = d.refine.body_pitch_sigma,
            arg("body_roll_sigma") = d.refine.body_roll_sigma,
            arg("body_heave_sigma") = d.refine.body_heave_sigma,
@@ -122,7 +132,8 @@ void BindOnline(py::module_& m) {
            arg("lateral_sigma") = PriorSigmaDefault(d.refine.lateral_sigma),
            arg("threads") = d.refine.threads, arg("max_iterations") = d.refine.max_iterations,
            "`header`: a dataset's camera and line sets (its frames are not used). `limits`: "
-           "{'pitch': (min, max), ...} in degrees and metres.")
+           "{'pitch': (min, max), ...} in degrees and metres. `process_noise`: five numbers "
+           "(deg/sqrt(s), m/sqrt(s)), or None for the drive's own (`memory` seconds).")
       .def("update", &OnlineCalibrator::Update, arg("frame"),
            py::call_guard<py::gil_scoped_release>(),
            "The estimate after this frame (frames in order of time).");

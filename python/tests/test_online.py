@@ -35,11 +35,13 @@ def test_the_keyword_arguments_are_track_s_flags(cli):
     flags = flag_defaults(text)
     ours = signature_defaults(groundcal.OnlineCalibrator.__init__)
     for name in ["window", "min_frames", "correlation_time", "confirm_frames", "change_frames",
-                 "change_threshold", "change_confirm", "loss_scale", "pixel_sigma",
+                 "change_threshold", "change_confirm", "memory", "change_calibration",
+                 "detect_seconds", "loss_scale", "pixel_sigma",
                  "body_pitch_sigma", "body_roll_sigma", "body_heave_sigma", "threads"]:
         assert float(flags[name]) == float(ours[name]), name
     assert [float(v) for v in flags["target_sigma"].split(",")] == \
         [float(v) for v in ours["target_sigma"].strip("[]").split(",")]
+    assert ours["process_noise"] == "None"  # track's empty --process-noise: from the drive
     # track's own defaults of the flags it shares with refine.
     assert float(flags["heading_sigma"]) == float(ours["heading_sigma"]) == 1.0
     assert float(flags["lateral_sigma"]) == float(ours["lateral_sigma"]) == 0.3
