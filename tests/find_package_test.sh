@@ -23,7 +23,16 @@ python_dir=$(sed -n 's/^GROUNDCAL_PYTHON_INSTALL_DIR:PATH=//p' "$build/CMakeCach
 python=$(sed -n 's/^Python3_EXECUTABLE:[A-Z]*=//p' "$build/CMakeCache.txt")
 if [ -n "$python_dir" ] && [ -n "$python" ]; then
   case "$python_dir" in /*) ;; *) python_dir="$work/prefix/$python_dir" ;; esac
-  PYTHONPATH="$python_dir" "$python" -c "
+  # A sanitized module in Debian's uninstrumented interpreter: ASan's runtime loaded first, with
+  # libstdc++, and the interpreter's own allocations at exit not counted (python/CMakeLists.txt's
+  # python_lifetimes_asan does the same).
+  run=(env)
+  if [ ${#flags[@]} -gt 0 ]; then
+    cxx=$(sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' "$build/CMakeCache.txt")
+    run=(env "LD_PRELOAD=$("$cxx" -print-file-name=libasan.so):$("$cxx" -print-file-name=libstdc++.so)"
+      ASAN_OPTIONS=detect_leaks=0)
+  fi
+  PYTHONPATH="$python_dir" "${run[@]}" "$python" -c "
 import groundcal, sys
 assert groundcal.__file__.startswith('$python_dir/groundcal/'), groundcal.__file__
 assert groundcal.GroundPose(height=1.0).height == 1.0
